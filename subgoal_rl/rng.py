@@ -1,0 +1,98 @@
+"""Randomness a port can reproduce bit for bit: splitmix64, its uniforms, the softmax draw."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+MASK64 = (1 << 64) - 1
+GOLDEN_GAMMA = 0x9E3779B97F4A7C15
+_MIX1 = 0xBF58476D1CE4E5B9
+_MIX2 = 0x94D049BB133111EB
+_TWO_POW_MINUS_53 = 2.0**-53
+
+
+def splitmix64_next(state: int) -> tuple[int, int]:
+    """Advance splitmix64 once: return (new state, output), all arithmetic mod 2^64.
+
+    state += 0x9E3779B97F4A7C15; z = state; z = (z ^ z>>30) * 0xBF58476D1CE4E5B9;
+    z = (z ^ z>>27) * 0x94D049BB133111EB; output = z ^ z>>31.
+    """
+    state = (state + GOLDEN_GAMMA) & MASK64
+    z = state
+    z = ((z ^ (z >> 30)) * _MIX1) & MASK64
+    z = ((z ^ (z >> 27)) * _MIX2) & MASK64
+    return state, z ^ (z >> 31)
+
+
+def to_uniform(z: int) -> float:
+    """The uniform in [0, 1) of one 64-bit output: U = (z >> 11) * 2^-53."""
+    return (z >> 11) * _TWO_POW_MINUS_53
+
+
+class SplitMix64:
+    """The splitmix64 generator seeded with the run's seed; one :meth:`uniform` per step."""
+
+    def __init__(self, seed: int) -> None:
+        """Seed the generator (the seed is taken mod 2^64)."""
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise TypeError(f"seed must be an int, got {seed!r}")
+        self.state = seed & MASK64
+
+    def next_u64(self) -> int:
+        """The next 64-bit output."""
+        self.state, z = splitmix64_next(self.state)
+        return z
+
+    def uniform(self) -> float:
+        """The next uniform U in [0, 1)."""
+        return to_uniform(self.next_u64())
+
+
+def softmax_draw(values: Sequence[float], temperature: float, u: float) -> int:
+    """Draw an action from the Boltzmann distribution of ``values`` with one uniform ``u``.
+
+    m = max_a v_a; w_a = exp((v_a - m) / T) (C library exp); tot = sum of w in ascending a;
+    the result is the lowest a with u * tot < w_0 + ... + w_a, or the last action if none.
+
+    Args:
+        values: the action values Q_A(s, .) as Python floats.
+        temperature: T > 0 (validated by the caller).
+        u: a uniform in [0, 1).
+
+    Returns:
+        The drawn action index.
+    """
+    m = max(values)
+    weights = [math.exp((v - m) / temperature) for v in values]
+    total = 0.0
+    for w in weights:
+        total += w
+    threshold = u * total
+    acc = 0.0
+    for a, w in enumerate(weights):
+        acc += w
+        if threshold < acc:
+            return a
+    return len(weights) - 1
+
+
+def epsilon_greedy_draw(values: Sequence[float], epsilon: float, u: float) -> int:
+    """Epsilon-greedy with one uniform: explore iff u < epsilon, then a = floor(u / epsilon * A).
+
+    Args:
+        values: the action values Q_A(s, .).
+        epsilon: exploration probability in [0, 1].
+        u: a uniform in [0, 1).
+
+    Returns:
+        A uniformly drawn action when exploring, else the greedy action (lowest index on ties).
+    """
+    n = len(values)
+    if u < epsilon:
+        return min(n - 1, int(u / epsilon * n))
+    best = 0
+    for a in range(1, n):
+        if values[a] > values[best]:
+            best = a
+    return best
