@@ -1,0 +1,1 @@
+"""The experiments of the paper: protocol, tables, runner, claims and plots."""
