@@ -170,6 +170,37 @@ class TrialResult:
         return len(self.greedy_lengths)
 
 
+def greedy_path(
+    dynamics: Dynamics,
+    q: FloatArray,
+    q_sub: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    max_steps: int,
+) -> tuple[list[int], bool]:
+    """The greedy path on Q_A from the start: the states visited and whether it reached the goal.
+
+    Greedy = argmax of Q_A, lowest index on ties; at most ``max_steps`` steps; no learning, no
+    random draws. A state visited twice means a loop (the policy is deterministic), so the
+    path stops there and fails (protocol, interpretation I-12).
+    """
+    nxt = dynamics.next_state
+    term = dynamics.terminal
+    s = dynamics.start
+    path = [s]
+    seen = {s}
+    for _ in range(max_steps):
+        a = int(np.argmax(eq.composite_q(q[s], q_sub[:, s], c, d, check=False)))
+        if term[s, a]:
+            return path, True
+        s = int(nxt[s, a])
+        if s in seen:
+            return path, False
+        seen.add(s)
+        path.append(s)
+    return path, False
+
+
 def greedy_rollout(
     dynamics: Dynamics,
     q: FloatArray,
@@ -178,24 +209,9 @@ def greedy_rollout(
     d: FloatArray,
     max_steps: int,
 ) -> int | None:
-    """The length of the greedy path on Q_A from the start, or None if it fails (protocol P-1).
-
-    Greedy = argmax of Q_A, lowest index on ties; at most ``max_steps`` steps; no learning, no
-    random draws. A state visited twice means a loop (the policy is deterministic): None.
-    """
-    nxt = dynamics.next_state
-    term = dynamics.terminal
-    s = dynamics.start
-    seen = {s}
-    for t in range(1, max_steps + 1):
-        a = int(np.argmax(eq.composite_q(q[s], q_sub[:, s], c, d, check=False)))
-        if term[s, a]:
-            return t
-        s = int(nxt[s, a])
-        if s in seen:
-            return None
-        seen.add(s)
-    return None
+    """The length of the greedy path on Q_A (steps to the goal), or None if it fails (I-12)."""
+    path, reached = greedy_path(dynamics, q, q_sub, c, d, max_steps)
+    return len(path) if reached else None
 
 
 def run_trial(

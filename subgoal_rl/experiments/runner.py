@@ -6,15 +6,19 @@ seed, engine); :func:`run_jobs` runs a list of them and returns their summaries 
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from typing import Any
 
+import numpy as np
+
 from subgoal_rl import engine as engines
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, TrialResult
+from subgoal_rl.learner import LearnConfig, TrialResult, greedy_path
+from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import load_world
 
 
@@ -37,46 +41,113 @@ class Job:
         }
 
 
+Runs = tuple[tuple[Any, int], ...]
+"""A run-length encoded sequence: ((value, count), ...)."""
+
+
+def encode_runs(values: Sequence[Any]) -> Runs:
+    """Run-length encode a sequence (values compared with ==; floats keep their exact bits)."""
+    runs: list[tuple[Any, int]] = []
+    for v in values:
+        if runs and runs[-1][0] == v:
+            runs[-1] = (v, runs[-1][1] + 1)
+        else:
+            runs.append((v, 1))
+    return tuple(runs)
+
+
+def decode_runs(runs: Runs) -> list[Any]:
+    """The inverse of :func:`encode_runs`."""
+    out: list[Any] = []
+    for value, count in runs:
+        out.extend([value] * count)
+    return out
+
+
 @dataclass(frozen=True)
 class Summary:
-    """What an experiment keeps of a trial: the measurements and the c and d histories."""
+    """What an experiment keeps of a trial: measurements, histories (run-length encoded, so
+    that 200000-episode runs stay small) and the final greedy path.
+
+    Attributes:
+        first_arrival, first_optimal, optimal_length, steps: as in TrialResult.
+        episodes: the number of episodes run.
+        lengths: greedy rollout length after each episode (None: failed), encoded.
+        c, d: one encoded history per subgoal (the value after each episode).
+        path: the states of the final greedy path from the start.
+    """
 
     first_arrival: int | None
     first_optimal: int | None
     optimal_length: int
-    greedy_lengths: tuple[int | None, ...]
-    c: tuple[tuple[float, ...], ...]
-    d: tuple[tuple[float, ...], ...]
     steps: int
+    episodes: int
+    lengths: Runs
+    c: tuple[Runs, ...]
+    d: tuple[Runs, ...]
+    path: tuple[int, ...]
 
     @classmethod
-    def of(cls, result: TrialResult) -> Summary:
-        """Summarise a trial result."""
+    def of(cls, result: TrialResult, path: Sequence[int] = ()) -> Summary:
+        """Summarise a trial result (``path``: its final greedy path, if wanted)."""
         return cls(
             first_arrival=result.first_arrival,
             first_optimal=result.first_optimal,
             optimal_length=result.optimal_length,
-            greedy_lengths=tuple(result.greedy_lengths),
-            c=tuple(tuple(row) for row in result.c.tolist()),
-            d=tuple(tuple(row) for row in result.d.tolist()),
             steps=result.steps,
+            episodes=result.episodes,
+            lengths=encode_runs(result.greedy_lengths),
+            c=tuple(encode_runs(col) for col in result.c.T.tolist()),
+            d=tuple(encode_runs(col) for col in result.d.T.tolist()),
+            path=tuple(path),
         )
 
+    def greedy_lengths(self) -> list[int | None]:
+        """The greedy rollout length after each episode."""
+        return decode_runs(self.lengths)
+
+    def history(self, kind: str) -> FloatArray:
+        """The history of ``kind`` ("c" or "d"), shape (episodes, n)."""
+        cols = self.c if kind == "c" else self.d
+        if not cols:
+            return np.zeros((self.episodes, 0))
+        return np.array([decode_runs(col) for col in cols], dtype=np.float64).T
+
+    def at(self, kind: str, episode: int) -> tuple[float, ...]:
+        """The coefficients ``kind`` after the 1-based ``episode`` (clamped to the last)."""
+        k = min(episode, self.episodes)
+        values = []
+        for col in self.c if kind == "c" else self.d:
+            seen = 0
+            for value, count in col:
+                seen += count
+                if seen >= k:
+                    values.append(float(value))
+                    break
+        return tuple(values)
+
     def to_json(self) -> dict[str, Any]:
-        """A JSON-able dict (floats round-trip exactly)."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        """A JSON-able dict (floats round-trip exactly through ``json``)."""
+        data: dict[str, Any] = json.loads(json.dumps(asdict(self)))
+        return data
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Summary:
         """The inverse of :meth:`to_json`."""
+
+        def runs(items: list[list[Any]]) -> Runs:
+            return tuple((v, int(n)) for v, n in items)
+
         return cls(
             first_arrival=data["first_arrival"],
             first_optimal=data["first_optimal"],
             optimal_length=data["optimal_length"],
-            greedy_lengths=tuple(data["greedy_lengths"]),
-            c=tuple(tuple(row) for row in data["c"]),
-            d=tuple(tuple(row) for row in data["d"]),
             steps=data["steps"],
+            episodes=data["episodes"],
+            lengths=runs(data["lengths"]),
+            c=tuple(runs(col) for col in data["c"]),
+            d=tuple(runs(col) for col in data["d"]),
+            path=tuple(data["path"]),
         )
 
 
@@ -84,7 +155,12 @@ def run_job(job: Job) -> Summary:
     """Run one job in this process."""
     dynamics = load_world(job.world)
     graph = SubgoalGraph.parse(job.subgoals)
-    return Summary.of(engines.run(dynamics, graph, job.config, engine=job.engine))
+    result = engines.run(dynamics, graph, job.config, engine=job.engine)
+    c, d = np.ones(graph.n), np.ones(graph.n)
+    if result.episodes:
+        c, d = result.c[-1], result.d[-1]
+    path, _ = greedy_path(dynamics, result.q, result.q_sub, c, d, job.config.max_steps)
+    return Summary.of(result, path)
 
 
 def default_jobs() -> int:
