@@ -1,7 +1,7 @@
 """Checks of parameter domains and array shapes, done once at the boundary of the public API.
 
 The domains are those of ``spec/numerics.md``; each failed check raises a typed error that
-names the parameter, its value and what would be valid.
+names the parameter, its value and what would be valid (the catalogue is ``docs/errors.md``).
 """
 
 from __future__ import annotations
@@ -12,33 +12,84 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from subgoal_rl.errors import ArrayError, ParameterError
+from subgoal_rl.errors import ArrayError, GraphError, ParameterError
 
 FloatArray = npt.NDArray[np.float64]
 
+_SHAPES = {1: "(A,)", 2: "(n, A)"}
+"""The layout of action-value arrays by dimension: one state's row, or one row per subgoal."""
 
-def real(name: str, value: object) -> float:
-    """Return ``value`` as a finite float, or raise :class:`ParameterError`."""
+_MAX_SHOWN = 60
+"""Longest repr of an offending value quoted in a message."""
+
+
+def _shown(value: object) -> str:
+    """The repr of an offending value, cut to a readable length."""
+    text = repr(value)
+    return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
+
+
+def real(name: str, value: object, valid: str = "") -> float:
+    """Return ``value`` as a finite float, or raise :class:`ParameterError`.
+
+    Args:
+        name: the parameter's name, for the message.
+        value: an int or float (bool is refused; numpy scalars are accepted).
+        valid: the valid range in words (e.g. ``"in (0.0, 1.0]"``), for the message.
+
+    Returns:
+        ``float(value)``.
+
+    Raises:
+        ParameterError: not a real number, NaN, an infinity, or an int too large for a float.
+    """
+    domain = f"a finite real number {valid}".rstrip()
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ParameterError(f"{name} must be a real number, got {value!r}")
-    x = float(value)
+        raise ParameterError(
+            f"{name} must be {domain}, got {_shown(value)} of type {type(value).__name__}"
+        )
+    try:
+        x = float(value)
+    except OverflowError:
+        raise ParameterError(f"{name} must be {domain}, got an int too large for a float") from None
     if not math.isfinite(x):
-        raise ParameterError(f"{name} must be finite, got {x!r}")
+        raise ParameterError(f"{name} must be {domain}, got {x!r}")
     return x
+
+
+def interval_text(low: float, high: float, *, low_open: bool, high_open: bool) -> str:
+    """The interval as text, e.g. ``(0.0, 1.0]`` or ``(0.0, inf)``."""
+    left = "(" if low_open else "["
+    right = ")" if high_open else "]"
+    high_text = "inf" if math.isinf(high) else repr(high)
+    return f"{left}{low!r}, {high_text}{right}"
 
 
 def in_interval(
     name: str, value: object, low: float, high: float, *, low_open: bool, high_open: bool
 ) -> float:
-    """Return ``value`` as a float if it lies in the interval, else raise ParameterError."""
-    x = real(name, value)
+    """Return ``value`` as a float if it lies in the interval, else raise ParameterError.
+
+    Args:
+        name: the parameter's name, for the message.
+        value: the value to check.
+        low: the lower bound.
+        high: the upper bound (may be +inf).
+        low_open: whether ``low`` itself is excluded.
+        high_open: whether ``high`` itself is excluded.
+
+    Returns:
+        ``float(value)``.
+
+    Raises:
+        ParameterError: not a finite real number, or outside the interval.
+    """
+    domain = interval_text(low, high, low_open=low_open, high_open=high_open)
+    x = real(name, value, f"in {domain}")
     below = x <= low if low_open else x < low
     above = x >= high if high_open else x > high
     if below or above:
-        left = "(" if low_open else "["
-        right = ")" if high_open else "]"
-        high_text = "inf" if math.isinf(high) else repr(high)
-        raise ParameterError(f"{name} must lie in {left}{low!r}, {high_text}{right}, got {x!r}")
+        raise ParameterError(f"{name} must lie in {domain}, got {x!r}")
     return x
 
 
@@ -72,51 +123,144 @@ def coefficient(name: str, value: object) -> float:
     return in_interval(name, value, 0.0, math.inf, low_open=False, high_open=True)
 
 
-def deltas(values: Sequence[object], n: int) -> tuple[float, ...]:
-    """One delta_i per subgoal, each in (0, 1]."""
-    if len(values) != n:
-        raise ParameterError(f"delta must have one value per subgoal ({n}), got {len(values)}")
-    return tuple(delta(v, f"delta[{i}]") for i, v in enumerate(values))
+def deltas(values: object, n: int) -> tuple[float, ...]:
+    """One delta_i per subgoal, each in (0, 1] (Eq. (16)).
+
+    Args:
+        values: a sequence (list, tuple or 1-d array) of n numbers.
+        n: the number of subgoals.
+
+    Returns:
+        The rates as a tuple of floats.
+
+    Raises:
+        ParameterError: not a sequence, the wrong length, or a rate outside (0, 1].
+    """
+    if isinstance(values, np.ndarray) and values.ndim == 1:
+        items: Sequence[object] = values.tolist()
+    elif isinstance(values, Sequence) and not isinstance(values, str | bytes):
+        items = values
+    else:
+        raise ParameterError(
+            f"delta must be a sequence of {n} number(s) in (0.0, 1.0], one per subgoal, "
+            f"got {_shown(values)}"
+        )
+    if len(items) != n:
+        raise ParameterError(
+            f"delta must have one value per subgoal: {n} value(s) for {n} subgoal(s), "
+            f"got {len(items)}: {_shown(list(items))}"
+        )
+    return tuple(delta(v, f"delta[{i}]") for i, v in enumerate(items))
+
+
+def require_subgoals(n: int, what: str) -> None:
+    """Raise GraphError when a use that needs at least one subgoal gets the empty graph.
+
+    Args:
+        n: the number of subgoals of the graph.
+        what: the use, e.g. ``"the audit"``, for the message.
+
+    Raises:
+        GraphError: ``n`` is 0.
+    """
+    if n < 1:
+        raise GraphError(
+            f"{what} needs at least one subgoal, got the empty graph; give e.g. 'key1 -> F'"
+        )
+
+
+def _as_float_array(name: str, array: object, layout: str) -> FloatArray:
+    """Convert to float64, refusing strings, booleans, complex numbers and ragged nesting.
+
+    Raises:
+        ArrayError: ``array`` is not an array (or nesting) of real numbers.
+    """
+    problem = ""
+    try:
+        raw = np.asarray(array)
+        if raw.dtype.kind in "bcSUVMm":
+            problem = f" (dtype {raw.dtype})"
+        else:
+            return raw.astype(np.float64, copy=False)
+    except (TypeError, ValueError, OverflowError) as exc:
+        problem = f": {str(exc).split('. ')[0]}"
+    raise ArrayError(
+        f"{name} must be an array of real numbers of shape {layout}, got {_shown(array)}{problem}"
+    )
+
+
+def _first_bad(name: str, a: FloatArray, bad: npt.NDArray[np.bool_]) -> str:
+    """``name[i] = value`` (or ``name[i, j]``) of the first flagged entry."""
+    index = tuple(int(k) for k in np.argwhere(bad)[0])
+    return f"{name}[{', '.join(map(str, index))}] = {float(a[index])!r}"
 
 
 def values(name: str, array: object, ndim: int) -> FloatArray:
-    """Return ``array`` as a finite float64 array of ``ndim`` dimensions, or raise ArrayError."""
-    try:
-        a = np.asarray(array, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ArrayError(f"{name} must be an array of real numbers: {exc}") from None
+    """Return ``array`` as a finite float64 array of ``ndim`` dimensions, or raise ArrayError.
+
+    Args:
+        name: the argument's name, for the message.
+        array: action values: one state's row (ndim 1, shape (A,)) or one row per subgoal
+            (ndim 2, shape (n, A)).
+        ndim: 1 or 2.
+
+    Returns:
+        The array as float64 (a copy only if a conversion was needed).
+
+    Raises:
+        ArrayError: not real numbers, the wrong number of dimensions, no action, NaN or inf.
+    """
+    layout = _SHAPES.get(ndim, f"of {ndim} dimensions")
+    a = _as_float_array(name, array, layout)
     if a.ndim != ndim:
-        raise ArrayError(f"{name} must have {ndim} dimension(s), got shape {a.shape}")
+        raise ArrayError(f"{name} must have shape {layout} ({ndim}-d), got shape {a.shape}")
     if a.shape[-1] == 0:
-        raise ArrayError(f"{name} must hold at least one action, got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ArrayError(f"{name} must hold finite values only (no NaN or inf)")
+        raise ArrayError(f"{name} must hold at least one action (A >= 1), got shape {a.shape}")
+    finite = np.isfinite(a)
+    if not finite.all():
+        where = _first_bad(name, a, ~finite)
+        raise ArrayError(f"{name} must hold finite values only (no NaN or inf), got {where}")
     return a
 
 
 def same_length(name: str, a: FloatArray, other_name: str, other: FloatArray) -> None:
     """Raise ArrayError unless two action vectors have the same number of actions."""
     if a.shape[-1] != other.shape[-1]:
-        raise ArrayError(f"{name} has {a.shape[-1]} actions but {other_name} has {other.shape[-1]}")
+        raise ArrayError(
+            f"{name} has {a.shape[-1]} actions but {other_name} has {other.shape[-1]}; "
+            f"both must have the same number of actions A (the last axis)"
+        )
 
 
 def coefficients(name: str, array: object, n: int) -> FloatArray:
-    """Return the coefficient vector c or d of n subgoals, finite and >= 0."""
-    try:
-        a = np.asarray(array, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ArrayError(f"{name} must be an array of real numbers: {exc}") from None
+    """Return the coefficient vector c or d of n subgoals, finite and >= 0.
+
+    Raises:
+        ArrayError: not real numbers, or not of shape (n,).
+        ParameterError: a NaN, infinite or negative coefficient.
+    """
+    a = _as_float_array(name, array, f"({n},)")
     if a.shape != (n,):
-        raise ArrayError(f"{name} must have shape ({n},), got {a.shape}")
-    if not np.isfinite(a).all() or (a < 0.0).any():
-        raise ParameterError(f"{name} must be finite and >= 0, got {a.tolist()!r}")
+        raise ArrayError(
+            f"{name} must have shape ({n},), one coefficient per subgoal, got shape {a.shape}"
+        )
+    bad = ~np.isfinite(a) | (a < 0.0)
+    if bad.any():
+        raise ParameterError(
+            f"{name} must hold finite coefficients >= 0, got {_first_bad(name, a, bad)}"
+        )
     return a
 
 
 def rows(
     q: object, q_sub: object, c: object, d: object
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Validate one state's rows: q (A,), q_sub (n, A), c and d (n,)."""
+    """Validate one state's rows: q (A,), q_sub (n, A), c and d (n,).
+
+    Raises:
+        ArrayError: a wrong shape, NaN or inf in q or q_sub.
+        ParameterError: a NaN, infinite or negative coefficient.
+    """
     qa = values("q", q, 1)
     qs = values("q_sub", q_sub, 2)
     same_length("q_sub", qs, "q", qa)

@@ -3,12 +3,18 @@
 ``#`` wall, ``.`` floor, ``S`` start, ``G`` goal (the paper's F), a digit ``k`` the cell of key
 k (1-9), an uppercase letter a door (``A`` opens with key 1, ``B`` with key 2, ...). A line
 ``!door A 1 2`` sets which keys open a door. Lines starting with ``;`` are comments. Cells
-outside the map are walls (the boundary).
+outside the map are walls (the boundary). Lines end with ``\\n``, ``\\r\\n`` or ``\\r``.
+
+A key that opens no door is allowed (it is a wrong key, like key 2 of ``gw2``); a door that no
+key on the map opens is an error. Every error is a :class:`~subgoal_rl.errors.MapError` whose
+message starts with ``FILE:LINE:COLUMN:`` (or ``FILE:LINE:``, ``FILE:`` when no single cell is
+to blame) and says what would be valid; the catalogue is ``docs/errors.md``.
 """
 
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -20,6 +26,17 @@ BUILTIN = ("gw1", "gw2", "gw2x", "gw3", "gw2two")
 
 _CELLS = frozenset("#.123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ")
 """Valid cells: S and G are start and goal, every other uppercase letter a door."""
+
+_DOOR_LETTERS = "ABCDEFHIJKLMNOPQRTUVWXYZ"
+"""The door letters: A-Z except S (the start) and G (the goal)."""
+
+_KEY_DIGITS = "123456789"
+
+_VALID_CELLS = "valid: # . S G, digits 1-9 for keys, A-Z for doors"
+
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
+
+_DIRECTIVE = "'!door LETTER KEY [KEY ...]'"
 
 
 @dataclass(frozen=True)
@@ -62,19 +79,76 @@ class GridMap:
         return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
 
 
-def _parse_door_line(line: str, where: str, doors_spec: dict[str, frozenset[int]]) -> None:
-    parts = line.split()
-    if len(parts) < 3 or parts[0] != "!door" or len(parts[1]) != 1 or not parts[1].isupper():
-        raise MapError(f"{where}: expected '!door LETTER KEY [KEY ...]', got {line!r}")
-    try:
-        keys = frozenset(int(p) for p in parts[2:])
-    except ValueError:
-        raise MapError(f"{where}: key ids must be digits 1-9, got {line!r}") from None
-    if not all(1 <= k <= 9 for k in keys):
-        raise MapError(f"{where}: key ids must be digits 1-9, got {line!r}")
-    if parts[1] in doors_spec:
-        raise MapError(f"{where}: door {parts[1]} is given twice")
-    doors_spec[parts[1]] = keys
+def display_name(name: str) -> str:
+    """The file or world name as printed in error messages: as is, or quoted if unprintable.
+
+    Quoting an empty name or one holding a newline or other control character keeps every
+    message on one line (the command line prints it as one line on stderr).
+
+    Args:
+        name: a file path, world name or ``<map>``.
+
+    Returns:
+        ``name`` itself when it is non-empty and printable, else its ``repr``.
+    """
+    return name if name and name.isprintable() else repr(name)
+
+
+def split_lines(text: str) -> list[str]:
+    """Split a map text into lines at ``\\n``, ``\\r\\n`` or ``\\r`` (no other separator).
+
+    Other control characters (form feed, ``\\x1c``, ``\\u2028`` ...) stay inside their line,
+    where the parser reports them as unknown characters at their real line and column.
+
+    Args:
+        text: the file's content.
+
+    Returns:
+        The lines without their line breaks; no final empty line after a trailing break.
+    """
+    lines = _LINE_BREAK.split(text)
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines
+
+
+def _tokens(line: str) -> list[tuple[int, str]]:
+    """The whitespace-separated tokens of a line with their 1-based columns."""
+    return [(m.start() + 1, m.group()) for m in re.finditer(r"\S+", line)]
+
+
+def _parse_door_line(
+    line: str, where: str, number: int, doors_spec: dict[str, tuple[frozenset[int], int]]
+) -> None:
+    """Parse one ``!door LETTER KEY [KEY ...]`` line into ``doors_spec`` (letter -> keys, line).
+
+    Raises:
+        MapError: an unknown directive, missing fields, a letter that is not a door, a key id
+            that is not a digit 1-9, or a door given twice.
+    """
+    tokens = _tokens(line)
+    col, word = tokens[0]
+    if word != "!door":
+        raise MapError(
+            f"{where}:{col}: unknown directive {word!r}; the only directive is {_DIRECTIVE}"
+        )
+    if len(tokens) < 3:
+        raise MapError(f"{where}: expected {_DIRECTIVE} with at least one key, got {line!r}")
+    col, letter = tokens[1]
+    if len(letter) != 1 or letter not in _DOOR_LETTERS:
+        raise MapError(
+            f"{where}:{col}: {letter!r} is not a door letter "
+            "(doors are A-Z except S, the start, and G, the goal)"
+        )
+    keys = set()
+    for col, token in tokens[2:]:
+        if len(token) != 1 or token not in _KEY_DIGITS:
+            raise MapError(f"{where}:{col}: key id {token!r} of door {letter} is not a digit 1-9")
+        keys.add(int(token))
+    if letter in doors_spec:
+        first = doors_spec[letter][1]
+        raise MapError(f"{where}: door {letter} is given twice (first on line {first})")
+    doors_spec[letter] = (frozenset(keys), number)
 
 
 def parse_map(text: str, name: str = "<map>") -> GridMap:
@@ -89,33 +163,41 @@ def parse_map(text: str, name: str = "<map>") -> GridMap:
 
     Raises:
         MapError: empty map, ragged rows, unknown character, no or several starts or goals,
-            a door that no key opens, or a malformed ``!door`` line; with file, line, column.
+            a key twice, a door that no key opens, or a malformed ``!door`` line; the message
+            names the file, line and column.
     """
+    shown = display_name(name)
     rows: list[str] = []
     row_lines: list[int] = []
-    doors_spec: dict[str, frozenset[int]] = {}
-    for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.rstrip("\r")
-        where = f"{name}:{number}"
+    doors_spec: dict[str, tuple[frozenset[int], int]] = {}
+    for number, line in enumerate(split_lines(text), start=1):
+        where = f"{shown}:{number}"
         if line.startswith(";") or not line.strip():
             continue
         if line.startswith("!"):
-            _parse_door_line(line, where, doors_spec)
+            _parse_door_line(line, where, number, doors_spec)
             continue
         for col, ch in enumerate(line, start=1):
             if ch not in _CELLS:
-                raise MapError(
-                    f"{where}:{col}: unknown map character {ch!r} "
-                    "(valid: # . S G, digits 1-9 for keys, A-Z for doors)"
+                hint = (
+                    "a byte-order mark: save the file as UTF-8 without BOM"
+                    if ch == "\ufeff"
+                    else _VALID_CELLS
                 )
+                raise MapError(f"{where}:{col}: unknown map character {ch!r} ({hint})")
         if rows and len(line) != len(rows[0]):
+            width = len(rows[0])
             raise MapError(
-                f"{where}: ragged row of {len(line)} cells; the first row has {len(rows[0])}"
+                f"{where}:{min(len(line), width) + 1}: ragged row of {len(line)} cells, but the "
+                f"first row (line {row_lines[0]}) has {width}; every row must have {width} cells"
             )
         rows.append(line)
         row_lines.append(number)
     if not rows:
-        raise MapError(f"{name}: the map is empty (no grid rows)")
+        raise MapError(
+            f"{shown}: the map is empty: no grid rows, only blank, ';' comment or '!door' lines "
+            "(a map needs rows of # . S G 1-9 A-Z cells with one S and one G)"
+        )
     return _assemble(name, tuple(rows), row_lines, doors_spec, text)
 
 
@@ -123,46 +205,86 @@ def _assemble(
     name: str,
     rows: tuple[str, ...],
     row_lines: list[int],
-    doors_spec: dict[str, frozenset[int]],
+    doors_spec: dict[str, tuple[frozenset[int], int]],
     text: str,
 ) -> GridMap:
+    """Locate start, goal, keys and doors in the rows and check them against each other."""
+    shown = display_name(name)
     found: dict[str, list[tuple[int, int]]] = {}
     for y, row in enumerate(rows):
         for x, ch in enumerate(row):
             found.setdefault(ch, []).append((x, y))
+
+    def places(cells: list[tuple[int, int]]) -> str:
+        return ", ".join(f"line {row_lines[y]} column {x + 1}" for x, y in cells)
+
     for mark, what in (("S", "start"), ("G", "goal")):
         cells = found.get(mark, [])
         if len(cells) != 1:
-            places = ", ".join(f"line {row_lines[y]} column {x + 1}" for x, y in cells)
             raise MapError(
-                f"{name}: a map needs exactly one {what} {mark!r}, found {len(cells)}"
-                + (f" ({places})" if places else "")
+                f"{shown}: a map needs exactly one {what} {mark!r}, found {len(cells)}"
+                + (f" ({places(cells)})" if cells else "")
             )
     keys: dict[int, tuple[int, int]] = {}
-    for digit in "123456789":
+    for digit in _KEY_DIGITS:
         cells = found.get(digit, [])
         if len(cells) > 1:
-            raise MapError(f"{name}: key {digit} appears {len(cells)} times; each key once")
+            raise MapError(
+                f"{shown}: key {digit} appears {len(cells)} times ({places(cells)}); "
+                "each key may appear once"
+            )
         if cells:
             keys[int(digit)] = cells[0]
     doors: dict[tuple[int, int], frozenset[int]] = {}
-    for letter in sorted(ch for ch in found if ch.isupper() and ch not in "SG"):
-        openers = doors_spec.get(letter, frozenset({ord(letter) - ord("A") + 1}))
+    for letter in sorted(ch for ch in found if ch in _DOOR_LETTERS):
+        spec = doors_spec.get(letter)
+        openers = frozenset({ord(letter) - ord("A") + 1}) if spec is None else spec[0]
         if not openers & keys.keys():
+            x, y = found[letter][0]
             raise MapError(
-                f"{name}: no key on the map opens door {letter} (it opens with key(s) "
-                f"{sorted(openers)}); add the key or a '!door {letter} K' line"
+                f"{shown}:{row_lines[y]}:{x + 1}: no key on the map opens door {letter} "
+                f"(it opens with key(s) {sorted(openers)}; keys on the map: {sorted(keys)}); "
+                f"add one of those keys, or a '!door {letter} K' line naming a key on the map"
             )
         for cell in found[letter]:
             doors[cell] = openers
-    unused = set(doors_spec) - set(found)
+    unused = sorted(
+        (number, letter) for letter, (_, number) in doors_spec.items() if letter not in found
+    )
     if unused:
-        raise MapError(f"{name}: '!door' line for door(s) {sorted(unused)} not on the map")
+        number, letter = unused[0]
+        raise MapError(
+            f"{shown}:{number}: '!door' line for door {letter}, which is not on the map "
+            "(remove the line or put the door on the map)"
+        )
     return GridMap(name, rows, found["S"][0], found["G"][0], keys, doors, text)
+
+
+def _decode(data: bytes, shown: str) -> str:
+    """Decode a map file's bytes as UTF-8.
+
+    Raises:
+        MapError: non-UTF-8 bytes, with the line and column of the first bad byte.
+    """
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = split_lines(data[: exc.start].decode("utf-8") + "|")
+        line, col = len(before), len(before[-1])
+        raise MapError(
+            f"{shown}:{line}:{col}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+            f"{exc.start}); save the map as UTF-8"
+        ) from None
 
 
 def load_map(source: str | Path) -> GridMap:
     """Load a built-in world by name (``gw1`` ...) or a map file by path.
+
+    Args:
+        source: a name in :data:`BUILTIN` or the path of a map file.
+
+    Returns:
+        The parsed map, named ``source``.
 
     Raises:
         MapError: unknown world name, unreadable file, non-UTF-8 bytes, or an invalid map.
@@ -172,15 +294,18 @@ def load_map(source: str | Path) -> GridMap:
             resources.files("subgoal_rl.worlds").joinpath(f"maps/{source}.txt").read_text("utf-8")
         )
         return parse_map(text, source)
+    shown = display_name(str(source))
+    if not str(source):
+        raise MapError(f"{shown}: no map file or world name given (built-in: {', '.join(BUILTIN)})")
     path = Path(source)
+    if path.is_dir():
+        raise MapError(f"{shown}: is a directory, not a map file (built-in: {', '.join(BUILTIN)})")
     if not path.is_file():
         raise MapError(
-            f"{source}: no such map file, and not a built-in world (built-in: {', '.join(BUILTIN)})"
+            f"{shown}: no such map file, and not a built-in world (built-in: {', '.join(BUILTIN)})"
         )
     try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise MapError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+        data = path.read_bytes()
     except OSError as exc:
-        raise MapError(f"{path}: cannot read: {exc.strerror}") from None
-    return parse_map(text, str(path))
+        raise MapError(f"{shown}: cannot read the map file: {exc.strerror}") from None
+    return parse_map(_decode(data, shown), str(path))
