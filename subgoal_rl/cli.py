@@ -16,7 +16,10 @@ from collections.abc import Sequence
 from subgoal_rl import __version__
 from subgoal_rl.errors import SubgoalRLError
 
-COMMANDS: tuple[str, ...] = ("subgoal_rl.commands.learn",)
+COMMANDS: tuple[str, ...] = (
+    "subgoal_rl.commands.learn",
+    "subgoal_rl.commands.reproduce",
+)
 
 
 class _Parser(argparse.ArgumentParser):

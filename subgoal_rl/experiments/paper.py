@@ -6,7 +6,7 @@ paper calls correct, wrong, near or far), and carries the paper's published numb
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from subgoal_rl.learner import Control
 
@@ -32,6 +32,7 @@ class PaperRow:
     paper_optimal: float
     paper_d: tuple[tuple[str, float], ...] = ()
     paper_ratio: float | None = None
+    paper_note: str = ""
 
 
 @dataclass(frozen=True)
@@ -53,13 +54,14 @@ def _gw2_family_rows(
 ) -> tuple[PaperRow, ...]:
     """The six rows of Tables 2-5; key1 plays roles[0] and key2 roles[1]."""
     a, b = roles
+    both = ((a, "key1"), (b, "key2"))
     settings = (
         ("none", "none", (), ()),
         (a, "key1 -> F", (0.01,), ((a, "key1"),)),
         (b, "key2 -> F", (0.01,), ((b, "key2"),)),
-        (f"{a} & {b} in series", "key1 -> key2 -> F", (0.005, 0.01), ((a, "key1"), (b, "key2"))),
-        (f"{b} & {a} in series", "key2 -> key1 -> F", (0.005, 0.01), ((a, "key1"), (b, "key2"))),
-        (f"{a} & {b} in parallel", "key1 -> F; key2 -> F", (0.01, 0.01), ((a, "key1"), (b, "key2"))),
+        (f"{a} & {b} in series", "key1 -> key2 -> F", (0.005, 0.01), both),
+        (f"{b} & {a} in series", "key2 -> key1 -> F", (0.005, 0.01), both),
+        (f"{a} & {b} in parallel", "key1 -> F; key2 -> F", (0.01, 0.01), both),
     )
     rows = []
     for (label, text, delta, role_map), (arrival, optimal, d_a, d_b, ratio) in zip(
@@ -81,12 +83,12 @@ TABLE1 = PaperTable(
             "with subgoals",
             "key1 -> key2 -> F",
             (0.005, 0.01),
-            (("correct", "key1"), ("wrong", "key2")),
+            (("key 1", "key1"), ("key 2", "key2")),
             1063.2,
             1068.0,
         ),
     ),
-    ("correct", "wrong"),
+    ("key 1", "key 2"),
 )
 
 TABLE2 = PaperTable(
@@ -168,23 +170,41 @@ ABLATION_CONTROLS: tuple[Control, ...] = ("off", "c-only", "d-only", "on")
 """Section 3.2: control disabled (c = d = 1), c only, d only, and both for comparison."""
 
 
+_ABLATION_NOTES: dict[str, tuple[str, str]] = {
+    "off": (
+        "same as with the control",
+        "optimal path not found within 200000 episodes in 4 of 5 runs",
+    ),
+    "c-only": ("similar to both coefficients", "similar, but learning delayed"),
+    "d-only": ("similar to both coefficients", "similar, but learning delayed"),
+    "on": ("Table 2", "Table 2"),
+}
+
+
 def ablation_tables() -> tuple[PaperTable, ...]:
     """The ablation of Section 3.2: Table 2's subgoal rows under each control mode.
 
-    The paper reports in prose: with control disabled the correct subgoal gives the same
-    result, and with any wrong subgoal the optimal path is not found within 200000 episodes
-    in four of five runs; with c or d alone the results are similar but slower.
+    The paper reports it in prose only (``paper_note``): with the control disabled the correct
+    subgoal gives the same result, and with any wrong subgoal the optimal path is not found
+    within 200000 episodes except in one run of five; with c or d alone the results are
+    similar to the full control, but learning is delayed when a wrong subgoal is given.
     """
-    rows = TABLE2.rows[1:]
-    return tuple(
-        PaperTable(
-            f"ablation-{mode}",
-            f"Ablation (Section 3.2): grid world 2, control {mode}",
-            "gw2",
-            1000,
-            rows,
-            ("correct", "wrong"),
-            mode,
+    tables = []
+    for mode in ABLATION_CONTROLS:
+        correct_note, wrong_note = _ABLATION_NOTES[mode]
+        rows = tuple(
+            replace(row, paper_note=correct_note if row.subgoals == "key1 -> F" else wrong_note)
+            for row in TABLE2.rows[1:]
         )
-        for mode in ABLATION_CONTROLS
-    )
+        tables.append(
+            PaperTable(
+                f"ablation-{mode}",
+                f"Ablation (Section 3.2): grid world 2, control {mode}",
+                "gw2",
+                1000,
+                rows,
+                ("correct", "wrong"),
+                mode,
+            )
+        )
+    return tuple(tables)

@@ -11,7 +11,7 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -168,34 +168,58 @@ def default_jobs() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
+class Cache(Protocol):
+    """Where finished jobs are kept (see :class:`subgoal_rl.experiments.store.ResultCache`)."""
+
+    def get(self, job: Job) -> Summary | None:
+        """The summary of a finished job, or None."""
+
+    def put(self, job: Job, summary: Summary) -> None:
+        """Keep the summary of a finished job."""
+
+
 def run_jobs(
     jobs: Sequence[Job],
     *,
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    cache: Cache | None = None,
 ) -> list[Summary]:
     """Run every job and return the summaries in the order of ``jobs``.
 
     Args:
         jobs: the trials to run.
         workers: worker processes (default: all cores); 1 runs serially in this process.
-        progress: called with (finished, total) after each job.
+        progress: called with (finished, total) after each job (cached ones count at once).
+        cache: where finished jobs are looked up first and kept as soon as each finishes.
 
     Returns:
         One summary per job, in order; identical whatever the number of workers.
     """
     workers = default_jobs() if workers is None else workers
     results: list[Summary | None] = [None] * len(jobs)
-    if workers <= 1 or len(jobs) <= 1:
-        for k, job in enumerate(jobs):
-            results[k] = run_job(job)
-            if progress is not None:
-                progress(k + 1, len(jobs))
+    if cache is not None:
+        results = [cache.get(job) for job in jobs]
+    todo = [k for k, r in enumerate(results) if r is None]
+    done = len(jobs) - len(todo)
+    if progress is not None and done:
+        progress(done, len(jobs))
+
+    def finish(k: int, summary: Summary) -> None:
+        nonlocal done
+        results[k] = summary
+        if cache is not None:
+            cache.put(jobs[k], summary)
+        done += 1
+        if progress is not None:
+            progress(done, len(jobs))
+
+    if workers <= 1 or len(todo) <= 1:
+        for k in todo:
+            finish(k, run_job(jobs[k]))
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-            futures = {pool.submit(run_job, job): k for k, job in enumerate(jobs)}
-            for done, future in enumerate(as_completed(futures), start=1):
-                results[futures[future]] = future.result()
-                if progress is not None:
-                    progress(done, len(jobs))
+        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+            futures = {pool.submit(run_job, jobs[k]): k for k in todo}
+            for future in as_completed(futures):
+                finish(futures[future], future.result())
     return [r for r in results if r is not None]

@@ -1,0 +1,97 @@
+"""``subgoal-rl reproduce``: the paper's tables beside ours, with claims, JSON, CSV and plots."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from subgoal_rl.engine import ENGINES
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.experiments import claims as claims_mod
+from subgoal_rl.experiments import plots, report, store
+from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
+
+DEFAULT_TARGET = "all"
+DEFAULT_SEEDS = 3
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``reproduce`` subcommand."""
+    p = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's Tables 1-5 and the ablation beside the paper's numbers",
+        description="With no arguments: every table and the ablation with 3 seeds.",
+    )
+    p.add_argument("target", nargs="?", default=DEFAULT_TARGET, choices=TARGETS)
+    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, help="runs per row: seeds 0..N-1")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results)")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--engine", choices=ENGINES, default="auto")
+    p.add_argument("--fresh", action="store_true", help="ignore and overwrite cached trials")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.set_defaults(func=run)
+
+
+class _Progress:
+    """One status line on stderr, rewritten in place on a terminal, else every 10%."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.start = time.monotonic()
+        self.tty = sys.stderr.isatty()
+        self.last_decile = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        elapsed = time.monotonic() - self.start
+        line = f"{self.label}: {done}/{total} trials done, {elapsed:.0f} s"
+        if self.tty:
+            print(f"\r{line}", end="\n" if done == total else "", file=sys.stderr, flush=True)
+        elif done * 10 // total != self.last_decile or done == total:
+            self.last_decile = done * 10 // total
+            print(line, file=sys.stderr, flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiments, print the tables and claims, write the result files."""
+    if args.seeds < 1:
+        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ParameterError(f"--jobs must be >= 1, got {args.jobs}")
+    out = store.ensure_writable(args.out)
+    tables = selected_tables(args.target)
+    seeds = list(range(args.seeds))
+    cache = store.ResultCache(out / "cache", read=not args.fresh)
+    progress = _Progress(f"reproduce {args.target}")
+    results = run_tables(
+        tables, seeds, engine=args.engine, workers=args.jobs, cache=cache, progress=progress
+    )
+    by_name = {r.table.name: r for r in results}
+    texts = []
+    for result in results:
+        prov = store.provenance(table_jobs([result.table], seeds, args.engine))
+        store.write_json(out / f"{result.table.name}.json", report.table_json(result, prov))
+        store.atomic_write_text(out / f"{result.table.name}.csv", report.table_csv(result, prov))
+        texts.append(report.render_table(result))
+    claims = claims_mod.check_claims(by_name)
+    texts.append(claims_mod.render_claims(claims))
+    store.write_json(out / "claims.json", [c.__dict__ for c in claims])
+    summary = "\n\n".join(texts)
+    store.atomic_write_text(out / "summary.txt", summary + "\n")
+    print(summary)
+    if args.no_plots:
+        print("plots skipped (--no-plots)", file=sys.stderr)
+    elif plots.plots_available():
+        for result in results:
+            plots.plot_table(result, out)
+    else:
+        print(
+            "plots skipped: matplotlib is not installed (pip install 'subgoal_rl[plot]')",
+            file=sys.stderr,
+        )
+    print(
+        f"\nresults written to {out}/ (JSON, CSV, summary.txt, claims.json, PNG plots)",
+        file=sys.stderr,
+    )
+    return 0

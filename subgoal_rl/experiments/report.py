@@ -1,0 +1,173 @@
+"""The tables as text beside the paper's numbers, and the per-seed results as JSON and CSV."""
+
+from __future__ import annotations
+
+import csv
+import io
+from typing import Any
+
+from subgoal_rl.experiments.reproduce import RowResult, TableResult
+from subgoal_rl.experiments.stats import Stat
+
+
+def _num(x: float | None, digits: int = 1) -> str:
+    return "-" if x is None else f"{x:.{digits}f}"
+
+
+def _sci(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2e}"
+
+
+def _episodes(stat: Stat) -> str:
+    if stat.mean is None:
+        return f"{'never':>8} {'':>7} {'':>17} {stat.reached:>2}/{stat.n}"
+    ci = f"[{_num(stat.low)}, {_num(stat.high)}]"
+    return f"{_num(stat.mean):>8} {_num(stat.median):>7} {ci:>17} {stat.reached:>2}/{stat.n}"
+
+
+def render_table(result: TableResult) -> str:
+    """The table as text: the paper's number beside our mean, median and 95% interval."""
+    t = result.table
+    n = len(result.rows[0].seeds) if result.rows else 0
+    lines = [f"{t.title}  [world {t.world}, control {t.control}, {n} seeds, horizon {t.horizon}]"]
+    head = f"{'paper':>8} {'mean':>8} {'median':>7} {'95% CI of mean':>17} {'runs':>5}"
+    lines.append(f"{'':<26} {'first arrival at the goal':^49}   {'finding an optimal path':^49}")
+    lines.append(f"{'subgoals used':<26} {head}   {head}")
+    for row in result.rows:
+        arrival, optimal = row.stat("arrival"), row.stat("optimal")
+        lines.append(
+            f"{row.row.label:<26} {_num(row.row.paper_first_arrival):>8} {_episodes(arrival)}   "
+            f"{_num(row.row.paper_optimal):>8} {_episodes(optimal)}"
+        )
+        if row.row.paper_note:
+            lines.append(f"{'':<26} paper (Section 3.2, prose): {row.row.paper_note}")
+    lines.extend(_coefficient_lines(result))
+    return "\n".join(lines)
+
+
+def _coefficient_lines(result: TableResult) -> list[str]:
+    a, b = result.table.role_names
+    rows = [r for r in result.rows if r.row.roles]
+    if not rows or result.table.name == "table1":
+        return []
+    lines = [
+        "",
+        f"{'':<26} {f'd {a} after episode {result.table.horizon}':^29}   "
+        f"{f'd {b}':^29}   {f'd {a} / d {b}':^20}",
+        f"{'subgoals used':<26} "
+        + "   ".join([f"{'paper':>9} {'mean':>9} {'median':>9}"] * 2)
+        + f"   {'paper':>9} {'mean':>10}",
+    ]
+    for row in rows:
+        paper_d = dict(row.row.paper_d)
+        cells = []
+        for role in (a, b):
+            stat = row.stat(f"d:{role}")
+            cells.append(
+                f"{_sci(paper_d.get(role)):>9} {_sci(stat.mean):>9} {_sci(stat.median):>9}"
+            )
+        ratio = result.ratio_stat(row)
+        lines.append(
+            f"{row.row.label:<26} {'   '.join(cells)}   {_sci(row.row.paper_ratio):>9} "
+            f"{_sci(ratio.mean):>10}"
+        )
+    return lines
+
+
+def _stat_json(stat: Stat) -> dict[str, Any]:
+    return {
+        "n": stat.n,
+        "reached": stat.reached,
+        "mean": stat.mean,
+        "median": stat.median,
+        "ci95": [stat.low, stat.high],
+    }
+
+
+def _row_json(result: TableResult, row: RowResult) -> dict[str, Any]:
+    a, b = result.table.role_names
+    return {
+        "label": row.row.label,
+        "subgoals": row.row.subgoals,
+        "delta": list(row.row.delta),
+        "roles": dict(row.row.roles),
+        "paper": {
+            "first_arrival": row.row.paper_first_arrival,
+            "first_optimal": row.row.paper_optimal,
+            "d": dict(row.row.paper_d),
+            "ratio": row.row.paper_ratio,
+            "note": row.row.paper_note,
+        },
+        "ours": {
+            "first_arrival": _stat_json(row.stat("arrival")),
+            "first_optimal": _stat_json(row.stat("optimal")),
+            "d": {role: _stat_json(row.stat(f"d:{role}")) for role in (a, b)},
+            "ratio": _stat_json(result.ratio_stat(row)),
+        },
+        "seeds": [
+            {"seed": seed, **summary.to_json()}
+            for seed, summary in zip(row.seeds, row.summaries, strict=True)
+        ],
+    }
+
+
+def table_json(result: TableResult, provenance: dict[str, Any]) -> dict[str, Any]:
+    """The table's statistics and per-seed results (with histories) as a JSON-able dict."""
+    t = result.table
+    return {
+        "provenance": provenance,
+        "table": t.name,
+        "title": t.title,
+        "world": t.world,
+        "control": t.control,
+        "horizon": t.horizon,
+        "rows": [_row_json(result, row) for row in result.rows],
+    }
+
+
+CSV_COLUMNS = (
+    "table",
+    "row",
+    "subgoals",
+    "seed",
+    "first_arrival",
+    "first_optimal",
+    "optimal_length",
+    "episodes",
+    "steps",
+    "d_role_a",
+    "d_a",
+    "d_role_b",
+    "d_b",
+)
+
+
+def table_csv(result: TableResult, provenance: dict[str, Any]) -> str:
+    """One CSV line per (row, seed); provenance as ``#`` comment lines at the top."""
+    out = io.StringIO()
+    for key in sorted(provenance):
+        out.write(f"# {key}: {provenance[key]}\n")
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    a, b = result.table.role_names
+    for row in result.rows:
+        da, db = row.d_of(a), row.d_of(b)
+        for k, (seed, s) in enumerate(zip(row.seeds, row.summaries, strict=True)):
+            writer.writerow(
+                [
+                    result.table.name,
+                    row.row.label,
+                    row.row.subgoals,
+                    seed,
+                    s.first_arrival,
+                    s.first_optimal,
+                    s.optimal_length,
+                    s.episodes,
+                    s.steps,
+                    a,
+                    "" if da[k] is None else repr(da[k]),
+                    b,
+                    "" if db[k] is None else repr(db[k]),
+                ]
+            )
+    return out.getvalue()

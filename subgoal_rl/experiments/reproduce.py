@@ -1,0 +1,145 @@
+"""Run the paper's tables over seeds and collect the per-seed results and their statistics.
+
+Protocol (``spec/protocol.md``): seeds 0..N-1 for the N runs of every row, the paper's
+parameters, ``horizon`` episodes and then on until the greedy path is optimal (at most
+200000 episodes); d_i "after learning" is d_i after episode ``horizon``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from subgoal_rl.experiments.paper import MAX_EPISODES, TABLES, PaperRow, PaperTable, ablation_tables
+from subgoal_rl.experiments.runner import Cache, Job, Summary, run_jobs
+from subgoal_rl.experiments.stats import Stat, describe
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.learner import LearnConfig
+
+TARGETS = (*TABLES, "ablation", "all")
+
+
+@dataclass(frozen=True)
+class RowResult:
+    """The per-seed summaries of one row."""
+
+    row: PaperRow
+    seeds: tuple[int, ...]
+    summaries: tuple[Summary, ...]
+    horizon: int
+
+    def first_arrivals(self) -> list[int | None]:
+        """First arrival episode per seed (None: never within the bound)."""
+        return [s.first_arrival for s in self.summaries]
+
+    def first_optimals(self) -> list[int | None]:
+        """First optimal episode per seed (None: never within the bound)."""
+        return [s.first_optimal for s in self.summaries]
+
+    def d_of(self, role: str) -> list[float | None]:
+        """d_i of the subgoal playing ``role``, after episode ``horizon``, per seed."""
+        roles = dict(self.row.roles)
+        if role not in roles:
+            return [None] * len(self.summaries)
+        i = SubgoalGraph.parse(self.row.subgoals).index(roles[role])
+        return [s.at("d", self.horizon)[i] for s in self.summaries]
+
+    def ratios(self, a: str, b: str) -> list[float | None]:
+        """d_a / d_b per seed (None where either is missing or d_b is 0)."""
+        return [
+            x / y if x is not None and y is not None and y > 0.0 else None
+            for x, y in zip(self.d_of(a), self.d_of(b), strict=True)
+        ]
+
+    def stat(self, quantity: str) -> Stat:
+        """Statistics of "arrival", "optimal", "d:<role>" or "ratio" over the seeds."""
+        if quantity == "arrival":
+            return describe(self.first_arrivals())
+        if quantity == "optimal":
+            return describe(self.first_optimals())
+        if quantity.startswith("d:"):
+            return describe(self.d_of(quantity[2:]))
+        raise ValueError(f"unknown quantity {quantity!r}")
+
+
+@dataclass(frozen=True)
+class TableResult:
+    """A table's rows as run here."""
+
+    table: PaperTable
+    rows: tuple[RowResult, ...]
+
+    def ratio_stat(self, row: RowResult) -> Stat:
+        """Statistics of d_{role 0} / d_{role 1} of a row (the paper's last column)."""
+        return describe(row.ratios(*self.table.role_names))
+
+
+def selected_tables(target: str) -> tuple[PaperTable, ...]:
+    """The tables a ``reproduce`` target names (``table1`` .. ``table5``, ``ablation``, ``all``).
+
+    Raises:
+        ValueError: an unknown target (the CLI restricts the choices).
+    """
+    if target == "all":
+        return (*TABLES.values(), *ablation_tables())
+    if target == "ablation":
+        return ablation_tables()
+    if target in TABLES:
+        return (TABLES[target],)
+    raise ValueError(f"unknown target {target!r}; choose one of {TARGETS}")
+
+
+def row_jobs(table: PaperTable, row: PaperRow, seeds: Sequence[int], engine: str) -> list[Job]:
+    """The jobs of one row: one per seed, with the paper's parameters."""
+    return [
+        Job(
+            table.world,
+            row.subgoals,
+            LearnConfig(
+                episodes=table.horizon,
+                seed=seed,
+                delta=row.delta,
+                control=table.control,
+                max_episodes=MAX_EPISODES,
+            ),
+            engine,
+        )
+        for seed in seeds
+    ]
+
+
+def table_jobs(tables: Sequence[PaperTable], seeds: Sequence[int], engine: str) -> list[Job]:
+    """Every job of the tables, in table, row, seed order (identical jobs appear once each)."""
+    jobs: list[Job] = []
+    for table in tables:
+        for row in table.rows:
+            jobs.extend(row_jobs(table, row, seeds, engine))
+    return jobs
+
+
+def run_tables(
+    tables: Sequence[PaperTable],
+    seeds: Sequence[int],
+    *,
+    engine: str = "auto",
+    workers: int | None = None,
+    cache: Cache | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[TableResult]:
+    """Run every row of every table for every seed (in parallel) and collect the results.
+
+    Jobs shared by several tables (the same world, graph and parameters) run once.
+    """
+    jobs = table_jobs(tables, seeds, engine)
+    unique = list(dict.fromkeys(jobs))
+    summaries = dict(
+        zip(unique, run_jobs(unique, workers=workers, cache=cache, progress=progress), strict=True)
+    )
+    results = []
+    for table in tables:
+        rows = []
+        for row in table.rows:
+            row_summaries = tuple(summaries[j] for j in row_jobs(table, row, seeds, engine))
+            rows.append(RowResult(row, tuple(seeds), row_summaries, table.horizon))
+        results.append(TableResult(table, tuple(rows)))
+    return results

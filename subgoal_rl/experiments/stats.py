@@ -1,0 +1,51 @@
+"""Summary statistics over seeds: mean, median and a percentile bootstrap interval of the mean."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+BOOTSTRAP_RESAMPLES = 2000
+BOOTSTRAP_SEED = 0
+
+
+@dataclass(frozen=True)
+class Stat:
+    """Statistics of one quantity over seeds; None values (never reached) are left out.
+
+    Attributes:
+        n: the number of seeds.
+        reached: how many had a value (e.g. reached the goal within the episode bound).
+        mean, median: over the values that exist (None if none exist).
+        low, high: the 95% percentile bootstrap interval of the mean (None if none exist).
+    """
+
+    n: int
+    reached: int
+    mean: float | None
+    median: float | None
+    low: float | None
+    high: float | None
+
+
+def describe(values: Sequence[float | None]) -> Stat:
+    """Mean, median and 95% bootstrap interval of the mean of the existing values.
+
+    Args:
+        values: one value per seed, None where the quantity does not exist.
+
+    Returns:
+        The statistics (a seeded bootstrap with 2000 resamples, so the interval is
+        deterministic).
+    """
+    xs = np.array([v for v in values if v is not None], dtype=np.float64)
+    if xs.size == 0:
+        return Stat(len(values), 0, None, None, None, None)
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    means = rng.choice(xs, size=(BOOTSTRAP_RESAMPLES, xs.size), replace=True).mean(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
+    return Stat(
+        len(values), int(xs.size), float(xs.mean()), float(np.median(xs)), float(low), float(high)
+    )
