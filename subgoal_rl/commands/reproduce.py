@@ -11,6 +11,7 @@ from subgoal_rl.engine import ENGINES
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import claims as claims_mod
 from subgoal_rl.experiments import plots, report, store
+from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
 
 DEFAULT_TARGET = "all"
@@ -29,6 +30,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--engine", choices=ENGINES, default="auto")
+    p.add_argument(
+        "--horizon", type=int, help="episodes before d_i is read, for every table (quick runs)"
+    )
+    p.add_argument(
+        "--max-episodes",
+        type=int,
+        default=MAX_EPISODES,
+        help=f"bound on episodes while the optimal path is not found (default {MAX_EPISODES})",
+    )
     p.add_argument("--fresh", action="store_true", help="ignore and overwrite cached trials")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.set_defaults(func=run)
@@ -59,18 +69,28 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs must be >= 1, got {args.jobs}")
+    for name in ("horizon", "max_episodes"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise ParameterError(f"--{name.replace('_', '-')} must be >= 1, got {value}")
     out = store.ensure_writable(args.out)
-    tables = selected_tables(args.target)
+    tables = selected_tables(args.target, args.horizon)
     seeds = list(range(args.seeds))
     cache = store.ResultCache(out / "cache", read=not args.fresh)
     progress = _Progress(f"reproduce {args.target}")
     results = run_tables(
-        tables, seeds, engine=args.engine, workers=args.jobs, cache=cache, progress=progress
+        tables,
+        seeds,
+        engine=args.engine,
+        max_episodes=args.max_episodes,
+        workers=args.jobs,
+        cache=cache,
+        progress=progress,
     )
     by_name = {r.table.name: r for r in results}
     texts = []
     for result in results:
-        prov = store.provenance(table_jobs([result.table], seeds, args.engine))
+        prov = store.provenance(table_jobs([result.table], seeds, args.engine, args.max_episodes))
         store.write_json(out / f"{result.table.name}.json", report.table_json(result, prov))
         store.atomic_write_text(out / f"{result.table.name}.csv", report.table_csv(result, prov))
         texts.append(report.render_table(result))

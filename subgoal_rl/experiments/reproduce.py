@@ -8,8 +8,9 @@ parameters, ``horizon`` episodes and then on until the greedy path is optimal (a
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments.paper import MAX_EPISODES, TABLES, PaperRow, PaperTable, ablation_tables
 from subgoal_rl.experiments.runner import Cache, Job, Summary, run_jobs
 from subgoal_rl.experiments.stats import Stat, describe
@@ -74,22 +75,36 @@ class TableResult:
         return describe(row.ratios(*self.table.role_names))
 
 
-def selected_tables(target: str) -> tuple[PaperTable, ...]:
+def selected_tables(target: str, horizon: int | None = None) -> tuple[PaperTable, ...]:
     """The tables a ``reproduce`` target names (``table1`` .. ``table5``, ``ablation``, ``all``).
 
+    Args:
+        target: the target name.
+        horizon: if given, replaces every table's horizon (for quick runs).
+
     Raises:
-        ValueError: an unknown target (the CLI restricts the choices).
+        ParameterError: an unknown target.
     """
     if target == "all":
-        return (*TABLES.values(), *ablation_tables())
-    if target == "ablation":
-        return ablation_tables()
-    if target in TABLES:
-        return (TABLES[target],)
-    raise ValueError(f"unknown target {target!r}; choose one of {TARGETS}")
+        tables: tuple[PaperTable, ...] = (*TABLES.values(), *ablation_tables())
+    elif target == "ablation":
+        tables = ablation_tables()
+    elif target in TABLES:
+        tables = (TABLES[target],)
+    else:
+        raise ParameterError(f"unknown table {target!r}; choose one of {', '.join(TARGETS)}")
+    if horizon is None:
+        return tables
+    return tuple(replace(t, horizon=horizon) for t in tables)
 
 
-def row_jobs(table: PaperTable, row: PaperRow, seeds: Sequence[int], engine: str) -> list[Job]:
+def row_jobs(
+    table: PaperTable,
+    row: PaperRow,
+    seeds: Sequence[int],
+    engine: str,
+    max_episodes: int = MAX_EPISODES,
+) -> list[Job]:
     """The jobs of one row: one per seed, with the paper's parameters."""
     return [
         Job(
@@ -100,7 +115,7 @@ def row_jobs(table: PaperTable, row: PaperRow, seeds: Sequence[int], engine: str
                 seed=seed,
                 delta=row.delta,
                 control=table.control,
-                max_episodes=MAX_EPISODES,
+                max_episodes=max(max_episodes, table.horizon),
             ),
             engine,
         )
@@ -108,12 +123,17 @@ def row_jobs(table: PaperTable, row: PaperRow, seeds: Sequence[int], engine: str
     ]
 
 
-def table_jobs(tables: Sequence[PaperTable], seeds: Sequence[int], engine: str) -> list[Job]:
-    """Every job of the tables, in table, row, seed order (identical jobs appear once each)."""
+def table_jobs(
+    tables: Sequence[PaperTable],
+    seeds: Sequence[int],
+    engine: str,
+    max_episodes: int = MAX_EPISODES,
+) -> list[Job]:
+    """Every job of the tables, in table, row, seed order."""
     jobs: list[Job] = []
     for table in tables:
         for row in table.rows:
-            jobs.extend(row_jobs(table, row, seeds, engine))
+            jobs.extend(row_jobs(table, row, seeds, engine, max_episodes))
     return jobs
 
 
@@ -122,6 +142,7 @@ def run_tables(
     seeds: Sequence[int],
     *,
     engine: str = "auto",
+    max_episodes: int = MAX_EPISODES,
     workers: int | None = None,
     cache: Cache | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -130,7 +151,7 @@ def run_tables(
 
     Jobs shared by several tables (the same world, graph and parameters) run once.
     """
-    jobs = table_jobs(tables, seeds, engine)
+    jobs = table_jobs(tables, seeds, engine, max_episodes)
     unique = list(dict.fromkeys(jobs))
     summaries = dict(
         zip(unique, run_jobs(unique, workers=workers, cache=cache, progress=progress), strict=True)
@@ -139,7 +160,9 @@ def run_tables(
     for table in tables:
         rows = []
         for row in table.rows:
-            row_summaries = tuple(summaries[j] for j in row_jobs(table, row, seeds, engine))
+            row_summaries = tuple(
+                summaries[j] for j in row_jobs(table, row, seeds, engine, max_episodes)
+            )
             rows.append(RowResult(row, tuple(seeds), row_summaries, table.horizon))
         results.append(TableResult(table, tuple(rows)))
     return results
