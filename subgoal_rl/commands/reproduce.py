@@ -99,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
     store.write_json(out / "claims.json", [c.__dict__ for c in claims])
     summary = "\n\n".join(texts)
     store.atomic_write_text(out / "summary.txt", summary + "\n")
+    store.atomic_write_text(out / "report.md", report.markdown(results, texts, seeds))
     print(summary)
     if args.no_plots:
         print("plots skipped (--no-plots)", file=sys.stderr)
@@ -111,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     print(
-        f"\nresults written to {out}/ (JSON, CSV, summary.txt, claims.json, PNG plots)",
+        f"\nresults written to {out}/ (JSON, CSV, summary.txt, report.md, claims.json, PNGs)",
         file=sys.stderr,
     )
     return 0

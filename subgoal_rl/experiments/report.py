@@ -171,3 +171,22 @@ def table_csv(result: TableResult, provenance: dict[str, Any]) -> str:
                 ]
             )
     return out.getvalue()
+
+
+def markdown(results: list[TableResult], texts: list[str], seeds: list[int]) -> str:
+    """A markdown report: each table's text block followed by its plots, then the claims."""
+    lines = [
+        "# Reproduction of Murata's Tables 1-5 and ablation",
+        "",
+        f"Seeds {seeds[0]}..{seeds[-1]} ({len(seeds)} runs a row); the paper averaged 5 runs.",
+        "",
+    ]
+    for result, text in zip(results, texts, strict=False):
+        name = result.table.name
+        lines += [f"## {result.table.title}", "", "```", text, "```", ""]
+        lines += [
+            f"![{name} {kind}]({name}_{kind}.png)" for kind in ("curves", "coefficients", "paths")
+        ]
+        lines.append("")
+    lines += ["## Claims", "", "```", texts[-1], "```", ""]
+    return "\n".join(lines)
