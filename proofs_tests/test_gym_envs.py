@@ -1,0 +1,133 @@
+"""The built-in worlds as Gymnasium environments (issue 6, item 1).
+
+Proves: every registered id passes Gymnasium's ``check_env``; the environment's transitions,
+rewards, terminations and ``info`` are the dynamics tables'; the registered ids truncate at
+200 steps; both render modes draw the state; registration is idempotent and the core package
+does not import Gymnasium.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.gym import ENV_IDS, MAX_EPISODE_STEPS, GridWorldEnv, register_envs
+from subgoal_rl.gym.envs import ansi_frame, rgb_frame
+from subgoal_rl.worlds import BUILTIN, load_world
+
+WORLDS = {world: load_world(world) for world in BUILTIN}
+
+
+@pytest.mark.parametrize("world", BUILTIN)
+def test_check_env_passes_for_every_registered_world(world: str) -> None:
+    env = gymnasium.make(ENV_IDS[world])
+    assert env.spec is not None and env.spec.max_episode_steps == MAX_EPISODE_STEPS
+    check_env(env.unwrapped)
+    env.close()
+
+
+def test_every_builtin_world_has_one_id_in_the_namespace() -> None:
+    assert set(ENV_IDS) == set(BUILTIN)
+    assert all(i.startswith("subgoal_rl/") and i.endswith("-v0") for i in ENV_IDS.values())
+    assert register_envs() == tuple(ENV_IDS[w] for w in BUILTIN)
+    assert all(i in gymnasium.registry for i in ENV_IDS.values())
+
+
+@settings(max_examples=60)
+@given(
+    world=st.sampled_from(BUILTIN),
+    actions=st.lists(st.integers(0, 3), min_size=1, max_size=120),
+)
+def test_steps_follow_the_dynamics_tables(world: str, actions: list[int]) -> None:
+    dyn = WORLDS[world]
+    env = GridWorldEnv(dyn)
+    s, info = env.reset(seed=0)
+    assert s == dyn.start and info["keys"] == () and info["events"] == ()
+    for a in actions:
+        s2, reward, terminated, truncated, info = env.step(a)
+        assert s2 == dyn.next_state[s, a]
+        assert reward == dyn.reward[s, a]
+        assert terminated == dyn.terminal[s, a] and not truncated
+        x, y, keys = dyn.decode(s2)
+        assert info["position"] == (x, y) and info["keys"] == tuple(sorted(keys))
+        k = int(dyn.picked[s, a])
+        assert info["picked"] == k and info["events"] == ((f"key{k}",) if k else ())
+        assert env.observation_space.contains(s2)
+        s = s2
+        if terminated:
+            break
+
+
+@pytest.mark.parametrize("world", ["gw2", "gw1"])
+def test_registered_id_truncates_at_200_steps(world: str) -> None:
+    env = gymnasium.make(ENV_IDS[world])
+    env.reset(seed=1)
+    dyn = WORLDS[world]
+    assert not dyn.terminal[dyn.start].any()
+    flags = [env.step((0, 2)[t % 2])[2:4] for t in range(MAX_EPISODE_STEPS)]
+    assert flags[-1] == (False, True)
+    assert all(f == (False, False) for f in flags[:-1])
+
+
+def test_ansi_render_shows_agent_and_keys_held() -> None:
+    env = gymnasium.make(ENV_IDS["gw2"], render_mode="ansi")
+    env.reset()
+    dyn = WORLDS["gw2"]
+    text = env.render()
+    assert isinstance(text, str)
+    assert text.count("@") == 1 and text.endswith("keys held: none\n")
+    sx, sy = dyn.grid.start
+    assert text.splitlines()[sy][sx] == "@"
+    kx, ky = dyn.grid.keys[1]
+    s = dyn.state_index(kx, ky, frozenset({1}))
+    frame = ansi_frame(dyn, s)
+    assert frame.splitlines()[ky][kx] == "@" and frame.endswith("keys held: 1\n")
+    assert "1" not in "".join(frame.splitlines()[:-1])
+
+
+def test_rgb_render_draws_the_agent_where_it_is() -> None:
+    env = gymnasium.make(ENV_IDS["gw3"], render_mode="rgb_array")
+    env.reset()
+    dyn = WORLDS["gw3"]
+    frame = env.render()
+    assert isinstance(frame, np.ndarray) and frame.dtype == np.uint8
+    assert frame.shape == (dyn.grid.height * 16, dyn.grid.width * 16, 3)
+    sx, sy = dyn.grid.start
+    assert tuple(frame[sy * 16 + 8, sx * 16 + 8]) == (220, 30, 30)
+    moved = next(a for a in range(4) if dyn.next_state[dyn.start, a] != dyn.start)
+    env.step(moved)
+    after = env.render()
+    assert isinstance(after, np.ndarray)
+    assert tuple(after[sy * 16 + 8, sx * 16 + 8]) != (220, 30, 30)
+    assert not np.array_equal(rgb_frame(dyn, dyn.start), after)
+
+
+def test_invalid_render_mode_and_action_are_rejected() -> None:
+    with pytest.raises(ParameterError, match="render_mode"):
+        GridWorldEnv("gw2", render_mode="human")
+    env = GridWorldEnv("gw2")
+    env.reset()
+    with pytest.raises(ParameterError, match="action"):
+        env.step(4)
+
+
+def test_core_does_not_import_gymnasium_and_module_prefix_make_works() -> None:
+    code = (
+        "import sys, subgoal_rl, subgoal_rl.learner, subgoal_rl.engine, subgoal_rl.sweep\n"
+        "assert 'gymnasium' not in sys.modules and 'distributed' not in sys.modules\n"
+        "import gymnasium\n"
+        "env = gymnasium.make('subgoal_rl.gym:subgoal_rl/GW2X-v0')\n"
+        "print(env.reset(seed=0)[0])\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, check=True
+    )
+    assert int(out.stdout) == WORLDS["gw2x"].start

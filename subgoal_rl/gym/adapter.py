@@ -1,0 +1,446 @@
+"""Controlled use of subgoals on any Gymnasium environment: the adapter learner.
+
+The user gives the subgoal graph and, for each subgoal, a detector
+``(x, action, x_next, info) -> bool`` that says whether the transition achieves it; ``x`` is
+the tabular observation (the environment's observation when its space is ``Discrete``, else the
+value of a user-given ``state_key(obs, env)``). The real reward is the environment's. Everything
+else is the reference engine's (``subgoal_rl.learner``): the same equations
+(:mod:`subgoal_rl.equations`), the same control step (:func:`subgoal_rl.control.control_step`),
+the same splitmix64 draws (one uniform per learning step), the same step order and the same
+greedy protocol (interpretation I-12), so that on the built-in worlds with key-pickup
+detectors the adapter reproduces the reference engine bit for bit.
+
+Tabular state. A subgoal is achieved at most once an episode (interpretation I-10, keys
+accumulate, generalised): the set of subgoals achieved so far in the episode is part of the
+tabular state ``(x, mask)`` (bit i of ``mask``: subgoal i achieved), and the virtual reward
+r_i = 1.0 is given only on the transition that first achieves subgoal i (I-2). The tables
+(Q and Q_i, zero-initialised) grow by one row the first time a tabular state is seen.
+
+Episodes. Every episode, learning or greedy, starts with ``env.reset(seed=reset_seed)``
+(default: the run's seed): one fixed layout per run, as the paper's fixed start. An episode
+ends on termination (no bootstrap), on the environment's truncation or after
+``config.max_steps`` steps (bootstrapped, I-13). The greedy rollout counts a terminated
+episode as a success: use it with environments that terminate only on success.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Hashable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from subgoal_rl import equations as eq
+from subgoal_rl.control import control_step
+from subgoal_rl.errors import GraphError, ParameterError
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.learner import LearnConfig, _selector
+from subgoal_rl.rng import SplitMix64
+from subgoal_rl.validate import FloatArray
+
+Detector = Callable[[Any, int, Any, dict[str, Any]], bool]
+"""``(x, action, x_next, info) -> bool``: does this transition achieve the subgoal?"""
+StateKey = Callable[[Any, Any], Hashable]
+"""``(obs, env) -> x``: the tabular observation of an observation (``env``: the env given)."""
+Env = gymnasium.Env[Any, Any]
+
+_INITIAL_ROWS = 64
+
+
+class Tables:
+    """The Q and Q_i tables of the adapter, one row per tabular state seen, in order of sight.
+
+    Attributes:
+        states: the tabular states, ``states[r]`` the state of row r.
+        index: the row of each tabular state.
+    """
+
+    def __init__(self, n: int, n_actions: int) -> None:
+        """Empty tables for ``n`` subgoals and ``n_actions`` actions."""
+        self.states: list[Hashable] = []
+        self.index: dict[Hashable, int] = {}
+        self._q = np.zeros((_INITIAL_ROWS, n_actions))
+        self._q_sub = np.zeros((n, _INITIAL_ROWS, n_actions))
+
+    @property
+    def q(self) -> FloatArray:
+        """The Q table; rows beyond ``len(states)`` are zero (capacity)."""
+        return self._q
+
+    @property
+    def q_sub(self) -> FloatArray:
+        """The Q_i tables, shape (n, capacity, A)."""
+        return self._q_sub
+
+    def row(self, state: Hashable) -> int:
+        """The row of ``state``, adding a zero row (and doubling the capacity) if it is new."""
+        r = self.index.get(state)
+        if r is not None:
+            return r
+        r = len(self.states)
+        if r == self._q.shape[0]:
+            self._q = np.concatenate([self._q, np.zeros_like(self._q)])
+            self._q_sub = np.concatenate([self._q_sub, np.zeros_like(self._q_sub)], axis=1)
+        self.states.append(state)
+        self.index[state] = r
+        return r
+
+    def trimmed(self) -> tuple[FloatArray, FloatArray]:
+        """Copies of Q (rows, A) and Q_i (n, rows, A) without the spare capacity."""
+        rows = len(self.states)
+        return self._q[:rows].copy(), self._q_sub[:, :rows].copy()
+
+
+@dataclass
+class AdapterResult:
+    """What one adapter trial produced (episodes 1-based in ``first_*``, as ``TrialResult``).
+
+    Attributes:
+        first_arrival: the first episode whose greedy rollout terminated, or None.
+        first_optimal: the first episode whose greedy rollout had ``optimal_length`` steps,
+            or None (always None when the optimum is unknown).
+        optimal_length: the shortest episode length if known, else None.
+        greedy_lengths: the greedy rollout length after each episode (None: failed).
+        returns: the real (environment) return of each learning episode.
+        c: c after each episode, shape (episodes, n); n = 0 for the shaping baseline.
+        d: d after each episode, shape (episodes, n).
+        steps: learning steps in all.
+        states: the tabular states ``(x, mask)`` in row order.
+        q: the final Q table, shape (len(states), A).
+        q_sub: the final Q_i tables, shape (n, len(states), A).
+    """
+
+    first_arrival: int | None
+    first_optimal: int | None
+    optimal_length: int | None
+    greedy_lengths: list[int | None]
+    returns: list[float]
+    c: FloatArray
+    d: FloatArray
+    steps: int
+    states: list[Hashable] = field(repr=False)
+    q: FloatArray = field(repr=False)
+    q_sub: FloatArray = field(repr=False)
+
+    @property
+    def episodes(self) -> int:
+        """The number of episodes run."""
+        return len(self.greedy_lengths)
+
+
+def ordered_detectors(graph: SubgoalGraph, detectors: Mapping[str, Detector]) -> list[Detector]:
+    """The detectors in subgoal index order.
+
+    Raises:
+        GraphError: a subgoal without a detector, or a detector for no subgoal of the graph.
+    """
+    missing = [name for name in graph.subgoals if name not in detectors]
+    extra = sorted(set(detectors) - set(graph.subgoals))
+    if missing or extra:
+        raise GraphError(
+            f"give exactly one detector per subgoal {list(graph.subgoals)}; "
+            f"missing: {missing}, unknown: {extra}"
+        )
+    return [detectors[name] for name in graph.subgoals]
+
+
+def tabular_key(env: Env, state_key: StateKey | None) -> StateKey:
+    """The state-key function: ``state_key``, or the integer observation of a Discrete space.
+
+    Raises:
+        ParameterError: no ``state_key`` and an observation space that is not Discrete.
+    """
+    if state_key is not None:
+        return state_key
+    if not isinstance(env.observation_space, gymnasium.spaces.Discrete):
+        raise ParameterError(
+            f"the observation space {env.observation_space} is not Discrete: "
+            "give state_key(obs, env) -> a hashable tabular state"
+        )
+    return lambda obs, _env: int(obs)
+
+
+def action_list(env: Env, actions: Sequence[int] | None) -> tuple[int, ...]:
+    """The environment actions the learner uses; table column j is action ``actions[j]``.
+
+    Raises:
+        ParameterError: no ``actions`` and an action space that is not Discrete, or an empty
+            or repeated list.
+    """
+    if actions is None:
+        space = env.action_space
+        if not isinstance(space, gymnasium.spaces.Discrete):
+            raise ParameterError(f"the action space {space} is not Discrete: give actions")
+        return tuple(int(space.start) + a for a in range(int(space.n)))
+    chosen = tuple(int(a) for a in actions)
+    if not chosen or len(set(chosen)) != len(chosen):
+        raise ParameterError(f"actions must be distinct and non-empty, got {list(actions)!r}")
+    return chosen
+
+
+def achieved(
+    detectors: Sequence[Detector], mask: int, x: Any, action: int, x_next: Any, info: dict[str, Any]
+) -> int:
+    """The subgoals first achieved on a transition, as a bit mask (already achieved excluded).
+
+    Args:
+        detectors: one per subgoal, in index order.
+        mask: the subgoals achieved before the transition (bit i: subgoal i).
+        x, action, x_next, info: the transition (tabular observations, env action, info).
+
+    Returns:
+        The mask of the subgoals whose detector fires and that were not achieved yet.
+    """
+    hits = 0
+    for i, detect in enumerate(detectors):
+        if not mask >> i & 1 and detect(x, action, x_next, info):
+            hits |= 1 << i
+    return hits
+
+
+def shaping_bonus(mask: int, mask_next: int, terminated: bool, gamma: float) -> float:
+    """Potential-based shaping F = gamma * Phi(s') - Phi(s) (Ng, Harada & Russell 1999).
+
+    Phi = the number of given subgoals achieved so far in the episode; Phi = 0 at the
+    terminal state, so shaping leaves the optimal policies unchanged.
+
+    Args:
+        mask: the subgoals achieved in s.
+        mask_next: the subgoals achieved in s'.
+        terminated: whether s' is terminal.
+        gamma: the discount factor.
+
+    Returns:
+        F, computed as ``gamma * Phi(s') - Phi(s)``.
+    """
+    phi_next = 0.0 if terminated else float(mask_next.bit_count())
+    return gamma * phi_next - float(mask.bit_count())
+
+
+def greedy_rollout(
+    env: Env,
+    tables: Tables,
+    c: FloatArray,
+    d: FloatArray,
+    key: StateKey,
+    detectors: Sequence[Detector],
+    actions: Sequence[int],
+    reset_seed: int,
+    max_steps: int,
+) -> int | None:
+    """The length of the greedy episode on Q_A, or None if it fails (protocol I-12).
+
+    Greedy = argmax of Q_A (5), lowest index on ties (an unseen state has zero rows, hence
+    action column 0); at most ``max_steps`` steps; no learning, no random draws; the tables do
+    not grow. It fails on truncation, at the cap, or when a tabular state comes back (a loop,
+    for a deterministic environment).
+    """
+    obs, _ = env.reset(seed=reset_seed)
+    x, mask = key(obs, env), 0
+    seen = {(x, mask)}
+    q, q_sub = tables.q, tables.q_sub
+    for t in range(1, max_steps + 1):
+        r = tables.index.get((x, mask))
+        a = 0 if r is None else int(np.argmax(eq.composite_q(q[r], q_sub[:, r], c, d, check=False)))
+        obs, _, terminated, truncated, info = env.step(actions[a])
+        if terminated:
+            return t
+        if truncated:
+            return None
+        x2 = key(obs, env)
+        mask |= achieved(detectors, mask, x, actions[a], x2, info)
+        x = x2
+        if (x, mask) in seen:
+            return None
+        seen.add((x, mask))
+    return None
+
+
+def learn(
+    env: Env,
+    graph: SubgoalGraph,
+    detectors: Mapping[str, Detector],
+    config: LearnConfig,
+    *,
+    state_key: StateKey | None = None,
+    actions: Sequence[int] | None = None,
+    reset_seed: int | None = None,
+    optimal_length: int | None = None,
+    shaping: bool = False,
+    progress: Callable[[int], None] | None = None,
+) -> AdapterResult:
+    """Run one learning trial of controlled subgoal use on a Gymnasium environment.
+
+    Each step, in the reference engine's order (I-7): a_t by the selector on Q_A(s_t, .) (5)
+    with one splitmix64 uniform; ``env.step``; Q by (3) with the real reward; each Q_i,
+    i ascending, by (4) with r_i = 1.0 on the transition that first achieves subgoal i;
+    then the control step (Fig. 3) at s_t. With ``shaping=True`` it is instead the
+    potential-based shaping baseline: plain Q-learning on r + F (:func:`shaping_bonus`), no
+    Q_i and no control (c and d have zero columns).
+
+    Args:
+        env: the environment (reset with a seed, stepped with actions of ``actions``).
+        graph: the subgoal graph.
+        detectors: one detector per subgoal name of ``graph``.
+        config: the parameters (``LearnConfig``; delta None takes the default of I-9).
+        state_key: ``(obs, env) -> x``; needed when the observation space is not Discrete.
+        actions: the environment actions to learn over (default: all of a Discrete space).
+        reset_seed: the seed of every reset (default: ``config.seed``).
+        optimal_length: the shortest episode length when known (enables ``first_optimal``
+            and ``config.max_episodes``).
+        shaping: run the shaping baseline instead of the controlled method.
+        progress: called with the 1-based episode number after each episode.
+
+    Returns:
+        The trial's results.
+
+    Raises:
+        ParameterError: invalid parameters; ``max_episodes`` beyond ``episodes`` without an
+            optimum; no state key or actions for non-Discrete spaces.
+        GraphError: detectors that do not match the graph's subgoals.
+    """
+    cfg = config.checked(graph)
+    detect = ordered_detectors(graph, detectors)
+    key = tabular_key(env, state_key)
+    acts = action_list(env, actions)
+    max_episodes = cfg.max_episodes or cfg.episodes
+    if optimal_length is None and max_episodes > cfg.episodes:
+        raise ParameterError("max_episodes > episodes needs a known optimal_length")
+    seed = cfg.seed if reset_seed is None else reset_seed
+    n = 0 if shaping else graph.n
+    tables = Tables(n, len(acts))
+    c = np.ones(n)
+    d = np.ones(n)
+    rng = SplitMix64(cfg.seed)
+    select = _selector(cfg)
+    delta = cfg.delta or ()
+    controlled = n > 0 and cfg.control != "off"
+    c_hist: list[FloatArray] = []
+    d_hist: list[FloatArray] = []
+    lengths: list[int | None] = []
+    returns: list[float] = []
+    steps = 0
+    first_arrival = first_optimal = None
+    episode = 0
+    while episode < cfg.episodes or (first_optimal is None and episode < max_episodes):
+        obs, _ = env.reset(seed=seed)
+        x, mask = key(obs, env), 0
+        s = tables.row((x, mask))
+        total = 0.0
+        for _ in range(cfg.max_steps):
+            q, q_sub = tables.q, tables.q_sub
+            a = select(eq.composite_q(q[s], q_sub[:, s], c, d, check=False).tolist(), rng.uniform())
+            obs, reward, terminated, truncated, info = env.step(acts[a])
+            x2 = key(obs, env)
+            hits = achieved(detect, mask, x, acts[a], x2, info)
+            mask2 = mask | hits
+            s2 = tables.row((x2, mask2))
+            q, q_sub = tables.q, tables.q_sub
+            real = float(reward)
+            total += real
+            if shaping:
+                real += shaping_bonus(mask, mask2, terminated, cfg.gamma)
+            q[s, a] = eq.q_learning_update(
+                q[s, a], real, None if terminated else q[s2], cfg.alpha, cfg.gamma, check=False
+            )
+            for i in range(n):
+                q_sub[i, s, a] = eq.q_learning_update(
+                    q_sub[i, s, a],
+                    1.0 if hits >> i & 1 else 0.0,
+                    None if terminated else q_sub[i, s2],
+                    cfg.alpha,
+                    cfg.gamma,
+                    check=False,
+                )
+            if controlled:
+                result = control_step(
+                    q[s],
+                    q_sub[:, s],
+                    c,
+                    d,
+                    graph,
+                    cfg.beta,
+                    delta,
+                    update_c=cfg.control != "d-only",
+                    update_d=cfg.control != "c-only",
+                    check=False,
+                )
+                c, d = result.c, result.d
+            steps += 1
+            x, mask, s = x2, mask2, s2
+            if terminated or truncated:
+                break
+        episode += 1
+        returns.append(total)
+        c_hist.append(c.copy())
+        d_hist.append(d.copy())
+        length = greedy_rollout(env, tables, c, d, key, detect, acts, seed, cfg.max_steps)
+        lengths.append(length)
+        if length is not None and first_arrival is None:
+            first_arrival = episode
+        if optimal_length is not None and length == optimal_length and first_optimal is None:
+            first_optimal = episode
+        if progress is not None:
+            progress(episode)
+    q_final, q_sub_final = tables.trimmed()
+    return AdapterResult(
+        first_arrival=first_arrival,
+        first_optimal=first_optimal,
+        optimal_length=optimal_length,
+        greedy_lengths=lengths,
+        returns=returns,
+        c=np.array(c_hist).reshape(episode, n),
+        d=np.array(d_hist).reshape(episode, n),
+        steps=steps,
+        states=list(tables.states),
+        q=q_final,
+        q_sub=q_sub_final,
+    )
+
+
+def shortest_episode(
+    env: Env,
+    reset_seed: int,
+    *,
+    state_key: StateKey | None = None,
+    actions: Sequence[int] | None = None,
+    max_states: int = 100_000,
+) -> int | None:
+    """The fewest steps from ``env.reset(seed=reset_seed)`` to termination, by breadth-first search.
+
+    For deterministic environments: a state is reached again by resetting with the same seed
+    and replaying the actions that first led to it, so no copy of the environment is needed.
+
+    Args:
+        env: the environment.
+        reset_seed: the seed of the reset (the layout).
+        state_key: as in :func:`learn`.
+        actions: as in :func:`learn`.
+        max_states: give up (None) after this many distinct tabular states.
+
+    Returns:
+        The length of a shortest terminating episode, or None if none was found.
+    """
+    key = tabular_key(env, state_key)
+    acts = action_list(env, actions)
+    obs, _ = env.reset(seed=reset_seed)
+    start = key(obs, env)
+    frontier: deque[tuple[Hashable, tuple[int, ...]]] = deque([(start, ())])
+    seen = {start}
+    while frontier and len(seen) <= max_states:
+        _, path = frontier.popleft()
+        for a in acts:
+            env.reset(seed=reset_seed)
+            for b in path:
+                env.step(b)
+            obs, _, terminated, truncated, _ = env.step(a)
+            if terminated:
+                return len(path) + 1
+            x = key(obs, env)
+            if not truncated and x not in seen:
+                seen.add(x)
+                frontier.append((x, (*path, a)))
+    return None
