@@ -19,6 +19,7 @@ from subgoal_rl.errors import SubgoalRLError
 COMMANDS: tuple[str, ...] = (
     "subgoal_rl.commands.learn",
     "subgoal_rl.commands.reproduce",
+    "subgoal_rl.commands.sweep",
 )
 
 
