@@ -29,6 +29,13 @@ def _shown(value: object) -> str:
     return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
 
 
+def _is_real(value: object) -> bool:
+    """Whether ``value`` is an int or float (numpy scalars included), not a bool."""
+    return not isinstance(value, bool | np.bool_) and isinstance(
+        value, int | float | np.floating | np.integer
+    )
+
+
 def real(name: str, value: object, valid: str = "") -> float:
     """Return ``value`` as a finite float, or raise :class:`ParameterError`.
 
@@ -44,7 +51,7 @@ def real(name: str, value: object, valid: str = "") -> float:
         ParameterError: not a real number, NaN, an infinity, or an int too large for a float.
     """
     domain = f"a finite real number {valid}".rstrip()
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+    if not _is_real(value):
         raise ParameterError(
             f"{name} must be {domain}, got {_shown(value)} of type {type(value).__name__}"
         )
@@ -178,8 +185,11 @@ def _as_float_array(name: str, array: object, layout: str) -> FloatArray:
     problem = ""
     try:
         raw = np.asarray(array)
+        odd = [x for x in raw.flat if not _is_real(x)] if raw.dtype.kind == "O" else []
         if raw.dtype.kind in "bcSUVMm":
             problem = f" (dtype {raw.dtype})"
+        elif odd:
+            problem = f" (holds {_shown(odd[0])} of type {type(odd[0]).__name__})"
         else:
             return raw.astype(np.float64, copy=False)
     except (TypeError, ValueError, OverflowError) as exc:

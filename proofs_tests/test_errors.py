@@ -1,0 +1,1102 @@
+"""The error catalogue (``docs/errors.md``): every bad input gets its documented error.
+
+Each entry feeds one bad input and checks the exact exception class and the exact message (or,
+for the command line, the exit code 2 and the one line on stderr). The same entries, by id, are
+the rows of ``docs/errors.md``; :func:`test_docs_match_the_catalogue` keeps the two equal.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from subgoal_rl import cli, engine, validate
+from subgoal_rl import equations as eq
+from subgoal_rl.control import control_step
+from subgoal_rl.errors import (
+    ArrayError,
+    GraphError,
+    MapError,
+    ParameterError,
+    SubgoalRLError,
+)
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.learner import LearnConfig, subgoal_keys
+from subgoal_rl.worlds import build_dynamics, load_map, load_world, parse_map
+
+from .conftest import REPO
+
+DOC = REPO / "docs" / "errors.md"
+NAN = math.nan
+INF = math.inf
+BUILT_IN = "(built-in: gw1, gw2, gw2x, gw3, gw2two)"
+ONE = SubgoalGraph.parse("key1 -> F")
+"""A graph of one subgoal, for the parameter entries."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One catalogue entry: calling ``call`` in a fresh folder raises ``raises(message)``."""
+
+    id: str
+    raises: type[SubgoalRLError]
+    message: str
+    call: Callable[[], object]
+
+
+def map_file(content: str | bytes) -> Callable[[], object]:
+    """Write ``bad.txt`` in the current folder and load it as a map."""
+
+    def call() -> object:
+        path = Path("bad.txt")
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content, encoding="utf-8", newline="")
+        return load_map("bad.txt")
+
+    return call
+
+
+def world_file(text: str, max_states: int | None = None) -> Callable[[], object]:
+    """Write ``bad.txt`` and tabulate its dynamics (with the default or a given budget)."""
+
+    def call() -> object:
+        Path("bad.txt").write_text(text, encoding="utf-8")
+        if max_states is None:
+            return load_world("bad.txt")
+        return load_world("bad.txt", max_states)
+
+    return call
+
+
+def big_map(keys: str, side: int) -> str:
+    """A side x side floor map whose first row holds S, the given keys and G."""
+    first = ("S" + keys + "G").ljust(side, ".")
+    return "\n".join([first] + ["." * side] * (side - 1)) + "\n"
+
+
+def key_keys(graph: str) -> Callable[[], object]:
+    """The key ids of a graph's subgoals on gw2."""
+    return lambda: subgoal_keys(SubgoalGraph.parse(graph), load_world("gw2"))
+
+
+def config(**kwargs: object) -> Callable[[], object]:
+    """Check a LearnConfig for the one-subgoal graph."""
+    return lambda: LearnConfig(**kwargs).checked(ONE)
+
+
+MAP_VALID = "(valid: # . S G, digits 1-9 for keys, A-Z for doors)"
+EMPTY = (
+    "bad.txt: the map is empty: no grid rows, only blank, ';' comment or '!door' lines "
+    "(a map needs rows of # . S G 1-9 A-Z cells with one S and one G)"
+)
+NOT_DOOR = "is not a door letter (doors are A-Z except S, the start, and G, the goal)"
+
+MAPS = [
+    Case("map-empty", MapError, EMPTY, map_file("")),
+    Case("map-no-rows", MapError, EMPTY, map_file("; only a comment\n\n!door A 1\n")),
+    Case(
+        "map-ragged-short",
+        MapError,
+        "bad.txt:2:5: ragged row of 4 cells, but the first row (line 1) has 5; "
+        "every row must have 5 cells",
+        map_file("#S.G#\n#..#\n"),
+    ),
+    Case(
+        "map-ragged-long",
+        MapError,
+        "bad.txt:3:6: ragged row of 6 cells, but the first row (line 1) has 5; "
+        "every row must have 5 cells",
+        map_file("#S.G#\r\n#...#\r\n#....#\r\n"),
+    ),
+    Case(
+        "map-no-start",
+        MapError,
+        "bad.txt: a map needs exactly one start 'S', found 0",
+        map_file("#..G#\n"),
+    ),
+    Case(
+        "map-two-starts",
+        MapError,
+        "bad.txt: a map needs exactly one start 'S', found 2 (line 1 column 2, line 3 column 2)",
+        map_file("#S.G#\n; comment\n#S..#\n"),
+    ),
+    Case(
+        "map-no-goal",
+        MapError,
+        "bad.txt: a map needs exactly one goal 'G', found 0",
+        map_file("#S..#\n"),
+    ),
+    Case(
+        "map-two-goals",
+        MapError,
+        "bad.txt: a map needs exactly one goal 'G', found 2 (line 1 column 3, line 1 column 4)",
+        map_file("#SGG#\n"),
+    ),
+    Case(
+        "map-unknown-character",
+        MapError,
+        f"bad.txt:2:3: unknown map character 'x' {MAP_VALID}",
+        map_file("#S.G#\n#.x.#\n"),
+    ),
+    Case(
+        "map-lowercase-door",
+        MapError,
+        f"bad.txt:1:3: unknown map character 'a' {MAP_VALID}",
+        map_file("#SaG1#\n"),
+    ),
+    Case(
+        "map-tab",
+        MapError,
+        f"bad.txt:1:3: unknown map character '\\t' {MAP_VALID}",
+        map_file("#S\tG#\n"),
+    ),
+    Case(
+        "map-form-feed",
+        MapError,
+        f"bad.txt:2:4: unknown map character '\\x0c' {MAP_VALID}",
+        map_file("#S.G#\n#..\f#\n"),
+    ),
+    Case(
+        "map-bom",
+        MapError,
+        "bad.txt:1:1: unknown map character '\\ufeff' "
+        "(a byte-order mark: save the file as UTF-8 without BOM)",
+        map_file("\ufeff#S.G#\n"),
+    ),
+    Case(
+        "map-key-twice",
+        MapError,
+        "bad.txt: key 1 appears 2 times (line 1 column 3, line 1 column 5); "
+        "each key may appear once",
+        map_file("#S1.1G#\n"),
+    ),
+    Case(
+        "map-door-no-key",
+        MapError,
+        "bad.txt:1:4: no key on the map opens door B (it opens with key(s) [2]; keys on the "
+        "map: [1]); add one of those keys, or a '!door B K' line naming a key on the map",
+        map_file("#S.B.G#\n#1....#\n"),
+    ),
+    Case(
+        "map-door-keys-absent",
+        MapError,
+        "bad.txt:2:4: no key on the map opens door A (it opens with key(s) [5, 6]; keys on the "
+        "map: [1]); add one of those keys, or a '!door A K' line naming a key on the map",
+        map_file("!door A 5 6\n#S.A.G#\n#1....#\n"),
+    ),
+    Case(
+        "map-directive-unknown",
+        MapError,
+        "bad.txt:1:1: unknown directive '!wall'; the only directive is "
+        "'!door LETTER KEY [KEY ...]'",
+        map_file("!wall A 1\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-short",
+        MapError,
+        "bad.txt:1: expected '!door LETTER KEY [KEY ...]' with at least one key, got '!door A'",
+        map_file("!door A\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-start",
+        MapError,
+        f"bad.txt:1:7: 'S' {NOT_DOOR}",
+        map_file("!door S 1\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-goal",
+        MapError,
+        f"bad.txt:1:8: 'G' {NOT_DOOR}",
+        map_file("!door  G 1\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-letter",
+        MapError,
+        f"bad.txt:1:7: 'AB' {NOT_DOOR}",
+        map_file("!door AB 1\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-key-0",
+        MapError,
+        "bad.txt:1:11: key id '0' of door A is not a digit 1-9",
+        map_file("!door A 1 0\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-key-10",
+        MapError,
+        "bad.txt:1:9: key id '10' of door A is not a digit 1-9",
+        map_file("!door A 10\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-key-unicode",
+        MapError,
+        "bad.txt:1:9: key id '\u0661' of door A is not a digit 1-9",
+        map_file("!door A \u0661\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-twice",
+        MapError,
+        "bad.txt:2: door A is given twice (first on line 1)",
+        map_file("!door A 1\n!door A 1 2\n#S1AG#\n"),
+    ),
+    Case(
+        "map-directive-unused",
+        MapError,
+        "bad.txt:1: '!door' line for door B, which is not on the map "
+        "(remove the line or put the door on the map)",
+        map_file("!door B 1\n#S1AG#\n"),
+    ),
+    Case(
+        "map-not-utf8",
+        MapError,
+        "bad.txt:2:3: not UTF-8 text (byte 0xff at offset 8); save the map as UTF-8",
+        map_file(b"#S.G#\n#.\xff.#\n"),
+    ),
+    Case(
+        "map-latin1",
+        MapError,
+        "bad.txt:1:6: not UTF-8 text (byte 0xe9 at offset 5); save the map as UTF-8",
+        map_file(b"; caf\xe9\n#S.G#\n"),
+    ),
+    Case(
+        "map-no-such-file",
+        MapError,
+        f"nosuch.txt: no such map file, and not a built-in world {BUILT_IN}",
+        lambda: load_map("nosuch.txt"),
+    ),
+    Case(
+        "map-unknown-world",
+        MapError,
+        f"gw9: no such map file, and not a built-in world {BUILT_IN}",
+        lambda: load_map("gw9"),
+    ),
+    Case(
+        "map-directory",
+        MapError,
+        f"maps: is a directory, not a map file {BUILT_IN}",
+        lambda: (Path("maps").mkdir(), load_map("maps")),
+    ),
+    Case(
+        "map-no-name",
+        MapError,
+        f"'': no map file or world name given {BUILT_IN}",
+        lambda: load_map(""),
+    ),
+    Case(
+        "map-unprintable-name",
+        MapError,
+        f"'a\\nb': no such map file, and not a built-in world {BUILT_IN}",
+        lambda: load_map("a\nb"),
+    ),
+    Case(
+        "map-goal-unreachable",
+        MapError,
+        "bad.txt: the goal is unreachable from the start, even with every key",
+        world_file("#S#G#\n"),
+    ),
+    Case(
+        "map-key-behind-its-door",
+        MapError,
+        "bad.txt: the goal is unreachable from the start, even with every key",
+        world_file("#SA1G#\n"),
+    ),
+    Case(
+        "map-too-many-states",
+        MapError,
+        "bad.txt: 9 keys on 13x1 cells make 6656 states, more than max_states=1000 "
+        "(the tables grow as 2^K)",
+        world_file("#S123456789G#\n", max_states=1000),
+    ),
+    Case(
+        "map-too-many-states-default",
+        MapError,
+        "bad.txt: 9 keys on 100x100 cells make 5120000 states, more than max_states=4194304 "
+        "(the tables grow as 2^K)",
+        world_file(big_map("123456789", 100)),
+    ),
+]
+
+GRAPHS = [
+    Case(
+        "graph-cycle",
+        GraphError,
+        "the subgoal graph has a cycle: key1 -> key2 -> key1",
+        lambda: SubgoalGraph.parse("key1 -> key2 -> key1 -> F"),
+    ),
+    Case(
+        "graph-self-loop",
+        GraphError,
+        "self-loop on subgoal 'key1'",
+        lambda: SubgoalGraph.parse("key1 -> key1 -> F"),
+    ),
+    Case(
+        "graph-unknown-subgoal",
+        GraphError,
+        "unknown subgoal 'key9' in edge 'key1' -> 'key9'",
+        lambda: SubgoalGraph(["key1"], [("key1", "key9"), ("key1", "F")]),
+    ),
+    Case(
+        "graph-unknown-index-name",
+        GraphError,
+        "unknown subgoal 'key2'; known: ['key1']",
+        lambda: ONE.index("key2"),
+    ),
+    Case(
+        "graph-not-a-key",
+        GraphError,
+        "subgoal 'door1' is not of the form keyK (K = 1..9)",
+        key_keys("door1 -> F"),
+    ),
+    Case(
+        "graph-key-not-on-map",
+        GraphError,
+        "subgoal 'key3': there is no key 3 on map gw2 (keys: [1, 2])",
+        key_keys("key1 -> key3 -> F"),
+    ),
+    Case(
+        "graph-invalid-name",
+        GraphError,
+        "invalid subgoal name 'key 1': use letters, digits and _",
+        lambda: SubgoalGraph.parse("key 1 -> F"),
+    ),
+    Case(
+        "graph-empty-name",
+        GraphError,
+        "empty subgoal name in chain 'key1 -> -> F'",
+        lambda: SubgoalGraph.parse("key1 -> -> F"),
+    ),
+    Case(
+        "graph-alone",
+        GraphError,
+        "subgoal 'key1' stands alone; write key1 -> F to say that it leads to the final goal",
+        lambda: SubgoalGraph.parse("key1"),
+    ),
+    Case(
+        "graph-duplicate-name",
+        GraphError,
+        "duplicate subgoal name 'key1'",
+        lambda: SubgoalGraph(["key1", "key1"], [("key1", "F")]),
+    ),
+    Case(
+        "graph-duplicate-edge",
+        GraphError,
+        "duplicate edge key1 -> F",
+        lambda: SubgoalGraph.parse("key1 -> F; key1 -> F"),
+    ),
+    Case(
+        "graph-goal-as-subgoal",
+        GraphError,
+        "'F' is the final goal and cannot be a subgoal",
+        lambda: SubgoalGraph(["F"], []),
+    ),
+    Case(
+        "graph-edge-out-of-goal",
+        GraphError,
+        "edge out of the final goal: F -> key2",
+        lambda: SubgoalGraph.parse("key1 -> F -> key2"),
+    ),
+    Case(
+        "graph-goal-unreachable",
+        GraphError,
+        "the final goal F is unreachable from subgoal 'key1'",
+        lambda: SubgoalGraph.parse("key1 -> key2"),
+    ),
+    Case(
+        "graph-not-text",
+        GraphError,
+        "a subgoal graph text must be a string, got None",
+        lambda: SubgoalGraph.parse(None),
+    ),
+    Case(
+        "graph-bad-index-edge",
+        GraphError,
+        "edge [0, 1] must be two indices in 0..0",
+        lambda: SubgoalGraph.from_indices(["key1"], [[0, 1]]),
+    ),
+    Case(
+        "graph-empty-downstream",
+        GraphError,
+        "subgoal index must be in 0..-1, got 0",
+        lambda: SubgoalGraph.parse("none").downstream(0),
+    ),
+    Case(
+        "graph-empty-required",
+        GraphError,
+        "the audit needs at least one subgoal, got the empty graph; give e.g. 'key1 -> F'",
+        lambda: validate.require_subgoals(SubgoalGraph.parse("none").n, "the audit"),
+    ),
+]
+
+
+def interval_cases(name: str, domain: str, bad: list[float]) -> list[Case]:
+    """Out-of-domain, NaN and infinite values of one LearnConfig parameter."""
+    cases = [
+        Case(
+            f"param-{name}-{value!r}",
+            ParameterError,
+            f"{name} must lie in {domain}, got {value!r}",
+            config(**{name: value}),
+        )
+        for value in bad
+    ]
+    for value in (NAN, INF, -INF):
+        cases.append(
+            Case(
+                f"param-{name}-{value!r}",
+                ParameterError,
+                f"{name} must be a finite real number in {domain}, got {value!r}",
+                config(**{name: value}),
+            )
+        )
+    return cases
+
+
+PARAMETERS = [
+    *interval_cases("alpha", "(0.0, 1.0]", [0.0, -0.5, 1.5]),
+    *interval_cases("gamma", "[0.0, 1.0)", [-0.5, 1.0]),
+    *interval_cases("beta", "(0.0, 1.0)", [0.0, 1.0]),
+    *interval_cases("temperature", "(0.0, inf)", [0.0, -1.0]),
+    *interval_cases("epsilon", "[0.0, 1.0]", [-0.1, 1.5]),
+    Case(
+        "param-alpha-str",
+        ParameterError,
+        "alpha must be a finite real number in (0.0, 1.0], got '0.1' of type str",
+        config(alpha="0.1"),
+    ),
+    Case(
+        "param-alpha-none",
+        ParameterError,
+        "alpha must be a finite real number in (0.0, 1.0], got None of type NoneType",
+        config(alpha=None),
+    ),
+    Case(
+        "param-alpha-bool",
+        ParameterError,
+        "alpha must be a finite real number in (0.0, 1.0], got True of type bool",
+        config(alpha=True),
+    ),
+    Case(
+        "param-alpha-huge-int",
+        ParameterError,
+        "alpha must be a finite real number in (0.0, 1.0], got an int too large for a float",
+        config(alpha=10**400),
+    ),
+    Case(
+        "param-delta-0",
+        ParameterError,
+        "delta[0] must lie in (0.0, 1.0], got 0.0",
+        config(delta=(0.0,)),
+    ),
+    Case(
+        "param-delta-above-1",
+        ParameterError,
+        "delta[0] must lie in (0.0, 1.0], got 1.5",
+        config(delta=(1.5,)),
+    ),
+    Case(
+        "param-delta-nan",
+        ParameterError,
+        "delta[0] must be a finite real number in (0.0, 1.0], got nan",
+        config(delta=(NAN,)),
+    ),
+    Case(
+        "param-delta-str",
+        ParameterError,
+        "delta[0] must be a finite real number in (0.0, 1.0], got 'x' of type str",
+        config(delta=("x",)),
+    ),
+    Case(
+        "param-delta-length",
+        ParameterError,
+        "delta must have one value per subgoal: 1 value(s) for 1 subgoal(s), got 2: [0.01, 0.01]",
+        config(delta=(0.01, 0.01)),
+    ),
+    Case(
+        "param-delta-length-empty-graph",
+        ParameterError,
+        "delta must have one value per subgoal: 0 value(s) for 0 subgoal(s), got 1: [0.01]",
+        lambda: LearnConfig(delta=(0.01,)).checked(SubgoalGraph.parse("none")),
+    ),
+    Case(
+        "param-delta-not-a-sequence",
+        ParameterError,
+        "delta must be a sequence of 1 number(s) in (0.0, 1.0], one per subgoal, got 0.01",
+        lambda: validate.deltas(0.01, 1),
+    ),
+    Case(
+        "param-episodes-0",
+        ParameterError,
+        "episodes must be an integer >= 1, got 0",
+        config(episodes=0),
+    ),
+    Case(
+        "param-episodes-float",
+        ParameterError,
+        "episodes must be an integer >= 1, got 2.5",
+        config(episodes=2.5),
+    ),
+    Case(
+        "param-episodes-bool",
+        ParameterError,
+        "episodes must be an integer >= 1, got True",
+        config(episodes=True),
+    ),
+    Case(
+        "param-max-episodes-below",
+        ParameterError,
+        "max_episodes (5) must be >= episodes (10)",
+        config(episodes=10, max_episodes=5),
+    ),
+    Case(
+        "param-max-steps-0",
+        ParameterError,
+        "max_steps must be an integer >= 1, got 0",
+        config(max_steps=0),
+    ),
+    Case(
+        "param-seed-negative",
+        ParameterError,
+        "seed must be an integer >= 0, got -1",
+        config(seed=-1),
+    ),
+    Case(
+        "param-seed-float",
+        ParameterError,
+        "seed must be an integer >= 0, got 1.5",
+        config(seed=1.5),
+    ),
+    Case(
+        "param-control",
+        ParameterError,
+        "control must be one of ('on', 'off', 'c-only', 'd-only'), got 'maybe'",
+        config(control="maybe"),
+    ),
+    Case(
+        "param-selector",
+        ParameterError,
+        "selector must be one of ('softmax', 'epsilon-greedy'), got 'greedy'",
+        config(selector="greedy"),
+    ),
+    Case(
+        "param-engine",
+        ParameterError,
+        "engine must be one of ('reference', 'fast', 'auto'), got 'turbo'",
+        lambda: engine.resolve("turbo"),
+    ),
+    Case(
+        "param-reduce-c-beta",
+        ParameterError,
+        "beta must lie in (0.0, 1.0), got 1.0",
+        lambda: eq.reduce_c(1.0, 1.0),
+    ),
+    Case(
+        "param-reduce-c-negative",
+        ParameterError,
+        "c_i must lie in [0.0, inf), got -1.0",
+        lambda: eq.reduce_c(-1.0, 0.5),
+    ),
+    Case(
+        "param-reduce-c-inf",
+        ParameterError,
+        "c_i must be a finite real number in [0.0, inf), got inf",
+        lambda: eq.reduce_c(INF, 0.5),
+    ),
+    Case(
+        "param-d-circ-c-nan",
+        ParameterError,
+        "c_i must be a finite real number in [0.0, inf), got nan",
+        lambda: eq.d_circ(np.array([1.0, 0.0]), np.array([0.0, 1.0]), NAN),
+    ),
+    Case(
+        "param-update-d-nan",
+        ParameterError,
+        "d_i must be a finite real number in [0.0, inf), got nan",
+        lambda: eq.update_d(NAN, 0.5, 0.1),
+    ),
+    Case(
+        "param-update-d-circ-negative",
+        ParameterError,
+        "d_circ_i must be >= 0 (+inf allowed), got -1.0",
+        lambda: eq.update_d(1.0, -1.0, 0.1),
+    ),
+    Case(
+        "param-update-d-circ-nan",
+        ParameterError,
+        "d_circ_i must be >= 0 (+inf allowed), got nan",
+        lambda: eq.update_d(1.0, NAN, 0.1),
+    ),
+    Case(
+        "param-update-d-delta",
+        ParameterError,
+        "delta_i must lie in (0.0, 1.0], got 0.0",
+        lambda: eq.update_d(1.0, 0.5, 0.0),
+    ),
+    Case(
+        "param-q-sa-nan",
+        ParameterError,
+        "q_sa must be a finite real number, got nan",
+        lambda: eq.q_learning_update(NAN, 0.0, None, 0.1, 0.9),
+    ),
+    Case(
+        "param-reward-inf",
+        ParameterError,
+        "reward must be a finite real number, got inf",
+        lambda: eq.q_learning_update(0.0, INF, None, 0.1, 0.9),
+    ),
+    Case(
+        "param-update-alpha",
+        ParameterError,
+        "alpha must lie in (0.0, 1.0], got 0.0",
+        lambda: eq.q_learning_update(0.0, 1.0, None, 0.0, 0.9),
+    ),
+    Case(
+        "param-control-step-delta",
+        ParameterError,
+        "delta must have one value per subgoal: 1 value(s) for 1 subgoal(s), got 2: [0.1, 0.2]",
+        lambda: control_step([0.0, 1.0], [[1.0, 0.0]], [1.0], [1.0], ONE, 0.5, [0.1, 0.2]),
+    ),
+    Case(
+        "param-control-step-beta",
+        ParameterError,
+        "beta must be a finite real number in (0.0, 1.0), got nan",
+        lambda: control_step([0.0, 1.0], [[1.0, 0.0]], [1.0], [1.0], ONE, NAN, [0.1]),
+    ),
+]
+
+# The arrays of one state's rows: q (A,), q_sub (n, A), c and d (n,), all fine.
+Q = [0.0, 1.0]
+Q_SUB = [[1.0, 0.0]]
+C = [1.0]
+D = [1.0]
+FINITE = "must hold finite values only (no NaN or inf), got"
+REAL = "must be an array of real numbers of shape"
+
+
+def vector_functions() -> dict[str, Callable[[object], object]]:
+    """Every equation function of one action vector, called with that vector."""
+    return {
+        "q_learning_update": lambda v: eq.q_learning_update(0.0, 0.0, v, 0.1, 0.9),
+        "downstream_greedy_action": lambda v: eq.downstream_greedy_action(v),
+        "subgoal_greedy_action": lambda v: eq.subgoal_greedy_action(v),
+    }
+
+
+def pair_functions() -> dict[str, Callable[[object, object], object]]:
+    """Every equation function of the pair (Q_i(s, .), Q~_i(s, .))."""
+    return {
+        "preconditions_hold": lambda a, b: eq.preconditions_hold(a, b),
+        "conflict_actions": lambda a, b: eq.conflict_actions(a, b),
+        "is_redundant": lambda a, b: eq.is_redundant(a, b),
+        "is_harmful": lambda a, b: eq.is_harmful(a, b),
+        "d_circ": lambda a, b: eq.d_circ(a, b, 1.0),
+    }
+
+
+def row_functions() -> dict[str, Callable[[object, object, object, object], object]]:
+    """Every function of one state's rows (q, q_sub, c, d)."""
+    return {
+        "composite_q": lambda q, qs, c, d: eq.composite_q(q, qs, c, d),
+        "q_tilde": lambda q, qs, c, d: eq.q_tilde(q, qs, c, d, ()),
+        "control_step": lambda q, qs, c, d: control_step(q, qs, c, d, ONE, 0.5, [0.1]),
+    }
+
+
+def array_cases() -> list[Case]:
+    """Wrong shapes, NaN and inf for every equation function."""
+    cases = []
+    for fn, f in vector_functions().items():
+        arg = "q_next" if fn == "q_learning_update" else fn.split("_")[0]
+        arg = {"downstream": "q_tilde_i", "subgoal": "q_i"}.get(arg, arg)
+        cases += [
+            Case(
+                f"array-{fn}-shape",
+                ArrayError,
+                f"{arg} must have shape (A,) (1-d), got shape (1, 2)",
+                lambda f=f: f([[0.0, 1.0]]),
+            ),
+            Case(
+                f"array-{fn}-empty",
+                ArrayError,
+                f"{arg} must hold at least one action (A >= 1), got shape (0,)",
+                lambda f=f: f([]),
+            ),
+            Case(
+                f"array-{fn}-nan",
+                ArrayError,
+                f"{arg} {FINITE} {arg}[1] = nan",
+                lambda f=f: f([0.0, NAN]),
+            ),
+            Case(
+                f"array-{fn}-inf",
+                ArrayError,
+                f"{arg} {FINITE} {arg}[0] = inf",
+                lambda f=f: f([INF, 0.0]),
+            ),
+        ]
+    for fn, g in pair_functions().items():
+        cases += [
+            Case(
+                f"array-{fn}-shape",
+                ArrayError,
+                "q_i must have shape (A,) (1-d), got shape (2, 1)",
+                lambda g=g: g([[1.0], [0.0]], [0.0, 1.0]),
+            ),
+            Case(
+                f"array-{fn}-lengths",
+                ArrayError,
+                "q_i has 2 actions but q_tilde_i has 3; "
+                "both must have the same number of actions A (the last axis)",
+                lambda g=g: g([1.0, 0.0], [0.0, 1.0, 0.0]),
+            ),
+            Case(
+                f"array-{fn}-nan",
+                ArrayError,
+                f"q_tilde_i {FINITE} q_tilde_i[0] = nan",
+                lambda g=g: g([1.0, 0.0], [NAN, 1.0]),
+            ),
+            Case(
+                f"array-{fn}-inf",
+                ArrayError,
+                f"q_i {FINITE} q_i[1] = -inf",
+                lambda g=g: g([1.0, -INF], [0.0, 1.0]),
+            ),
+        ]
+    for fn, h in row_functions().items():
+        cases += [
+            Case(
+                f"array-{fn}-q-shape",
+                ArrayError,
+                "q must have shape (A,) (1-d), got shape (1, 2)",
+                lambda h=h: h([Q], Q_SUB, C, D),
+            ),
+            Case(
+                f"array-{fn}-q-sub-shape",
+                ArrayError,
+                "q_sub must have shape (n, A) (2-d), got shape (2,)",
+                lambda h=h: h(Q, Q_SUB[0], C, D),
+            ),
+            Case(
+                f"array-{fn}-actions",
+                ArrayError,
+                "q_sub has 3 actions but q has 2; "
+                "both must have the same number of actions A (the last axis)",
+                lambda h=h: h(Q, [[1.0, 0.0, 0.0]], C, D),
+            ),
+            Case(
+                f"array-{fn}-c-shape",
+                ArrayError,
+                "c must have shape (1,), one coefficient per subgoal, got shape (2,)",
+                lambda h=h: h(Q, Q_SUB, [1.0, 1.0], D),
+            ),
+            Case(
+                f"array-{fn}-q-nan",
+                ArrayError,
+                f"q {FINITE} q[0] = nan",
+                lambda h=h: h([NAN, 1.0], Q_SUB, C, D),
+            ),
+            Case(
+                f"array-{fn}-q-sub-inf",
+                ArrayError,
+                f"q_sub {FINITE} q_sub[0, 1] = inf",
+                lambda h=h: h(Q, [[1.0, INF]], C, D),
+            ),
+            Case(
+                f"array-{fn}-d-nan",
+                ParameterError,
+                "d must hold finite coefficients >= 0, got d[0] = nan",
+                lambda h=h: h(Q, Q_SUB, C, [NAN]),
+            ),
+            Case(
+                f"array-{fn}-c-negative",
+                ParameterError,
+                "c must hold finite coefficients >= 0, got c[0] = -0.5",
+                lambda h=h: h(Q, Q_SUB, [-0.5], D),
+            ),
+        ]
+    cases += [
+        Case(
+            "array-q-tilde-downstream",
+            ArrayError,
+            "downstream must hold distinct indices in 0..0, got [3]",
+            lambda: eq.q_tilde(Q, Q_SUB, C, D, [3]),
+        ),
+        Case(
+            "array-control-step-graph",
+            ArrayError,
+            "q_sub_s has 2 rows but the graph 1 subgoals",
+            lambda: control_step(
+                Q, [[1.0, 0.0], [0.0, 1.0]], [1.0, 1.0], [1.0, 1.0], ONE, 0.5, [0.1]
+            ),
+        ),
+        Case(
+            "array-strings",
+            ArrayError,
+            f"q {REAL} (A,), got ['0', '1'] (dtype <U1)",
+            lambda: eq.composite_q(["0", "1"], Q_SUB, C, D),
+        ),
+        Case(
+            "array-complex",
+            ArrayError,
+            f"q {REAL} (A,), got [1j, 0.0] (dtype complex128)",
+            lambda: eq.composite_q([1j, 0.0], Q_SUB, C, D),
+        ),
+        Case(
+            "array-bool",
+            ArrayError,
+            f"q {REAL} (A,), got [True, False] (dtype bool)",
+            lambda: eq.composite_q([True, False], Q_SUB, C, D),
+        ),
+        Case(
+            "array-ragged",
+            ArrayError,
+            f"q_sub {REAL} (n, A), got [[1.0, 0.0], [1.0]]: setting an array element with a "
+            "sequence",
+            lambda: eq.composite_q(Q, [[1.0, 0.0], [1.0]], [1.0, 1.0], [1.0, 1.0]),
+        ),
+        Case(
+            "array-none",
+            ArrayError,
+            f"q {REAL} (A,), got [None, 1.0] (holds None of type NoneType)",
+            lambda: eq.composite_q([None, 1.0], Q_SUB, C, D),
+        ),
+    ]
+    return cases
+
+
+ARRAYS = array_cases()
+CATALOGUE = MAPS + GRAPHS + PARAMETERS + ARRAYS
+
+
+@pytest.mark.parametrize("case", CATALOGUE, ids=[c.id for c in CATALOGUE])
+def test_catalogue_entry(case: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The bad input raises exactly the documented class with exactly the documented message."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SubgoalRLError) as info:
+        case.call()
+    assert type(info.value) is case.raises
+    assert isinstance(info.value, ValueError)
+    assert str(info.value) == case.message
+    assert "\n" not in str(info.value)
+
+
+def test_catalogue_ids_are_unique() -> None:
+    """Each entry has its own id (the doc's rows are keyed by it)."""
+    ids = [c.id for c in CATALOGUE]
+    assert len(ids) == len(set(ids))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=TypeError,
+    reason="LearnConfig.checked calls list(delta) before validate.deltas (learner.py)",
+)
+def test_learnconfig_scalar_delta() -> None:
+    """A scalar delta should get the documented ParameterError, not a TypeError."""
+    with pytest.raises(ParameterError, match="delta must be a sequence"):
+        LearnConfig(delta=0.01).checked(ONE)
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0, reason="root reads any file")
+def test_unreadable_map(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A map file without read permission: MapError naming the file and the OS reason."""
+    monkeypatch.chdir(tmp_path)
+    Path("bad.txt").write_text("#S.G#\n", encoding="utf-8")
+    Path("bad.txt").chmod(0)
+    with pytest.raises(MapError) as info:
+        load_map("bad.txt")
+    assert str(info.value) == "bad.txt: cannot read the map file: Permission denied"
+
+
+def test_key_without_door_is_allowed(tmp_path: Path) -> None:
+    """A key that opens no door is a valid map (a wrong key, like key 2 of gw2)."""
+    grid = parse_map("#S.1.2G#\n#..A...#\n", "ok.txt")
+    assert sorted(grid.keys) == [1, 2]
+    assert set(grid.doors.values()) == {frozenset({1})}
+    dynamics = build_dynamics(grid)
+    assert dynamics.optimal_length == 5
+
+
+def test_door_line_opens_with_listed_keys() -> None:
+    """A valid ``!door`` line replaces the default opener (no error: the counterpart entry)."""
+    grid = parse_map("!door A 2\n#S1.A.G#\n#2.....#\n", "ok.txt")
+    assert set(grid.doors.values()) == {frozenset({2})}
+
+
+# ---------------------------------------------------------------- the command line
+
+
+@dataclass(frozen=True)
+class CliCase:
+    """One command line: exit code 2 and ``last`` as the last line on stderr."""
+
+    id: str
+    argv: tuple[str, ...]
+    last: str
+    usage: bool = False
+    """True for argparse usage errors (a usage line precedes the error line)."""
+
+
+LEARN = ("learn", "--episodes", "1")
+KEY1 = ("--subgoals", "key1 -> F")
+ERR = "subgoal-rl: error: "
+LEARN_CASES = [
+    CliCase(
+        "cli-learn-unknown-world",
+        (*LEARN, "--world", "nosuch"),
+        f"{ERR}nosuch: no such map file, and not a built-in world {BUILT_IN}",
+    ),
+    CliCase(
+        "cli-learn-bad-map",
+        (*LEARN, "--world", "bad.txt"),
+        f"{ERR}bad.txt:2:5: ragged row of 4 cells, but the first row (line 1) has 5; "
+        "every row must have 5 cells",
+    ),
+    CliCase(
+        "cli-learn-graph-cycle",
+        (*LEARN, "--subgoals", "key1 -> key2 -> key1 -> F"),
+        f"{ERR}the subgoal graph has a cycle: key1 -> key2 -> key1",
+    ),
+    CliCase(
+        "cli-learn-graph-syntax",
+        (*LEARN, "--subgoals", "key1 => F"),
+        f"{ERR}invalid subgoal name 'key1 => F': use letters, digits and _",
+    ),
+    CliCase(
+        "cli-learn-key-not-on-map",
+        (*LEARN, "--subgoals", "key3 -> F"),
+        f"{ERR}subgoal 'key3': there is no key 3 on map gw2 (keys: [1, 2])",
+    ),
+    CliCase(
+        "cli-learn-delta-text",
+        (*LEARN, *KEY1, "--delta", "abc"),
+        f"{ERR}--delta must be comma-separated numbers, got 'abc'",
+    ),
+    CliCase(
+        "cli-learn-delta-range",
+        (*LEARN, *KEY1, "--delta", "0"),
+        f"{ERR}delta[0] must lie in (0.0, 1.0], got 0.0",
+    ),
+    CliCase(
+        "cli-learn-delta-nan",
+        (*LEARN, *KEY1, "--delta", "nan"),
+        f"{ERR}delta[0] must be a finite real number in (0.0, 1.0], got nan",
+    ),
+    CliCase(
+        "cli-learn-delta-length",
+        (*LEARN, *KEY1, "--delta", "0.01,0.02"),
+        f"{ERR}delta must have one value per subgoal: 1 value(s) for 1 subgoal(s), "
+        "got 2: [0.01, 0.02]",
+    ),
+    CliCase(
+        "cli-learn-delta-no-subgoals",
+        (*LEARN, "--delta", "0.01"),
+        f"{ERR}delta must have one value per subgoal: 0 value(s) for 0 subgoal(s), got 1: [0.01]",
+    ),
+    CliCase(
+        "cli-learn-seed-negative",
+        (*LEARN, "--seed", "-1"),
+        f"{ERR}seed must be an integer >= 0, got -1",
+    ),
+    CliCase(
+        "cli-learn-episodes-0",
+        ("learn", "--episodes", "0"),
+        f"{ERR}episodes must be an integer >= 1, got 0",
+    ),
+    CliCase(
+        "cli-learn-alpha",
+        (*LEARN, "--alpha", "2"),
+        f"{ERR}alpha must lie in (0.0, 1.0], got 2.0",
+    ),
+    CliCase(
+        "cli-learn-temperature-inf",
+        (*LEARN, "--temperature", "inf"),
+        f"{ERR}temperature must be a finite real number in (0.0, inf), got inf",
+    ),
+    CliCase(
+        "cli-learn-seed-text",
+        (*LEARN, "--seed", "x"),
+        "subgoal-rl learn: error: argument --seed: invalid int value: 'x'",
+        usage=True,
+    ),
+    CliCase(
+        "cli-learn-control-choice",
+        (*LEARN, "--control", "bad"),
+        "subgoal-rl learn: error: argument --control: invalid choice: 'bad' "
+        "(choose from 'on', 'off', 'c-only', 'd-only')",
+        usage=True,
+    ),
+    CliCase(
+        "cli-unknown-option",
+        (*LEARN, "--bogus"),
+        "subgoal-rl: error: unrecognized arguments: --bogus",
+        usage=True,
+    ),
+]
+CLI_CASES = LEARN_CASES
+
+
+def run_cli(argv: tuple[str, ...]) -> tuple[int, str, str]:
+    """Run ``subgoal-rl`` in-process: (exit code, stdout, stderr); SystemExit gives the code."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = cli.main(list(argv))
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 1
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize("case", CLI_CASES, ids=[c.id for c in CLI_CASES])
+def test_cli_entry(case: CliCase, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Exit code 2, no traceback, the documented error as the (only, or last) stderr line."""
+    monkeypatch.chdir(tmp_path)
+    Path("bad.txt").write_text("#S.G#\n#..#\n", encoding="utf-8")
+    code, out, err = run_cli(case.argv)
+    assert code == 2
+    assert out == ""
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert lines[-1] == case.last
+    if not case.usage:
+        assert lines == [case.last]
+    else:
+        assert lines[0].startswith("usage: subgoal-rl")
+
+
+# ---------------------------------------------------------------- docs/errors.md
+
+ROW = re.compile(
+    r"^\| `(?P<id>[a-z0-9_.\-]+)` \|.*\| (?P<kind>[A-Za-z0-9 +]+) \| `(?P<message>.*)` \|$"
+)
+
+
+def documented() -> dict[str, tuple[str, str]]:
+    """The rows of docs/errors.md: id -> (class, or the exit code for the CLI, message)."""
+    rows: dict[str, tuple[str, str]] = {}
+    for line in DOC.read_text(encoding="utf-8").splitlines():
+        match = ROW.match(line)
+        if match:
+            assert match["id"] not in rows, f"row {match['id']} twice in docs/errors.md"
+            rows[match["id"]] = (match["kind"], match["message"].replace("\\|", "|"))
+    return rows
+
+
+def test_docs_match_the_catalogue() -> None:
+    """docs/errors.md lists every entry, with the class and the exact message tested here."""
+    rows = documented()
+    expected = {c.id: (c.raises.__name__, c.message) for c in CATALOGUE}
+    expected |= {c.id: ("2 + usage" if c.usage else "2", c.last) for c in CLI_CASES}
+    assert set(rows) == set(expected)
+    for key, value in expected.items():
+        assert rows[key] == value, key
