@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any, TypeGuard
 
 import numpy as np
 import numpy.typing as npt
@@ -29,7 +30,7 @@ def _shown(value: object) -> str:
     return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
 
 
-def _is_real(value: object) -> bool:
+def _is_real(value: object) -> TypeGuard[int | float | np.floating[Any] | np.integer[Any]]:
     """Whether ``value`` is an int or float (numpy scalars included), not a bool."""
     return not isinstance(value, bool | np.bool_) and isinstance(
         value, int | float | np.floating | np.integer
