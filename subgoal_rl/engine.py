@@ -1,11 +1,17 @@
 """One API over the learning engines: ``run(dynamics, graph, config, engine=...)``.
 
 ``reference`` is :func:`subgoal_rl.learner.run_trial`, the readable composition of the spec's
-functions. Every engine returns identical results (float64 bits) for identical inputs.
+functions; ``fast`` is :func:`subgoal_rl.fast.run_trial`, the same loop compiled by numba (the
+optional extra ``fast``); ``auto`` is ``fast`` when numba imports, else ``reference`` with a
+one-line notice on stderr, once per process. Every engine returns identical results
+(float64 bits) for identical inputs (``proofs_tests/test_fast.py``).
 """
 
 from __future__ import annotations
 
+import functools
+import importlib
+import sys
 from collections.abc import Callable
 from typing import Literal
 
@@ -17,20 +23,60 @@ from subgoal_rl.worlds.dynamics import Dynamics
 EngineName = Literal["reference", "fast", "auto"]
 ENGINES: tuple[str, ...] = ("reference", "fast", "auto")
 
+Runner = Callable[..., TrialResult]
+
+
+@functools.cache
+def _fast_runner() -> Runner | None:
+    """:func:`subgoal_rl.fast.run_trial`, or None when numba does not import."""
+    try:
+        module = importlib.import_module("subgoal_rl.fast")
+    except ImportError:
+        return None
+    runner: Runner = module.run_trial
+    return runner
+
+
+def fast_available() -> bool:
+    """Whether the compiled engine can run here (numba imports)."""
+    return _fast_runner() is not None
+
+
+@functools.cache
+def _notice_reference() -> None:
+    """Print, once per process, that ``auto`` fell back to the reference engine."""
+    print(
+        "subgoal-rl: numba is not installed, using the reference engine "
+        '(pip install "subgoal_rl[fast]" for the compiled one)',
+        file=sys.stderr,
+    )
+
 
 def resolve(engine: str) -> str:
-    """The concrete engine for a name: ``auto`` is ``reference`` until a fast engine exists.
+    """The concrete engine for a name: ``auto`` is ``fast`` when numba imports, else ``reference``.
+
+    Args:
+        engine: ``reference``, ``fast`` or ``auto``.
+
+    Returns:
+        ``reference`` or ``fast``.
 
     Raises:
-        ParameterError: an unknown engine name.
+        ParameterError: an unknown engine name, or ``fast`` without numba.
     """
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if engine in ("auto", "fast"):
-        if engine == "fast":
-            raise ParameterError("engine 'fast' is not available in this build")
-        return "reference"
-    return engine
+    if engine == "reference":
+        return engine
+    if fast_available():
+        return "fast"
+    if engine == "fast":
+        raise ParameterError(
+            'engine "fast" needs numba, which does not import here: '
+            'pip install "subgoal_rl[fast]", or use --engine reference'
+        )
+    _notice_reference()
+    return "reference"
 
 
 def run(
@@ -43,9 +89,20 @@ def run(
 ) -> TrialResult:
     """Run one learning trial on the chosen engine (see :func:`subgoal_rl.learner.run_trial`).
 
+    Args:
+        dynamics: the world's tables.
+        graph: the subgoal graph.
+        config: the parameters.
+        engine: ``reference``, ``fast`` or ``auto`` (see :func:`resolve`).
+        progress: called with the 1-based episode number after each episode.
+
+    Returns:
+        The trial's results (identical whatever the engine).
+
     Raises:
-        ParameterError: an unknown engine, or invalid parameters.
+        ParameterError: an unknown or unavailable engine, or invalid parameters.
         GraphError: a subgoal that is not a key on the map.
     """
-    resolve(engine)
-    return run_trial(dynamics, graph, config, progress=progress)
+    runner = _fast_runner() if resolve(engine) == "fast" else run_trial
+    assert runner is not None
+    return runner(dynamics, graph, config, progress=progress)

@@ -1,0 +1,489 @@
+"""The compiled engine: the loop of :func:`subgoal_rl.learner.run_trial`, written once for numba.
+
+It runs the same learning step in the same arithmetic order as the reference engine and so
+returns the same :class:`~subgoal_rl.learner.TrialResult`, bit for bit (``proofs_tests/
+test_fast.py``). What the two engines share is not written again here: the world tables
+(:class:`~subgoal_rl.worlds.dynamics.Dynamics`), the graph's update order and R_i
+(:class:`~subgoal_rl.graph.SubgoalGraph`), parameter checking and delta
+(:meth:`~subgoal_rl.learner.LearnConfig.checked`), the subgoal keys
+(:func:`~subgoal_rl.learner.subgoal_keys`), the splitmix64 constants and the flush threshold.
+
+The numerics the reference fixes and this kernel keeps (``spec/numerics.md``): splitmix64 in
+uint64 arithmetic, U = (z >> 11) * 2^-53; the softmax draw with max subtraction, the C library's
+``exp`` (``math.exp``, never a vectorised exp), sums in ascending action order and the strict
+``<`` search; ``v = q[a]; v += (c_i d_i) Q_i(s, a)`` in ascending i; the Q update
+``q + alpha * (target - q)``; the control in :meth:`~subgoal_rl.graph.SubgoalGraph.update_order`
+with Q~_i from the coefficients as already updated, I-3 verdicts, d° per I-4 and the flush to
+zero below the smallest normal double (I-5). numba compiles without ``fastmath``, so no
+reassociation and no fused multiply-add.
+
+Speed: the helpers are inlined (numba ``inline="always"``) and the softmax draw is written out
+in the step loop, because a compiled call that takes arrays, or an inlined one numba cannot
+prune, costs an atomic reference count increment and decrement per array per step (about a
+third of the step time, measured with ``perf``); ``error_model="numpy"`` removes the
+division-by-zero exception paths for the same reason (see :func:`_jit`).
+
+Cost per learning step (``docs/performance.md``): O(nA) for Q_A, O(A) for the draw (A calls of
+``exp``, one fewer when an action value equals the maximum: exp(0.0) == 1.0), O(nA) for the Q
+and Q_i updates, and for the control O(nA) plus, for each subgoal whose preconditions can hold,
+O(|R_i| A) for Q~_i. The products c_j d_j are kept up to date (O(1) per change), so Q~_i costs
+|R_i| A multiply-adds, the least the fixed summation order allows: two Q~ with different R_i
+share no partial sum, because each must start from Q(s, .) and add its own terms in ascending j.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+from subgoal_rl.equations import SMALLEST_NORMAL
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.learner import LearnConfig, TrialResult, subgoal_keys
+from subgoal_rl.rng import _MIX1, _MIX2, GOLDEN_GAMMA, MASK64
+from subgoal_rl.worlds.dynamics import Dynamics
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+IntArray = npt.NDArray[np.int64]
+FloatArray = npt.NDArray[np.float64]
+
+CHUNK_EPISODES = 1 << 14
+"""Episodes per kernel call (bounds the history buffers; the result does not depend on it)."""
+PROGRESS_CHUNK_EPISODES = 64
+"""Episodes per kernel call when a progress callback is given."""
+
+_GOLDEN = np.uint64(GOLDEN_GAMMA)
+_M1 = np.uint64(_MIX1)
+_M2 = np.uint64(_MIX2)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_TWO_POW_MINUS_53 = 2.0**-53
+_TINY = SMALLEST_NORMAL
+
+
+def _jit(fn: _F) -> _F:
+    """Compile ``fn`` with numba in nopython mode, cached on disk: ``@njit(cache=True)``.
+
+    ``error_model="numpy"``: a float division by zero would give inf or nan instead of raising.
+    No division here can have a zero divisor (T > 0; Q_i(s, a) > Q_i(s, a~*) strictly, and
+    with gradual underflow distinct doubles have a non-zero difference; c_i == 0 is tested
+    first; the epsilon-greedy division runs only when U < epsilon, so epsilon > 0), so the
+    results are those of Python's arithmetic, without the exception paths that would keep
+    numba from removing reference counting from the loop.
+    """
+    return cast(_F, numba.njit(cache=True, error_model="numpy")(fn))
+
+
+def _jit_inline(fn: _F) -> _F:
+    """As :func:`_jit`, and inlined into its callers by numba (``inline="always"``).
+
+    A call to a compiled function that takes arrays costs a reference count increment and
+    decrement (atomic) per array; inlined, numba removes them.
+    """
+    return cast(_F, numba.njit(cache=True, error_model="numpy", inline="always")(fn))
+
+
+@_jit
+def _splitmix64(state: np.uint64) -> tuple[np.uint64, float]:
+    """Advance splitmix64 once: return (new state, U = (z >> 11) * 2^-53) (I-11)."""
+    state = state + _GOLDEN
+    z = state
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    z = z ^ (z >> _S31)
+    return state, np.float64(z >> _S11) * _TWO_POW_MINUS_53
+
+
+@_jit_inline
+def _composite(v: FloatArray, q: FloatArray, q_sub: FloatArray, w: FloatArray, s: int) -> None:
+    """Write Q_A(s, .) into ``v``, Eq. (5): v = q[s, a]; v += w_i * q_sub[i, s, a], i ascending.
+
+    ``w_i`` is c_i * d_i. Terms with w_i == 0.0 are skipped: they add +0.0 to a value that is
+    never -0.0 (Q_i >= 0, and no update of Q yields -0.0 from +0.0), which changes no bit.
+    """
+    n_actions = v.shape[0]
+    for a in range(n_actions):
+        v[a] = q[s, a]
+    for i in range(w.shape[0]):
+        wi = w[i]
+        if wi != 0.0:
+            for a in range(n_actions):
+                v[a] += wi * q_sub[i, s, a]
+
+
+@_jit_inline
+def _argmax(v: FloatArray) -> int:
+    """The lowest index of the maximum of ``v`` (finite values)."""
+    best = 0
+    for a in range(1, v.shape[0]):
+        if v[a] > v[best]:
+            best = a
+    return best
+
+
+@_jit_inline
+def _row_max(table: FloatArray, s: int) -> float:
+    """max_b table[s, b] of Q."""
+    m: float = table[s, 0]
+    for b in range(1, table.shape[1]):
+        if table[s, b] > m:
+            m = table[s, b]
+    return m
+
+
+@_jit_inline
+def _sub_row_max(table: FloatArray, i: int, s: int) -> float:
+    """max_b table[i, s, b] of Q_i (no array view: views cost reference counting)."""
+    m: float = table[i, s, 0]
+    for b in range(1, table.shape[2]):
+        if table[i, s, b] > m:
+            m = table[i, s, b]
+    return m
+
+
+@_jit_inline
+def _epsilon_greedy_draw(v: FloatArray, epsilon: float, u: float) -> int:
+    """The draw of :func:`subgoal_rl.rng.epsilon_greedy_draw` (I-15)."""
+    n_actions: int = v.shape[0]
+    if u < epsilon:
+        return min(n_actions - 1, int(u / epsilon * n_actions))
+    return _argmax(v)
+
+
+@_jit_inline
+def _control(
+    s: int,
+    q: FloatArray,
+    q_sub: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    w: FloatArray,
+    order: IntArray,
+    ds_ptr: IntArray,
+    ds_idx: IntArray,
+    beta: float,
+    delta: FloatArray,
+    update_c: bool,
+    update_d: bool,
+    qt: FloatArray,
+) -> None:
+    """One control step at s (Fig. 3, :func:`subgoal_rl.control.control_step`), in place.
+
+    Eqs. (6)-(16) with I-3, I-4, I-5 and I-6; ``w`` (c_i d_i) is kept equal to c * d.
+    R_i is ``ds_idx[ds_ptr[i]:ds_ptr[i + 1]]``, ascending.
+    """
+    n_actions = qt.shape[0]
+    for k in range(order.shape[0]):
+        i = order[k]
+        if not _sub_row_max(q_sub, i, s) > 0.0:  # (9), first half: Q~_i is not needed
+            continue
+        for a in range(n_actions):  # (6): Q~_i = Q + sum_{j in R_i} c_j d_j Q_j, j ascending
+            qt[a] = q[s, a]
+        for p in range(ds_ptr[i], ds_ptr[i + 1]):
+            j = ds_idx[p]
+            wj = w[j]
+            if wj != 0.0:
+                for a in range(n_actions):
+                    qt[a] += wj * q_sub[j, s, a]
+        star = _argmax(qt)  # (7)
+        if not qt[star] > 0.0:  # (9), second half
+            continue
+        qi_star = q_sub[i, s, star]
+        m = math.inf  # (15): min over A_i(s), ascending, strict <
+        harmful = False
+        for a in range(n_actions):
+            if q_sub[i, s, a] > qi_star:
+                harmful = True
+                ratio = (qt[star] - qt[a]) / (q_sub[i, s, a] - qi_star)
+                if ratio < m:
+                    m = ratio
+        if not harmful:  # redundant: (11)
+            if update_c:
+                ci = beta * c[i]
+                c[i] = 0.0 if ci < _TINY else ci
+                w[i] = c[i] * d[i]
+        elif update_d:  # harmful: (15), (16)
+            d_circ = math.inf if c[i] == 0.0 or math.isinf(m) else m / c[i]
+            if d[i] > d_circ:
+                di = (1.0 - delta[i]) * d[i] + delta[i] * d_circ
+                d[i] = 0.0 if di < _TINY else di
+                w[i] = c[i] * d[i]
+
+
+@_jit_inline
+def _greedy_length(
+    nxt: IntArray,
+    term: npt.NDArray[np.bool_],
+    start: int,
+    q: FloatArray,
+    q_sub: FloatArray,
+    w: FloatArray,
+    max_steps: int,
+    seen: IntArray,
+    mark: int,
+    v: FloatArray,
+) -> int:
+    """The greedy rollout of :func:`subgoal_rl.learner.greedy_rollout`; -1 for None (I-12).
+
+    ``seen[s] == mark`` marks the states of this rollout (``mark`` is new for every rollout,
+    so ``seen`` is never cleared).
+    """
+    s = start
+    seen[s] = mark
+    for t in range(1, max_steps + 1):
+        _composite(v, q, q_sub, w, s)
+        a = _argmax(v)
+        if term[s, a]:
+            return t
+        s = nxt[s, a]
+        if seen[s] == mark:
+            return -1
+        seen[s] = mark
+    return -1
+
+
+@_jit
+def _run_episodes(
+    nxt: IntArray,
+    rew: FloatArray,
+    term: npt.NDArray[np.bool_],
+    picked: IntArray,
+    keys: IntArray,
+    order: IntArray,
+    ds_ptr: IntArray,
+    ds_idx: IntArray,
+    delta: FloatArray,
+    fparams: FloatArray,
+    iparams: IntArray,
+    q: FloatArray,
+    q_sub: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    rng: npt.NDArray[np.uint64],
+    counters: IntArray,
+    seen: IntArray,
+    c_hist: FloatArray,
+    d_hist: FloatArray,
+    lengths: IntArray,
+    v: FloatArray,
+    scratch: FloatArray,
+    w: FloatArray,
+) -> int:
+    """Run episodes of the trial until it ends or ``c_hist`` is full; return how many ran.
+
+    The loop of :func:`subgoal_rl.learner.run_trial`. ``fparams`` = (alpha, gamma, temperature,
+    beta, epsilon); ``iparams`` = (start, optimal_length, max_steps, episodes, max_episodes,
+    softmax, update_c, update_d, controlled). The state carried from call to call: the tables,
+    c, d, ``rng`` (the splitmix64 state) and ``counters`` = (episodes done, steps,
+    first arrival, first optimal; -1 for None). Row k of ``c_hist``, ``d_hist`` and ``lengths``
+    receives the k-th episode of this call (length -1: the rollout failed).
+    """
+    alpha, gamma, temperature, beta, epsilon = (
+        fparams[0],
+        fparams[1],
+        fparams[2],
+        fparams[3],
+        fparams[4],
+    )
+    start, optimal_length, max_steps, episodes, max_episodes = (
+        iparams[0],
+        iparams[1],
+        iparams[2],
+        iparams[3],
+        iparams[4],
+    )
+    softmax, update_c, update_d, controlled = (
+        iparams[5] != 0,
+        iparams[6] != 0,
+        iparams[7] != 0,
+        iparams[8] != 0,
+    )
+    n = c.shape[0]
+    n_actions = q.shape[1]
+    for i in range(n):
+        w[i] = c[i] * d[i]
+    state = rng[0]
+    episode, steps = counters[0], counters[1]
+    first_arrival, first_optimal = counters[2], counters[3]
+    ran = 0
+    while ran < c_hist.shape[0] and (
+        episode < episodes or (first_optimal < 0 and episode < max_episodes)
+    ):
+        s = start
+        for _ in range(max_steps):
+            _composite(v, q, q_sub, w, s)  # Q_A(s_t, .), Eq. (5)
+            state, u = _splitmix64(state)
+            if softmax:  # the draw of rng.softmax_draw, written out (see the module doc)
+                m = v[0]
+                for b in range(1, n_actions):
+                    if v[b] > m:
+                        m = v[b]
+                total = 0.0
+                for b in range(n_actions):  # exp(0.0) == 1.0: no call for the maximum
+                    scratch[b] = 1.0 if v[b] == m else math.exp((v[b] - m) / temperature)
+                    total += scratch[b]
+                threshold = u * total
+                acc = 0.0
+                a = n_actions - 1
+                for b in range(n_actions):
+                    acc += scratch[b]
+                    if threshold < acc:
+                        a = b
+                        break
+            else:
+                a = _epsilon_greedy_draw(v, epsilon, u)
+            s2 = nxt[s, a]
+            done = term[s, a]
+            key = picked[s, a]
+            target = rew[s, a] if done else rew[s, a] + gamma * _row_max(q, s2)  # (3)
+            q[s, a] = q[s, a] + alpha * (target - q[s, a])
+            for i in range(n):  # (4), i ascending, virtual reward I-2
+                r = 1.0 if key == keys[i] else 0.0
+                target = r if done else r + gamma * _sub_row_max(q_sub, i, s2)
+                q_sub[i, s, a] = q_sub[i, s, a] + alpha * (target - q_sub[i, s, a])
+            if controlled:  # I-7
+                _control(
+                    s, q, q_sub, c, d, w, order, ds_ptr, ds_idx, beta, delta, update_c,
+                    update_d, scratch,
+                )
+            steps += 1
+            s = s2
+            if done:
+                break
+        episode += 1
+        for i in range(n):
+            c_hist[ran, i] = c[i]
+            d_hist[ran, i] = d[i]
+        length = _greedy_length(nxt, term, start, q, q_sub, w, max_steps, seen, episode, v)
+        lengths[ran] = length
+        if length >= 0 and first_arrival < 0:
+            first_arrival = episode
+        if length == optimal_length and first_optimal < 0:
+            first_optimal = episode
+        ran += 1
+    rng[0] = state
+    counters[0], counters[1] = episode, steps
+    counters[2], counters[3] = first_arrival, first_optimal
+    return ran
+
+
+def downstream_arrays(graph: SubgoalGraph) -> tuple[IntArray, IntArray]:
+    """R_i of every subgoal as CSR index arrays: R_i = idx[ptr[i]:ptr[i + 1]], ascending.
+
+    Args:
+        graph: the subgoal graph.
+
+    Returns:
+        (ptr, idx): ptr of shape (n + 1,), idx of shape (sum of |R_i|,), both int64.
+    """
+    sets = [sorted(graph.downstream(i)) for i in range(graph.n)]
+    ptr = np.zeros(graph.n + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(r) for r in sets], dtype=np.int64)
+    idx = np.array([j for r in sets for j in r], dtype=np.int64)
+    return ptr, idx
+
+
+def run_trial(
+    dynamics: Dynamics,
+    graph: SubgoalGraph,
+    config: LearnConfig,
+    *,
+    progress: Callable[[int], None] | None = None,
+) -> TrialResult:
+    """Run one learning trial with the compiled engine (same results as the reference's).
+
+    Args:
+        dynamics: the world's tables.
+        graph: the subgoal graph (subgoals named keyK).
+        config: the parameters.
+        progress: called with the 1-based episode number after each episode, in order; the
+            kernel runs episodes in chunks of :data:`PROGRESS_CHUNK_EPISODES`, so the calls for
+            a chunk come when the chunk is done.
+
+    Returns:
+        The trial's results, identical to :func:`subgoal_rl.learner.run_trial`'s.
+
+    Raises:
+        ParameterError: invalid parameters.
+        GraphError: a subgoal that is not a key on this map.
+    """
+    cfg = config.checked(graph)
+    keys = np.array(subgoal_keys(graph, dynamics), dtype=np.int64)
+    n, n_states, n_actions = graph.n, dynamics.n_states, dynamics.n_actions
+    ds_ptr, ds_idx = downstream_arrays(graph)
+    max_episodes = cfg.max_episodes or cfg.episodes
+    fparams = np.array([cfg.alpha, cfg.gamma, cfg.temperature, cfg.beta, cfg.epsilon])
+    iparams = np.array(
+        [
+            dynamics.start,
+            dynamics.optimal_length,
+            cfg.max_steps,
+            cfg.episodes,
+            max_episodes,
+            cfg.selector == "softmax",
+            cfg.control != "d-only",
+            cfg.control != "c-only",
+            n > 0 and cfg.control != "off",
+        ],
+        dtype=np.int64,
+    )
+    q = np.zeros((n_states, n_actions))
+    q_sub = np.zeros((n, n_states, n_actions))
+    c = np.ones(n)
+    d = np.ones(n)
+    rng = np.array([cfg.seed & MASK64], dtype=np.uint64)
+    counters = np.array([0, 0, -1, -1], dtype=np.int64)
+    seen = np.zeros(n_states, dtype=np.int64)
+    v, scratch, w = np.empty(n_actions), np.empty(n_actions), np.empty(n)
+    chunk = CHUNK_EPISODES if progress is None else PROGRESS_CHUNK_EPISODES
+    c_parts: list[FloatArray] = []
+    d_parts: list[FloatArray] = []
+    length_parts: list[IntArray] = []
+    tables = (
+        np.ascontiguousarray(dynamics.next_state, dtype=np.int64),
+        np.ascontiguousarray(dynamics.reward, dtype=np.float64),
+        np.ascontiguousarray(dynamics.terminal, dtype=np.bool_),
+        np.ascontiguousarray(dynamics.picked, dtype=np.int64),
+    )
+    order = np.array(graph.update_order(), dtype=np.int64)
+    delta = np.array(cfg.delta or (), dtype=np.float64)
+    while True:
+        size = min(chunk, max_episodes - int(counters[0]))
+        if size <= 0:
+            break
+        c_hist = np.empty((size, n))
+        d_hist = np.empty((size, n))
+        lengths = np.empty(size, dtype=np.int64)
+        done_before = int(counters[0])
+        ran = _run_episodes(
+            *tables, keys, order, ds_ptr, ds_idx, delta, fparams, iparams,
+            q, q_sub, c, d, rng, counters, seen, c_hist, d_hist, lengths, v, scratch, w,
+        )
+        c_parts.append(c_hist[:ran])
+        d_parts.append(d_hist[:ran])
+        length_parts.append(lengths[:ran])
+        if progress is not None:
+            for episode in range(done_before + 1, done_before + ran + 1):
+                progress(episode)
+        if ran < size:
+            break
+    all_lengths = np.concatenate(length_parts).tolist()
+    episodes = int(counters[0])
+    return TrialResult(
+        first_arrival=None if counters[2] < 0 else int(counters[2]),
+        first_optimal=None if counters[3] < 0 else int(counters[3]),
+        optimal_length=dynamics.optimal_length,
+        greedy_lengths=[None if k < 0 else int(k) for k in all_lengths],
+        c=np.concatenate(c_parts).reshape(episodes, n),
+        d=np.concatenate(d_parts).reshape(episodes, n),
+        steps=int(counters[1]),
+        q=q,
+        q_sub=q_sub,
+    )
