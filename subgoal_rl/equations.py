@@ -326,7 +326,8 @@ def d_circ(q_i: FloatArray, q_tilde_i: FloatArray, c_i: float, *, check: bool = 
 
     d°_i = (1/c_i) min_{a in A_i(s)} (Q~_i(a~*) - Q~_i(a)) / (Q_i(a) - Q_i(a~*)),
     computed as m / c_i with the minimum m taken in ascending action order (strict <).
-    It is the supremum of the d' with a~*_i maximising Q~_i + c_i d' Q_i, inequality (14).
+    It is the supremum of the d' with a~*_i maximising Q~_i + c_i d' Q_i: the argmax
+    condition Eq. (13), which holds when inequality Eq. (14) holds for every action.
 
     Args:
         q_i: Q_i(s, .), shape (A,).
@@ -349,7 +350,14 @@ def d_circ(q_i: FloatArray, q_tilde_i: FloatArray, c_i: float, *, check: bool = 
     qt = q_tilde_i.tolist()
     m = math.inf
     for a in conflict_actions(q_i, q_tilde_i, check=False):
-        ratio = (qt[star] - qt[a]) / (qi[a] - qi[star])
+        num = qt[star] - qt[a]
+        den = qi[a] - qi[star]
+        if math.isinf(num) or math.isinf(den):
+            # A difference of two finite values overflowed (|values| near 1.8e308): halve the
+            # operands first, which is exact for such values and keeps the ratio (no inf/inf NaN).
+            num = 0.5 * qt[star] - 0.5 * qt[a]
+            den = 0.5 * qi[a] - 0.5 * qi[star]
+        ratio = num / den
         if ratio < m:
             m = ratio
     if c_i == 0.0 or math.isinf(m):
