@@ -300,6 +300,12 @@ MAPS = [
         lambda: load_map("a\nb"),
     ),
     Case(
+        "map-name-too-long",
+        MapError,
+        f"{'a' * 256}: cannot read the map file: File name too long",
+        lambda: load_map("a" * 256),
+    ),
+    Case(
         "map-goal-unreachable",
         MapError,
         "bad.txt: the goal is unreachable from the start, even with every key",

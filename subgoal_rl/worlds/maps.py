@@ -298,13 +298,16 @@ def load_map(source: str | Path) -> GridMap:
     if not str(source):
         raise MapError(f"{shown}: no map file or world name given (built-in: {', '.join(BUILTIN)})")
     path = Path(source)
-    if path.is_dir():
-        raise MapError(f"{shown}: is a directory, not a map file (built-in: {', '.join(BUILTIN)})")
-    if not path.is_file():
-        raise MapError(
-            f"{shown}: no such map file, and not a built-in world (built-in: {', '.join(BUILTIN)})"
-        )
     try:
+        if path.is_dir():
+            raise MapError(
+                f"{shown}: is a directory, not a map file (built-in: {', '.join(BUILTIN)})"
+            )
+        if not path.is_file():
+            raise MapError(
+                f"{shown}: no such map file, and not a built-in world "
+                f"(built-in: {', '.join(BUILTIN)})"
+            )
         data = path.read_bytes()
     except OSError as exc:
         raise MapError(f"{shown}: cannot read the map file: {exc.strerror}") from None
