@@ -201,14 +201,38 @@ class SubgoalGraph:
         return i
 
     def to_text(self) -> str:
-        """The graph as a text that :meth:`parse` reads back to an equal graph."""
-        edges = sorted(
-            self._graph.edges,
-            key=lambda e: (
-                self._index[e[0]],
-                len(self._names) if e[1] == GOAL else self._index[e[1]],
-            ),
-        )
+        """The graph as a text that :meth:`parse` reads back to an equal graph.
+
+        Edges are written so that the names first appear in index order, which is possible
+        whenever the index order is the first appearance in some edge list (always for graphs
+        from :meth:`parse` and :meth:`from_edges`). Otherwise (names given in an order no text
+        can produce) the text still has the same edges, but parses to other indices.
+        """
+
+        def key(edge: tuple[str, str]) -> tuple[int, int]:
+            u, v = edge
+            return self._index[u], len(self._names) if v == GOAL else self._index[v]
+
+        remaining = sorted(self._graph.edges, key=key)
+        ordered: list[tuple[str, str]] = []
+        mentioned: set[str] = {GOAL}
+        for k, name in enumerate(self._names):
+            if name in mentioned:
+                continue
+            joins = [
+                e
+                for e in remaining
+                if (e[0] == name and e[1] in mentioned) or (e[1] == name and e[0] in mentioned)
+            ]
+            if not joins and k + 1 < len(self._names):
+                joins = [e for e in remaining if e == (name, self._names[k + 1])]
+            if not joins:
+                break
+            edge = min(joins, key=key)
+            ordered.append(edge)
+            remaining.remove(edge)
+            mentioned.update(edge)
+        edges = ordered + remaining
         return "; ".join(f"{u} -> {v}" for u, v in edges) or "none"
 
     def __eq__(self, other: object) -> bool:
