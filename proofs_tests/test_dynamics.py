@@ -1,0 +1,274 @@
+"""Proofs of the key/door world dynamics (``spec/worlds.md``, I-10, I-16).
+
+The tables of ``build_dynamics`` are compared with a direct transcription of the spec's rules
+(``_rule_step`` below) for every state and action of random small maps, and the five built-in
+worlds are checked against the prose of the paper and their shortest path lengths.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from subgoal_rl.worlds import BUILTIN, Dynamics, build_dynamics, load_world, parse_map
+from subgoal_rl.worlds.maps import GridMap
+
+MOVES = {0: (0, -1), 1: (1, 0), 2: (0, 1), 3: (-1, 0)}
+"""The spec's actions: 0 north (y-1), 1 east (x+1), 2 south (y+1), 3 west (x-1)."""
+
+SHORTEST = {"gw1": 35, "gw2": 16, "gw2x": 24, "gw3": 17, "gw2two": 16}
+"""Shortest paths from the start to the goal, keys included (the worlds' README)."""
+
+
+def _rule_step(
+    grid: GridMap, x: int, y: int, held: frozenset[int], a: int
+) -> tuple[int, int, frozenset[int], float, bool, int]:
+    """One move by the spec's rules: (x', y', keys held, reward, terminal, key picked)."""
+    dx, dy = MOVES[a]
+    tx, ty = x + dx, y + dy
+    inside = 0 <= tx < grid.width and 0 <= ty < grid.height
+    if not inside or grid.rows[ty][tx] == "#":
+        return x, y, held, -1.0, False, 0
+    openers = grid.doors.get((tx, ty))
+    if openers is not None and not openers & held:
+        return x, y, held, -1.0, False, 0
+    picked = 0
+    for k, cell in grid.keys.items():
+        if cell == (tx, ty) and k not in held:
+            held, picked = held | {k}, k
+    if (tx, ty) == grid.goal:
+        return tx, ty, held, 1.0, True, picked
+    return tx, ty, held, 0.0, False, picked
+
+
+def _rule_distances(
+    grid: GridMap, start: tuple[int, int, frozenset[int]]
+) -> dict[tuple[int, int, frozenset[int]], int]:
+    """Breadth-first distances over the rule steps (the goal is not expanded)."""
+    dist = {start: 0}
+    todo = deque([start])
+    while todo:
+        x, y, held = todo.popleft()
+        for a in MOVES:
+            nx_, ny, nheld, _, terminal, _ = _rule_step(grid, x, y, held, a)
+            state = (nx_, ny, nheld)
+            if state not in dist:
+                dist[state] = dist[(x, y, held)] + 1
+                if not terminal:
+                    todo.append(state)
+    return dist
+
+
+def _shortest(grid: GridMap, keys: frozenset[int] = frozenset()) -> int | None:
+    """Shortest number of steps from the start (holding ``keys``) into the goal, or None."""
+    dist = _rule_distances(grid, (*grid.start, keys))
+    goal = [d for (x, y, _), d in dist.items() if (x, y) == grid.goal]
+    return min(goal) if goal else None
+
+
+def _distance(grid: GridMap, a: tuple[int, int], b: tuple[int, int]) -> int:
+    """Steps between two cells without keys (doors closed)."""
+    dist = _rule_distances(grid, (*a, frozenset()))
+    return min(d for (x, y, _), d in dist.items() if (x, y) == b)
+
+
+@st.composite
+def small_maps(draw: st.DrawFn) -> str:
+    """A random valid map text: an L-shaped floor path from S to G, walls, keys, doors.
+
+    Doors stand off the path (the goal stays reachable); a door opens with its default key or,
+    through a ``!door`` line, with a random non-empty set of the keys on the map.
+    """
+    w = draw(st.integers(2, 6))
+    h = draw(st.integers(1, 4))
+    cells = [(x, y) for y in range(h) for x in range(w)]
+    s, g = draw(st.lists(st.sampled_from(cells), min_size=2, max_size=2, unique=True))
+    path = {(x, s[1]) for x in range(min(s[0], g[0]), max(s[0], g[0]) + 1)}
+    path |= {(g[0], y) for y in range(min(s[1], g[1]), max(s[1], g[1]) + 1)}
+    grid = {c: draw(st.sampled_from(".#")) if c not in path else "." for c in cells}
+    grid[s], grid[g] = "S", "G"
+    free = [c for c in cells if c not in (s, g)]
+    n_keys = draw(st.integers(0, min(3, len(free))))
+    key_ids = draw(st.lists(st.integers(1, 4), min_size=n_keys, max_size=n_keys, unique=True))
+    key_cells = draw(st.permutations(free))[:n_keys]
+    for k, c in zip(key_ids, key_cells, strict=True):
+        grid[c] = str(k)
+    lines: list[str] = []
+    off_path = [c for c in free if c not in path and c not in key_cells]
+    if key_ids and off_path:
+        letters = draw(st.lists(st.sampled_from("ABCD"), max_size=2, unique=True))
+        door_cells = draw(st.permutations(off_path))[: len(letters)]
+        for letter, cell in zip(letters, door_cells, strict=False):
+            grid[cell] = letter
+            if ord(letter) - ord("A") + 1 not in key_ids or draw(st.booleans()):
+                openers = draw(st.lists(st.sampled_from(key_ids), min_size=1, unique=True))
+                lines.append(f"!door {letter} " + " ".join(map(str, openers)))
+    rows = ["".join(grid[(x, y)] for x in range(w)) for y in range(h)]
+    return "\n".join([*lines, *rows]) + "\n"
+
+
+@settings(max_examples=150)
+@given(small_maps())
+def test_tables_follow_the_spec_rules_for_every_state_and_action(text: str) -> None:
+    """I-10, I-16: walls, boundary, doors, key set, goal: every table entry follows the rules."""
+    dyn = build_dynamics(parse_map(text, "random"))
+    grid = dyn.grid
+    assert dyn.n_states == 2 ** len(grid.keys) * grid.width * grid.height
+    assert dyn.start == dyn.state_index(*grid.start)
+    for s in range(dyn.n_states):
+        x, y, held = dyn.decode(s)
+        assert dyn.state_index(x, y, held) == s
+        for a in MOVES:
+            nx_, ny, nheld, reward, terminal, picked = _rule_step(grid, x, y, held, a)
+            assert dyn.next_state[s, a] == dyn.state_index(nx_, ny, nheld)
+            assert dyn.reward[s, a] == reward
+            assert bool(dyn.terminal[s, a]) == terminal
+            assert dyn.picked[s, a] == picked
+    assert dyn.optimal_length == _shortest(grid)
+
+
+def test_state_index_formula() -> None:
+    """State index s = (mask * H + y) * W + x, bit b of mask = key_ids[b] held."""
+    dyn = build_dynamics(parse_map("S.1\n2.G\n"))
+    w, h = 3, 2
+    for mask, keys in enumerate([frozenset(), frozenset({1}), frozenset({2}), frozenset({1, 2})]):
+        for y in range(h):
+            for x in range(w):
+                s = (mask * h + y) * w + x
+                assert dyn.state_index(x, y, keys) == s
+                assert dyn.decode(s) == (x, y, keys)
+
+
+def test_the_boundary_is_a_wall() -> None:
+    """A move off the map leaves the agent in place with reward -1.0; moving on gives 0.0."""
+    dyn = build_dynamics(parse_map("S.G\n"))
+    s0 = dyn.start
+    for a in (0, 2, 3):
+        assert (dyn.next_state[s0, a], dyn.reward[s0, a], dyn.terminal[s0, a]) == (s0, -1.0, False)
+    s1 = dyn.state_index(1, 0)
+    assert (dyn.next_state[s0, 1], dyn.reward[s0, 1]) == (s1, 0.0)
+    assert (dyn.reward[s1, 1], bool(dyn.terminal[s1, 1])) == (1.0, True)
+    assert dyn.optimal_length == 2
+
+
+def test_keys_accumulate_and_are_picked_up_once() -> None:
+    """I-10: stepping on key k without k adds it (the event); with k held nothing happens."""
+    dyn = build_dynamics(parse_map("S12G\n"))
+    s = dyn.start
+    s = _move(dyn, s, 1, picked=1)
+    assert dyn.decode(s) == (1, 0, frozenset({1}))
+    s = _move(dyn, s, 1, picked=2)
+    assert dyn.decode(s) == (2, 0, frozenset({1, 2}))
+    s = _move(dyn, s, 3, picked=0)
+    assert dyn.decode(s) == (1, 0, frozenset({1, 2}))
+    s = _move(dyn, s, 3, picked=0)
+    s = _move(dyn, s, 1, picked=0)
+    assert dyn.decode(s) == (1, 0, frozenset({1, 2}))
+
+
+def _move(dyn: Dynamics, s: int, a: int, picked: int) -> int:
+    assert dyn.picked[s, a] == picked
+    assert dyn.reward[s, a] == 0.0
+    return int(dyn.next_state[s, a])
+
+
+def test_a_door_is_entered_with_its_key_and_the_key_is_kept() -> None:
+    """I-16: a closed door blocks (-1.0); with the key the agent stands in the door cell."""
+    dyn = build_dynamics(parse_map("1SAG\n"))
+    s = dyn.start
+    assert (dyn.next_state[s, 1], dyn.reward[s, 1]) == (s, -1.0)
+    s = _move(dyn, s, 3, picked=1)
+    s = _move(dyn, s, 1, picked=0)
+    s = _move(dyn, s, 1, picked=0)
+    assert dyn.decode(s) == (2, 0, frozenset({1}))
+    back = _move(dyn, s, 3, picked=0)
+    assert dyn.decode(back) == (1, 0, frozenset({1}))
+    assert _move(dyn, back, 1, picked=0) == s
+    assert (dyn.reward[s, 1], bool(dyn.terminal[s, 1])) == (1.0, True)
+    assert dyn.optimal_length == 4
+
+
+def test_door_lines_choose_the_keys_that_open_a_door() -> None:
+    """``!door A 2``: key 1 no longer opens A, key 2 does; ``!door A 1 2``: either opens it."""
+    only2 = build_dynamics(parse_map("!door A 2\n1SAG\n2...\n"))
+    s1 = only2.state_index(1, 0, frozenset({1}))
+    s2 = only2.state_index(1, 0, frozenset({2}))
+    assert only2.next_state[s1, 1] == s1 and only2.reward[s1, 1] == -1.0
+    assert only2.next_state[s2, 1] == only2.state_index(2, 0, frozenset({2}))
+    both = build_dynamics(parse_map("!door A 1 2\n1SAG\n2...\n"))
+    for keys in ({1}, {2}, {1, 2}):
+        s = both.state_index(1, 0, frozenset(keys))
+        assert both.next_state[s, 1] == both.state_index(2, 0, frozenset(keys))
+    s = both.state_index(1, 0)
+    assert both.next_state[s, 1] == s
+
+
+def test_the_goal_is_terminal_whatever_keys_are_held() -> None:
+    """Entering G gives +1.0 and ends the episode, with any key set; no other move is terminal."""
+    dyn = build_dynamics(parse_map("S1\n2G\n"))
+    for keys in (set(), {1}, {2}, {1, 2}):
+        s = dyn.state_index(1, 0, frozenset(keys | {1}))
+        assert (dyn.reward[s, 2], bool(dyn.terminal[s, 2])) == (1.0, True)
+    assert int(dyn.terminal.sum()) == int((dyn.reward == 1.0).sum())
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+def test_builtin_shortest_paths(name: str) -> None:
+    """The shortest paths of the five worlds: gw1 35, gw2 16, gw2x 24, gw3 17, gw2two 16."""
+    dyn = load_world(name)
+    assert dyn.optimal_length == SHORTEST[name]
+    assert _shortest(dyn.grid) == SHORTEST[name]
+
+
+def test_gw1_needs_both_keys_each_opening_its_own_door() -> None:
+    """Fig. 4: two doors, two keys; key 1 opens door 1 (A), key 2 door 2 (B); both needed."""
+    grid = load_world("gw1").grid
+    assert sorted(grid.keys) == [1, 2]
+    assert sorted(set(grid.doors.values()), key=min) == [frozenset({1}), frozenset({2})]
+    assert _needs(grid, 1) and _needs(grid, 2)
+
+
+def _needs(grid: GridMap, key: int) -> bool:
+    """Whether the goal is unreachable when ``key`` is removed from the map."""
+    rows = tuple(row.replace(str(key), ".") for row in grid.rows)
+    keys = {k: c for k, c in grid.keys.items() if k != key}
+    doors = {c: o - {key} for c, o in grid.doors.items()}
+    stripped = GridMap(grid.name, rows, grid.start, grid.goal, keys, doors, grid.text)
+    return _shortest(stripped) is None
+
+
+def test_gw2_has_one_door_that_only_the_nearer_key_opens() -> None:
+    """Fig. 6: one door; key 1 opens it, key 2 does not; key 1 is closer to the start."""
+    grid = load_world("gw2").grid
+    assert set(grid.doors.values()) == {frozenset({1})}
+    assert _needs(grid, 1) and not _needs(grid, 2)
+    assert _distance(grid, grid.start, grid.keys[1]) < _distance(grid, grid.start, grid.keys[2])
+
+
+def test_gw2x_has_the_wrong_key_on_the_way_to_the_correct_one() -> None:
+    """Table 3: gw2 with the keys exchanged: key 2 lies on a shortest way from S to key 1."""
+    grid, base = load_world("gw2x").grid, load_world("gw2").grid
+    assert grid.keys == {1: base.keys[2], 2: base.keys[1]}
+    assert _needs(grid, 1) and not _needs(grid, 2)
+    s, k1, k2 = grid.start, grid.keys[1], grid.keys[2]
+    assert _distance(grid, s, k2) + _distance(grid, k2, k1) == _distance(grid, s, k1)
+
+
+def test_gw3_has_the_keys_in_opposite_directions() -> None:
+    """Fig. 8: the correct and the wrong key lie in opposite directions from the start."""
+    grid = load_world("gw3").grid
+    assert _needs(grid, 1) and not _needs(grid, 2)
+    (sx, sy), (x1, y1), (x2, y2) = grid.start, grid.keys[1], grid.keys[2]
+    assert (x1 - sx) * (x2 - sx) + (y1 - sy) * (y2 - sy) < 0
+
+
+def test_gw2two_has_two_correct_keys_near_and_far() -> None:
+    """Table 5: gw2 where key 2 also opens the door: either key suffices, key 1 is nearer."""
+    grid, base = load_world("gw2two").grid, load_world("gw2").grid
+    assert grid.rows == base.rows
+    assert set(grid.doors.values()) == {frozenset({1, 2})}
+    assert not _needs(grid, 1) and not _needs(grid, 2)
+    assert _distance(grid, grid.start, grid.keys[1]) < _distance(grid, grid.start, grid.keys[2])
