@@ -294,7 +294,8 @@ def test_learn_argv_runs_or_exits_2(fuzz_dir: Path, tokens: list[str]) -> None:
     if by_argparse:
         if code == 2:
             assert lines[0].startswith("usage: subgoal-rl")
-            assert lines[-1].startswith("subgoal-rl") and ": error: " in lines[-1]
+            # the argparse message quotes the argument as is, which may hold a line break
+            assert any(ln.startswith("subgoal-rl") and ": error: " in ln for ln in lines[1:])
         else:
             assert out.startswith("usage: subgoal-rl")
     elif code == 0:
