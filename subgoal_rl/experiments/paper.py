@@ -28,8 +28,8 @@ class PaperRow:
     subgoals: str
     delta: tuple[float, ...]
     roles: tuple[tuple[str, str], ...]
-    paper_first_arrival: float
-    paper_optimal: float
+    paper_first_arrival: float | None
+    paper_optimal: float | None
     paper_d: tuple[tuple[str, float], ...] = ()
     paper_ratio: float | None = None
     paper_note: str = ""
@@ -177,14 +177,14 @@ _ABLATION_NOTES: dict[str, tuple[str, str]] = {
     ),
     "c-only": ("similar to both coefficients", "similar, but learning delayed"),
     "d-only": ("similar to both coefficients", "similar, but learning delayed"),
-    "on": ("Table 2", "Table 2"),
+    "on": ("Table 2 (both coefficients controlled)", "Table 2 (both coefficients controlled)"),
 }
 
 
 def ablation_tables() -> tuple[PaperTable, ...]:
     """The ablation of Section 3.2: Table 2's subgoal rows under each control mode.
 
-    The paper reports it in prose only (``paper_note``): with the control disabled the correct
+    The paper reports it in prose only (``paper_note``; its numbers are left out): with the control disabled the correct
     subgoal gives the same result, and with any wrong subgoal the optimal path is not found
     within 200000 episodes except in one run of five; with c or d alone the results are
     similar to the full control, but learning is delayed when a wrong subgoal is given.
@@ -193,7 +193,14 @@ def ablation_tables() -> tuple[PaperTable, ...]:
     for mode in ABLATION_CONTROLS:
         correct_note, wrong_note = _ABLATION_NOTES[mode]
         rows = tuple(
-            replace(row, paper_note=correct_note if row.subgoals == "key1 -> F" else wrong_note)
+            replace(
+                row,
+                paper_note=correct_note if row.subgoals == "key1 -> F" else wrong_note,
+                paper_first_arrival=None,
+                paper_optimal=None,
+                paper_d=(),
+                paper_ratio=None,
+            )
             for row in TABLE2.rows[1:]
         )
         tables.append(
