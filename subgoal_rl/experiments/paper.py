@@ -184,10 +184,11 @@ _ABLATION_NOTES: dict[str, tuple[str, str]] = {
 def ablation_tables() -> tuple[PaperTable, ...]:
     """The ablation of Section 3.2: Table 2's subgoal rows under each control mode.
 
-    The paper reports it in prose only (``paper_note``; its numbers are left out): with the control disabled the correct
-    subgoal gives the same result, and with any wrong subgoal the optimal path is not found
-    within 200000 episodes except in one run of five; with c or d alone the results are
-    similar to the full control, but learning is delayed when a wrong subgoal is given.
+    The paper reports it in prose only (``paper_note``; Table 2's numbers are left out):
+    with the control disabled the correct subgoal gives the same result, and with any wrong
+    subgoal the optimal path is not found within 200000 episodes except in one run of five;
+    with c or d alone the results are similar to the full control, but learning is delayed
+    when a wrong subgoal is given.
     """
     tables = []
     for mode in ABLATION_CONTROLS:
