@@ -204,9 +204,7 @@ def test_graph_parse_loads_or_raises_graph_error(text: str) -> None:
     except GraphError as exc:
         assert "\n" not in str(exc)
     else:
-        again = SubgoalGraph.parse(graph.to_text())
-        assert set(again.subgoals) == set(graph.subgoals)
-        assert set(again.digraph.edges) == set(graph.digraph.edges)
+        assert SubgoalGraph.parse(graph.to_text()) == graph
         assert sorted(graph.update_order()) == list(range(graph.n))
         g = graph.digraph
         for name in graph.subgoals:
@@ -215,13 +213,8 @@ def test_graph_parse_loads_or_raises_graph_error(text: str) -> None:
             assert i not in graph.downstream(i)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="SubgoalGraph.to_text orders edges by index, so parse() renumbers the subgoals "
-    "(graph.py); found by the graph fuzzer",
-)
 def test_graph_text_round_trip_keeps_indices() -> None:
-    """``parse(g.to_text()) == g`` as to_text promises, subgoal indices included."""
+    """``parse(g.to_text()) == g``, subgoal indices included (a fuzzer's find, now fixed)."""
     graph = SubgoalGraph.parse("key1 -> key2; key3 -> key2 -> key4 -> F")
     assert SubgoalGraph.parse(graph.to_text()) == graph
 
