@@ -1049,7 +1049,44 @@ LEARN_CASES = [
         usage=True,
     ),
 ]
-CLI_CASES = LEARN_CASES
+QUICK = ("--horizon", "1", "--jobs", "1", "--no-plots")
+"""Bounds a reproduce run, should a check below ever let one start."""
+REPRODUCE_CASES = [
+    CliCase(
+        "cli-reproduce-unknown-table",
+        ("reproduce", "table9", *QUICK),
+        "subgoal-rl reproduce: error: argument target: invalid choice: 'table9' (choose from "
+        "'table1', 'table2', 'table3', 'table4', 'table5', 'ablation', 'all')",
+        usage=True,
+    ),
+    CliCase(
+        "cli-reproduce-seeds-0",
+        ("reproduce", "table2", "--seeds", "0", *QUICK),
+        f"{ERR}--seeds must be >= 1, got 0",
+    ),
+    CliCase(
+        "cli-reproduce-seeds-negative",
+        ("reproduce", "table2", "--seeds", "-3", *QUICK),
+        f"{ERR}--seeds must be >= 1, got -3",
+    ),
+    CliCase(
+        "cli-reproduce-seeds-text",
+        ("reproduce", "table2", "--seeds", "many", *QUICK),
+        "subgoal-rl reproduce: error: argument --seeds: invalid int value: 'many'",
+        usage=True,
+    ),
+    CliCase(
+        "cli-reproduce-out-under-a-file",
+        ("reproduce", "table2", "--out", "bad.txt/results", *QUICK),
+        f"{ERR}--out bad.txt/results: cannot write there (Not a directory)",
+    ),
+    CliCase(
+        "cli-reproduce-out-is-a-file",
+        ("reproduce", "table2", "--out", "bad.txt", *QUICK),
+        f"{ERR}--out bad.txt: cannot write there (File exists)",
+    ),
+]
+CLI_CASES = LEARN_CASES + REPRODUCE_CASES
 
 
 def run_cli(argv: tuple[str, ...]) -> tuple[int, str, str]:
