@@ -20,6 +20,7 @@ COMMANDS: tuple[str, ...] = (
     "subgoal_rl.commands.learn",
     "subgoal_rl.commands.reproduce",
     "subgoal_rl.commands.sweep",
+    "subgoal_rl.commands.audit",
 )
 
 

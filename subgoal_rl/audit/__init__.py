@@ -1,0 +1,41 @@
+"""The subgoal audit: which subgoals are harmful, redundant or helpful, with a confidence.
+
+:func:`audit` runs a graph over seeds, with each subgoal left out and without subgoals, and
+applies the verdict rule of :mod:`subgoal_rl.audit.rule` (``docs/audit.md``);
+:func:`subgoal_rl.audit.validation.validate` checks the rule against Tables 2-5 of the paper.
+"""
+
+from subgoal_rl.audit.core import (
+    ArrayOutcome,
+    AuditPlan,
+    AuditReport,
+    SubgoalAudit,
+    TrialOutcome,
+    TrialRequest,
+    Trials,
+    audit,
+    default_horizon,
+    grid_trials,
+    leave_one_out,
+    plan_audit,
+)
+from subgoal_rl.audit.rule import VERDICTS, Agreement, Thresholds, Verdict
+
+__all__ = [
+    "VERDICTS",
+    "Agreement",
+    "ArrayOutcome",
+    "AuditPlan",
+    "AuditReport",
+    "SubgoalAudit",
+    "Thresholds",
+    "TrialOutcome",
+    "TrialRequest",
+    "Trials",
+    "Verdict",
+    "audit",
+    "default_horizon",
+    "grid_trials",
+    "leave_one_out",
+    "plan_audit",
+]

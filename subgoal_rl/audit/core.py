@@ -1,0 +1,709 @@
+"""The subgoal audit: which subgoals of a graph are harmful, redundant or helpful, and how sure.
+
+For a graph and N seeds the audit runs, with the same seeds and parameters:
+
+- the full graph, for the horizon (d_i is read at the last episode);
+- for each subgoal, the graph without it (:func:`leave_one_out`), until the greedy path is
+  optimal (at most the horizon: only the episodes to first arrival and to the optimal path
+  are needed, and they are those of a full-length run);
+- no subgoal at all, likewise.
+
+The trials are run by a :data:`Trials` function: :func:`grid_trials` runs them on a grid world
+with :func:`subgoal_rl.experiments.runner.run_jobs`; any callable with the same contract (for
+example one built on the Gymnasium adapter) can be passed to :func:`audit` instead.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any, Protocol
+
+import numpy as np
+
+from subgoal_rl import SPEC_VERSION, __version__, validate
+from subgoal_rl import engine as engines
+from subgoal_rl.audit.rule import (
+    BOOTSTRAP_RESAMPLES,
+    Agreement,
+    SeedEvidence,
+    Thresholds,
+    Verdict,
+    agreement,
+    bootstrap_median,
+    censored,
+    decayed,
+    log10_d,
+    seed_verdict,
+)
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.experiments import store
+from subgoal_rl.experiments.runner import Cache, Job, Runs, decode_runs, encode_runs, run_jobs
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.learner import LearnConfig, subgoal_keys
+from subgoal_rl.validate import FloatArray
+from subgoal_rl.worlds import load_world
+
+DEFAULT_HORIZON = 1000
+HORIZONS: dict[str, int] = {"gw1": 10_000}
+"""The horizon at which d_i is read, per built-in world (default :data:`DEFAULT_HORIZON`)."""
+
+DEFAULT_SEEDS = 10
+
+
+def default_horizon(world: str | None) -> int:
+    """The default horizon of a world: 10000 episodes for gw1, else 1000 (``spec/protocol.md``)."""
+    return HORIZONS.get(world or "", DEFAULT_HORIZON)
+
+
+@dataclass(frozen=True)
+class TrialRequest:
+    """One trial the audit needs.
+
+    Attributes:
+        subgoals: the graph text; the d columns of the outcome follow the subgoal order of
+            ``SubgoalGraph.parse(subgoals)``.
+        config: the full parameters (seed, delta, ...). For a trial ``until_optimal``,
+            ``episodes`` is 1 and ``max_episodes`` the horizon: learning may stop at the first
+            optimal greedy path.
+        until_optimal: only ``first_arrival`` and ``first_optimal`` are used.
+    """
+
+    subgoals: str
+    config: LearnConfig
+    until_optimal: bool
+
+
+class TrialOutcome(Protocol):
+    """What the audit reads of a trial (:class:`subgoal_rl.experiments.runner.Summary` is one)."""
+
+    @property
+    def first_arrival(self) -> int | None:
+        """The first (1-based) episode whose greedy rollout reached the goal, or None."""
+
+    @property
+    def first_optimal(self) -> int | None:
+        """The first (1-based) episode whose greedy rollout was optimal, or None."""
+
+    def history(self, kind: str) -> FloatArray:
+        """The history of ``"d"``: d after each episode, shape (episodes, n)."""
+
+
+Trials = Callable[[Sequence[TrialRequest]], Sequence[TrialOutcome]]
+"""Runs trials and returns one outcome per request, in order."""
+
+
+@dataclass(frozen=True)
+class ArrayOutcome:
+    """A :class:`TrialOutcome` from plain values, e.g. of the Gymnasium adapter's result.
+
+    Attributes:
+        first_arrival: the first episode reaching the goal, or None.
+        first_optimal: the first episode on an optimal path, or None.
+        d: d after each episode, shape (episodes, n).
+    """
+
+    first_arrival: int | None
+    first_optimal: int | None
+    d: FloatArray = field(repr=False, compare=False)
+
+    def history(self, kind: str) -> FloatArray:
+        """The d history (``kind`` must be ``"d"``).
+
+        Raises:
+            ParameterError: another kind.
+        """
+        if kind != "d":
+            raise ParameterError(f"an ArrayOutcome keeps only the d history, not {kind!r}")
+        return np.asarray(self.d, dtype=np.float64)
+
+
+def grid_trials(
+    world: str,
+    *,
+    engine: str = "auto",
+    workers: int | None = None,
+    cache: Cache | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Trials:
+    """The trials function of a grid world: each request becomes a runner :class:`Job`.
+
+    Args:
+        world: a built-in world name or a map path.
+        engine: the learning engine.
+        workers: worker processes (default: all cores).
+        cache: where finished trials are looked up and kept.
+        progress: called with (finished, total).
+
+    Returns:
+        A :data:`Trials` function running the requests with :func:`run_jobs`.
+    """
+
+    def run(requests: Sequence[TrialRequest]) -> Sequence[TrialOutcome]:
+        jobs = [Job(world, r.subgoals, r.config, engine) for r in requests]
+        return run_jobs(jobs, workers=workers, progress=progress, cache=cache)
+
+    return run
+
+
+def leave_one_out(graph: SubgoalGraph, name: str) -> SubgoalGraph:
+    """The graph without subgoal ``name``: its upstream subgoals lead to its downstream ones.
+
+    Args:
+        graph: the subgoal graph.
+        name: the subgoal to remove.
+
+    Returns:
+        The graph on the other subgoals (index order kept) where every direct predecessor of
+        ``name`` has an edge to every direct successor of it (a subgoal or F).
+
+    Raises:
+        GraphError: ``name`` is not a subgoal of the graph.
+    """
+    graph.index(name)
+    g = graph.digraph
+    upstream, downstream = list(g.predecessors(name)), list(g.successors(name))
+    g.remove_node(name)
+    g.add_edges_from((u, v) for u in upstream for v in downstream)
+    return SubgoalGraph([n for n in graph.subgoals if n != name], list(g.edges))
+
+
+def _seeds(seeds: int | Sequence[int]) -> tuple[int, ...]:
+    if isinstance(seeds, bool):
+        raise ParameterError(f"seeds must be a count or a list of seeds, got {seeds!r}")
+    if isinstance(seeds, int):
+        if seeds < 1:
+            raise ParameterError(f"seeds must be >= 1, got {seeds}")
+        return tuple(range(seeds))
+    values = tuple(seeds)
+    if not values or len(set(values)) != len(values):
+        raise ParameterError(f"seeds must be a non-empty list of distinct seeds, got {values!r}")
+    return values
+
+
+@dataclass(frozen=True)
+class AuditPlan:
+    """The trials of one audit.
+
+    Attributes:
+        world: the world's name or path (a label only when the trials are not a grid's).
+        subgoals: the graph text as given.
+        graph: the parsed graph.
+        seeds: the seeds.
+        horizon: the episodes of the full-graph trials.
+        config: the base parameters (seed, episodes and delta are set per trial).
+        full: the full-graph trial of each seed.
+        without: per subgoal (graph order), the leave-one-out trial of each seed.
+        none: the trial without subgoals of each seed.
+    """
+
+    world: str
+    subgoals: str
+    graph: SubgoalGraph
+    seeds: tuple[int, ...]
+    horizon: int
+    config: LearnConfig
+    full: tuple[TrialRequest, ...]
+    without: tuple[tuple[TrialRequest, ...], ...]
+    none: tuple[TrialRequest, ...]
+
+    def requests(self) -> list[TrialRequest]:
+        """Every request of the plan (full, then leave-one-out per subgoal, then none)."""
+        out = list(self.full)
+        for requests in self.without:
+            out.extend(requests)
+        out.extend(self.none)
+        return out
+
+
+def _delta_for(
+    graph: SubgoalGraph, by_name: Mapping[str, float] | None
+) -> tuple[float, ...] | None:
+    return None if by_name is None else tuple(by_name[name] for name in graph.subgoals)
+
+
+def plan_audit(
+    world: str,
+    subgoals: str,
+    seeds: int | Sequence[int] = DEFAULT_SEEDS,
+    episodes: int | None = None,
+    config: LearnConfig | None = None,
+) -> AuditPlan:
+    """Plan the trials of an audit.
+
+    ``config.delta``, if given, is per subgoal of the full graph and each leave-one-out graph
+    keeps the values of its subgoals; None takes the default of I-9 for each graph.
+
+    Args:
+        world: the world (its default horizon is used when ``episodes`` is None).
+        subgoals: the graph text.
+        seeds: N (seeds 0..N-1) or the seeds.
+        episodes: the horizon.
+        config: the base parameters (default: the paper's).
+
+    Returns:
+        The plan.
+
+    Raises:
+        GraphError: an invalid or empty graph.
+        ParameterError: invalid seeds, horizon or parameters.
+    """
+    graph = SubgoalGraph.parse(subgoals)
+    validate.require_subgoals(graph.n, "the audit")
+    seed_list = _seeds(seeds)
+    horizon = default_horizon(world) if episodes is None else episodes
+    base = replace(config or LearnConfig(), episodes=horizon, max_episodes=None)
+    checked = base.checked(graph)
+    by_name = (
+        None if base.delta is None else dict(zip(graph.subgoals, checked.delta or (), strict=True))
+    )
+
+    def trials(g: SubgoalGraph, text: str, until_optimal: bool) -> tuple[TrialRequest, ...]:
+        cfg = replace(base, delta=_delta_for(g, by_name))
+        if until_optimal:
+            cfg = replace(cfg, episodes=1, max_episodes=horizon)
+        return tuple(TrialRequest(text, replace(cfg, seed=s), until_optimal) for s in seed_list)
+
+    without = []
+    for name in graph.subgoals:
+        g = leave_one_out(graph, name)
+        without.append(trials(g, g.to_text(), True))
+    empty = SubgoalGraph.parse("none")
+    return AuditPlan(
+        world=world,
+        subgoals=subgoals,
+        graph=graph,
+        seeds=seed_list,
+        horizon=horizon,
+        config=base,
+        full=trials(graph, subgoals, False),
+        without=tuple(without),
+        none=trials(empty, "none", True),
+    )
+
+
+def _full_key(request: TrialRequest) -> tuple[SubgoalGraph, LearnConfig]:
+    """The identity of the full-length trial whose measurements a request needs."""
+    cfg = request.config
+    if request.until_optimal:
+        cfg = replace(cfg, episodes=cfg.max_episodes or cfg.episodes, max_episodes=None)
+    return SubgoalGraph.parse(request.subgoals), cfg
+
+
+def execute(
+    requests: Sequence[TrialRequest], trials: Trials
+) -> Callable[[TrialRequest], TrialOutcome]:
+    """Run each distinct trial once and return the lookup of a request's outcome.
+
+    An ``until_optimal`` request is answered by the full-length trial of the same graph and
+    parameters when one is requested too (its first arrival and first optimal episodes are
+    the same: learning is deterministic given the seed).
+
+    Args:
+        requests: the requests of one or several plans.
+        trials: the function that runs trials.
+
+    Returns:
+        A function from a request (one of ``requests``) to its outcome.
+
+    Raises:
+        ParameterError: the trials function returned the wrong number of outcomes.
+    """
+    full = {_full_key(r) for r in requests if not r.until_optimal}
+    unique: dict[tuple[SubgoalGraph, LearnConfig, bool], TrialRequest] = {}
+    for r in requests:
+        key = _full_key(r)
+        short = r.until_optimal and key not in full
+        unique.setdefault((*key, short), r)
+    todo = list(unique.values())
+    outcomes = list(trials(todo))
+    if len(outcomes) != len(todo):
+        raise ParameterError(
+            f"the trials function returned {len(outcomes)} outcomes for {len(todo)} requests"
+        )
+    by_key = dict(zip(unique, outcomes, strict=True))
+
+    def lookup(request: TrialRequest) -> TrialOutcome:
+        key = _full_key(request)
+        return by_key[(*key, request.until_optimal and key not in full)]
+
+    return lookup
+
+
+@dataclass(frozen=True)
+class SubgoalAudit:
+    """The audit of one subgoal over the seeds.
+
+    Attributes:
+        name: the subgoal's name.
+        without: the leave-one-out graph text.
+        d_final: d_i at the horizon, per seed.
+        d_history: d_i after each episode, per seed, run-length encoded.
+        d_median, d_q25, d_q75, d_min, d_max: statistics of ``d_final``.
+        log10_median_low, log10_median_high: 95% bootstrap interval of the median log10 d_i.
+        relative_log10: per seed, log10 d_i minus log10 of the largest other d_j (None with
+            a single subgoal).
+        decayed: per seed, whether d_i decayed (the rule's first test).
+        arrival_without, optimal_without: per seed, the first arrival and first optimal
+            episodes without this subgoal (None: not within the horizon).
+        effect: per seed, episodes to the optimal path without it minus with it (None counts
+            as horizon + 1); positive: the subgoal speeds learning up.
+        effect_median, effect_low, effect_high: its median and 95% bootstrap interval.
+        labels: the verdict of each seed.
+        agreement: the verdict over seeds and its confidence.
+    """
+
+    name: str
+    without: str
+    d_final: tuple[float, ...]
+    d_history: tuple[Runs, ...] = field(repr=False)
+    d_median: float
+    d_q25: float
+    d_q75: float
+    d_min: float
+    d_max: float
+    log10_median_low: float
+    log10_median_high: float
+    relative_log10: tuple[float, ...] | None
+    decayed: tuple[bool, ...]
+    arrival_without: tuple[int | None, ...]
+    optimal_without: tuple[int | None, ...]
+    effect: tuple[int, ...]
+    effect_median: float
+    effect_low: float
+    effect_high: float
+    labels: tuple[Verdict, ...]
+    agreement: Agreement
+
+    @property
+    def verdict(self) -> Verdict:
+        """The verdict over seeds."""
+        return self.agreement.verdict
+
+    def history(self) -> FloatArray:
+        """d_i after each episode, shape (seeds, episodes)."""
+        return np.array([decode_runs(runs) for runs in self.d_history], dtype=np.float64)
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-able dict (floats round-trip exactly; derived values added for readers)."""
+        data = asdict(self)
+        data["d_history"] = [[list(run) for run in runs] for runs in self.d_history]
+        data["agreement"] |= {
+            "fraction": self.agreement.fraction,
+            "confident": self.agreement.confident,
+            "harm_confident": self.agreement.harm_confident,
+        }
+        data["verdict"] = self.verdict
+        return data
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> SubgoalAudit:
+        """The inverse of :meth:`to_json`."""
+        a = data["agreement"]
+        rel = data["relative_log10"]
+        return cls(
+            name=data["name"],
+            without=data["without"],
+            d_final=tuple(data["d_final"]),
+            d_history=tuple(tuple((v, int(n)) for v, n in runs) for runs in data["d_history"]),
+            d_median=data["d_median"],
+            d_q25=data["d_q25"],
+            d_q75=data["d_q75"],
+            d_min=data["d_min"],
+            d_max=data["d_max"],
+            log10_median_low=data["log10_median_low"],
+            log10_median_high=data["log10_median_high"],
+            relative_log10=None if rel is None else tuple(rel),
+            decayed=tuple(data["decayed"]),
+            arrival_without=tuple(data["arrival_without"]),
+            optimal_without=tuple(data["optimal_without"]),
+            effect=tuple(data["effect"]),
+            effect_median=data["effect_median"],
+            effect_low=data["effect_low"],
+            effect_high=data["effect_high"],
+            labels=tuple(data["labels"]),
+            agreement=Agreement(
+                **{k: a[k] for k in Agreement.__dataclass_fields__},
+            ),
+        )
+
+
+@dataclass(frozen=True)
+class AuditReport:
+    """The result of an audit (JSON-able through :meth:`to_json` / :meth:`from_json`).
+
+    Attributes:
+        world: the world's name or path (or the label of a non-grid environment).
+        subgoals: the graph text as given.
+        seeds: the seeds.
+        horizon: the episodes of the full-graph trials (d_i is read after the last).
+        config: the base parameters (``dataclasses.asdict`` of the :class:`LearnConfig`).
+        thresholds: the thresholds of the rule.
+        bootstrap_seed, resamples: the bootstrap's Generator seed and resample count.
+        arrival_with, optimal_with: per seed, first arrival and first optimal, full graph.
+        arrival_none, optimal_none: the same without any subgoal.
+        subgoal_audits: one per subgoal, in graph order.
+        provenance: versions, engine, world hash, command, time.
+    """
+
+    world: str
+    subgoals: str
+    seeds: tuple[int, ...]
+    horizon: int
+    config: dict[str, Any]
+    thresholds: Thresholds
+    bootstrap_seed: int
+    resamples: int
+    arrival_with: tuple[int | None, ...]
+    optimal_with: tuple[int | None, ...]
+    arrival_none: tuple[int | None, ...]
+    optimal_none: tuple[int | None, ...]
+    subgoal_audits: tuple[SubgoalAudit, ...]
+    provenance: dict[str, Any] = field(compare=False)
+
+    def verdicts(self) -> dict[str, Verdict]:
+        """The verdict of each subgoal by name."""
+        return {s.name: s.verdict for s in self.subgoal_audits}
+
+    def subgoal(self, name: str) -> SubgoalAudit:
+        """The audit of subgoal ``name``.
+
+        Raises:
+            ParameterError: no such subgoal in the report.
+        """
+        for s in self.subgoal_audits:
+            if s.name == name:
+                return s
+        raise ParameterError(f"no subgoal {name!r} in the audit of {self.subgoals!r}")
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-able dict (floats round-trip exactly)."""
+        return {
+            "world": self.world,
+            "subgoals": self.subgoals,
+            "seeds": list(self.seeds),
+            "horizon": self.horizon,
+            "config": _jsonable(self.config),
+            "thresholds": asdict(self.thresholds),
+            "bootstrap_seed": self.bootstrap_seed,
+            "resamples": self.resamples,
+            "arrival_with": list(self.arrival_with),
+            "optimal_with": list(self.optimal_with),
+            "arrival_none": list(self.arrival_none),
+            "optimal_none": list(self.optimal_none),
+            "subgoal_audits": [s.to_json() for s in self.subgoal_audits],
+            "provenance": _jsonable(self.provenance),
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> AuditReport:
+        """The inverse of :meth:`to_json`."""
+        config = dict(data["config"])
+        if config.get("delta") is not None:
+            config["delta"] = tuple(config["delta"])
+        return cls(
+            world=data["world"],
+            subgoals=data["subgoals"],
+            seeds=tuple(data["seeds"]),
+            horizon=data["horizon"],
+            config=config,
+            thresholds=Thresholds(**data["thresholds"]),
+            bootstrap_seed=data["bootstrap_seed"],
+            resamples=data["resamples"],
+            arrival_with=tuple(data["arrival_with"]),
+            optimal_with=tuple(data["optimal_with"]),
+            arrival_none=tuple(data["arrival_none"]),
+            optimal_none=tuple(data["optimal_none"]),
+            subgoal_audits=tuple(SubgoalAudit.from_json(s) for s in data["subgoal_audits"]),
+            provenance=dict(data["provenance"]),
+        )
+
+
+def _jsonable(value: Any) -> Any:
+    """Tuples as lists, recursively (what ``json`` makes of them)."""
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    return value
+
+
+def _d_at(outcome: TrialOutcome, horizon: int, n: int) -> FloatArray:
+    """The d history of a full trial, checked to hold ``horizon`` episodes of n columns."""
+    hist = np.asarray(outcome.history("d"), dtype=np.float64)
+    if hist.ndim != 2 or hist.shape[0] < horizon or hist.shape[1] != n:
+        raise ParameterError(
+            f"a full trial must return a d history of shape ({horizon}, {n}), got {hist.shape}"
+        )
+    return hist[:horizon]
+
+
+def assemble(
+    plan: AuditPlan,
+    outcome: Callable[[TrialRequest], TrialOutcome],
+    *,
+    thresholds: Thresholds | None = None,
+    bootstrap_seed: int = 0,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    provenance: Mapping[str, Any] | None = None,
+) -> AuditReport:
+    """Apply the verdict rule to the outcomes of a plan's trials.
+
+    Args:
+        plan: the audit's trials.
+        outcome: the outcome of each request of the plan (see :func:`execute`).
+        thresholds: the thresholds of the rule (default :class:`Thresholds`).
+        bootstrap_seed: the seed of the bootstrap's numpy Generator.
+        resamples: the bootstrap resamples.
+        provenance: where the trials came from.
+
+    Returns:
+        The report.
+
+    Raises:
+        ParameterError: invalid thresholds, or an outcome of the wrong shape.
+    """
+    rule = (thresholds or Thresholds()).checked()
+    h, n = plan.horizon, plan.graph.n
+    full = [outcome(r) for r in plan.full]
+    d_hist = [_d_at(o, h, n) for o in full]
+    finals = np.array([hist[-1] for hist in d_hist]).reshape(len(full), n)
+    optimal_with = tuple(o.first_optimal for o in full)
+    audits = []
+    for i, name in enumerate(plan.graph.subgoals):
+        others = [[float(x) for k, x in enumerate(row) if k != i] for row in finals]
+        without = [outcome(r) for r in plan.without[i]]
+        evidence = [
+            SeedEvidence(float(finals[s, i]), tuple(others[s]), optimal_with[s], w.first_optimal, h)
+            for s, w in enumerate(without)
+        ]
+        labels = tuple(seed_verdict(e, rule) for e in evidence)
+        d_final = tuple(float(x) for x in finals[:, i])
+        logs = [log10_d(d) for d in d_final]
+        effect = tuple(
+            censored(e.without_optimal, h) - censored(e.with_optimal, h) for e in evidence
+        )
+        q25, _, q75 = (
+            statistics.quantiles(d_final, n=4, method="inclusive")
+            if len(d_final) > 1
+            else (d_final[0],) * 3
+        )
+        log_low, log_high = bootstrap_median(logs, seed=bootstrap_seed, resamples=resamples)
+        eff_low, eff_high = bootstrap_median(
+            [float(e) for e in effect], seed=bootstrap_seed, resamples=resamples
+        )
+        audits.append(
+            SubgoalAudit(
+                name=name,
+                without=plan.without[i][0].subgoals,
+                d_final=d_final,
+                d_history=tuple(encode_runs(hist[:, i].tolist()) for hist in d_hist),
+                d_median=float(statistics.median(d_final)),
+                d_q25=float(q25),
+                d_q75=float(q75),
+                d_min=min(d_final),
+                d_max=max(d_final),
+                log10_median_low=log_low,
+                log10_median_high=log_high,
+                relative_log10=None
+                if n == 1
+                else tuple(
+                    log10_d(d) - log10_d(max(o)) for d, o in zip(d_final, others, strict=True)
+                ),
+                decayed=tuple(decayed(e.d, e.d_others, rule) for e in evidence),
+                arrival_without=tuple(w.first_arrival for w in without),
+                optimal_without=tuple(w.first_optimal for w in without),
+                effect=effect,
+                effect_median=float(statistics.median(effect)),
+                effect_low=eff_low,
+                effect_high=eff_high,
+                labels=labels,
+                agreement=agreement(labels, seed=bootstrap_seed, resamples=resamples),
+            )
+        )
+    none = [outcome(r) for r in plan.none]
+    return AuditReport(
+        world=plan.world,
+        subgoals=plan.subgoals,
+        seeds=plan.seeds,
+        horizon=h,
+        config=asdict(plan.config),
+        thresholds=rule,
+        bootstrap_seed=bootstrap_seed,
+        resamples=resamples,
+        arrival_with=tuple(o.first_arrival for o in full),
+        optimal_with=optimal_with,
+        arrival_none=tuple(o.first_arrival for o in none),
+        optimal_none=tuple(o.first_optimal for o in none),
+        subgoal_audits=tuple(audits),
+        provenance=dict(provenance or {}),
+    )
+
+
+def basic_provenance(engine: str | None = None) -> dict[str, Any]:
+    """Versions (and the engine) for a report whose trials are not a grid world's."""
+    out: dict[str, Any] = {"package_version": __version__, "spec_version": SPEC_VERSION}
+    if engine is not None:
+        out["engine"] = engines.resolve(engine)
+    return out
+
+
+def plan_jobs(plan: AuditPlan, engine: str) -> list[Job]:
+    """The runner jobs of a grid-world plan (for provenance)."""
+    return [Job(plan.world, r.subgoals, r.config, engine) for r in plan.requests()]
+
+
+def audit(
+    world: str,
+    subgoals: str,
+    seeds: int | Sequence[int] = DEFAULT_SEEDS,
+    episodes: int | None = None,
+    *,
+    config: LearnConfig | None = None,
+    trials: Trials | None = None,
+    engine: str = "auto",
+    workers: int | None = None,
+    cache: Cache | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    thresholds: Thresholds | None = None,
+    bootstrap_seed: int = 0,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+) -> AuditReport:
+    """Audit the subgoals of a graph over seeds (see the module docstring and docs/audit.md).
+
+    Args:
+        world: a built-in world name or a map path; with ``trials``, a label only.
+        subgoals: the graph text, e.g. ``"key1 -> key2 -> F"``.
+        seeds: N (seeds 0..N-1) or the seeds.
+        episodes: the horizon (default :func:`default_horizon` of the world).
+        config: the base parameters (default: the paper's; see :func:`plan_audit`).
+        trials: the function running the trials (default :func:`grid_trials` of ``world``).
+        engine, workers, cache, progress: passed to :func:`grid_trials`.
+        thresholds: the thresholds of the rule.
+        bootstrap_seed: the seed of the bootstrap's numpy Generator.
+        resamples: the bootstrap resamples.
+
+    Returns:
+        The report.
+
+    Raises:
+        GraphError: an invalid or empty graph, or a subgoal not on the map.
+        ParameterError: invalid seeds, horizon, parameters or thresholds.
+        MapError: an invalid map file.
+    """
+    plan = plan_audit(world, subgoals, seeds, episodes, config)
+    if trials is None:
+        subgoal_keys(SubgoalGraph.parse(subgoals), load_world(world))
+        run = grid_trials(world, engine=engine, workers=workers, cache=cache, progress=progress)
+        prov = store.provenance(plan_jobs(plan, engine))
+    else:
+        run, prov = trials, basic_provenance()
+    return assemble(
+        plan,
+        execute(plan.requests(), run),
+        thresholds=thresholds,
+        bootstrap_seed=bootstrap_seed,
+        resamples=resamples,
+        provenance=prov,
+    )

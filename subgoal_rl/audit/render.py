@@ -1,0 +1,68 @@
+"""The short terminal table of an audit."""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Sequence
+
+from subgoal_rl.audit.core import AuditReport
+from subgoal_rl.audit.rule import censored
+
+
+def median_episodes(values: Sequence[int | None], horizon: int) -> str:
+    """The median episode count over seeds, ``>H`` when most seeds never got there.
+
+    Args:
+        values: one episode per seed, None where not within the horizon.
+        horizon: the horizon H (None counts as H + 1).
+
+    Returns:
+        The median as text, with ``(k/N)`` appended when only k of N seeds got there.
+    """
+    m = statistics.median([censored(v, horizon) for v in values])
+    text = f">{horizon}" if m > horizon else f"{m:g}"
+    reached = sum(v is not None for v in values)
+    return text if reached == len(values) else f"{text} ({reached}/{len(values)})"
+
+
+def render(report: AuditReport) -> str:
+    """The audit as a short text table (one line per subgoal) with the rule in one line."""
+    h, n = report.horizon, len(report.seeds)
+    t = report.thresholds
+    lines = [
+        f"audit of {report.subgoals} on {report.world}: {n} seeds, d read after episode {h}",
+        "episodes to the optimal path (median over seeds): "
+        f"all subgoals {median_episodes(report.optimal_with, h)}, "
+        f"no subgoal {median_episodes(report.optimal_none, h)}",
+        "",
+    ]
+    header = (
+        f"{'subgoal':<10} {'d: median [q25, q75]':<29} {'decayed':>7}  "
+        f"{'without it':>10}  {'effect [95% CI]':<22} {'harmful? agree [95% CI]':<30} "
+        f"{'verdict':<22} {'agree [95% CI]':<19} stable"
+    )
+    lines.append(header)
+    for s in report.subgoal_audits:
+        a = s.agreement
+        d_text = f"{s.d_median:.2e} [{s.d_q25:.2e}, {s.d_q75:.2e}]"
+        effect = f"{s.effect_median:+.1f} [{s.effect_low:+.1f}, {s.effect_high:+.1f}]"
+        harm = "harmful" if a.verdict == "harmful" else "not harmful"
+        harm_text = f"{harm} {a.harm_agree}/{a.seeds} [{a.harm_low:.2f}, {a.harm_high:.2f}]"
+        agree_text = f"{a.agree}/{a.seeds} [{a.low:.2f}, {a.high:.2f}]"
+        lines.append(
+            f"{s.name:<10} {d_text:<29} {sum(s.decayed):>3}/{n:<3}  "
+            f"{median_episodes(s.optimal_without, h):>10}  {effect:<22} {harm_text:<30} "
+            f"{s.verdict:<22} {agree_text:<19} {a.stability:.2f}"
+            + ("" if a.confident else "  (verdict not confident)")
+        )
+    lines += [
+        "",
+        f"rule (docs/audit.md): decayed = d <= {t.decayed:g}, or d <= {t.soft:g} and {t.gap:g}x "
+        "below another subgoal's d; helpful = without it the optimal path comes later "
+        "(effect > 0); harmful = decayed and not helpful; else redundant-but-harmless; per seed, "
+        "then harmful if most seeds say so, else helpful or redundant by count.",
+        "effect = episodes to the optimal path without the subgoal minus with it (median, "
+        f"never = {h + 1}); agree = seeds giving the same answer, with a 95% bootstrap "
+        "interval; stable = fraction of bootstrap resamples giving the same verdict.",
+    ]
+    return "\n".join(lines)

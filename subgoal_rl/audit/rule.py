@@ -1,0 +1,283 @@
+"""The verdict rule of the subgoal audit: per seed, then over seeds with a confidence.
+
+Per seed, a subgoal I_i is judged from two measurements (``docs/audit.md``):
+
+- whether its d_i has *decayed* by the horizon: ``d_i <= decayed`` (three decades below its
+  initial value 1), or ``d_i <= soft`` and at least ``gap`` times below the largest d_j of the
+  other subgoals (Section 3.2: "d_i remains large if its corresponding subgoal is not harmful
+  while d_i associated with a harmful subgoal decreases to zero");
+- whether it *helps*: without it (leave-one-out) the greedy path becomes optimal later than
+  with it (episodes to the optimal path, a path never found counting as horizon + 1).
+
+The seed's verdict: ``helpful`` if it helps; else ``harmful`` if d_i decayed; else
+``redundant-but-harmless``. Over seeds (:func:`combine`): ``harmful`` if more than half of the
+seeds say so; else ``helpful`` if more seeds say helpful than redundant-but-harmless; else
+``redundant-but-harmless``. The confidence: the fraction of seeds that agree (with the verdict,
+and with the answer to "harmful or not"), each with a bootstrap interval over the seeds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from subgoal_rl import validate
+from subgoal_rl.equations import SMALLEST_NORMAL
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.validate import FloatArray
+
+Verdict = Literal["harmful", "redundant-but-harmless", "helpful"]
+VERDICTS: tuple[Verdict, ...] = ("harmful", "redundant-but-harmless", "helpful")
+"""The verdicts."""
+
+BOOTSTRAP_RESAMPLES = 2000
+CONFIDENCE_LEVEL = 0.95
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """The thresholds of the rule on d_i at the horizon.
+
+    Attributes:
+        decayed: d_i at or below this has decayed, whatever the other subgoals.
+        soft: d_i at or below this has decayed if it is also ``gap`` times below every other.
+        gap: the factor between d_i and the largest d_j of the other subgoals (soft case).
+    """
+
+    decayed: float = 1e-3
+    soft: float = 1e-2
+    gap: float = 1e2
+
+    def checked(self) -> Thresholds:
+        """Return self after checking 0 < decayed <= soft <= 1 and gap >= 1.
+
+        Raises:
+            ParameterError: a threshold outside its domain.
+        """
+        decayed = validate.in_interval(
+            "decayed", self.decayed, 0.0, 1.0, low_open=True, high_open=False
+        )
+        soft = validate.in_interval(
+            "soft", self.soft, decayed, 1.0, low_open=False, high_open=False
+        )
+        gap = validate.in_interval("gap", self.gap, 1.0, math.inf, low_open=False, high_open=True)
+        return Thresholds(decayed, soft, gap)
+
+
+def log10_d(d: float) -> float:
+    """log10 of a coefficient, with 0.0 (flushed, I-5) read as the smallest normal float.
+
+    Args:
+        d: a coefficient >= 0.
+
+    Returns:
+        log10(max(d, 2.2250738585072014e-308)), a finite number >= -307.66.
+    """
+    return math.log10(max(d, SMALLEST_NORMAL))
+
+
+def censored(episode: int | None, horizon: int) -> int:
+    """An episode count with "never within the horizon" (None) read as horizon + 1."""
+    return horizon + 1 if episode is None else episode
+
+
+def decayed(d: float, d_others: Sequence[float], thresholds: Thresholds) -> bool:
+    """Whether d_i at the horizon says that the control judged subgoal I_i harmful.
+
+    Args:
+        d: d_i at the horizon.
+        d_others: d_j at the horizon of every other subgoal of the graph (may be empty).
+        thresholds: the thresholds of the rule.
+
+    Returns:
+        ``d <= decayed``, or ``d <= soft`` and ``d * gap <= max(d_others)``.
+    """
+    if d <= thresholds.decayed:
+        return True
+    return bool(d_others) and d <= thresholds.soft and d * thresholds.gap <= max(d_others)
+
+
+def helps(with_optimal: int | None, without_optimal: int | None, horizon: int) -> bool:
+    """Whether removing the subgoal delays the first optimal greedy path (leave-one-out).
+
+    Args:
+        with_optimal: the first optimal episode with the full graph (None: not found).
+        without_optimal: the same without the subgoal.
+        horizon: the episodes run; None counts as horizon + 1.
+
+    Returns:
+        True iff the optimal path comes strictly later without the subgoal.
+    """
+    return censored(without_optimal, horizon) > censored(with_optimal, horizon)
+
+
+@dataclass(frozen=True)
+class SeedEvidence:
+    """What one seed says about one subgoal.
+
+    Attributes:
+        d: d_i at the horizon.
+        d_others: d_j at the horizon of the other subgoals of the graph.
+        with_optimal: the first optimal episode with the full graph, or None.
+        without_optimal: the first optimal episode without this subgoal, or None.
+        horizon: the number of episodes of the trials.
+    """
+
+    d: float
+    d_others: tuple[float, ...]
+    with_optimal: int | None
+    without_optimal: int | None
+    horizon: int
+
+
+def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> Verdict:
+    """The verdict of one seed: helpful if it helps, else harmful if d decayed, else redundant.
+
+    Args:
+        evidence: the seed's measurements for the subgoal.
+        thresholds: the thresholds of the rule.
+
+    Returns:
+        One of :data:`VERDICTS`.
+    """
+    if helps(evidence.with_optimal, evidence.without_optimal, evidence.horizon):
+        return "helpful"
+    if decayed(evidence.d, evidence.d_others, thresholds):
+        return "harmful"
+    return "redundant-but-harmless"
+
+
+def combine(labels: Sequence[Verdict]) -> Verdict:
+    """The verdict over seeds: harmful by strict majority, else helpful or redundant by count.
+
+    Args:
+        labels: one verdict per seed.
+
+    Returns:
+        ``harmful`` if more than half of the labels are; else ``helpful`` if there are more
+        helpful labels than redundant-but-harmless ones; else ``redundant-but-harmless``.
+
+    Raises:
+        ParameterError: no labels.
+    """
+    if not labels:
+        raise ParameterError("a verdict needs at least one seed")
+    if 2 * labels.count("harmful") > len(labels):
+        return "harmful"
+    if labels.count("helpful") > labels.count("redundant-but-harmless"):
+        return "helpful"
+    return "redundant-but-harmless"
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """A verdict over seeds and how sure it is.
+
+    Attributes:
+        verdict: the verdict over seeds (:func:`combine`).
+        agree: the number of seeds whose own verdict it is.
+        seeds: the number of seeds.
+        low, high: the 95% percentile bootstrap interval of the fraction agreeing.
+        stability: the fraction of bootstrap resamples whose combined verdict is the same.
+        harm_agree: the number of seeds that give the same answer to "harmful or not".
+        harm_low, harm_high: the 95% bootstrap interval of that fraction.
+    """
+
+    verdict: Verdict
+    agree: int
+    seeds: int
+    low: float
+    high: float
+    stability: float
+    harm_agree: int
+    harm_low: float
+    harm_high: float
+
+    @property
+    def fraction(self) -> float:
+        """The fraction of seeds that agree with the verdict."""
+        return self.agree / self.seeds
+
+    @property
+    def confident(self) -> bool:
+        """Whether the lower end of the verdict's interval is above one half."""
+        return self.low > 0.5
+
+    @property
+    def harm_confident(self) -> bool:
+        """Whether the lower end of the "harmful or not" interval is above one half."""
+        return self.harm_low > 0.5
+
+
+def _interval(fractions: FloatArray) -> tuple[float, float]:
+    tail = (1.0 - CONFIDENCE_LEVEL) / 2.0 * 100.0
+    low, high = np.percentile(fractions, [tail, 100.0 - tail])
+    return float(low), float(high)
+
+
+def agreement(
+    labels: Sequence[Verdict], *, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES
+) -> Agreement:
+    """The verdict over seeds, with the fractions agreeing and their bootstrap intervals.
+
+    The seeds are resampled with replacement ``resamples`` times by
+    ``numpy.random.default_rng(seed)``; each interval is the 2.5 and 97.5 percentiles.
+
+    Args:
+        labels: one verdict per seed.
+        seed: the seed of the numpy Generator that draws the resamples.
+        resamples: the number of bootstrap resamples of the seeds.
+
+    Returns:
+        The agreement (deterministic for a given ``seed``).
+
+    Raises:
+        ParameterError: no labels, or resamples < 1.
+    """
+    verdict = combine(labels)
+    if resamples < 1:
+        raise ParameterError(f"resamples must be >= 1, got {resamples}")
+    n = len(labels)
+    codes = np.array([VERDICTS.index(v) for v in labels])
+    rng = np.random.default_rng(seed)
+    draws = codes[rng.integers(0, n, size=(resamples, n))]
+    harmful, redundant, helpful = ((draws == k).sum(axis=1) for k in range(len(VERDICTS)))
+    winners = np.where(2 * harmful > n, 0, np.where(helpful > redundant, 2, 1))
+    target = VERDICTS.index(verdict)
+    counts = (harmful, redundant, helpful)[target]
+    low, high = _interval(counts / n)
+    harm_counts = harmful if verdict == "harmful" else n - harmful
+    harm_low, harm_high = _interval(harm_counts / n)
+    harm_agree = labels.count("harmful")
+    return Agreement(
+        verdict=verdict,
+        agree=labels.count(verdict),
+        seeds=n,
+        low=low,
+        high=high,
+        stability=float(np.mean(winners == target)),
+        harm_agree=harm_agree if verdict == "harmful" else n - harm_agree,
+        harm_low=harm_low,
+        harm_high=harm_high,
+    )
+
+
+def bootstrap_median(
+    values: Sequence[float], *, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES
+) -> tuple[float, float]:
+    """The 95% percentile bootstrap interval of the median of ``values``.
+
+    Raises:
+        ParameterError: no values, or resamples < 1.
+    """
+    if not values:
+        raise ParameterError("a median needs at least one value")
+    if resamples < 1:
+        raise ParameterError(f"resamples must be >= 1, got {resamples}")
+    xs = np.asarray(values, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    return _interval(np.median(xs[rng.integers(0, xs.size, size=(resamples, xs.size))], axis=1))

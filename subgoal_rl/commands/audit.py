@@ -1,0 +1,154 @@
+"""``subgoal-rl audit``: which subgoals are harmful, redundant or helpful, with a confidence.
+
+``subgoal-rl audit --world W --subgoals "..."`` audits one graph; ``subgoal-rl audit validate``
+audits every subgoal row of the paper's Tables 2-5 and compares the verdicts with the paper.
+Both print a short table and write JSON and PNG plots into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+from pathlib import Path
+
+from subgoal_rl.audit import core
+from subgoal_rl.audit import render as render_mod
+from subgoal_rl.audit import validation as validation_mod
+from subgoal_rl.commands.reproduce import _Progress
+from subgoal_rl.engine import ENGINES
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.experiments import plots, store
+
+MODES = ("run", "validate")
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``audit`` subcommand."""
+    p = sub.add_parser(
+        "audit",
+        help="audit the subgoals of a graph: harmful, redundant or helpful, with a confidence",
+        description=(
+            "Audit a subgoal graph over seeds (mode run, the default), or validate the verdict "
+            "rule on the paper's Tables 2-5 (mode validate). The rule is in docs/audit.md."
+        ),
+    )
+    p.add_argument("mode", nargs="?", default="run", choices=MODES)
+    p.add_argument("--world", help="built-in world name or map file (mode run)")
+    p.add_argument("--subgoals", help='subgoal graph, e.g. "key1 -> key2 -> F" (mode run)')
+    p.add_argument(
+        "--seeds", type=int, default=core.DEFAULT_SEEDS, help="seeds 0..N-1 (default 10)"
+    )
+    p.add_argument(
+        "--episodes", type=int, help="the horizon: d is read after it (default 1000, gw1 10000)"
+    )
+    p.add_argument("--out", type=Path, default=Path("audit"), help="output folder (audit)")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--engine", choices=ENGINES, default="auto")
+    p.add_argument("--bootstrap-seed", type=int, default=0, help="seed of the bootstrap (0)")
+    p.add_argument("--fresh", action="store_true", help="ignore and overwrite cached trials")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.set_defaults(func=run)
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    if args.seeds < 1:
+        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ParameterError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.episodes is not None and args.episodes < 1:
+        raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.bootstrap_seed < 0:
+        raise ParameterError(f"--bootstrap-seed must be >= 0, got {args.bootstrap_seed}")
+    if args.mode == "run":
+        for name in ("world", "subgoals"):
+            if getattr(args, name) is None:
+                raise ParameterError(f"audit needs --{name} (or the mode validate)")
+
+
+def _plots_wanted(args: argparse.Namespace) -> bool:
+    if args.no_plots:
+        print("plots skipped (--no-plots)", file=sys.stderr)
+        return False
+    if not plots.plots_available():
+        print(
+            "plots skipped: matplotlib is not installed (pip install 'subgoal_rl[plot]')",
+            file=sys.stderr,
+        )
+        return False
+    return True
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "-", text).strip("-").lower()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the audit (or the validation), print the table, write JSON and plots."""
+    _check_args(args)
+    out = store.ensure_writable(args.out)
+    cache = store.ResultCache(out / "cache", read=not args.fresh)
+    start = time.monotonic()
+    if args.mode == "validate":
+        _validate(args, out, cache)
+    else:
+        _audit(args, out, cache)
+    print(f"\nwritten to {out}/ in {time.monotonic() - start:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> None:
+    from subgoal_rl.audit.plots import write_plots
+
+    report = core.audit(
+        args.world,
+        args.subgoals,
+        args.seeds,
+        args.episodes,
+        engine=args.engine,
+        workers=args.jobs,
+        cache=cache,
+        progress=_Progress("audit"),
+        bootstrap_seed=args.bootstrap_seed,
+    )
+    store.write_json(out / "audit.json", report.to_json())
+    text = render_mod.render(report)
+    store.atomic_write_text(out / "audit.txt", text + "\n")
+    print(text)
+    if _plots_wanted(args):
+        write_plots(report, out)
+
+
+def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> None:
+    from subgoal_rl.audit.plots import write_plots
+
+    bars: dict[str, _Progress] = {}
+
+    def progress(table: str, done: int, total: int) -> None:
+        bars.setdefault(table, _Progress(f"audit validate {table}"))(done, total)
+
+    report = validation_mod.validate(
+        args.seeds,
+        horizon=args.episodes,
+        engine=args.engine,
+        workers=args.jobs,
+        cache=cache,
+        progress=progress,
+        bootstrap_seed=args.bootstrap_seed,
+    )
+    want_plots = _plots_wanted(args)
+    for table, audits in report.audits.items():
+        for a in audits:
+            name = f"{table}-{_slug(a.subgoals)}"
+            store.write_json(out / f"{name}.json", a.to_json())
+            if want_plots:
+                write_plots(a, out, prefix=f"{name}-")
+    store.write_json(out / "validation.json", report.to_json())
+    command = f"subgoal-rl audit validate --seeds {args.seeds}"
+    if args.episodes is not None:
+        command += f" --episodes {args.episodes}"
+    store.atomic_write_text(out / "validation.md", validation_mod.markdown(report, command) + "\n")
+    text = validation_mod.render(report)
+    store.atomic_write_text(out / "validation.txt", text + "\n")
+    print(text)
