@@ -12,6 +12,8 @@ import io
 import math
 import os
 import re
+import subprocess
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +23,7 @@ import pytest
 
 from subgoal_rl import cli, engine, validate
 from subgoal_rl import equations as eq
+from subgoal_rl.commands import learn as learn_command
 from subgoal_rl.control import control_step
 from subgoal_rl.errors import (
     ArrayError,
@@ -1143,3 +1146,41 @@ def test_docs_match_the_catalogue() -> None:
     assert set(rows) == set(expected)
     for key, value in expected.items():
         assert rows[key] == value, key
+
+
+def test_cli_process_prints_one_line(tmp_path: Path) -> None:
+    """The installed entry point, as a process: exit 2, one stderr line, no traceback."""
+    done = subprocess.run(
+        [sys.executable, "-m", "subgoal_rl", "learn", "--world", "nosuch", "--episodes", "1"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert done.stderr.splitlines() == [
+        f"{ERR}nosuch: no such map file, and not a built-in world {BUILT_IN}"
+    ]
+
+
+def test_cli_bug_keeps_its_traceback(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An exception that is not a documented error is a bug: main lets it propagate."""
+
+    def broken(args: object) -> int:
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(learn_command, "run", broken)
+    with pytest.raises(RuntimeError, match="a bug"):
+        cli.main(["learn", "--episodes", "1"])
+
+
+def test_cli_interrupt_exits_130(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ctrl-C during a command: one line on stderr and exit code 130."""
+
+    def interrupted(args: object) -> int:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(learn_command, "run", interrupted)
+    code, out, err = run_cli(("learn", "--episodes", "1"))
+    assert (code, out, err) == (130, "", "subgoal-rl: interrupted\n")
