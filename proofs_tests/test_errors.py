@@ -468,6 +468,14 @@ def interval_cases(name: str, domain: str, bad: list[float]) -> list[Case]:
                 config(**{name: value}),
             )
         )
+    cases.append(
+        Case(
+            f"param-{name}-list",
+            ParameterError,
+            f"{name} must be a finite real number in {domain}, got [0.5] of type list",
+            config(**{name: [0.5]}),
+        )
+    )
     return cases
 
 

@@ -66,7 +66,17 @@ def real(name: str, value: object, valid: str = "") -> float:
 
 
 def interval_text(low: float, high: float, *, low_open: bool, high_open: bool) -> str:
-    """The interval as text, e.g. ``(0.0, 1.0]`` or ``(0.0, inf)``."""
+    """The interval as text, e.g. ``(0.0, 1.0]`` or ``(0.0, inf)``.
+
+    Args:
+        low: the lower bound.
+        high: the upper bound (may be +inf).
+        low_open: whether ``low`` itself is excluded.
+        high_open: whether ``high`` itself is excluded.
+
+    Returns:
+        The interval in the usual notation, as the messages print it.
+    """
     left = "(" if low_open else "["
     right = ")" if high_open else "]"
     high_text = "inf" if math.isinf(high) else repr(high)
@@ -235,7 +245,11 @@ def values(name: str, array: object, ndim: int) -> FloatArray:
 
 
 def same_length(name: str, a: FloatArray, other_name: str, other: FloatArray) -> None:
-    """Raise ArrayError unless two action vectors have the same number of actions."""
+    """Raise ArrayError unless two action vectors have the same number of actions.
+
+    Raises:
+        ArrayError: the last axes of ``a`` and ``other`` differ in length.
+    """
     if a.shape[-1] != other.shape[-1]:
         raise ArrayError(
             f"{name} has {a.shape[-1]} actions but {other_name} has {other.shape[-1]}; "
@@ -245,6 +259,14 @@ def same_length(name: str, a: FloatArray, other_name: str, other: FloatArray) ->
 
 def coefficients(name: str, array: object, n: int) -> FloatArray:
     """Return the coefficient vector c or d of n subgoals, finite and >= 0.
+
+    Args:
+        name: ``"c"`` or ``"d"``, for the message.
+        array: the coefficients, one per subgoal.
+        n: the number of subgoals.
+
+    Returns:
+        The coefficients as float64.
 
     Raises:
         ArrayError: not real numbers, or not of shape (n,).
