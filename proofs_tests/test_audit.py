@@ -461,7 +461,7 @@ def test_validation_row_matches_and_explains_a_mismatch() -> None:
     bad = _fake_report(row.subgoals, {"key1": 0.3, "key2": 0.3}, {"key1", "key2"})
     wrong = validation_row(TABLE2, row, bad, "wrong", "key2")
     assert not wrong.match and not wrong.d_only_match
-    assert "0/3 seeds decayed" in wrong.note
+    assert "harmful in 0/3 seeds" in wrong.note and "d decayed in 0/3" in wrong.note
 
 
 def test_validation_row_checks_the_far_key_is_below_the_near_key() -> None:
@@ -533,3 +533,30 @@ def test_cli_audit_input_errors(
 ) -> None:
     assert main(["audit", *args, "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_gymnasium_adapter_trials_function_plugs_in_and_agrees_with_the_grid() -> None:
+    pytest.importorskip("gymnasium")
+    from subgoal_rl.gym import adapter
+    from subgoal_rl.gym.envs import GridWorldEnv, key_detectors
+    from subgoal_rl.worlds import load_world
+
+    dynamics = load_world("gw2")
+
+    def trials(requests: Sequence[TrialRequest]) -> list[TrialOutcome]:
+        out: list[TrialOutcome] = []
+        for r in requests:
+            graph = SubgoalGraph.parse(r.subgoals)
+            result = adapter.learn(
+                GridWorldEnv("gw2"),
+                graph,
+                key_detectors(graph, dynamics),
+                r.config,
+                optimal_length=dynamics.optimal_length,
+            )
+            out.append(ArrayOutcome(result.first_arrival, result.first_optimal, result.d))
+        return out
+
+    via_gym = audit("gw2", "key1 -> key2 -> F", 2, 40, trials=trials)
+    via_grid = audit("gw2", "key1 -> key2 -> F", 2, 40, engine="reference", workers=1)
+    assert via_gym == via_grid

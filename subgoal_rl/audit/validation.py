@@ -214,9 +214,10 @@ def validation_row(
     )
     ranked = True
     if not ok:
+        n = len(sub.labels)
         notes.append(
-            f"{sum(sub.decayed)}/{len(sub.decayed)} seeds decayed, {sum(helps_list(report, name))}"
-            f"/{len(sub.decayed)} helped; majority {sub.verdict}"
+            f"harmful in {sub.labels.count('harmful')}/{n} seeds (more than half needed): "
+            f"d decayed in {sum(sub.decayed)}/{n}, helped in {sum(helps_list(report, name))}/{n}"
         )
     if expectation.below is not None and expectation.below in roles:
         other = report.subgoal(roles[expectation.below])
