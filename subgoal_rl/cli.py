@@ -20,6 +20,8 @@ COMMANDS: tuple[str, ...] = (
     "subgoal_rl.commands.learn",
     "subgoal_rl.commands.reproduce",
     "subgoal_rl.commands.sweep",
+    "subgoal_rl.commands.vectors",
+    "subgoal_rl.commands.conformance",
     "subgoal_rl.commands.audit",
 )
 

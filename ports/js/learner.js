@@ -1,0 +1,129 @@
+// One learning trial (spec/learner.md) and the greedy rollout of the protocol (spec/protocol.md).
+import * as eq from "./equations.js";
+import { controlStep } from "./control.js";
+import { SplitMix64, epsilonGreedyDraw, softmaxDraw } from "./rng.js";
+
+const CONTROLS = ["on", "off", "c-only", "d-only"];
+const SELECTORS = ["softmax", "epsilon-greedy"];
+
+/** A table of nStates rows of 4 actions, stored flat; row(s) is a view. */
+class Table {
+  constructor(nStates) {
+    this.data = new Float64Array(nStates * 4);
+  }
+  row(s) {
+    return this.data.subarray(s * 4, s * 4 + 4);
+  }
+  rows() {
+    const out = [];
+    for (let s = 0; s * 4 < this.data.length; s++) out.push(Array.from(this.row(s)));
+    return out;
+  }
+}
+
+/** The greedy path length on Q_A from the start, or null (a loop, or the cap): I-12. */
+export function greedyRollout(dyn, q, qSub, c, d, maxSteps) {
+  let s = dyn.start;
+  const seen = new Set([s]);
+  for (let t = 1; t <= maxSteps; t++) {
+    const a = eq.argmax(eq.compositeQ(q.row(s), qSub.map((t) => t.row(s)), c, d, false));
+    if (dyn.terminal[s * 4 + a]) return t;
+    s = dyn.next[s * 4 + a];
+    if (seen.has(s)) return null;
+    seen.add(s);
+  }
+  return null;
+}
+
+function positiveInt(name, x) {
+  if (!Number.isInteger(x) || x < 1) throw new eq.ParameterError(`${name} must be an integer >= 1`);
+  return x;
+}
+
+/** Validate the parameters once (LearnConfig.checked of the reference). */
+export function checkConfig(p, graph) {
+  const episodes = positiveInt("episodes", p.episodes);
+  const maxEpisodes = p.max_episodes === null ? episodes : positiveInt("max_episodes", p.max_episodes);
+  if (maxEpisodes < episodes) throw new eq.ParameterError("max_episodes must be >= episodes");
+  if (!Number.isInteger(p.seed) || p.seed < 0) throw new eq.ParameterError("seed must be >= 0");
+  if (!CONTROLS.includes(p.control)) throw new eq.ParameterError(`unknown control ${p.control}`);
+  if (!SELECTORS.includes(p.selector)) throw new eq.ParameterError(`unknown selector ${p.selector}`);
+  return {
+    episodes,
+    maxEpisodes,
+    seed: p.seed,
+    alpha: eq.checkAlpha(p.alpha),
+    gamma: eq.checkGamma(p.gamma),
+    temperature: eq.checkTemperature(p.temperature),
+    beta: eq.checkBeta(p.beta),
+    delta: eq.checkDeltas(p.delta ?? graph.defaultDelta(), graph.n),
+    maxSteps: positiveInt("max_steps", p.max_steps),
+    control: p.control,
+    selector: p.selector,
+    epsilon: eq.interval("epsilon", p.epsilon, 0, 1, false, false),
+  };
+}
+
+/** The key id of each subgoal named keyK (the event "key K picked up"). */
+function subgoalKeys(graph, dyn) {
+  return graph.subgoals.map((name) => {
+    const match = /^key([1-9])$/.exec(name);
+    if (!match) throw new eq.GraphError(`subgoal ${name} is not of the form keyK`);
+    const k = Number(match[1]);
+    if (!dyn.grid.keys.has(k)) throw new eq.GraphError(`no key ${k} on the map`);
+    return k;
+  });
+}
+
+/** Run one trial: each step selects, steps the world, updates Q (3), each Q_i (4), then the control. */
+export function runTrial(dyn, graph, params) {
+  const cfg = checkConfig(params, graph);
+  const keys = subgoalKeys(graph, dyn);
+  const n = graph.n;
+  const q = new Table(dyn.nStates);
+  const qSub = keys.map(() => new Table(dyn.nStates));
+  let c = new Array(n).fill(1.0);
+  let d = new Array(n).fill(1.0);
+  const rng = new SplitMix64(cfg.seed);
+  const select =
+    cfg.selector === "softmax"
+      ? (v, u) => softmaxDraw(v, cfg.temperature, u)
+      : (v, u) => epsilonGreedyDraw(v, cfg.epsilon, u);
+  const controlled = n > 0 && cfg.control !== "off";
+  const options = { updateC: cfg.control !== "d-only", updateD: cfg.control !== "c-only", check: false };
+  const history = { c: [], d: [], lengths: [] };
+  let steps = 0;
+  let firstArrival = null;
+  let firstOptimal = null;
+  let episode = 0;
+  while (episode < cfg.episodes || (firstOptimal === null && episode < cfg.maxEpisodes)) {
+    let s = dyn.start;
+    for (let t = 0; t < cfg.maxSteps; t++) {
+      const qRows = qSub.map((table) => table.row(s));
+      const a = select(eq.compositeQ(q.row(s), qRows, c, d, false), rng.uniform());
+      const k = s * 4 + a;
+      const [s2, done, key] = [dyn.next[k], dyn.terminal[k] === 1, dyn.picked[k]];
+      const row = q.row(s);
+      row[a] = eq.qLearningUpdate(row[a], dyn.reward[k], done ? null : q.row(s2), cfg.alpha, cfg.gamma, false);
+      qSub.forEach((table, i) => {
+        const r = table.row(s);
+        const next = done ? null : table.row(s2);
+        r[a] = eq.qLearningUpdate(r[a], key === keys[i] ? 1.0 : 0.0, next, cfg.alpha, cfg.gamma, false);
+      });
+      if (controlled) ({ c, d } = controlStep(row, qRows, c, d, graph, cfg.beta, cfg.delta, options));
+      steps += 1;
+      s = s2;
+      if (done) break;
+    }
+    episode += 1;
+    history.c.push([...c]);
+    history.d.push([...d]);
+    const length = greedyRollout(dyn, q, qSub, c, d, cfg.maxSteps);
+    history.lengths.push(length);
+    if (length !== null && firstArrival === null) firstArrival = episode;
+    if (length === dyn.optimalLength && firstOptimal === null) firstOptimal = episode;
+  }
+  return { firstArrival, firstOptimal, steps, history, q, qSub, optimalLength: dyn.optimalLength };
+}
+
+export { Table };

@@ -1,0 +1,52 @@
+// Randomness reproducible bit for bit (spec/randomness.md, I-11, I-15).
+import { exp } from "./exp.js";
+import { argmax, max } from "./equations.js";
+
+const MASK = (1n << 64n) - 1n;
+
+/** Advance splitmix64 once: [new state, output], all mod 2^64. */
+export function splitmix64Next(state) {
+  state = (state + 0x9e3779b97f4a7c15n) & MASK;
+  let z = state;
+  z = ((z ^ (z >> 30n)) * 0xbf58476d1ce4e5b9n) & MASK;
+  z = ((z ^ (z >> 27n)) * 0x94d049bb133111ebn) & MASK;
+  return [state, z ^ (z >> 31n)];
+}
+
+/** U = (z >> 11) * 2^-53, in [0, 1). */
+export const toUniform = (z) => Number(z >> 11n) * 2 ** -53;
+
+export class SplitMix64 {
+  constructor(seed) {
+    this.state = BigInt(seed) & MASK;
+  }
+  nextU64() {
+    let z;
+    [this.state, z] = splitmix64Next(this.state);
+    return z;
+  }
+  uniform() {
+    return toUniform(this.nextU64());
+  }
+}
+
+/** Boltzmann draw with one uniform: the lowest a with u * tot < w_0 + ... + w_a. */
+export function softmaxDraw(values, temperature, u) {
+  const m = max(values);
+  const w = values.map((v) => exp((v - m) / temperature));
+  let total = 0;
+  for (const x of w) total += x;
+  const threshold = u * total;
+  let acc = 0;
+  for (let a = 0; a < w.length; a++) {
+    acc += w[a];
+    if (threshold < acc) return a;
+  }
+  return w.length - 1;
+}
+
+/** Explore iff u < epsilon, then a = min(A - 1, floor(u / epsilon * A)); else greedy. */
+export function epsilonGreedyDraw(values, epsilon, u) {
+  const n = values.length;
+  return u < epsilon ? Math.min(n - 1, Math.floor((u / epsilon) * n)) : argmax(values);
+}

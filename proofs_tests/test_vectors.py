@@ -1,0 +1,214 @@
+"""The test vectors: fresh, complete, well-formed, and encoded so that every float round-trips.
+
+Proves: the committed ``spec/vectors`` equal what the reference generates now (a stale file
+fails); every function of :mod:`subgoal_rl.equations` and every interpretation I-1..I-16 has
+cases; manifests name real spec files, equations and error kinds; the JSON encoding
+(``{"float"}``, ``{"u64"}``, ``{"runs"}``) is exact for every binary64 value.
+"""
+
+from __future__ import annotations
+
+import inspect
+import itertools
+import json
+import math
+import struct
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from subgoal_rl import SPEC_VERSION, cli
+from subgoal_rl import equations as eq
+from subgoal_rl.conformance import cases, codec, generate
+from subgoal_rl.conformance.codec import U64, CodecError, Runs
+
+from .conftest import REPO
+
+VECTORS = REPO / "spec" / "vectors"
+SPEC_FILES = {
+    "notation", "learning", "composite", "judgement", "coefficients", "order", "numerics",
+    "randomness", "worlds", "learner", "protocol", "interpretations",
+}  # fmt: skip
+ERROR_KINDS = {"ParameterError", "ArrayError", "GraphError", "MapError"}
+
+
+@pytest.fixture(scope="module")
+def built() -> dict[str, str]:
+    """The vector files as the reference generates them now (in memory)."""
+    return generate.build()
+
+
+@pytest.fixture(scope="module")
+def records(built: dict[str, str]) -> list[dict[str, Any]]:
+    """Every generated case."""
+    return [case for suite in cases.SUITES for case in json.loads(built[f"{suite}.json"])["cases"]]
+
+
+def test_committed_vectors_are_not_stale(built: dict[str, str]) -> None:
+    stale = generate.stale(VECTORS, built)
+    assert not stale, f"stale vectors {stale}: run `subgoal-rl vectors generate` and commit"
+
+
+def test_generation_is_deterministic() -> None:
+    subset = [case for case in cases.all_cases() if case.suite in ("equations", "control")]
+    first = generate.build(subset)
+    assert generate.build(subset) == first
+    stored = json.loads(first["equations.json"])["cases"]
+    assert [r["manifest"]["case"] for r in stored] == [c.full_name for c in cases.equation_cases()]
+    assert first["equations.json"].count("\n") == len(stored) + 5  # one case a line
+
+
+def test_vector_files_are_modest(built: dict[str, str]) -> None:
+    assert sum(len(text) for text in built.values()) < 3_000_000
+
+
+def test_every_equation_function_has_cases(records: list[dict[str, Any]]) -> None:
+    public = {
+        name
+        for name, obj in inspect.getmembers(eq, inspect.isfunction)
+        if obj.__module__ == eq.__name__ and not name.startswith("_")
+    }
+    covered = {r["manifest"]["function"] for r in records if r["manifest"]["suite"] == "equations"}
+    assert public <= covered, f"functions without vectors: {sorted(public - covered)}"
+
+
+def test_every_function_has_outputs_and_every_validating_one_errors(
+    records: list[dict[str, Any]],
+) -> None:
+    outputs = {r["manifest"]["function"] for r in records if "output" in r}
+    errors = {r["manifest"]["function"] for r in records if "error" in r}
+    assert outputs == set(cases.FUNCTIONS)
+    unchecked = {"flush_to_zero", "softmax_draw", "epsilon_greedy_draw", "splitmix64"}
+    assert set(cases.FUNCTIONS) - unchecked - {"greedy_rollout"} <= errors
+
+
+def test_every_interpretation_is_exercised(records: list[dict[str, Any]]) -> None:
+    used = {i for r in records for i in r["manifest"]["interpretations"]}
+    assert used == {f"I-{k}" for k in range(1, 17)}
+
+
+def test_every_variant_has_catching_cases(records: list[dict[str, Any]]) -> None:
+    for variant in cases.VARIANTS:
+        assert any(variant in r["manifest"]["catches"] for r in records), variant
+
+
+def test_manifests_are_well_formed(records: list[dict[str, Any]]) -> None:
+    names = [r["manifest"]["case"] for r in records]
+    assert len(names) == len(set(names))
+    for r in records:
+        m = r["manifest"]
+        assert set(r) in ({"manifest", "input", "output"}, {"manifest", "input", "error"})
+        assert m["spec_version"] == SPEC_VERSION
+        assert m["function"] in cases.FUNCTIONS and m["case"].startswith(m["function"] + ".")
+        assert {Path(s).stem for s in m["spec"]} <= SPEC_FILES and m["spec"]
+        assert all(e.startswith(("(", "Fig.")) for e in m["equations"])
+        assert set(m["catches"]) <= set(cases.VARIANTS)
+        assert m["description"]
+        if "error" in r:
+            assert r["error"] in ERROR_KINDS
+            assert r["error"] in m["description"], m["case"]
+
+
+def test_edge_cases_are_present(records: list[dict[str, Any]]) -> None:
+    by_name = {r["manifest"]["case"]: r for r in records}
+    inf = {"float": "inf"}
+    assert by_name["d_circ.empty_conflict"]["output"] == inf
+    assert by_name["d_circ.c_zero"]["output"] == inf
+    assert by_name["reduce_c.below_smallest_normal"]["output"] == {"float": "0.0"}
+    assert by_name["reduce_c.lands_on_smallest_normal"]["output"] == {
+        "float": repr(eq.SMALLEST_NORMAL)
+    }
+    assert by_name["downstream_greedy_action.tie"]["output"] == 1
+    assert by_name["is_harmful.negative_q_i"]["output"] is False
+    assert by_name["control_step.initial_zeros"]["output"]["decisions"][0]["verdict"] == (
+        "preconditions_failed"
+    )
+    flush = codec.decode(by_name["trial.long_flush"]["output"])
+    assert flush["c"][-1] == [0.0] and flush["c"][-200][0] > 0.0
+
+
+def test_reciprocal_case_differs_in_the_last_bit(records: list[dict[str, Any]]) -> None:
+    record = next(r for r in records if r["manifest"]["case"] == "d_circ.reciprocal_differs")
+    inp = codec.decode(record["input"])
+    m = eq.d_circ(inp["q_i"], inp["q_tilde_i"], 1.0)
+    assert m / inp["c_i"] != (1.0 / inp["c_i"]) * m
+
+
+def test_trials_cover_every_builtin_world(records: list[dict[str, Any]]) -> None:
+    from subgoal_rl.worlds.maps import BUILTIN, load_map
+
+    maps = {tuple(r["input"]["map"]) for r in records if r["manifest"]["function"] == "trial"}
+    for world in BUILTIN:
+        assert tuple(load_map(world).text.splitlines()) in maps, world
+
+
+def test_cli_generate_and_check(tmp_path: Path, built: dict[str, str],
+                                monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    monkeypatch.setattr(generate, "build", lambda: built)
+    assert cli.main(["vectors", "check", "--dir", str(tmp_path)]) == 1
+    assert cli.main(["vectors", "generate", "--out", str(tmp_path)]) == 0
+    assert cli.main(["vectors", "check", "--dir", str(tmp_path)]) == 0
+    assert {p.name for p in tmp_path.iterdir()} == set(built)
+    (tmp_path / "rng.json").write_text("{}", encoding="utf-8")
+    assert cli.main(["vectors", "check", "--dir", str(tmp_path)]) == 1
+
+
+# --- the encoding -----------------------------------------------------------------------------
+
+
+def _bits(x: float) -> bytes:
+    return struct.pack("<d", x)
+
+
+@given(st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True))
+def test_every_float_round_trips(x: float) -> None:
+    back = codec.decode(json.loads(json.dumps(codec.encode(x))))
+    assert _bits(back) == _bits(x) or (math.isnan(x) and math.isnan(back))
+
+
+@given(st.integers(min_value=0, max_value=2**64 - 1))
+def test_u64_round_trips(z: int) -> None:
+    assert codec.decode(json.loads(json.dumps(codec.encode(U64(z))))) == U64(z)
+
+
+values = st.recursive(
+    st.none() | st.booleans() | st.integers(-(2**53), 2**53) | st.floats(allow_nan=False)
+    | st.text(max_size=5),
+    lambda inner: st.lists(inner, max_size=4),
+    max_leaves=12,
+)  # fmt: skip
+
+
+@settings(max_examples=100)
+@given(st.lists(values, max_size=30))
+def test_runs_expand_to_the_list(items: list[Any]) -> None:
+    encoded = codec.encode(Runs(tuple(items)))
+    runs = encoded["runs"]
+    assert sum(count for _, count in runs) == len(items)
+    assert all(a[0] != b[0] for a, b in itertools.pairwise(runs))  # maximal runs
+    assert codec.encode(codec.decode(encoded)) == codec.encode(items)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [{"float": 0.5}, {"float": "0x1p-1"}, {"float": "1_0"}, {"float": "Infinity"},
+     {"u64": "-1"}, {"u64": str(2**64)}, {"u64": 5}, {"runs": [[1, 0]]}, {"runs": [[1]]},
+     {"runs": 3}],
+)  # fmt: skip
+def test_malformed_tags_are_refused(bad: dict[str, Any]) -> None:
+    with pytest.raises(CodecError):
+        codec.decode(bad)
+
+
+def test_encode_refuses_what_json_cannot_carry() -> None:
+    with pytest.raises(CodecError):
+        codec.encode(2**60)
+    with pytest.raises(CodecError):
+        codec.encode(U64(2**64))
+    with pytest.raises(CodecError):
+        codec.encode(object())
+    assert codec.encode(-0.0) == {"float": "-0.0"}
+    assert codec.encode(math.nan) == {"float": "nan"}

@@ -1,0 +1,185 @@
+"""The JSON encoding of the test vectors and of the conformance protocol.
+
+Plain JSON carries integers (below 2^53 in magnitude), booleans, strings, null, lists and
+objects. Three tagged objects, each with exactly one key, carry the rest exactly:
+
+- ``{"float": TEXT}``: a binary64 number. TEXT is a decimal that parses (correctly rounded)
+  to the number, the reference writes Python's shortest round-trip ``repr``; ``"inf"``,
+  ``"-inf"`` and ``"nan"`` are the special values; ``"-0.0"`` keeps the sign of zero.
+- ``{"u64": TEXT}``: an unsigned 64-bit integer as a decimal string (JSON numbers lose
+  precision above 2^53 in many languages).
+- ``{"runs": [[VALUE, COUNT], ...]}``: a list, run-length encoded: VALUE repeated COUNT times,
+  in order (used for long per-episode histories; a program may answer with the plain list).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from subgoal_rl.errors import SubgoalRLError
+
+FLOAT = "float"
+U64_TAG = "u64"
+RUNS = "runs"
+_DECIMAL = re.compile(r"-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?\Z")
+_SPECIAL = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
+_MAX_U64 = (1 << 64) - 1
+
+
+class CodecError(SubgoalRLError):
+    """A JSON value that does not follow the encoding (a malformed tagged object)."""
+
+
+@dataclass(frozen=True)
+class U64:
+    """An unsigned 64-bit integer, encoded as ``{"u64": "<decimal>"}``."""
+
+    value: int
+
+
+@dataclass(frozen=True)
+class Runs:
+    """A list to be encoded run-length (``{"runs": [[value, count], ...]}``)."""
+
+    items: tuple[Any, ...]
+
+
+def float_text(x: float) -> str:
+    """The text of a float in the encoding: ``repr`` (shortest round trip), inf, -inf or nan.
+
+    Args:
+        x: any binary64 number.
+
+    Returns:
+        The TEXT of ``{"float": TEXT}``.
+    """
+    return "nan" if math.isnan(x) else repr(float(x))
+
+
+def parse_float(text: object) -> float:
+    """Parse the TEXT of ``{"float": TEXT}``.
+
+    Args:
+        text: a decimal such as ``"0.1"``, ``"-1e-300"``, ``"-0.0"``, or inf, -inf, nan.
+
+    Returns:
+        The float it denotes (decimal input is correctly rounded).
+
+    Raises:
+        CodecError: not a string of that form.
+    """
+    if not isinstance(text, str):
+        raise CodecError(f"a float must be encoded as a string, got {text!r}")
+    if text in _SPECIAL:
+        return _SPECIAL[text]
+    if not _DECIMAL.match(text):
+        raise CodecError(f"malformed float text {text!r} (a decimal, inf, -inf or nan)")
+    return float(text)
+
+
+def encode(value: Any) -> Any:
+    """Turn a Python value into its JSON form (floats, u64 and runs tagged).
+
+    Args:
+        value: None, bool, int, float, str, U64, Runs, a numpy scalar or array, or a list,
+            tuple or dict of these.
+
+    Returns:
+        A value that ``json.dumps`` writes exactly.
+
+    Raises:
+        CodecError: a value of another type, or an int too large for plain JSON.
+    """
+    if value is None or isinstance(value, bool | str):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        if abs(int(value)) > 2**53:
+            raise CodecError(f"integer {int(value)} needs the u64 tag")
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return {FLOAT: float_text(float(value))}
+    if isinstance(value, U64):
+        if not 0 <= value.value <= _MAX_U64:
+            raise CodecError(f"{value.value} is not an unsigned 64-bit integer")
+        return {U64_TAG: str(value.value)}
+    if isinstance(value, Runs):
+        return {RUNS: [[item, count] for item, count in runs_of(encode(list(value.items)))]}
+    if isinstance(value, np.ndarray):
+        return encode(value.tolist())
+    if isinstance(value, list | tuple):
+        return [encode(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): encode(v) for k, v in value.items()}
+    raise CodecError(f"cannot encode {type(value).__name__} value {value!r}")
+
+
+def runs_of(items: Iterable[Any]) -> list[tuple[Any, int]]:
+    """The maximal runs of equal consecutive JSON values: [(value, count), ...].
+
+    Args:
+        items: encoded JSON values (compared as JSON, so floats by their exact text).
+
+    Returns:
+        The runs, in order; their counts sum to the number of items.
+    """
+    runs: list[tuple[Any, int]] = []
+    for item in items:
+        if runs and runs[-1][0] == item:
+            runs[-1] = (item, runs[-1][1] + 1)
+        else:
+            runs.append((item, 1))
+    return runs
+
+
+def decode(value: Any) -> Any:
+    """Turn a JSON value back into Python: tagged floats to float, u64 to U64, runs to lists.
+
+    Args:
+        value: a value as parsed by ``json.loads``.
+
+    Returns:
+        The decoded value (JSON objects become dicts, lists lists).
+
+    Raises:
+        CodecError: a malformed tagged object.
+    """
+    if isinstance(value, list):
+        return [decode(v) for v in value]
+    if not isinstance(value, dict):
+        return value
+    if len(value) == 1:
+        ((key, inner),) = value.items()
+        if key == FLOAT:
+            return parse_float(inner)
+        if key == U64_TAG:
+            return U64(_parse_u64(inner))
+        if key == RUNS:
+            return _expand(inner)
+    return {k: decode(v) for k, v in value.items()}
+
+
+def _parse_u64(text: object) -> int:
+    if not isinstance(text, str) or not text.isdigit() or int(text) > _MAX_U64:
+        raise CodecError(f"a u64 must be a decimal string in 0..2^64-1, got {text!r}")
+    return int(text)
+
+
+def _expand(runs: object) -> list[Any]:
+    if not isinstance(runs, list):
+        raise CodecError(f"runs must be a list of [value, count] pairs, got {runs!r}")
+    out: list[Any] = []
+    for run in runs:
+        ok = isinstance(run, Sequence) and len(run) == 2
+        count = run[1] if ok else None
+        if not ok or isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise CodecError(f"a run must be [value, count >= 1], got {run!r}")
+        out.extend([decode(run[0])] * count)
+    return out
