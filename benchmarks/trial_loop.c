@@ -16,8 +16,8 @@
  * int64 order[n], int64 ds_ptr[n+1], int64 ds_idx[ds_len], int64 next[S*A], float64 reward[S*A],
  * uint8 terminal[S*A], int64 picked[S*A].
  * Output: one JSON line per repeat (the trial is re-run from scratch each time): steps,
- * episodes, first_arrival, first_optimal, seconds (the trial loop alone, CLOCK_MONOTONIC),
- * and FNV-1a 64 hashes of the bytes of q, q_sub, c, d and the greedy lengths.
+ * episodes, first_arrival, first_optimal, seconds and cpu_seconds (the trial loop alone:
+ * CLOCK_MONOTONIC and CLOCK_PROCESS_CPUTIME_ID), and FNV-1a 64 hashes of the bytes of q, q_sub, c, d and the greedy lengths.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -180,8 +180,9 @@ static void run(const Problem *P) {
     for (int64_t i = 0; i < n; i++) c[i] = d[i] = w[i] = 1.0;
     uint64_t state = P->seed;
     int64_t episode = 0, steps = 0, first_arrival = -1, first_optimal = -1;
-    struct timespec t0, t1;
+    struct timespec t0, t1, c0, c1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
     while (episode < P->episodes || (first_optimal < 0 && episode < P->max_episodes)) {
         int64_t s = P->start;
         for (int64_t t = 0; t < P->max_steps; t++) {
@@ -217,15 +218,18 @@ static void run(const Problem *P) {
         if (length >= 0 && first_arrival < 0) first_arrival = episode;
         if (length == P->optimal && first_optimal < 0) first_optimal = episode;
     }
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     double seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    double cpu = (double)(c1.tv_sec - c0.tv_sec) + 1e-9 * (double)(c1.tv_nsec - c0.tv_nsec);
     const uint64_t basis = 0xCBF29CE484222325ULL;
     printf("{\"steps\": %lld, \"episodes\": %lld, \"first_arrival\": %lld, "
-           "\"first_optimal\": %lld, \"seconds\": %.9f, \"q\": \"%016llx\", "
+           "\"first_optimal\": %lld, \"seconds\": %.9f, \"cpu_seconds\": %.9f, "
+           "\"q\": \"%016llx\", "
            "\"q_sub\": \"%016llx\", \"c\": \"%016llx\", \"d\": \"%016llx\", "
            "\"lengths\": \"%016llx\"}\n",
            (long long)steps, (long long)episode, (long long)first_arrival,
-           (long long)first_optimal, seconds,
+           (long long)first_optimal, seconds, cpu,
            (unsigned long long)fnv1a(q, sizeof(double) * (size_t)(S * A), basis),
            (unsigned long long)fnv1a(q_sub, sizeof(double) * (size_t)(n * S * A), basis),
            (unsigned long long)fnv1a(c, sizeof(double) * (size_t)n, basis),

@@ -34,7 +34,7 @@ share no partial sum, because each must start from Q(s, .) and add its own terms
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, TypeVar, cast
 
 import numba
@@ -42,6 +42,7 @@ import numpy as np
 import numpy.typing as npt
 
 from subgoal_rl.equations import SMALLEST_NORMAL
+from subgoal_rl.errors import GraphError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import LearnConfig, TrialResult, subgoal_keys
 from subgoal_rl.rng import _MIX1, _MIX2, GOLDEN_GAMMA, MASK64
@@ -415,7 +416,33 @@ def run_trial(
         GraphError: a subgoal that is not a key on this map.
     """
     cfg = config.checked(graph)
-    keys = np.array(subgoal_keys(graph, dynamics), dtype=np.int64)
+    return run_with_keys(dynamics, graph, cfg, subgoal_keys(graph, dynamics), progress=progress)
+
+
+def run_with_keys(
+    dynamics: Dynamics,
+    graph: SubgoalGraph,
+    config: LearnConfig,
+    keys: Sequence[int],
+    *,
+    progress: Callable[[int], None] | None = None,
+) -> TrialResult:
+    """:func:`run_trial` with the key of each subgoal given: subgoal i is "key keys[i] picked up".
+
+    For worlds built as :class:`~subgoal_rl.worlds.maps.GridMap` objects with key ids the map
+    format cannot write (above 9), as in the scaling study; the graph's names are then free.
+
+    Raises:
+        ParameterError: invalid parameters.
+        GraphError: ``keys`` not one key id of the map per subgoal.
+    """
+    cfg = config.checked(graph)
+    if len(keys) != graph.n or not set(keys) <= set(dynamics.grid.keys):
+        raise GraphError(
+            f"keys must give one key of the map per subgoal ({graph.n}), got {list(keys)}; "
+            f"keys on the map: {list(dynamics.grid.key_ids)}"
+        )
+    key_ids = np.array(keys, dtype=np.int64)
     n, n_states, n_actions = graph.n, dynamics.n_states, dynamics.n_actions
     ds_ptr, ds_idx = downstream_arrays(graph)
     max_episodes = cfg.max_episodes or cfg.episodes
@@ -463,7 +490,7 @@ def run_trial(
         lengths = np.empty(size, dtype=np.int64)
         done_before = int(counters[0])
         ran = _run_episodes(
-            *tables, keys, order, ds_ptr, ds_idx, delta, fparams, iparams,
+            *tables, key_ids, order, ds_ptr, ds_idx, delta, fparams, iparams,
             q, q_sub, c, d, rng, counters, seen, c_hist, d_hist, lengths, v, scratch, w,
         )
         c_parts.append(c_hist[:ran])

@@ -34,7 +34,7 @@ import numpy as np
 from subgoal_rl import engine as engines
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import LearnConfig, TrialResult, subgoal_keys
-from subgoal_rl.worlds import build_dynamics, load_world, parse_map
+from subgoal_rl.worlds import GridMap, build_dynamics, load_world, parse_map
 from subgoal_rl.worlds.dynamics import Dynamics
 
 C_SOURCE = Path(__file__).resolve().parents[2] / "benchmarks" / "trial_loop.c"
@@ -57,22 +57,29 @@ class Case:
 
 
 CASES: tuple[Case, ...] = (
-    Case("gw2 correct->wrong", "gw2", "key1 -> key2 -> F", 1000, 40000),
-    Case("gw1 key1->key2", "gw1", "key1 -> key2 -> F", 300, 20000),
-    Case("gw1 no subgoals", "gw1", "none", 150, 3000),
+    Case("gw2 correct->wrong", "gw2", "key1 -> key2 -> F", 300, 40000),
+    Case("gw1 key1->key2", "gw1", "key1 -> key2 -> F", 100, 20000),
+    Case("gw1 no subgoals", "gw1", "none", 100, 15000),
 )
 
 
 @dataclass
 class Timing:
-    """Seconds and learning steps of the repeats of one engine on one workload."""
+    """Wall and CPU seconds and learning steps of the repeats of one engine on one workload.
+
+    On a machine shared with other jobs the wall time includes waiting for a core; the CPU
+    time of the process (``time.process_time``, ``CLOCK_PROCESS_CPUTIME_ID`` in the C loop)
+    does not, so the ratios are taken on CPU time.
+    """
 
     seconds: list[float] = field(default_factory=list)
+    cpu: list[float] = field(default_factory=list)
     steps: list[int] = field(default_factory=list)
 
-    def add(self, seconds: float, steps: int) -> None:
+    def add(self, seconds: float, cpu: float, steps: int) -> None:
         """Record one repeat."""
         self.seconds.append(seconds)
+        self.cpu.append(cpu)
         self.steps.append(steps)
 
     @property
@@ -81,31 +88,44 @@ class Timing:
         return statistics.median(self.seconds)
 
     @property
+    def median_cpu(self) -> float:
+        """The median CPU time of one run."""
+        return statistics.median(self.cpu)
+
+    @property
     def steps_per_second(self) -> float:
-        """The median over repeats of steps / seconds."""
+        """The median over repeats of steps / wall seconds."""
         return statistics.median(n / t for n, t in zip(self.steps, self.seconds, strict=True))
+
+    @property
+    def steps_per_cpu_second(self) -> float:
+        """The median over repeats of steps / CPU seconds."""
+        return statistics.median(n / t for n, t in zip(self.steps, self.cpu, strict=True))
 
     def to_json(self) -> dict[str, Any]:
         """The raw repeats and the medians."""
         return {
             "seconds": self.seconds,
+            "cpu_seconds": self.cpu,
             "steps": self.steps,
             "median_seconds": self.median_seconds,
+            "median_cpu_seconds": self.median_cpu,
             "steps_per_second": self.steps_per_second,
+            "steps_per_cpu_second": self.steps_per_cpu_second,
         }
 
 
 def timed_trial(
     dynamics: Dynamics, graph: SubgoalGraph, config: LearnConfig, engine: str
-) -> tuple[float, TrialResult]:
-    """Run one trial through :func:`subgoal_rl.engine.run` and time it (wall clock).
+) -> tuple[float, float, TrialResult]:
+    """Run one trial through :func:`subgoal_rl.engine.run` and time the whole call.
 
     Returns:
-        (seconds, result).
+        (wall seconds, CPU seconds of this process, result).
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result = engines.run(dynamics, graph, config, engine=engine)
-    return time.perf_counter() - t0, result
+    return time.perf_counter() - t0, time.process_time() - c0, result
 
 
 # --- the C loop -------------------------------------------------------------------------------
@@ -225,12 +245,14 @@ def bench_case(
             for name in engines_run:
                 if name == "reference" and label == "long":
                     continue
-                seconds, result = timed_trial(dynamics, graph, cfg, name)
-                timings.setdefault(f"{name} {label}", Timing()).add(seconds, result.steps)
+                seconds, cpu, result = timed_trial(dynamics, graph, cfg, name)
+                timings.setdefault(f"{name} {label}", Timing()).add(seconds, cpu, result.steps)
                 results[f"{name} {label}"] = result
             if binary is not None:
                 out = run_c_loop(binary, inputs[label])
-                timings.setdefault(f"c {label}", Timing()).add(out["seconds"], out["steps"])
+                timings.setdefault(f"c {label}", Timing()).add(
+                    out["seconds"], out["cpu_seconds"], out["steps"]
+                )
                 ref = results.get(f"fast {label}") or results.get(f"reference {label}")
                 if ref is not None:
                     agree[f"c {label}"] = same_as_c(ref, out)
@@ -308,24 +330,36 @@ def compile_times(repeats: int) -> dict[str, Any]:
 # --- scaling study ----------------------------------------------------------------------------
 
 
-def corridor_map(keys: int, segment: int = 3) -> str:
-    """A corridor world with ``keys`` keys in series: key k lies before door k (opened by key k).
+def corridor_world(keys: int, segment: int = 3) -> GridMap:
+    """A corridor with ``keys`` keys in series: key k lies in room k, before door k (key k opens).
 
-    Three rows high; the start at the left, then for k = 1..K: ``segment`` floor cells with key k
-    in the middle row, then door k (a wall column with one door cell); the goal at the right.
-    The state space is 2^K * width * 5 cells.
+    Three rows inside the boundary: the start at the left, then for k = 1..K a room of
+    ``segment`` columns with key k in its middle row and a wall column whose middle cell is
+    door k, then the goal. Built as a :class:`GridMap` directly, because the map format writes
+    keys 1-9 only. The state space is 2^K * width * 5 cells, so K is bounded by the memory of
+    the K + 1 tables: (K + 1) * 2^K * cells * 4 actions * 8 bytes.
     """
-    doors = "ABCDEFGHI"
-    cols: list[str] = ["###", ".S.", "..."]
+    width = 1 + 3 + keys * (segment + 1) + 2 + 1
+    grid = [["#"] * width] + [["#"] + ["."] * (width - 2) + ["#"] for _ in range(3)]
+    grid.append(["#"] * width)
+    key_cells: dict[int, tuple[int, int]] = {}
+    doors: dict[tuple[int, int], frozenset[int]] = {}
+    x0 = 4
     for k in range(1, keys + 1):
-        for x in range(segment):
-            cols.append(f".{k}." if x == segment // 2 else "...")
-        cols.append(f"#{doors[k - 1]}#")
-    cols.extend(["...", ".G.", "###"])
-    rows = ["".join(col[y] for col in cols) for y in range(3)]
-    border = "#" * len(rows[0])
-    body = ["#" + row[1:-1] + "#" for row in rows]
-    return "\n".join([border, *body, border]) + "\n"
+        key_cells[k] = (x0 + segment // 2, 2)
+        wall = x0 + segment
+        grid[1][wall] = grid[3][wall] = "#"
+        doors[(wall, 2)] = frozenset({k})
+        x0 = wall + 1
+    return GridMap(
+        name=f"corridor{keys}",
+        rows=tuple("".join(row) for row in grid),
+        start=(2, 2),
+        goal=(width - 2, 2),
+        keys=key_cells,
+        doors=doors,
+        text="",
+    )
 
 
 def open_map(size: int) -> str:
@@ -350,32 +384,44 @@ def time_per_step(
     engine_names: Sequence[str],
     repeats: int,
 ) -> dict[str, float]:
-    """Median nanoseconds per learning step of each engine (engines alternating per repeat)."""
+    """Median CPU nanoseconds per learning step of each engine (alternating per repeat)."""
     per: dict[str, list[float]] = {name: [] for name in engine_names}
     for _ in range(repeats):
         for name in engine_names:
-            seconds, result = timed_trial(dynamics, graph, config, name)
-            per[name].append(1e9 * seconds / max(result.steps, 1))
+            _, cpu, result = timed_trial(dynamics, graph, config, name)
+            per[name].append(1e9 * cpu / max(result.steps, 1))
     return {name: statistics.median(v) for name, v in per.items()}
 
 
 def scaling_subgoals(max_keys: int, repeats: int, episodes: int) -> list[dict[str, Any]]:
-    """Cost per step against the number of subgoals n = K keys in series along a corridor."""
+    """CPU ns per step against the number of subgoals n = K keys in series along a corridor.
+
+    The chain g1 -> ... -> gK -> F, subgoal gk achieved by picking key k, against the same
+    world without subgoals (compiled engine, :func:`subgoal_rl.fast.run_with_keys`).
+    """
+    from subgoal_rl import fast
+
     rows = []
     for k in range(1, max_keys + 1):
-        dynamics = build_dynamics(parse_map(corridor_map(k), f"corridor{k}"))
-        chain = " -> ".join(f"key{j}" for j in range(1, k + 1)) + " -> F"
+        dynamics = build_dynamics(corridor_world(k), max_states=1 << 26)
+        chain = SubgoalGraph.parse(" -> ".join(f"g{j}" for j in range(1, k + 1)) + " -> F")
         cfg = LearnConfig(episodes=episodes, seed=0)
+        per: dict[str, list[float]] = {"with": [], "without": []}
+        for _ in range(repeats):
+            for label, graph, keys in (
+                ("with", chain, tuple(range(1, k + 1))),
+                ("without", SubgoalGraph.parse("none"), ()),
+            ):
+                c0 = time.process_time()
+                result = fast.run_with_keys(dynamics, graph, cfg, keys)
+                per[label].append(1e9 * (time.process_time() - c0) / result.steps)
         rows.append(
             {
                 "keys": k,
                 "states": dynamics.n_states,
-                "with_subgoals_ns": time_per_step(
-                    dynamics, SubgoalGraph.parse(chain), cfg, ["fast"], repeats
-                )["fast"],
-                "without_subgoals_ns": time_per_step(
-                    dynamics, SubgoalGraph.parse("none"), cfg, ["fast"], repeats
-                )["fast"],
+                "table_mib": (k + 1) * dynamics.n_states * dynamics.n_actions * 8 / 2**20,
+                "with_subgoals_ns": statistics.median(per["with"]),
+                "without_subgoals_ns": statistics.median(per["without"]),
             }
         )
     return rows
@@ -399,12 +445,13 @@ def scaling_episodes(counts: Sequence[int], repeats: int) -> list[dict[str, Any]
         dynamics = load_world(world)
         graph = SubgoalGraph.parse(text)
         for count in counts:
-            secs, steps = [], 0
+            secs, cpus, steps = [], [], 0
             for _ in range(repeats):
-                seconds, result = timed_trial(
+                seconds, cpu, result = timed_trial(
                     dynamics, graph, LearnConfig(episodes=count, seed=0), "fast"
                 )
                 secs.append(seconds)
+                cpus.append(cpu)
                 steps = result.steps
             rows.append(
                 {
@@ -413,6 +460,7 @@ def scaling_episodes(counts: Sequence[int], repeats: int) -> list[dict[str, Any]
                     "episodes": count,
                     "steps": steps,
                     "median_seconds": statistics.median(secs),
+                    "median_cpu_seconds": statistics.median(cpus),
                 }
             )
     return rows
@@ -491,27 +539,32 @@ def peak_rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _fmt_rate(timings: dict[str, Any], key: str) -> str:
+def _fmt_rate(timings: dict[str, Any], key: str, which: str) -> str:
     t = timings.get(key)
-    return "-" if t is None else f"{t['steps_per_second'] / 1e6:.3f}"
+    return "-" if t is None else f"{t[which] / 1e6:.3f}"
 
 
 def print_case(record: dict[str, Any], out: Callable[[str], None]) -> None:
-    """Print one case's medians (million steps per second) and ratios."""
+    """Print one case's medians (million steps per CPU second and per wall second) and ratios."""
     t = record["timings"]
     out(f"{record['case']}  ({record['world']}, {record['subgoals']})")
     for label, episodes in (("short", record["ref_episodes"]), ("long", record["long_episodes"])):
-        out(
-            f"  {episodes:>6} episodes: Msteps/s reference {_fmt_rate(t, 'reference ' + label)}"
-            f"  fast {_fmt_rate(t, 'fast ' + label)}  C {_fmt_rate(t, 'c ' + label)}"
-        )
+        for which, unit in (("steps_per_cpu_second", "CPU"), ("steps_per_second", "wall")):
+            out(
+                f"  {episodes:>6} episodes, Msteps per {unit} s: reference "
+                f"{_fmt_rate(t, 'reference ' + label, which)}  fast "
+                f"{_fmt_rate(t, 'fast ' + label, which)}  C {_fmt_rate(t, 'c ' + label, which)}"
+            )
         fast, c = t.get(f"fast {label}"), t.get(f"c {label}")
         ref = t.get(f"reference {label}")
         if fast and c:
-            out(f"    C / fast time ratio: {fast['median_seconds'] / c['median_seconds']:.3f}")
+            out(
+                f"    fast / C CPU time: {fast['median_cpu_seconds'] / c['median_cpu_seconds']:.3f}"
+                f" (wall: {fast['median_seconds'] / c['median_seconds']:.3f})"
+            )
         if fast and ref:
-            speedup = ref["median_seconds"] / fast["median_seconds"]
-            out(f"    fast / reference speed-up: {speedup:.1f}")
+            speedup = ref["median_cpu_seconds"] / fast["median_cpu_seconds"]
+            out(f"    reference / fast CPU time: {speedup:.1f}")
     out(f"  bit-identical: {record['bit_identical']}")
 
 
@@ -573,10 +626,11 @@ def run(args: argparse.Namespace) -> int:
                 f"(import {cmp['median_import']:.2f} s)"
             )
         if args.scaling and "fast" in names:
-            episodes = 50 if args.quick else 300
+            episodes = 50 if args.quick else 1000
             report["scaling_subgoals"] = scaling_subgoals(args.max_keys, args.repeats, episodes)
             for row in report["scaling_subgoals"]:
-                out(f"  keys {row['keys']:>2} states {row['states']:>8}: "
+                out(f"  keys {row['keys']:>2} states {row['states']:>8} "
+                    f"(tables {row['table_mib']:.1f} MiB): "
                     f"{row['with_subgoals_ns']:.1f} ns/step with subgoals, "
                     f"{row['without_subgoals_ns']:.1f} without")
             sizes = (10, 20, 50, 100, 200)
