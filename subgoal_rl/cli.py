@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "subgoal_rl.commands.vectors",
     "subgoal_rl.commands.conformance",
     "subgoal_rl.commands.audit",
+    "subgoal_rl.commands.bench",
 )
 
 
