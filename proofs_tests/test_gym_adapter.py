@@ -39,12 +39,17 @@ def assert_same_trial(ref: TrialResult, got: AdapterResult) -> None:
     assert got.steps == ref.steps
     assert got.c.tolist() == ref.c.tolist()
     assert got.d.tolist() == ref.d.tolist()
-    rows = [x for x, _ in got.states]
+    rows = [x if isinstance(x, int) else x[0] for x in got.q_states]
     assert len(set(rows)) == len(rows)
     assert got.q.tolist() == ref.q[rows].tolist()
-    assert got.q_sub.tolist() == ref.q_sub[:, rows].tolist()
     unseen = np.setdiff1d(np.arange(ref.q.shape[0]), rows)
-    assert not ref.q[unseen].any() and not ref.q_sub[:, unseen].any()
+    assert not ref.q[unseen].any()
+    assert len(got.q_sub) == ref.q_sub.shape[0]
+    for i, (keys, table) in enumerate(zip(got.q_sub_states, got.q_sub, strict=True)):
+        sub_rows = [x for x, _ in keys]
+        assert len(set(sub_rows)) == len(sub_rows)
+        assert table.tolist() == ref.q_sub[i, sub_rows].tolist()
+        assert not ref.q_sub[i, np.setdiff1d(np.arange(ref.q.shape[0]), sub_rows)].any()
 
 
 def run_both(
@@ -174,7 +179,7 @@ def test_a_given_state_key_learns_the_same_values() -> None:
     )
     assert decoded.greedy_lengths == default.greedy_lengths
     assert decoded.d.tolist() == default.d.tolist()
-    assert [dyn.decode(x) for x, _ in default.states] == [x for x, _ in decoded.states]
+    assert [dyn.decode(x) for x in default.q_states] == decoded.q_states
     assert decoded.q.tolist() == default.q.tolist()
     assert default.first_optimal is None and default.optimal_length is None
 
@@ -194,9 +199,9 @@ def test_shaping_with_subgoals_changes_q_but_learns_no_subgoal_tables() -> None:
     cfg = LearnConfig(episodes=60, seed=2)
     plain = learn(GridWorldEnv(dyn), SubgoalGraph.parse("none"), {}, cfg, shaping=True)
     shaped = learn(GridWorldEnv(dyn), graph, key_detectors(graph, dyn), cfg, shaping=True)
-    assert shaped.q_sub.shape[0] == 0 and shaped.c.shape == (60, 0)
+    assert shaped.q_sub == [] and shaped.c.shape == (60, 0)
     assert shaped.greedy_lengths != plain.greedy_lengths or shaped.q.shape != plain.q.shape
-    assert any(m for _, m in shaped.states)
+    assert any(m for _, m in shaped.q_states)
 
 
 @given(

@@ -11,10 +11,15 @@ greedy protocol (interpretation I-12), so that on the built-in worlds with key-p
 detectors the adapter reproduces the reference engine bit for bit.
 
 Tabular state. A subgoal is achieved at most once an episode (interpretation I-10, keys
-accumulate, generalised): the set of subgoals achieved so far in the episode is part of the
-tabular state ``(x, mask)`` (bit i of ``mask``: subgoal i achieved), and the virtual reward
-r_i = 1.0 is given only on the transition that first achieves subgoal i (I-2). The tables
-(Q and Q_i, zero-initialised) grow by one row the first time a tabular state is seen.
+accumulate, generalised): the agent's state is ``(x, mask)``, bit i of ``mask`` saying that
+subgoal i was achieved earlier in the episode, and the virtual reward r_i = 1.0 is given only
+on the transition that first achieves subgoal i (I-2). Each table is keyed by what its return
+depends on: Q by x (by (x, mask) for the shaping baseline, whose potential counts the mask),
+Q_i by (x, bit i of mask). So a subgoal does not split the real-reward table, and a wrong
+subgoal cannot make the half of the states where it was not achieved look unexplored. The
+tables are zero-initialised and grow by one row the first time a key is seen. On the built-in
+worlds x (the state index) already holds the keys, so every key is a function of x and the
+tables are the reference engine's rows.
 
 Episodes. Every episode, learning or greedy, starts with ``env.reset(seed=reset_seed)``
 (default: the run's seed): one fixed layout per run, as the paper's fixed start. An episode
@@ -50,48 +55,85 @@ Env = gymnasium.Env[Any, Any]
 _INITIAL_ROWS = 64
 
 
-class Tables:
-    """The Q and Q_i tables of the adapter, one row per tabular state seen, in order of sight.
+class Table:
+    """One action-value table whose rows are added, zero, the first time a state is seen.
 
     Attributes:
-        states: the tabular states, ``states[r]`` the state of row r.
-        index: the row of each tabular state.
+        states: the tabular states in row order (``states[r]`` is the state of row r).
+        index: the row of each state seen.
     """
 
-    def __init__(self, n: int, n_actions: int) -> None:
-        """Empty tables for ``n`` subgoals and ``n_actions`` actions."""
+    def __init__(self, n_actions: int) -> None:
+        """An empty table of ``n_actions`` columns."""
         self.states: list[Hashable] = []
         self.index: dict[Hashable, int] = {}
-        self._q = np.zeros((_INITIAL_ROWS, n_actions))
-        self._q_sub = np.zeros((n, _INITIAL_ROWS, n_actions))
+        self._values = np.zeros((_INITIAL_ROWS, n_actions))
+        self._zero = np.zeros(n_actions)
 
     @property
-    def q(self) -> FloatArray:
-        """The Q table; rows beyond ``len(states)`` are zero (capacity)."""
-        return self._q
-
-    @property
-    def q_sub(self) -> FloatArray:
-        """The Q_i tables, shape (n, capacity, A)."""
-        return self._q_sub
+    def values(self) -> FloatArray:
+        """The values; rows beyond ``len(states)`` are spare capacity (zero)."""
+        return self._values
 
     def row(self, state: Hashable) -> int:
-        """The row of ``state``, adding a zero row (and doubling the capacity) if it is new."""
+        """The row of ``state``, adding a zero row (doubling the capacity if full) if it is new."""
         r = self.index.get(state)
         if r is not None:
             return r
         r = len(self.states)
-        if r == self._q.shape[0]:
-            self._q = np.concatenate([self._q, np.zeros_like(self._q)])
-            self._q_sub = np.concatenate([self._q_sub, np.zeros_like(self._q_sub)], axis=1)
+        if r == self._values.shape[0]:
+            self._values = np.concatenate([self._values, np.zeros_like(self._values)])
         self.states.append(state)
         self.index[state] = r
         return r
 
-    def trimmed(self) -> tuple[FloatArray, FloatArray]:
-        """Copies of Q (rows, A) and Q_i (n, rows, A) without the spare capacity."""
-        rows = len(self.states)
-        return self._q[:rows].copy(), self._q_sub[:, :rows].copy()
+    def get(self, state: Hashable) -> FloatArray:
+        """The row of ``state`` (a zero row if it was never seen; the table does not grow)."""
+        r = self.index.get(state)
+        return self._zero if r is None else self._values[r]
+
+    def trimmed(self) -> FloatArray:
+        """A copy of the values without the spare capacity, shape (len(states), A)."""
+        return self._values[: len(self.states)].copy()
+
+
+class Tables:
+    """Q and the Q_i of the adapter.
+
+    Q is keyed by the tabular observation x (the real reward does not depend on which
+    subgoals were achieved), or by (x, mask) for the shaping baseline (Phi depends on the mask).
+    Q_i is keyed by (x, achieved_i): the only part of the mask its virtual return depends on.
+    """
+
+    def __init__(self, n: int, n_actions: int, *, shaping: bool) -> None:
+        """Empty tables for ``n`` subgoals."""
+        self.shaping = shaping
+        self.q = Table(n_actions)
+        self.q_sub = [Table(n_actions) for _ in range(n)]
+        self._empty = np.zeros((0, n_actions))
+
+    def q_key(self, x: Hashable, mask: int) -> Hashable:
+        """The key of Q's row for tabular observation x and achieved mask."""
+        return (x, mask) if self.shaping else x
+
+    def rows(self, x: Hashable, mask: int) -> tuple[int, list[int]]:
+        """The rows of (x, mask) in Q and in each Q_i, added if new."""
+        return self.q.row(self.q_key(x, mask)), [
+            t.row((x, mask >> i & 1)) for i, t in enumerate(self.q_sub)
+        ]
+
+    def sub_rows(self, rows: Sequence[int]) -> FloatArray:
+        """Q_i(s, .) for every i at the given rows, shape (n, A)."""
+        if not self.q_sub:
+            return self._empty
+        return np.array([t.values[r] for t, r in zip(self.q_sub, rows, strict=True)])
+
+    def greedy_rows(self, x: Hashable, mask: int) -> tuple[FloatArray, FloatArray]:
+        """Q(s, .) and Q_i(s, .) of (x, mask) without growing (zero rows where unseen)."""
+        q_s = self.q.get(self.q_key(x, mask))
+        if not self.q_sub:
+            return q_s, self._empty
+        return q_s, np.array([t.get((x, mask >> i & 1)) for i, t in enumerate(self.q_sub)])
 
 
 @dataclass
@@ -108,9 +150,10 @@ class AdapterResult:
         c: c after each episode, shape (episodes, n); n = 0 for the shaping baseline.
         d: d after each episode, shape (episodes, n).
         steps: learning steps in all.
-        states: the tabular states ``(x, mask)`` in row order.
-        q: the final Q table, shape (len(states), A).
-        q_sub: the final Q_i tables, shape (n, len(states), A).
+        q_states: the keys of Q's rows (x, or (x, mask) for shaping), in row order.
+        q: the final Q table, shape (len(q_states), A).
+        q_sub_states: for each subgoal, the keys (x, achieved_i) of its rows.
+        q_sub: for each subgoal, its final Q_i table.
     """
 
     first_arrival: int | None
@@ -121,9 +164,10 @@ class AdapterResult:
     c: FloatArray
     d: FloatArray
     steps: int
-    states: list[Hashable] = field(repr=False)
+    q_states: list[Hashable] = field(repr=False)
     q: FloatArray = field(repr=False)
-    q_sub: FloatArray = field(repr=False)
+    q_sub_states: list[list[Hashable]] = field(repr=False)
+    q_sub: list[FloatArray] = field(repr=False)
 
     @property
     def episodes(self) -> int:
@@ -235,16 +279,15 @@ def greedy_rollout(
 
     Greedy = argmax of Q_A (5), lowest index on ties (an unseen state has zero rows, hence
     action column 0); at most ``max_steps`` steps; no learning, no random draws; the tables do
-    not grow. It fails on truncation, at the cap, or when a tabular state comes back (a loop,
-    for a deterministic environment).
+    not grow. It fails on truncation, at the cap, or when a tabular state (x, mask) comes back
+    (a loop, for a deterministic environment).
     """
     obs, _ = env.reset(seed=reset_seed)
     x, mask = key(obs, env), 0
     seen = {(x, mask)}
-    q, q_sub = tables.q, tables.q_sub
     for t in range(1, max_steps + 1):
-        r = tables.index.get((x, mask))
-        a = 0 if r is None else int(np.argmax(eq.composite_q(q[r], q_sub[:, r], c, d, check=False)))
+        q_s, q_sub_s = tables.greedy_rows(x, mask)
+        a = int(np.argmax(eq.composite_q(q_s, q_sub_s, c, d, check=False)))
         obs, _, terminated, truncated, info = env.step(actions[a])
         if terminated:
             return t
@@ -311,7 +354,8 @@ def learn(
         raise ParameterError("max_episodes > episodes needs a known optimal_length")
     seed = cfg.seed if reset_seed is None else reset_seed
     n = 0 if shaping else graph.n
-    tables = Tables(n, len(acts))
+    tables = Tables(n, len(acts), shaping=shaping)
+    q_table, sub_tables = tables.q, tables.q_sub
     c = np.ones(n)
     d = np.ones(n)
     rng = SplitMix64(cfg.seed)
@@ -328,29 +372,33 @@ def learn(
     while episode < cfg.episodes or (first_optimal is None and episode < max_episodes):
         obs, _ = env.reset(seed=seed)
         x, mask = key(obs, env), 0
-        s = tables.row((x, mask))
+        s, s_sub = tables.rows(x, mask)
         total = 0.0
         for _ in range(cfg.max_steps):
-            q, q_sub = tables.q, tables.q_sub
-            a = select(eq.composite_q(q[s], q_sub[:, s], c, d, check=False).tolist(), rng.uniform())
+            q_s = q_table.values[s]
+            a = select(
+                eq.composite_q(q_s, tables.sub_rows(s_sub), c, d, check=False).tolist(),
+                rng.uniform(),
+            )
             obs, reward, terminated, truncated, info = env.step(acts[a])
             x2 = key(obs, env)
             hits = achieved(detect, mask, x, acts[a], x2, info)
             mask2 = mask | hits
-            s2 = tables.row((x2, mask2))
-            q, q_sub = tables.q, tables.q_sub
+            s2, s2_sub = tables.rows(x2, mask2)
             real = float(reward)
             total += real
             if shaping:
                 real += shaping_bonus(mask, mask2, terminated, cfg.gamma)
+            q = q_table.values
             q[s, a] = eq.q_learning_update(
                 q[s, a], real, None if terminated else q[s2], cfg.alpha, cfg.gamma, check=False
             )
-            for i in range(n):
-                q_sub[i, s, a] = eq.q_learning_update(
-                    q_sub[i, s, a],
+            for i, table in enumerate(sub_tables):
+                q_i, r, r2 = table.values, s_sub[i], s2_sub[i]
+                q_i[r, a] = eq.q_learning_update(
+                    q_i[r, a],
                     1.0 if hits >> i & 1 else 0.0,
-                    None if terminated else q_sub[i, s2],
+                    None if terminated else q_i[r2],
                     cfg.alpha,
                     cfg.gamma,
                     check=False,
@@ -358,7 +406,7 @@ def learn(
             if controlled:
                 result = control_step(
                     q[s],
-                    q_sub[:, s],
+                    tables.sub_rows(s_sub),
                     c,
                     d,
                     graph,
@@ -370,7 +418,7 @@ def learn(
                 )
                 c, d = result.c, result.d
             steps += 1
-            x, mask, s = x2, mask2, s2
+            x, mask, s, s_sub = x2, mask2, s2, s2_sub
             if terminated or truncated:
                 break
         episode += 1
@@ -385,7 +433,6 @@ def learn(
             first_optimal = episode
         if progress is not None:
             progress(episode)
-    q_final, q_sub_final = tables.trimmed()
     return AdapterResult(
         first_arrival=first_arrival,
         first_optimal=first_optimal,
@@ -395,9 +442,10 @@ def learn(
         c=np.array(c_hist).reshape(episode, n),
         d=np.array(d_hist).reshape(episode, n),
         steps=steps,
-        states=list(tables.states),
-        q=q_final,
-        q_sub=q_sub_final,
+        q_states=list(q_table.states),
+        q=q_table.trimmed(),
+        q_sub_states=[list(t.states) for t in sub_tables],
+        q_sub=[t.trimmed() for t in sub_tables],
     )
 
 
@@ -407,40 +455,46 @@ def shortest_episode(
     *,
     state_key: StateKey | None = None,
     actions: Sequence[int] | None = None,
+    via: Detector | None = None,
     max_states: int = 100_000,
 ) -> int | None:
     """The fewest steps from ``env.reset(seed=reset_seed)`` to termination, by breadth-first search.
 
     For deterministic environments: a state is reached again by resetting with the same seed
     and replaying the actions that first led to it, so no copy of the environment is needed.
+    With ``via``, only episodes that achieve that subgoal before terminating count (the
+    length of the shortest path through a subgoal; minus the plain optimum, its detour).
 
     Args:
         env: the environment.
         reset_seed: the seed of the reset (the layout).
         state_key: as in :func:`learn`.
         actions: as in :func:`learn`.
-        max_states: give up (None) after this many distinct tabular states.
+        via: a detector that must fire on some transition of the episode.
+        max_states: give up (None) after this many distinct search states.
 
     Returns:
-        The length of a shortest terminating episode, or None if none was found.
+        The length of a shortest (qualifying) terminating episode, or None if none was found.
     """
     key = tabular_key(env, state_key)
     acts = action_list(env, actions)
     obs, _ = env.reset(seed=reset_seed)
-    start = key(obs, env)
-    frontier: deque[tuple[Hashable, tuple[int, ...]]] = deque([(start, ())])
+    start = (key(obs, env), via is None)
+    frontier: deque[tuple[tuple[Hashable, bool], tuple[int, ...]]] = deque([(start, ())])
     seen = {start}
     while frontier and len(seen) <= max_states:
-        _, path = frontier.popleft()
+        (x, done), path = frontier.popleft()
         for a in acts:
             env.reset(seed=reset_seed)
             for b in path:
                 env.step(b)
-            obs, _, terminated, truncated, _ = env.step(a)
-            if terminated:
+            obs, _, terminated, truncated, info = env.step(a)
+            x2 = key(obs, env)
+            done2 = done or (via is not None and via(x, a, x2, info))
+            if terminated and done2:
                 return len(path) + 1
-            x = key(obs, env)
-            if not truncated and x not in seen:
-                seen.add(x)
-                frontier.append((x, (*path, a)))
+            node = (x2, done2)
+            if not (terminated or truncated) and node not in seen:
+                seen.add(node)
+                frontier.append((node, (*path, a)))
     return None

@@ -209,7 +209,7 @@ class GridWorldEnv(gymnasium.Env[int, int]):
         Raises:
             ParameterError: an action outside 0..3.
         """
-        if not self.action_space.contains(action):
+        if not isinstance(action, int | np.integer) or not 0 <= action < self.dynamics.n_actions:
             raise ParameterError(
                 f"action must be in 0..{self.dynamics.n_actions - 1}, got {action!r}"
             )

@@ -1,0 +1,69 @@
+"""Baselines beside the controlled method on the paper's worlds and the Gymnasium examples.
+
+Runs no subgoals, naive virtual rewards (c = d = 1), potential-based shaping and the
+controlled method, for every subgoal structure of every problem, on the same seeds, and
+writes every run to a JSON file; ``--report`` turns that file into the Markdown tables and
+the plots of ``docs/ecosystem.md``.
+
+    python examples/baselines.py --seeds 5 --jobs 2 --out docs/ecosystem/records.json
+    python examples/baselines.py --report docs/ecosystem/records.json --plots docs/ecosystem
+
+Needs the extras ``gym`` (Gymnasium, Minigrid) and, for the plots, ``plot`` (matplotlib).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from subgoal_rl.gym.baselines import Record, run_tasks, tasks
+from subgoal_rl.gym.problems import PROBLEMS
+from subgoal_rl.gym.report import baseline_tables, example_sections, write_plots
+
+
+def main() -> int:
+    """Run or report, as the arguments say."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
+    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--out", type=Path, help="write the records here (JSON)")
+    parser.add_argument("--report", type=Path, help="read records from this JSON and report")
+    parser.add_argument("--plots", type=Path, help="with --report: write the PNG plots here")
+    args = parser.parse_args()
+    if args.report is not None:
+        data = json.loads(args.report.read_text(encoding="utf-8"))
+        records = [Record.from_json(r) for r in data["records"]]
+        print(baseline_tables(records))
+        print(example_sections(records))
+        if args.plots is not None:
+            for path in write_plots(records, args.plots):
+                print(f"wrote {path}", file=sys.stderr)
+        return 0
+    todo = tasks(args.problems, range(args.seeds))
+    start = time.perf_counter()
+
+    def progress(done: int, total: int) -> None:
+        elapsed = time.perf_counter() - start
+        print(f"\r{done}/{total} runs, {elapsed:.0f} s", end="", file=sys.stderr, flush=True)
+
+    records = run_tasks(todo, jobs=args.jobs, progress=progress)
+    print(file=sys.stderr)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        payload = {
+            "command": "python examples/baselines.py " + " ".join(sys.argv[1:]),
+            "seconds": round(time.perf_counter() - start, 1),
+            "records": [r.to_json() for r in records],
+        }
+        args.out.write_text(json.dumps(payload) + "\n", encoding="utf-8")
+        print(f"wrote {args.out}", file=sys.stderr)
+    print(baseline_tables(records))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,230 @@
+"""The problems of the worked examples and of the baseline comparison, with their detectors.
+
+A :class:`Problem` names an environment (made on demand), the detector of every subgoal that
+its subgoal graphs use, the tabular state and actions, and its subgoal structures: ``correct``
+(the subgoals a good teacher gives), ``wrong`` (a subgoal off the shortest path) and
+``wrong-correct`` (the wrong one upstream of the correct ones, as the paper's Fig. 7 (d)).
+
+- ``gw1`` ... ``gw2two``: the built-in worlds (``subgoal_rl/GW*-v0``), subgoals ``keyK``.
+- ``taxi``: Gymnasium's ``Taxi-v4`` as registered (-1 a step, -10 an illegal pickup or
+  drop-off, +20 the delivery). Subgoal ``pickup`` "the passenger gets into the taxi"; wrong
+  subgoal ``depot`` "the taxi drives into a depot that is neither the passenger's nor the
+  destination while the passenger waits".
+- ``taxi-paper``: the same, its rewards mapped to the paper's convention (+1 the delivery,
+  -1 an illegal action, 0 otherwise: the goal is the only positive reward).
+- ``doorkey5``, ``doorkey6``: Minigrid ``MiniGrid-DoorKey-5x5-v0`` / ``6x6``, tabular state
+  (x, y, direction, carrying, door state) from the unwrapped env, actions left, right,
+  forward, pickup, toggle. Subgoals ``key`` "the key is picked up", ``door`` "the door is
+  opened"; wrong subgoal ``corner`` "the agent walks into the top-left cell (1, 1)".
+
+Every reset uses the run's seed, so each seed is one fixed layout (start, passenger and
+destination; wall, door and key).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Hashable, Mapping
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any
+
+import gymnasium
+
+from subgoal_rl.gym.adapter import Detector, Env, StateKey
+from subgoal_rl.gym.envs import ENV_IDS, key_detector
+from subgoal_rl.worlds import BUILTIN, load_world
+
+STRUCTURES = ("correct", "wrong", "wrong-correct")
+"""The subgoal structures of every problem (a problem may lack some)."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One learning problem of the examples and baselines.
+
+    Attributes:
+        name: the short name (``gw2``, ``taxi``, ``doorkey5`` ...).
+        title: a line for tables.
+        make_env: makes a fresh environment.
+        detectors: the detector of every subgoal name the structures use.
+        structures: structure label -> subgoal graph text.
+        wrong: the subgoal names that are wrong (off every shortest path).
+        state_key: the tabular state, None for a Discrete observation.
+        actions: the actions learnt over, None for all.
+        episodes: the fixed horizon (c and d are reported after it).
+        max_episodes: learning goes on past ``episodes`` until optimal, up to this many.
+        world: the built-in world name, if it is one (then the reference engine runs every
+            method but shaping; the adapter is proven identical to it there).
+    """
+
+    name: str
+    title: str
+    make_env: Callable[[], Env]
+    detectors: Mapping[str, Detector]
+    structures: Mapping[str, str]
+    wrong: tuple[str, ...]
+    state_key: StateKey | None = None
+    actions: tuple[int, ...] | None = None
+    episodes: int = 300
+    max_episodes: int = 3000
+    world: str | None = field(default=None)
+
+
+TAXI_DEPOTS = ((0, 0), (0, 4), (4, 0), (4, 3))
+"""The (row, column) of Taxi's depots R, G, Y, B (passenger location / destination 0..3)."""
+IN_TAXI = 4
+"""Taxi's passenger location while the passenger rides in the taxi."""
+
+
+def taxi_decode(s: int) -> tuple[int, int, int, int]:
+    """Taxi's state index as (taxi row, taxi column, passenger location, destination).
+
+    The inverse of Taxi's ``((row * 5 + col) * 5 + passenger) * 4 + destination``.
+    """
+    s, destination = divmod(s, 4)
+    s, passenger = divmod(s, 5)
+    row, col = divmod(s, 5)
+    return row, col, passenger, destination
+
+
+def taxi_pickup(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
+    """Subgoal ``pickup``: the passenger gets into the taxi on this transition."""
+    return taxi_decode(x)[2] != IN_TAXI and taxi_decode(x_next)[2] == IN_TAXI
+
+
+def taxi_wrong_depot(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
+    """Wrong subgoal ``depot``: the taxi drives into a depot that is neither the passenger's
+    nor the destination, while the passenger waits."""
+    row, col, passenger, destination = taxi_decode(x_next)
+    here = (row, col)
+    return (
+        passenger != IN_TAXI
+        and here in TAXI_DEPOTS
+        and here not in (TAXI_DEPOTS[passenger], TAXI_DEPOTS[destination])
+        and taxi_decode(x)[:2] != here
+    )
+
+
+def paper_reward(reward: Any) -> float:
+    """Taxi's rewards in the paper's convention: +20 -> 1.0, -10 -> -1.0, else 0.0."""
+    return {20.0: 1.0, -10.0: -1.0}.get(float(reward), 0.0)
+
+
+def make_taxi(paper_rewards: bool = False) -> Env:
+    """Gymnasium's Taxi-v4 (200-step limit), optionally with :func:`paper_reward`."""
+    env: Env = gymnasium.make("Taxi-v4")
+    if paper_rewards:
+        env = gymnasium.wrappers.TransformReward(env, paper_reward)
+    return env
+
+
+DOOR_OPEN, DOOR_CLOSED, DOOR_LOCKED = 0, 1, 2
+DOORKEY_ACTIONS = (0, 1, 2, 3, 5)
+"""Minigrid's left, right, forward, pickup and toggle (drop and done are not needed)."""
+
+
+def doorkey_state(obs: Any, env: Any) -> Hashable:
+    """The tabular state of a DoorKey env: (x, y, direction, carrying, door state).
+
+    Read from the unwrapped env, not from the image; the door state is 0 open, 1 closed,
+    2 locked. With the actions of :data:`DOORKEY_ACTIONS` the key is never dropped, so it is
+    either carried or where the layout put it.
+    """
+    u = env.unwrapped
+    door = next(obj for obj in u.grid.grid if obj is not None and obj.type == "door")
+    state = DOOR_OPEN if door.is_open else DOOR_LOCKED if door.is_locked else DOOR_CLOSED
+    x, y = (int(v) for v in u.agent_pos)
+    return (x, y, int(u.agent_dir), u.carrying is not None, state)
+
+
+def doorkey_key(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
+    """Subgoal ``key``: the key is picked up on this transition."""
+    return not x[3] and bool(x_next[3])
+
+
+def doorkey_door(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
+    """Subgoal ``door``: the door opens on this transition."""
+    return bool(x[4] != DOOR_OPEN and x_next[4] == DOOR_OPEN)
+
+
+def doorkey_corner(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
+    """Wrong subgoal ``corner``: the agent walks into the top-left cell (1, 1)."""
+    return tuple(x_next[:2]) == (1, 1) and tuple(x[:2]) != (1, 1)
+
+
+def make_doorkey(size: int) -> Env:
+    """Minigrid's ``MiniGrid-DoorKey-{size}x{size}-v0`` (importing minigrid registers it)."""
+    importlib.import_module("minigrid")
+    env: Env = gymnasium.make(f"MiniGrid-DoorKey-{size}x{size}-v0")
+    return env
+
+
+def _world_problem(world: str) -> Problem:
+    dyn = load_world(world)
+    keys = {f"key{k}": key_detector(k) for k in dyn.grid.key_ids}
+    if world == "gw1":
+        structures = {"correct": "key1 -> key2 -> F"}
+        wrong: tuple[str, ...] = ()
+    else:
+        structures = {
+            "correct": "key1 -> F",
+            "wrong": "key2 -> F",
+            "wrong-correct": "key2 -> key1 -> F",
+        }
+        wrong = ("key2",)
+    episodes, max_episodes = (2000, 20000) if world == "gw1" else (1000, 3000)
+    return Problem(
+        name=world,
+        title=f"{world} ({ENV_IDS[world]})",
+        make_env=lambda: gymnasium.make(ENV_IDS[world]),
+        detectors=keys,
+        structures=structures,
+        wrong=wrong,
+        episodes=episodes,
+        max_episodes=max_episodes,
+        world=world,
+    )
+
+
+def _taxi_problem(paper_rewards: bool) -> Problem:
+    return Problem(
+        name="taxi-paper" if paper_rewards else "taxi",
+        title="Taxi-v4, paper reward convention" if paper_rewards else "Taxi-v4",
+        make_env=lambda: make_taxi(paper_rewards),
+        detectors={"pickup": taxi_pickup, "depot": taxi_wrong_depot},
+        structures={
+            "correct": "pickup -> F",
+            "wrong": "depot -> F",
+            "wrong-correct": "depot -> pickup -> F",
+        },
+        wrong=("depot",),
+    )
+
+
+def _doorkey_problem(size: int) -> Problem:
+    return Problem(
+        name=f"doorkey{size}",
+        title=f"MiniGrid-DoorKey-{size}x{size}-v0",
+        make_env=lambda: make_doorkey(size),
+        detectors={"key": doorkey_key, "door": doorkey_door, "corner": doorkey_corner},
+        structures={
+            "correct": "key -> door -> F",
+            "wrong": "corner -> F",
+            "wrong-correct": "corner -> key -> door -> F",
+        },
+        wrong=("corner",),
+        state_key=doorkey_state,
+        actions=DOORKEY_ACTIONS,
+        max_episodes=1500,
+    )
+
+
+PROBLEMS: dict[str, Callable[[], Problem]] = {
+    **{world: partial(_world_problem, world) for world in BUILTIN},
+    "taxi": partial(_taxi_problem, False),
+    "taxi-paper": partial(_taxi_problem, True),
+    "doorkey5": partial(_doorkey_problem, 5),
+    "doorkey6": partial(_doorkey_problem, 6),
+}
+"""Every problem by name (made on demand: Minigrid is imported only for DoorKey)."""
