@@ -380,7 +380,7 @@ def test_halving_c_flushes_after_exactly_1023_reductions() -> None:
 def test_without_the_flush_beta_c_stalls_at_a_subnormal() -> None:
     """Eq. (11): plain beta * c with beta = 0.99 stops at a subnormal near 2.4e-322 (why I-5).
 
-    reduce_c reaches 0.0 after about ln(2^-1022) / ln(0.99), i.e. about 70 450, reductions.
+    reduce_c reaches 0.0 after ln(2^-1022) / ln(0.99) = 70 484.9, i.e. 70 485, reductions.
     """
     x = 1.0
     for _ in range(80_000):
