@@ -311,13 +311,15 @@ MAPS = [
     Case(
         "map-goal-unreachable",
         MapError,
-        "bad.txt: the goal is unreachable from the start, even with every key",
+        "bad.txt: the goal is unreachable from the start, even with every key: "
+        "open a path of floor, keys and doors from S to G",
         world_file("#S#G#\n"),
     ),
     Case(
         "map-key-behind-its-door",
         MapError,
-        "bad.txt: the goal is unreachable from the start, even with every key",
+        "bad.txt: the goal is unreachable from the start, even with every key: "
+        "open a path of floor, keys and doors from S to G",
         world_file("#SA1G#\n"),
     ),
     Case(
@@ -333,6 +335,12 @@ MAPS = [
         "bad.txt: 9 keys on 100x100 cells make 5120000 states, more than max_states=4194304 "
         "(the tables grow as 2^K)",
         world_file(big_map("123456789", 100)),
+    ),
+    Case(
+        "map-max-states-not-int",
+        ParameterError,
+        "max_states must be an integer >= 1, got 'x'",
+        world_file("#S.G#\n", max_states="x"),  # type: ignore[arg-type]
     ),
 ]
 
@@ -913,11 +921,6 @@ def test_catalogue_ids_are_unique() -> None:
     assert len(ids) == len(set(ids))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=TypeError,
-    reason="LearnConfig.checked calls list(delta) before validate.deltas (learner.py)",
-)
 def test_learnconfig_scalar_delta() -> None:
     """A scalar delta should get the documented ParameterError, not a TypeError."""
     with pytest.raises(ParameterError, match="delta must be a sequence"):

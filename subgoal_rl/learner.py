@@ -87,7 +87,7 @@ class LearnConfig:
             gamma=validate.gamma(self.gamma),
             temperature=validate.temperature(self.temperature),
             beta=validate.beta(self.beta),
-            delta=validate.deltas(list(delta), graph.n),
+            delta=validate.deltas(delta, graph.n),
             max_steps=_positive_int("max_steps", self.max_steps),
             control=self.control,
             selector=self.selector,

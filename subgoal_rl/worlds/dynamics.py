@@ -16,7 +16,7 @@ import networkx as nx
 import numpy as np
 import numpy.typing as npt
 
-from subgoal_rl.errors import MapError
+from subgoal_rl.errors import MapError, ParameterError
 from subgoal_rl.worlds.maps import GridMap
 
 ACTIONS: tuple[tuple[int, int], ...] = ((0, -1), (1, 0), (0, 1), (-1, 0))
@@ -87,7 +87,10 @@ def build_dynamics(grid: GridMap, max_states: int = DEFAULT_MAX_STATES) -> Dynam
     Raises:
         MapError: the tables would exceed ``max_states``, or the goal is unreachable
             from the start even with every key.
+        ParameterError: ``max_states`` is not an integer >= 1.
     """
+    if isinstance(max_states, bool) or not isinstance(max_states, int) or max_states < 1:
+        raise ParameterError(f"max_states must be an integer >= 1, got {max_states!r}")
     key_ids = grid.key_ids
     n_cells = grid.width * grid.height
     n_states = (1 << len(key_ids)) * n_cells
@@ -141,7 +144,10 @@ def _shortest_path_length(
                 seen.add(t)
                 frontier.append(t)
     if sink not in g:
-        raise MapError(f"{grid.name}: the goal is unreachable from the start, even with every key")
+        raise MapError(
+            f"{grid.name}: the goal is unreachable from the start, even with every key: "
+            "open a path of floor, keys and doors from S to G"
+        )
     return int(nx.shortest_path_length(g, start, sink))
 
 
