@@ -5,8 +5,13 @@ controlled method, for every subgoal structure of every problem, on the same see
 writes every run to a JSON file; ``--report`` turns that file into the Markdown tables and
 the plots of ``docs/ecosystem.md``.
 
-    python examples/baselines.py --seeds 5 --jobs 2 --out docs/ecosystem/records.json
-    python examples/baselines.py --report docs/ecosystem/records.json --plots docs/ecosystem
+    python examples/baselines.py --problems gw1 gw2 gw2x gw3 gw2two --seeds 5 --jobs 2 \
+        --out docs/ecosystem/worlds.json
+    python examples/baselines.py --problems taxi taxi-paper --seeds 5 --jobs 2 \
+        --out docs/ecosystem/taxi.json
+    python examples/baselines.py --problems doorkey5 doorkey6 --seeds 5 --jobs 2 \
+        --out docs/ecosystem/doorkey.json
+    python examples/baselines.py --report docs/ecosystem/*.json --plots docs/ecosystem
 
 Needs the extras ``gym`` (Gymnasium, Minigrid) and, for the plots, ``plot`` (matplotlib).
 """
@@ -31,12 +36,15 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out", type=Path, help="write the records here (JSON)")
-    parser.add_argument("--report", type=Path, help="read records from this JSON and report")
+    parser.add_argument("--report", type=Path, nargs="+", help="read records from these JSONs")
     parser.add_argument("--plots", type=Path, help="with --report: write the PNG plots here")
     args = parser.parse_args()
     if args.report is not None:
-        data = json.loads(args.report.read_text(encoding="utf-8"))
-        records = [Record.from_json(r) for r in data["records"]]
+        records = [
+            Record.from_json(r)
+            for path in args.report
+            for r in json.loads(path.read_text(encoding="utf-8"))["records"]
+        ]
         print(baseline_tables(records))
         print(example_sections(records))
         if args.plots is not None:

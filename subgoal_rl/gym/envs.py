@@ -174,6 +174,7 @@ class GridWorldEnv(gymnasium.Env[int, int]):
         self._reward = self.dynamics.reward.tolist()
         self._terminal = self.dynamics.terminal.tolist()
         self._picked = self.dynamics.picked.tolist()
+        self._infos: dict[tuple[int, int], dict[str, Any]] = {}
         self._s = self.dynamics.start
 
     @property
@@ -195,7 +196,14 @@ class GridWorldEnv(gymnasium.Env[int, int]):
         """
         super().reset(seed=seed)
         self._s = self.dynamics.start
-        return self._s, state_info(self.dynamics, self._s)
+        return self._s, self._info(self._s, 0)
+
+    def _info(self, s: int, picked: int) -> dict[str, Any]:
+        """A fresh copy of :func:`state_info` of (s, picked), computed once per pair."""
+        info = self._infos.get((s, picked))
+        if info is None:
+            info = self._infos[s, picked] = state_info(self.dynamics, s, picked)
+        return dict(info)
 
     def step(self, action: int) -> tuple[int, SupportsFloat, bool, bool, dict[str, Any]]:
         """Take one action.
@@ -221,7 +229,7 @@ class GridWorldEnv(gymnasium.Env[int, int]):
             self._reward[s][a],
             self._terminal[s][a],
             False,
-            state_info(self.dynamics, self._s, picked),
+            self._info(self._s, picked),
         )
 
     def render(self) -> str | npt.NDArray[np.uint8] | None:

@@ -5,7 +5,9 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
 (the subgoals a good teacher gives), ``wrong`` (a subgoal off the shortest path) and
 ``wrong-correct`` (the wrong one upstream of the correct ones, as the paper's Fig. 7 (d)).
 
-- ``gw1`` ... ``gw2two``: the built-in worlds (``subgoal_rl/GW*-v0``), subgoals ``keyK``.
+- ``gw1`` ... ``gw2two``: the built-in worlds, subgoals ``keyK``; the environment is
+  :class:`~subgoal_rl.gym.envs.GridWorldEnv` itself (the learner's 200-step cap is the
+  registered ids' ``TimeLimit``; the wrappers would only cost time).
 - ``taxi``: Gymnasium's ``Taxi-v4`` as registered (-1 a step, -10 an illegal pickup or
   drop-off, +20 the delivery). Subgoal ``pickup`` "the passenger gets into the taxi"; wrong
   subgoal ``depot`` "the taxi drives into a depot that is neither the passenger's nor the
@@ -32,7 +34,7 @@ from typing import Any
 import gymnasium
 
 from subgoal_rl.gym.adapter import Detector, Env, StateKey
-from subgoal_rl.gym.envs import ENV_IDS, key_detector
+from subgoal_rl.gym.envs import ENV_IDS, GridWorldEnv, key_detector
 from subgoal_rl.worlds import BUILTIN, load_world
 
 STRUCTURES = ("correct", "wrong", "wrong-correct")
@@ -177,7 +179,7 @@ def _world_problem(world: str) -> Problem:
     return Problem(
         name=world,
         title=f"{world} ({ENV_IDS[world]})",
-        make_env=lambda: gymnasium.make(ENV_IDS[world]),
+        make_env=lambda: GridWorldEnv(world),
         detectors=keys,
         structures=structures,
         wrong=wrong,

@@ -1,0 +1,81 @@
+"""Worked example: controlled use of subgoals on Minigrid's DoorKey 5x5 and 6x6.
+
+The tabular state is read from the unwrapped environment (position, direction, carrying,
+door state), not from the image; the actions are left, right, forward, pickup and toggle.
+Subgoals ``key`` "the key is picked up" and ``door`` "the door is opened" (correct, in series);
+``corner`` "the agent walks into the top-left cell" (wrong). Structures: none, correct,
+wrong, and wrong -> correct. Each seed fixes the layout (wall, door, key, start).
+
+    python examples/doorkey.py --seeds 5 --plots docs/ecosystem
+
+Needs the extra ``gym`` (and ``plot`` for --plots).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.baselines import Task, run_tasks
+from subgoal_rl.gym.problems import (
+    DOORKEY_ACTIONS,
+    doorkey_corner,
+    doorkey_door,
+    doorkey_key,
+    doorkey_state,
+    make_doorkey,
+)
+from subgoal_rl.gym.report import example_sections, write_plots
+from subgoal_rl.learner import LearnConfig
+
+PROBLEMS = ("doorkey5", "doorkey6")
+
+
+def demo(seed: int) -> None:
+    """The adapter in full on one seed of DoorKey 5x5."""
+    env = make_doorkey(5)
+    graph = SubgoalGraph.parse("corner -> key -> door -> F")
+    detectors = {"key": doorkey_key, "door": doorkey_door, "corner": doorkey_corner}
+    kw = {"state_key": doorkey_state, "actions": DOORKEY_ACTIONS}
+    optimum = shortest_episode(env, seed, **kw)
+    config = LearnConfig(episodes=300, max_episodes=1500, seed=seed)
+    result = learn(env, graph, detectors, config, optimal_length=optimum, **kw)
+    print(
+        f"seed {seed}: optimal episode {optimum} steps; first greedy success after episode "
+        f"{result.first_arrival}, first optimal after episode {result.first_optimal}"
+    )
+    for i, name in enumerate(graph.subgoals):
+        print(f"  d_{name} after episode 300: {result.d[299, i]:.3g}")
+
+
+def main() -> int:
+    """Run the demo, then every structure and seed, and print the per-seed tables."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--plots", type=Path, help="write doorkey5.png and doorkey6.png here")
+    args = parser.parse_args()
+    demo(0)
+    todo = [
+        Task(p, method, structure, seed)
+        for p in PROBLEMS
+        for method, structures in (
+            ("none", ["-"]),
+            ("controlled", ["correct", "wrong", "wrong-correct"]),
+        )
+        for structure in structures
+        for seed in range(args.seeds)
+    ]
+    records = run_tasks(todo, jobs=args.jobs)
+    print(example_sections(records))
+    if args.plots is not None:
+        for path in write_plots(records, args.plots):
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

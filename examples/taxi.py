@@ -1,0 +1,73 @@
+"""Worked example: controlled use of subgoals on Gymnasium's Taxi (``Taxi-v4``).
+
+Subgoal ``pickup``: "the passenger gets into the taxi" (correct). Subgoal ``depot``: "the taxi
+drives into a depot that is neither the passenger's nor the destination while the passenger
+waits" (wrong). Structures: none, correct, wrong, and wrong -> correct. Each seed fixes the
+layout (taxi, passenger, destination). Taxi is run twice: as registered (-1 a step), and with
+its rewards in the paper's convention (+1 the delivery, -1 an illegal action, 0 otherwise).
+
+    python examples/taxi.py --seeds 5 --plots docs/ecosystem
+
+Needs the extra ``gym`` (and ``plot`` for --plots).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.baselines import Task, run_tasks
+from subgoal_rl.gym.problems import make_taxi, taxi_pickup, taxi_wrong_depot
+from subgoal_rl.gym.report import example_sections, write_plots
+from subgoal_rl.learner import LearnConfig
+
+PROBLEMS = ("taxi", "taxi-paper")
+
+
+def demo(seed: int) -> None:
+    """The adapter in full on one seed: environment, graph, detectors, optimum, learning."""
+    env = make_taxi(paper_rewards=True)
+    graph = SubgoalGraph.parse("depot -> pickup -> F")
+    detectors = {"pickup": taxi_pickup, "depot": taxi_wrong_depot}
+    optimum = shortest_episode(env, seed)
+    config = LearnConfig(episodes=300, max_episodes=3000, seed=seed)
+    result = learn(env, graph, detectors, config, optimal_length=optimum)
+    print(
+        f"seed {seed}: optimal episode {optimum} steps; first greedy success after episode "
+        f"{result.first_arrival}, first optimal after episode {result.first_optimal}"
+    )
+    for i, name in enumerate(graph.subgoals):
+        print(f"  d_{name} after episode 300: {result.d[299, i]:.3g}")
+
+
+def main() -> int:
+    """Run the demo, then every structure and seed, and print the per-seed tables."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--plots", type=Path, help="write taxi.png and taxi-paper.png here")
+    args = parser.parse_args()
+    demo(0)
+    todo = [
+        Task(p, method, structure, seed)
+        for p in PROBLEMS
+        for method, structures in (
+            ("none", ["-"]),
+            ("controlled", ["correct", "wrong", "wrong-correct"]),
+        )
+        for structure in structures
+        for seed in range(args.seeds)
+    ]
+    records = run_tasks(todo, jobs=args.jobs)
+    print(example_sections(records))
+    if args.plots is not None:
+        for path in write_plots(records, args.plots):
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
