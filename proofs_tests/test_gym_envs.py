@@ -119,15 +119,44 @@ def test_invalid_render_mode_and_action_are_rejected() -> None:
         env.step(4)
 
 
-def test_core_does_not_import_gymnasium_and_module_prefix_make_works() -> None:
-    code = (
-        "import sys, subgoal_rl, subgoal_rl.learner, subgoal_rl.engine, subgoal_rl.sweep\n"
-        "assert 'gymnasium' not in sys.modules and 'distributed' not in sys.modules\n"
-        "import gymnasium\n"
-        "env = gymnasium.make('subgoal_rl.gym:subgoal_rl/GW2X-v0')\n"
-        "print(env.reset(seed=0)[0])\n"
-    )
+def _python(code: str) -> str:
     out = subprocess.run(
         [sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, check=True
     )
-    assert int(out.stdout) == WORLDS["gw2x"].start
+    return out.stdout
+
+
+def test_core_runs_without_gymnasium_and_dask() -> None:
+    code = (
+        "import sys\n"
+        "sys.modules.update(gymnasium=None, minigrid=None, dask=None, distributed=None)\n"
+        "import subgoal_rl, subgoal_rl.learner, subgoal_rl.engine, subgoal_rl.sweep\n"
+        "from subgoal_rl.graph import SubgoalGraph\n"
+        "from subgoal_rl.worlds import load_world\n"
+        "r = subgoal_rl.learner.run_trial(load_world('gw2'), SubgoalGraph.parse('key1 -> F'),\n"
+        "    subgoal_rl.learner.LearnConfig(episodes=3))\n"
+        "print(r.episodes)\n"
+    )
+    assert int(_python(code)) == 3
+
+
+def test_make_works_after_importing_the_gym_package_or_with_the_module_prefix() -> None:
+    prefix = (
+        "import gymnasium\nprint(gymnasium.make('subgoal_rl.gym:subgoal_rl/GW2X-v0').reset()[0])\n"
+    )
+    package = (
+        "import gymnasium, subgoal_rl.gym\nprint(gymnasium.make('subgoal_rl/GW3-v0').reset()[0])\n"
+    )
+    assert int(_python(prefix)) == WORLDS["gw2x"].start
+    assert int(_python(package)) == WORLDS["gw3"].start
+
+
+@pytest.mark.xfail(
+    reason="needs subgoal_rl/__init__.py to import subgoal_rl.gym when gymnasium is installed "
+    "(Gymnasium 1.x has no plugin entry points); see docs/ecosystem.md",
+    raises=subprocess.CalledProcessError,
+    strict=False,
+)
+def test_make_works_after_import_subgoal_rl() -> None:
+    code = "import gymnasium, subgoal_rl\nprint(gymnasium.make('subgoal_rl/GW1-v0').reset()[0])\n"
+    assert int(_python(code)) == WORLDS["gw1"].start
