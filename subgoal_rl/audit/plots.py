@@ -14,7 +14,7 @@ import numpy as np
 from subgoal_rl.audit.core import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import censored
 from subgoal_rl.equations import SMALLEST_NORMAL
-from subgoal_rl.experiments.plots import _pyplot, _save
+from subgoal_rl.experiments.plots import pyplot, save_png
 
 
 def _slug(text: str) -> str:
@@ -30,7 +30,7 @@ def plot_d_history(report: AuditReport, sub: SubgoalAudit, path: Path) -> None:
         sub: one of its subgoals.
         path: the PNG file to write.
     """
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     history = np.maximum(sub.history(), SMALLEST_NORMAL)
     episodes = np.arange(1, history.shape[1] + 1)
@@ -47,7 +47,7 @@ def plot_d_history(report: AuditReport, sub: SubgoalAudit, path: Path) -> None:
         f"{report.world}: {report.subgoals} | {sub.name}: {sub.verdict} ({a.agree}/{a.seeds} seeds)"
     )
     ax.legend(fontsize=7, ncol=2, loc="lower left")
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def plot_episodes(report: AuditReport, path: Path) -> None:
@@ -55,7 +55,7 @@ def plot_episodes(report: AuditReport, path: Path) -> None:
 
     A path not found within the horizon is drawn at horizon + 1.
     """
-    plt = _pyplot()
+    plt = pyplot()
     h = report.horizon
     columns = [("all subgoals", report.optimal_with)]
     columns += [(f"without {s.name}", s.optimal_without) for s in report.subgoal_audits]
@@ -68,7 +68,7 @@ def plot_episodes(report: AuditReport, path: Path) -> None:
     ax.set_xticks(range(len(columns)), [name for name, _ in columns])
     ax.set_ylabel("episodes to the optimal path")
     ax.set_title(f"{report.world}: {report.subgoals} ({len(report.seeds)} seeds; bar: median)")
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def write_plots(report: AuditReport, folder: Path, prefix: str = "") -> list[Path]:

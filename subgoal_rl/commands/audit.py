@@ -16,10 +16,10 @@ from pathlib import Path
 from subgoal_rl.audit import core
 from subgoal_rl.audit import render as render_mod
 from subgoal_rl.audit import validation as validation_mod
-from subgoal_rl.commands.reproduce import _Progress
 from subgoal_rl.engine import ENGINES
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import plots, store
+from subgoal_rl.experiments.progress import ProgressLine
 
 MODES = ("run", "validate")
 
@@ -109,7 +109,7 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
         engine=args.engine,
         workers=args.jobs,
         cache=cache,
-        progress=_Progress("audit"),
+        progress=ProgressLine("audit"),
         bootstrap_seed=args.bootstrap_seed,
     )
     store.write_json(out / "audit.json", report.to_json())
@@ -123,10 +123,10 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
 def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> None:
     from subgoal_rl.audit.plots import write_plots
 
-    bars: dict[str, _Progress] = {}
+    bars: dict[str, ProgressLine] = {}
 
     def progress(table: str, done: int, total: int) -> None:
-        bars.setdefault(table, _Progress(f"audit validate {table}"))(done, total)
+        bars.setdefault(table, ProgressLine(f"audit validate {table}"))(done, total)
 
     report = validation_mod.validate(
         args.seeds,

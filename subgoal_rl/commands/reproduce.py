@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 from subgoal_rl.engine import ENGINES
@@ -12,6 +11,7 @@ from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import claims as claims_mod
 from subgoal_rl.experiments import plots, report, store
 from subgoal_rl.experiments.paper import MAX_EPISODES
+from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
 
 DEFAULT_TARGET = "all"
@@ -44,25 +44,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(func=run)
 
 
-class _Progress:
-    """One status line on stderr, rewritten in place on a terminal, else every 10%."""
-
-    def __init__(self, label: str) -> None:
-        self.label = label
-        self.start = time.monotonic()
-        self.tty = sys.stderr.isatty()
-        self.last_decile = -1
-
-    def __call__(self, done: int, total: int) -> None:
-        elapsed = time.monotonic() - self.start
-        line = f"{self.label}: {done}/{total} trials done, {elapsed:.0f} s"
-        if self.tty:
-            print(f"\r{line}", end="\n" if done == total else "", file=sys.stderr, flush=True)
-        elif done * 10 // total != self.last_decile or done == total:
-            self.last_decile = done * 10 // total
-            print(line, file=sys.stderr, flush=True)
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the experiments, print the tables and claims, write the result files."""
     if args.seeds < 1:
@@ -77,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     tables = selected_tables(args.target, args.horizon)
     seeds = list(range(args.seeds))
     cache = store.ResultCache(out / "cache", read=not args.fresh)
-    progress = _Progress(f"reproduce {args.target}")
+    progress = ProgressLine(f"reproduce {args.target}")
     results = run_tables(
         tables,
         seeds,

@@ -28,7 +28,8 @@ def plots_available() -> bool:
     return True
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (imported on first use)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -37,10 +38,11 @@ def _pyplot() -> Any:
     return plt
 
 
-def _save(fig: Any, path: Path) -> None:
+def save_png(fig: Any, path: Path) -> None:
+    """Write a figure as PNG atomically and close it."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    _pyplot().close(fig)
+    pyplot().close(fig)
     atomic_write_bytes(path, buf.getvalue())
 
 
@@ -51,7 +53,7 @@ def _episodes_shown(result: TableResult) -> int:
 
 def plot_curves(result: TableResult, path: Path) -> None:
     """Median greedy path length per episode and the fraction of seeds on an optimal path."""
-    plt = _pyplot()
+    plt = pyplot()
     shown = _episodes_shown(result)
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     for row in result.rows:
@@ -72,7 +74,7 @@ def plot_curves(result: TableResult, path: Path) -> None:
     ax2.set_xlabel("episode")
     ax1.legend(fontsize=8)
     ax1.set_title(f"{result.table.title}: learning curves")
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def _history_rows(result: TableResult) -> list[RowResult]:
@@ -84,7 +86,7 @@ def plot_coefficients(result: TableResult, path: Path) -> None:
     rows = _history_rows(result)
     if not rows:
         return
-    plt = _pyplot()
+    plt = pyplot()
     shown = _episodes_shown(result)
     fig, axes = plt.subplots(len(rows), 1, figsize=(8, 2.3 * len(rows)), sharex=True, squeeze=False)
     episodes = np.arange(1, shown + 1)
@@ -101,7 +103,7 @@ def plot_coefficients(result: TableResult, path: Path) -> None:
         ax.set_title(row.row.label, fontsize=9)
         ax.legend(fontsize=7, ncol=4)
     axes[-1, 0].set_xlabel("episode (median over seeds; 0 drawn at the bottom)")
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def _padded(history: np.ndarray[Any, Any], shown: int) -> np.ndarray[Any, Any]:
@@ -141,7 +143,7 @@ def _draw_world(
 
 def plot_world(result: TableResult, path: Path) -> None:
     """The world with its keys and doors, and each row's final greedy path (seed 0)."""
-    plt = _pyplot()
+    plt = pyplot()
     dynamics = load_world(result.table.world)
     rows = result.rows
     cols = min(3, len(rows))
@@ -161,7 +163,7 @@ def plot_world(result: TableResult, path: Path) -> None:
             f"{row.row.label}\n(seed {row.seeds[0]}, greedy path {outcome})",
         )
     fig.suptitle(f"{result.table.world}: final greedy paths", fontsize=10)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def plot_table(result: TableResult, folder: Path) -> list[Path]:

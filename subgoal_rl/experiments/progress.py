@@ -1,0 +1,28 @@
+"""Progress reporting for long batches of trials."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+class ProgressLine:
+    """Progress of a batch of trials: one status line on stderr, rewritten in place on a
+    terminal, else printed at every tenth of the batch. Call it with (done, total)."""
+
+    def __init__(self, label: str) -> None:
+        """Start the clock; ``label`` begins every line."""
+        self.label = label
+        self.start = time.monotonic()
+        self.tty = sys.stderr.isatty()
+        self.last_decile = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        """Report that ``done`` of ``total`` trials are finished."""
+        elapsed = time.monotonic() - self.start
+        line = f"{self.label}: {done}/{total} trials done, {elapsed:.0f} s"
+        if self.tty:
+            print(f"\r{line}", end="\n" if done == total else "", file=sys.stderr, flush=True)
+        elif done * 10 // total != self.last_decile or done == total:
+            self.last_decile = done * 10 // total
+            print(line, file=sys.stderr, flush=True)
