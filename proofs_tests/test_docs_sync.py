@@ -236,8 +236,12 @@ def test_every_cited_rule_and_open_question_is_defined() -> None:
 
 
 def test_the_spec_version_line_is_present() -> None:
-    """spec/README.md carries the version line that the test vectors carry."""
-    assert re.search(r"^spec \d+\.\d+\.\d+$", (SPEC / "README.md").read_text(), re.MULTILINE)
+    """Every spec file carries the version line of spec/README.md, subgoal_rl.SPEC_VERSION."""
+    from subgoal_rl import SPEC_VERSION
+
+    for path in sorted(SPEC.glob("*.md")):
+        versions = re.findall(r"^spec (\d+\.\d+\.\d+)$", path.read_text(), re.MULTILINE)
+        assert versions == [SPEC_VERSION], f"spec/{path.name}: version lines {versions}"
 
 
 def _write() -> None:
