@@ -246,7 +246,7 @@ def test_report_names_the_spec_and_counts() -> None:
     out = io.StringIO()
     assert harness.report([good, bad, bad], out) == 2
     text = out.getvalue()
-    assert "FAIL d_circ.x" in text and "spec/coefficients.md; Eq. (15); I-4" in text
+    assert "FAIL d_circ.x" in text and "spec/coefficients.md; equations (15); I-4" in text
     assert text.splitlines()[-1] == "1 passed, 2 failed"
 
 

@@ -12,6 +12,7 @@ import inspect
 import itertools
 import json
 import math
+import re
 import struct
 from pathlib import Path
 from typing import Any
@@ -95,6 +96,28 @@ def test_every_variant_has_catching_cases(records: list[dict[str, Any]]) -> None
         assert any(variant in r["manifest"]["catches"] for r in records), variant
 
 
+def _anchors(path: Path) -> set[str]:
+    """The GitHub anchors of a markdown file's headings ("### Eq. (15)" -> "eq-15")."""
+    headings = re.findall(r"^#+ (.+)$", path.read_text(encoding="utf-8"), re.MULTILINE)
+    return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in headings}
+
+
+def _section_exists(link: str) -> bool:
+    file, _, anchor = link.partition("#")
+    path = REPO / file
+    return (
+        Path(file).stem in SPEC_FILES
+        and path.is_file()
+        and (not anchor or anchor in _anchors(path))
+    )
+
+
+def test_anchor_slugs() -> None:
+    assert _anchors(REPO / "spec" / "coefficients.md") >= {"eq-15", "eq-16"}
+    assert not _section_exists("spec/coefficients.md#eq-99")
+    assert not _section_exists("spec/nonexistent.md")
+
+
 def test_manifests_are_well_formed(records: list[dict[str, Any]]) -> None:
     names = [r["manifest"]["case"] for r in records]
     assert len(names) == len(set(names))
@@ -103,7 +126,7 @@ def test_manifests_are_well_formed(records: list[dict[str, Any]]) -> None:
         assert set(r) in ({"manifest", "input", "output"}, {"manifest", "input", "error"})
         assert m["spec_version"] == SPEC_VERSION
         assert m["function"] in cases.FUNCTIONS and m["case"].startswith(m["function"] + ".")
-        assert {Path(s).stem for s in m["spec"]} <= SPEC_FILES and m["spec"]
+        assert m["spec"] and all(_section_exists(link) for link in m["spec"]), m["spec"]
         assert all(e.startswith(("(", "Fig.")) for e in m["equations"])
         assert set(m["catches"]) <= set(cases.VARIANTS)
         assert m["description"]

@@ -83,7 +83,8 @@ function addRoundToOdd(a, b) {
 
 // --- exp ----------------------------------------------------------------------------------
 
-function glibcExp(x) {
+/** glibc's exp; `fused` computes a * b + c (an exact fma by default, as the FMA build). */
+function glibcExp(x, fused = fma) {
   F64[0] = x;
   let abstop = (U32[1] >>> 20) & 0x7ff;
   if (abstop - 0x3c9 >= 0x3f || abstop < 0x3c9) {
@@ -96,25 +97,25 @@ function glibcExp(x) {
     }
     abstop = 0; // 512 <= |x| < 1024: the special case below
   }
-  const kd0 = fma(x, INV_LN2_N, SHIFT);
+  const kd0 = fused(x, INV_LN2_N, SHIFT);
   const n = kd0 - SHIFT; // an integer, |n| < 2^18
-  let r = fma(n, NEG_LN2_HI_N, x);
-  r = fma(n, NEG_LN2_LO_N, r);
+  let r = fused(n, NEG_LN2_HI_N, x);
+  r = fused(n, NEG_LN2_LO_N, r);
   const j = n & 127;
   const e = n >> 7; // floor(n / 128)
   const r2 = r * r;
   const t0 = r + TAIL[j];
-  const p23 = fma(r, C3, C2);
-  const p45 = fma(r, C5, C4);
-  const t1 = fma(p23, r2, t0);
-  const tmp = fma(r2 * r2, p45, t1);
+  const p23 = fused(r, C3, C2);
+  const p45 = fused(r, C5, C4);
+  const t1 = fused(p23, r2, t0);
+  const tmp = fused(r2 * r2, p45, t1);
   if (abstop !== 0) {
     const scale = SCALE[j] * pow2(e);
-    return fma(scale, tmp, scale);
+    return fused(scale, tmp, scale);
   }
   if (n > 0) {
     const scale = SCALE[j] * pow2(e - 1009);
-    return fma(scale, tmp, scale) * pow2(1009);
+    return fused(scale, tmp, scale) * pow2(1009);
   }
   // k < 0: the result may be subnormal; round once at the right precision (glibc's own steps)
   const scale = SCALE[j] * pow2(e + 1022);

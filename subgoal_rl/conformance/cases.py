@@ -41,7 +41,7 @@ NAN = math.nan
 
 @dataclass(frozen=True)
 class Info:
-    """Where a function is specified: its suite, equations and spec files."""
+    """Where a function is specified: its suite, equations and spec sections (FILE#ANCHOR)."""
 
     suite: str
     equations: tuple[str, ...]
@@ -50,36 +50,47 @@ class Info:
 
 
 FUNCTIONS: dict[str, Info] = {
-    "q_learning_update": Info("equations", ("(3)", "(4)"), ("learning",), ("I-1", "I-14")),
-    "composite_q": Info("equations", ("(5)",), ("composite", "numerics"), ("I-14",)),
-    "q_tilde": Info("equations", ("(6)",), ("composite", "numerics"), ("I-8", "I-14")),
-    "downstream_greedy_action": Info("equations", ("(7)",), ("judgement", "numerics")),
-    "subgoal_greedy_action": Info("equations", ("(8)",), ("judgement", "numerics")),
-    "preconditions_hold": Info("equations", ("(9)",), ("judgement",), ("I-3",)),
-    "conflict_actions": Info("equations", ("(15)",), ("judgement", "coefficients"), ("I-3",)),
-    "is_redundant": Info("equations", ("(9)", "(10)"), ("judgement",), ("I-3",)),
-    "is_harmful": Info("equations", ("(9)", "(12)"), ("judgement",), ("I-3",)),
-    "reduce_c": Info("equations", ("(11)",), ("coefficients", "numerics"), ("I-5",)),
-    "d_circ": Info("equations", ("(13)", "(14)", "(15)"), ("coefficients",), ("I-4",)),
-    "update_d": Info("equations", ("(16)",), ("coefficients", "numerics"), ("I-4", "I-5")),
+    "q_learning_update": Info(
+        "equations", ("(3)", "(4)"), ("learning#eq-3", "learning#eq-4"), ("I-1", "I-14")
+    ),
+    "composite_q": Info("equations", ("(5)",), ("composite#eq-5", "numerics"), ("I-14",)),
+    "q_tilde": Info("equations", ("(6)",), ("composite#eq-6", "numerics"), ("I-8", "I-14")),
+    "downstream_greedy_action": Info("equations", ("(7)",), ("judgement#eq-7", "numerics")),
+    "subgoal_greedy_action": Info("equations", ("(8)",), ("judgement#eq-8", "numerics")),
+    "preconditions_hold": Info("equations", ("(9)",), ("judgement#eq-9",), ("I-3",)),
+    "conflict_actions": Info(
+        "equations", ("(15)",), ("coefficients#eq-15", "judgement#eq-12"), ("I-3",)
+    ),
+    "is_redundant": Info("equations", ("(9)", "(10)"), ("judgement#eq-10",), ("I-3",)),
+    "is_harmful": Info("equations", ("(9)", "(12)"), ("judgement#eq-12",), ("I-3",)),
+    "reduce_c": Info("equations", ("(11)",), ("coefficients#eq-11", "numerics"), ("I-5",)),
+    "d_circ": Info("equations", ("(13)", "(14)", "(15)"), ("coefficients#eq-15",), ("I-4",)),
+    "update_d": Info("equations", ("(16)",), ("coefficients#eq-16", "numerics"), ("I-4", "I-5")),
     "flush_to_zero": Info("equations", ("(11)", "(16)"), ("numerics",), ("I-5",)),
-    "subgoal_graph": Info("graph", ("(6)",), ("order",), ("I-6", "I-8", "I-9")),
-    "parse_graph": Info("graph", ("(6)",), ("order", "notation"), ("I-6", "I-8", "I-9")),
+    "subgoal_graph": Info(
+        "graph",
+        ("(6)",),
+        ("order#r_i", "order#the-update-order", "learner#default-delta-i-9"),
+        ("I-6", "I-8", "I-9"),
+    ),
+    "parse_graph": Info("graph", ("(6)",), ("order#the-graph", "notation"), ("I-6", "I-8", "I-9")),
     "control_step": Info(
         "control",
         ("Fig. 3", "(6)", "(9)", "(10)", "(11)", "(12)", "(15)", "(16)"),
-        ("order", "judgement", "coefficients"),
+        ("order#the-control-step-fig-3", "judgement", "coefficients"),
         ("I-3", "I-4", "I-6"),
     ),
-    "splitmix64": Info("rng", (), ("randomness",), ("I-11",)),
-    "softmax_draw": Info("rng", (), ("randomness",), ("I-11",)),
-    "epsilon_greedy_draw": Info("rng", (), ("randomness",), ("I-15",)),
-    "dynamics": Info("dynamics", (), ("worlds",), ("I-10", "I-16")),
-    "greedy_rollout": Info("protocol", ("(5)",), ("protocol",), ("I-12",)),
+    "splitmix64": Info(
+        "rng", (), ("randomness#splitmix64-i-11", "randomness#the-uniform"), ("I-11",)
+    ),
+    "softmax_draw": Info("rng", (), ("randomness#the-softmax-draw-i-11",), ("I-11",)),
+    "epsilon_greedy_draw": Info("rng", (), ("randomness#epsilon-greedy-i-15",), ("I-15",)),
+    "dynamics": Info("dynamics", (), ("worlds#map-files", "worlds#dynamics"), ("I-10", "I-16")),
+    "greedy_rollout": Info("protocol", ("(5)",), ("protocol#greedy-rollout-i-12",), ("I-12",)),
     "trial": Info(
         "trials",
         ("(3)", "(4)", "(5)", "(6)", "(9)", "(10)", "(11)", "(12)", "(15)", "(16)", "Fig. 3"),
-        ("learner", "protocol", "randomness"),
+        ("learner#one-learning-step-at-s_t-fig-3", "protocol#the-measures", "randomness"),
         ("I-1", "I-2", "I-6", "I-7", "I-10", "I-11", "I-12", "I-13", "I-14", "I-16"),
     ),
 }
@@ -125,11 +136,17 @@ class Case:
             "function": self.function,
             "equations": list(self.equations or self.info.equations),
             "interpretations": interps,
-            "spec": [f"spec/{name}.md" for name in self.info.spec],
+            "spec": [_spec_link(name) for name in self.info.spec],
             "spec_version": spec_version,
             "catches": list(self.catches),
             "description": self.description,
         }
+
+
+def _spec_link(name: str) -> str:
+    """``spec/FILE.md`` or ``spec/FILE.md#ANCHOR`` for ``FILE`` or ``FILE#ANCHOR``."""
+    file, _, anchor = name.partition("#")
+    return f"spec/{file}.md" + (f"#{anchor}" if anchor else "")
 
 
 def _c(function: str, name: str, inp: dict[str, Any], description: str, **kw: Any) -> Case:
@@ -673,6 +690,14 @@ def equation_cases() -> list[Case]:
     add(
         _c(
             f,
+            "one_ulp_above_d",
+            {"d_i": 1.5, "d_circ_i": float.fromhex("0x1.7ffffffffffffp+0"), "delta_i": 0.2},
+            "OQ-1: unclamped, the result is one ulp above d (0x1.8000000000001p+0)",
+        )
+    )
+    add(
+        _c(
+            f,
             "flush",
             {"d_i": SN, "d_circ_i": 0.0, "delta_i": 0.01},
             "(1 - delta) 2^-1022 is subnormal: 0.0",
@@ -943,14 +968,18 @@ def control_cases() -> list[Case]:
     q = [0.3, 0.1, 0.0, 0.0]
     redundant = [0.5, 0.1, 0.0, 0.0]
     harmful = [0.1, 0.6, 0.0, 0.0]
-    add(_c(f, "redundant", _control(q, [redundant], "key1 -> F"), "A_1 empty: c_1 := beta c_1"))
-    add(_c(f, "harmful", _control(q, [harmful], "key1 -> F"), "A_1 = {1}: d_1 towards d°"))
+    add(
+        _c(f, "redundant", _control(q, [redundant], "key1 -> F"), "A_0(s) empty: c[0] := beta c[0]")
+    )
+    add(
+        _c(f, "harmful", _control(q, [harmful], "key1 -> F"), "A_0(s) = {1}: d[0] moves towards d°")
+    )
     add(
         _c(
             f,
             "harmful_below_d_circ",
             _control(q, [harmful], "key1 -> F", d=[0.2]),
-            "harmful but d_1 <= d°: unchanged",
+            "harmful but d[0] <= d°: unchanged",
         )
     )
     add(
@@ -958,7 +987,7 @@ def control_cases() -> list[Case]:
             f,
             "preconditions_fail_q_i",
             _control(q, [[-0.1, -0.2, 0.0, 0.0]], "key1 -> F"),
-            "Q_1 <= 0: nothing changes",
+            "Q_0 <= 0: (9) fails, nothing changes",
             catches=("preconditions-skipped",),
         )
     )
@@ -967,7 +996,7 @@ def control_cases() -> list[Case]:
             f,
             "preconditions_fail_q_tilde",
             _control([-0.3, -0.1, -0.2, -0.4], [harmful], "key1 -> F"),
-            "Q~_1 = Q <= 0: nothing changes",
+            "Q~_0 = Q <= 0: (9) fails, nothing changes",
             catches=("preconditions-skipped",),
         )
     )
@@ -985,7 +1014,8 @@ def control_cases() -> list[Case]:
             f,
             "order_changes_d_circ",
             _control(q, [harmful, redundant], "key1 -> key2 -> F", beta=0.5),
-            "key2 first: c_2 halves, so Q~_1 uses c_2 = 0.5 and d°_1 = 0.8 (1.2 with the old c_2)",
+            "key2 (index 1) first: c[1] halves, so Q~_0 uses c[1] = 0.5 and d°_0 = 0.8 "
+            "(1.2 with the old c[1])",
             catches=("upstream-first",),
         )
     )
@@ -999,8 +1029,8 @@ def control_cases() -> list[Case]:
                 "key1 -> key2 -> F",
                 delta=[0.01, 1.0],
             ),
-            "key2 harmful, delta 1: d_2 := d° (about 0.5), after which a~*_1 = 0 and key1 is "
-            "redundant; with the old d_2, a~*_1 = 1 and key1 is harmful",
+            "key2 harmful, delta 1: d[1] := d° (about 0.5), after which a~*_0 = 0 and key1 is "
+            "redundant; with the old d[1], a~*_0 = 1 and key1 is harmful",
             catches=("upstream-first", "highest-index-ties"),
         )
     )
@@ -1031,7 +1061,7 @@ def control_cases() -> list[Case]:
             f,
             "ties_in_q_tilde",
             _control([1.0, 1.0, 0.0, 0.0], [[0.2, 0.5, 0.1, 0.1]], "key1 -> F"),
-            "Q~_1 ties: a~* = 0, so key1 is harmful",
+            "Q~_0 ties: a~*_0 = 0 (lowest), so key1 is harmful",
             catches=("highest-index-ties",),
         )
     )
@@ -1042,7 +1072,7 @@ def control_cases() -> list[Case]:
             f,
             "reciprocal_differs",
             _control(harm["q_tilde_i"], [harm["q_i"]], "key1 -> F", c=[c_bit]),
-            "d° = m / c_1, here not (1/c_1) * m",
+            "d° = m / c[0], which here differs from (1/c[0]) * m",
             catches=("reciprocal-d-circ",),
         )
     )
@@ -1051,7 +1081,7 @@ def control_cases() -> list[Case]:
             f,
             "c_zero_harmful",
             _control(q, [harmful], "key1 -> F", c=[0.0]),
-            "c_1 = 0: d° = +inf, d_1 unchanged",
+            "c[0] = 0: d° = +inf, d[0] unchanged",
         )
     )
     add(
@@ -1059,7 +1089,8 @@ def control_cases() -> list[Case]:
             f,
             "flush_c",
             _control(q, [redundant], "key1 -> F", c=[SN]),
-            "c_1 = 2^-1022 reduced: flushed to 0.0",
+            "c[0] = 2^-1022 reduced: flushed to 0.0",
+            interpretations=("I-5",),
         )
     )
     add(
@@ -1094,9 +1125,9 @@ def control_cases() -> list[Case]:
         (
             "delta_zero",
             _control(q, [redundant], "key1 -> F", delta=[0.0]),
-            "ParameterError: delta_1 = 0",
+            "ParameterError: delta[0] = 0",
         ),
-        ("d_negative", _control(q, [redundant], "key1 -> F", d=[-1.0]), "ParameterError: d_1 < 0"),
+        ("d_negative", _control(q, [redundant], "key1 -> F", d=[-1.0]), "ParameterError: d[0] < 0"),
         ("q_nan", _control([NAN, 0.1, 0.0, 0.0], [redundant], "key1 -> F"), "ArrayError: NaN in Q"),
         (
             "graph_cycle",
@@ -1338,7 +1369,7 @@ def protocol_cases() -> list[Case]:
             f,
             "composite_values",
             composite,
-            "Q alone fails at the start; c_1 d_1 Q_1 leads to key 1",
+            "Q alone fails at the start; c[0] d[0] Q_0 leads to key 1",
             equations=("(5)",),
         )
     )
@@ -1347,7 +1378,7 @@ def protocol_cases() -> list[Case]:
             f,
             "composite_zero_coefficient",
             composite | {"c": [0.0, 1.0]},
-            "c_1 = 0: Q_1 is ignored, failed",
+            "c[0] = 0: Q_0 is ignored, failed",
         )
     )
     return cases
@@ -1460,6 +1491,7 @@ def trial_cases() -> Iterator[Case]:
             name,
             _trial(lines, text, episodes=40, seed=11 + k, tables=True, **params),
             f"{description}; final Q and Q_i tables",
+            interpretations=("I-15",) if "selector" in params else (),
         )
     yield _c(
         f,

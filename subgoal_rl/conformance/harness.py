@@ -274,7 +274,7 @@ def report(outcomes: Sequence[Outcome], out: TextIO, *, verbose: bool = False) -
                 print(f"pass {outcome.name}", file=out)
             continue
         failed += 1
-        equations = " ".join(manifest["equations"]) or "-"
+        equations = ", ".join(manifest["equations"]) or "none"
         expected = (
             f"error {outcome.record['error']}"
             if "error" in outcome.record
@@ -283,7 +283,7 @@ def report(outcomes: Sequence[Outcome], out: TextIO, *, verbose: bool = False) -
         print(f"FAIL {outcome.name}  [{manifest['suite']}]", file=out)
         print(f"  what:     {manifest['description']}", file=out)
         print(
-            f"  spec:     {', '.join(manifest['spec'])}; Eq. {equations}; "
+            f"  spec:     {', '.join(manifest['spec'])}; equations {equations}; "
             f"{', '.join(manifest['interpretations']) or 'no interpretation'}",
             file=out,
         )
