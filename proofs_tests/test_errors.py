@@ -444,7 +444,7 @@ GRAPHS = [
     Case(
         "graph-empty-downstream",
         GraphError,
-        "subgoal index must be in 0..-1, got 0",
+        "the graph has no subgoals, so there is no subgoal index 0",
         lambda: SubgoalGraph.parse("none").downstream(0),
     ),
     Case(
@@ -798,23 +798,24 @@ def array_cases() -> list[Case]:
             ),
         ]
     for fn, h in row_functions().items():
+        qn, qsn = ("q_s", "q_sub_s") if fn == "control_step" else ("q", "q_sub")
         cases += [
             Case(
                 f"array-{fn}-q-shape",
                 ArrayError,
-                "q must have shape (A,) (1-d), got shape (1, 2)",
+                f"{qn} must have shape (A,) (1-d), got shape (1, 2)",
                 lambda h=h: h([Q], Q_SUB, C, D),
             ),
             Case(
                 f"array-{fn}-q-sub-shape",
                 ArrayError,
-                "q_sub must have shape (n, A) (2-d), got shape (2,)",
+                f"{qsn} must have shape (n, A) (2-d), got shape (2,)",
                 lambda h=h: h(Q, Q_SUB[0], C, D),
             ),
             Case(
                 f"array-{fn}-actions",
                 ArrayError,
-                "q_sub has 3 actions but q has 2; "
+                f"{qsn} has 3 actions but {qn} has 2; "
                 "both must have the same number of actions A (the last axis)",
                 lambda h=h: h(Q, [[1.0, 0.0, 0.0]], C, D),
             ),
@@ -827,13 +828,13 @@ def array_cases() -> list[Case]:
             Case(
                 f"array-{fn}-q-nan",
                 ArrayError,
-                f"q {FINITE} q[0] = nan",
+                f"{qn} {FINITE} {qn}[0] = nan",
                 lambda h=h: h([NAN, 1.0], Q_SUB, C, D),
             ),
             Case(
                 f"array-{fn}-q-sub-inf",
                 ArrayError,
-                f"q_sub {FINITE} q_sub[0, 1] = inf",
+                f"{qsn} {FINITE} {qsn}[0, 1] = inf",
                 lambda h=h: h(Q, [[1.0, INF]], C, D),
             ),
             Case(

@@ -80,7 +80,7 @@ def control_step(
         ParameterError: a parameter outside its domain.
     """
     if check:
-        q_s, q_sub_s, c, d = validate.rows(q_s, q_sub_s, c, d)
+        q_s, q_sub_s, c, d = validate.rows(q_s, q_sub_s, c, d, ("q_s", "q_sub_s"))
         if q_sub_s.shape[0] != graph.n:
             raise ArrayError(
                 f"q_sub_s has {q_sub_s.shape[0]} rows but the graph {graph.n} subgoals"

@@ -385,7 +385,9 @@ def update_d(d_i: float, d_circ_i: float, delta_i: float, *, check: bool = True)
     """
     if check:
         d_i = validate.coefficient("d_i", d_i)
-        if not (isinstance(d_circ_i, int | float) and d_circ_i >= 0.0):
+        if isinstance(d_circ_i, bool) or not (
+            isinstance(d_circ_i, int | float) and d_circ_i >= 0.0
+        ):
             raise ParameterError(f"d_circ_i must be >= 0 (+inf allowed), got {d_circ_i!r}")
         delta_i = validate.delta(delta_i, "delta_i")
     if d_i > d_circ_i:

@@ -196,6 +196,8 @@ class SubgoalGraph:
         return tuple(self._index[name] for name in order)
 
     def _checked(self, i: int) -> int:
+        if self.n == 0:
+            raise GraphError(f"the graph has no subgoals, so there is no subgoal index {i!r}")
         if not isinstance(i, int) or not 0 <= i < self.n:
             raise GraphError(f"subgoal index must be in 0..{self.n - 1}, got {i!r}")
         return i

@@ -286,16 +286,19 @@ def coefficients(name: str, array: object, n: int) -> FloatArray:
 
 
 def rows(
-    q: object, q_sub: object, c: object, d: object
+    q: object, q_sub: object, c: object, d: object, names: tuple[str, str] = ("q", "q_sub")
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Validate one state's rows: q (A,), q_sub (n, A), c and d (n,).
+
+    ``names`` are the caller's names of q and q_sub, used in the messages.
 
     Raises:
         ArrayError: a wrong shape, NaN or inf in q or q_sub.
         ParameterError: a NaN, infinite or negative coefficient.
     """
-    qa = values("q", q, 1)
-    qs = values("q_sub", q_sub, 2)
-    same_length("q_sub", qs, "q", qa)
+    q_name, q_sub_name = names
+    qa = values(q_name, q, 1)
+    qs = values(q_sub_name, q_sub, 2)
+    same_length(q_sub_name, qs, q_name, qa)
     n = qs.shape[0]
     return qa, qs, coefficients("c", c, n), coefficients("d", d, n)
