@@ -1,7 +1,7 @@
-// The 2^(j/128) table of the exp of glibc >= 2.28 (from Arm's optimized-routines, MIT
-// licensed): for j = 0..127, the bits of tail_j and of 2^(j/128) - (j << 45), where
-// 2^(j/128) ~= scale_j * (1 + tail_j). Read from glibc 2.36's __exp_data; these are the
-// numbers of that source file (sysdeps/ieee754/dbl-64/e_exp_data.c).
+// The table of the exp of glibc >= 2.28 (from Arm's optimized-routines): for
+// j = 0..127 the bits of tail_j, then of 2^(j/128) - (j << 45), where scale_j, the binary64
+// nearest 2^(j/128), and tail_j satisfy 2^(j/128) ~= scale_j * (1 + tail_j). Read from the
+// __exp_data of glibc 2.36's libm.so.6 (checked: every scale_j is 2^(j/128) rounded).
 export const EXP_TABLE = [
   0x0000000000000000n, 0x3ff0000000000000n, 0x3c9b3b4f1a88bf6en, 0x3feff63da9fb3335n,
   0xbc7160139cd8dc5dn, 0x3fefec9a3e778061n, 0xbc905e7a108766d1n, 0x3fefe315e86e7f85n,

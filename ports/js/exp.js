@@ -2,7 +2,7 @@
 //
 // Math.exp (V8's fdlibm port) differs from glibc's exp in the last bit on about 2% of the
 // softmax arguments of the trial vectors, so this port carries glibc's algorithm (>= 2.28,
-// from Arm's optimized-routines) as its x86-64 FMA build runs it: the compiler fused seven
+// from Arm's optimized-routines) as its x86-64 FMA build runs it: the compiler fused eight
 // multiply-adds, reproduced here with an exactly rounded emulated fma. Set
 // SUBGOAL_RL_EXP=math to use Math.exp instead (see docs/porting.md for what that changes).
 import { EXP_TABLE } from "./exp-table.js";

@@ -52,14 +52,14 @@ def _world(lines: Sequence[str], max_states: int = DEFAULT_MAX_STATES) -> Dynami
 
 
 def _graph_output(graph: SubgoalGraph) -> dict[str, Any]:
+    """The ``subgoal_graph`` output: names, R_i, the update order, edges, default delta."""
+    into_goal = {u for u, v in graph.digraph.edges if v == GOAL}
     return {
         "subgoals": list(graph.subgoals),
         "downstream": [sorted(graph.downstream(i)) for i in range(graph.n)],
         "update_order": list(graph.update_order()),
         "edges": [list(e) for e in graph.edges()],
-        "to_goal": [
-            i for i, name in enumerate(graph.subgoals) if (name, GOAL) in graph.digraph.edges
-        ],
+        "to_goal": [i for i, name in enumerate(graph.subgoals) if name in into_goal],
         "default_delta": list(default_delta(graph)),
     }
 
