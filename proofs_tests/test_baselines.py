@@ -9,6 +9,8 @@ the aggregates are the means they claim.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium
 import pytest
 from hypothesis import given, settings
@@ -37,6 +39,7 @@ from subgoal_rl.gym.problems import (
     taxi_pickup,
     taxi_wrong_depot,
 )
+from subgoal_rl.gym.report import baseline_tables, detours, example_sections, write_plots
 from subgoal_rl.learner import LearnConfig
 from subgoal_rl.worlds import load_world
 
@@ -178,3 +181,24 @@ def test_every_problem_has_its_detectors_and_structures() -> None:
             assert set(graph.subgoals) <= set(problem.detectors)
         assert set(problem.wrong) <= set(problem.detectors)
         assert "correct" in problem.structures
+
+
+def test_report_tables_and_plots(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    todo = tasks(["taxi-paper"], [0, 1])
+    records = [run_task(t, episodes=4, max_episodes=4) for t in todo]
+    text = baseline_tables(records)
+    assert "| taxi-paper |" in text
+    assert text.count("| controlled |") == 3 and text.count("\n| none | - |") == 1
+    section = example_sections(records)
+    expected_optima = f"| {records[0].optimal_length}; +{detours('taxi-paper', 0)['depot']} |"
+    assert expected_optima in section
+    assert section.count("depot -> pickup -> F") == 1
+    (path,) = write_plots(records, tmp_path)
+    assert path.name == "taxi-paper.png" and path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_detour_of_the_wrong_key_on_the_worlds() -> None:
+    assert detours("gw2", 0) == {"key2": 8}
+    assert detours("gw2x", 0) == {"key2": 0}
+    assert detours("gw1", 0) == {}
