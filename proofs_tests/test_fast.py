@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from subgoal_rl import engine as engines
 from subgoal_rl import fast
-from subgoal_rl.errors import ParameterError
+from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import GOAL, SubgoalGraph
 from subgoal_rl.learner import CONTROLS, SELECTORS, LearnConfig, TrialResult, run_trial
 from subgoal_rl.rng import SplitMix64
@@ -458,6 +458,18 @@ def test_without_numba_auto_falls_back_with_one_notice_and_fast_is_an_error() ->
 def test_unknown_engine_is_a_parameter_error() -> None:
     with pytest.raises(ParameterError, match="engine must be one of"):
         engines.run(load_world("gw2"), SubgoalGraph.parse("none"), LearnConfig(), engine="gpu")
+
+
+def test_run_with_keys_is_run_trial_with_the_keys_given() -> None:
+    dynamics, config = load_world("gw2"), LearnConfig(episodes=60, seed=3)
+    named = SubgoalGraph.parse("key2 -> key1 -> F")
+    free = SubgoalGraph.parse("far -> near -> F")
+    assert_identical(
+        fast.run_trial(dynamics, named, config), fast.run_with_keys(dynamics, free, config, (2, 1))
+    )
+    for bad in ((1, 3), (1,), (1, 2, 2)):
+        with pytest.raises(GraphError, match="one key of the map per subgoal"):
+            fast.run_with_keys(dynamics, free, config, bad)
 
 
 def test_fast_validates_like_the_reference() -> None:

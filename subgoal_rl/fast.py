@@ -416,7 +416,7 @@ def run_trial(
         GraphError: a subgoal that is not a key on this map.
     """
     cfg = config.checked(graph)
-    return run_with_keys(dynamics, graph, cfg, subgoal_keys(graph, dynamics), progress=progress)
+    return _run(dynamics, graph, cfg, subgoal_keys(graph, dynamics), progress)
 
 
 def run_with_keys(
@@ -442,6 +442,17 @@ def run_with_keys(
             f"keys must give one key of the map per subgoal ({graph.n}), got {list(keys)}; "
             f"keys on the map: {list(dynamics.grid.key_ids)}"
         )
+    return _run(dynamics, graph, cfg, keys, progress)
+
+
+def _run(
+    dynamics: Dynamics,
+    graph: SubgoalGraph,
+    cfg: LearnConfig,
+    keys: Sequence[int],
+    progress: Callable[[int], None] | None,
+) -> TrialResult:
+    """The trial on the kernel, ``cfg`` already checked, ``keys`` the key id of each subgoal."""
     key_ids = np.array(keys, dtype=np.int64)
     n, n_states, n_actions = graph.n, dynamics.n_states, dynamics.n_actions
     ds_ptr, ds_idx = downstream_arrays(graph)

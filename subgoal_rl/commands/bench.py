@@ -240,6 +240,7 @@ def bench_case(
     timings: dict[str, Timing] = {}
     agree: dict[str, bool] = {}
     results: dict[str, TrialResult] = {}
+    paired: dict[str, list[float]] = {}
     for _ in range(repeats):
         for label, cfg in (("short", short), ("long", long)):
             for name in engines_run:
@@ -255,7 +256,10 @@ def bench_case(
                 )
                 ref = results.get(f"fast {label}") or results.get(f"reference {label}")
                 if ref is not None:
-                    agree[f"c {label}"] = same_as_c(ref, out)
+                    agree[f"c {label}"] = agree.get(f"c {label}", True) and same_as_c(ref, out)
+                if f"fast {label}" in timings:  # this repeat's fast run, just before the C run
+                    fast_cpu = timings[f"fast {label}"].cpu[-1]
+                    paired.setdefault(label, []).append(fast_cpu / out["cpu_seconds"])
     if "reference short" in results and "fast short" in results:
         a, b = results["reference short"], results["fast short"]
         agree["fast short"] = (
@@ -272,6 +276,7 @@ def bench_case(
         "ref_episodes": case.ref_episodes,
         "long_episodes": case.long_episodes,
         "timings": {k: t.to_json() for k, t in timings.items()},
+        "fast_over_c_cpu_paired": {k: statistics.median(v) for k, v in paired.items()},
         "bit_identical": agree,
     }
 
@@ -280,13 +285,14 @@ def bench_case(
 
 _COMPILE_SNIPPET = """
 import time
-t0 = time.perf_counter()
-from subgoal_rl import fast
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import LearnConfig
 from subgoal_rl.worlds import load_world
+world, graph = load_world("gw2"), SubgoalGraph.parse("key1 -> key2 -> F")
+t0 = time.perf_counter()
+from subgoal_rl import fast
 t1 = time.perf_counter()
-fast.run_trial(load_world("gw2"), SubgoalGraph.parse("key1 -> key2 -> F"), LearnConfig(episodes=1))
+fast.run_trial(world, graph, LearnConfig(episodes=1))
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1)
 """
@@ -297,6 +303,8 @@ def compile_times(repeats: int) -> dict[str, Any]:
 
     Each measurement is a fresh Python subprocess with ``NUMBA_CACHE_DIR`` set to a new
     temporary directory: the first run compiles and fills it (cold), the second loads it.
+    Timed: ``import subgoal_rl.fast`` (numba's import), then the first one-episode trial on
+    GW2 (compiling, or loading the cached machine code, plus the trial itself).
 
     Returns:
         Medians (seconds) of the import time and of the first one-episode trial, cold and cached.
@@ -476,33 +484,53 @@ def reproduce_available() -> bool:
     return "subgoal_rl.commands.reproduce" in cli.COMMANDS
 
 
+def _tree_rss_kib(pid: int) -> int:
+    """The summed resident memory (KiB) of a process and its descendants (Linux /proc)."""
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            status = Path(f"/proc/{p}/status").read_text()
+            total += next(
+                int(line.split()[1]) for line in status.splitlines() if line.startswith("VmRSS:")
+            )
+            for task in Path(f"/proc/{p}/task").iterdir():
+                todo.extend(int(c) for c in (task / "children").read_text().split())
+        except (OSError, StopIteration, ValueError):
+            continue
+    return total
+
+
 def time_reproduce(seeds: int, workdir: Path) -> dict[str, Any]:
-    """Wall time and peak memory (children) of ``subgoal-rl reproduce all --seeds N``."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    """Wall time, CPU time and peak memory of ``subgoal-rl reproduce all --seeds N``.
+
+    Run in a subprocess writing to a fresh folder (nothing cached). Peak memory: the largest
+    sum of the resident memory of the process and its workers, sampled every 0.2 s.
+    """
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "subgoal_rl",
-            "reproduce",
-            "all",
-            "--seeds",
-            str(seeds),
-            "--out",
-            str(workdir / f"reproduce-{seeds}"),
-        ],
-        capture_output=True,
+    out = workdir / f"reproduce-{seeds}"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "subgoal_rl", "reproduce", "all", "--seeds", str(seeds),
+         "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
         text=True,
     )
+    peak = 0
+    while proc.poll() is None:
+        peak = max(peak, _tree_rss_kib(proc.pid))
+        time.sleep(0.2)
     seconds = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    stderr = proc.stderr.read() if proc.stderr is not None else ""
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return {
         "seeds": seeds,
         "seconds": seconds,
+        "cpu_seconds": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
         "returncode": proc.returncode,
-        "max_child_rss_kib": max(before, after),
-        "stderr_tail": proc.stderr[-2000:],
+        "peak_tree_rss_mib": peak / 1024.0,
+        "stderr_tail": stderr[-2000:],
     }
 
 
@@ -560,7 +588,8 @@ def print_case(record: dict[str, Any], out: Callable[[str], None]) -> None:
         if fast and c:
             out(
                 f"    fast / C CPU time: {fast['median_cpu_seconds'] / c['median_cpu_seconds']:.3f}"
-                f" (wall: {fast['median_seconds'] / c['median_seconds']:.3f})"
+                f" (wall: {fast['median_seconds'] / c['median_seconds']:.3f}; median of the "
+                f"paired repeats: {record['fast_over_c_cpu_paired'][label]:.3f})"
             )
         if fast and ref:
             speedup = ref["median_cpu_seconds"] / fast["median_cpu_seconds"]
@@ -647,9 +676,9 @@ def run(args: argparse.Namespace) -> int:
             if reproduce_available():
                 report["reproduce"] = [time_reproduce(n, workdir) for n in args.reproduce]
                 for row in report["reproduce"]:
-                    out(f"reproduce all --seeds {row['seeds']}: {row['seconds']:.1f} s "
-                        f"(exit {row['returncode']}, peak child RSS "
-                        f"{row['max_child_rss_kib'] / 1024:.0f} MiB)")
+                    out(f"reproduce all --seeds {row['seeds']}: {row['seconds']:.1f} s wall, "
+                        f"{row['cpu_seconds']:.1f} s CPU (exit {row['returncode']}, peak memory "
+                        f"of the process tree {row['peak_tree_rss_mib']:.0f} MiB)")
             else:
                 out("the reproduce command does not exist in this build: not timed")
     report["peak_rss_mib"] = peak_rss_mib()
