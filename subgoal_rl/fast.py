@@ -45,7 +45,7 @@ from subgoal_rl.equations import SMALLEST_NORMAL
 from subgoal_rl.errors import GraphError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import LearnConfig, TrialResult, subgoal_keys
-from subgoal_rl.rng import _MIX1, _MIX2, GOLDEN_GAMMA, MASK64
+from subgoal_rl.rng import GOLDEN_GAMMA, MASK64, MIX1, MIX2, TWO_POW_MINUS_53
 from subgoal_rl.worlds.dynamics import Dynamics
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -59,13 +59,12 @@ PROGRESS_CHUNK_EPISODES = 64
 """Episodes per kernel call when a progress callback is given."""
 
 _GOLDEN = np.uint64(GOLDEN_GAMMA)
-_M1 = np.uint64(_MIX1)
-_M2 = np.uint64(_MIX2)
+_M1 = np.uint64(MIX1)
+_M2 = np.uint64(MIX2)
 _S30 = np.uint64(30)
 _S27 = np.uint64(27)
 _S31 = np.uint64(31)
 _S11 = np.uint64(11)
-_TWO_POW_MINUS_53 = 2.0**-53
 _TINY = SMALLEST_NORMAL
 
 
@@ -99,7 +98,7 @@ def _splitmix64(state: np.uint64) -> tuple[np.uint64, float]:
     z = (z ^ (z >> _S30)) * _M1
     z = (z ^ (z >> _S27)) * _M2
     z = z ^ (z >> _S31)
-    return state, np.float64(z >> _S11) * _TWO_POW_MINUS_53
+    return state, np.float64(z >> _S11) * TWO_POW_MINUS_53
 
 
 @_jit_inline

@@ -7,9 +7,9 @@ from collections.abc import Sequence
 
 MASK64 = (1 << 64) - 1
 GOLDEN_GAMMA = 0x9E3779B97F4A7C15
-_MIX1 = 0xBF58476D1CE4E5B9
-_MIX2 = 0x94D049BB133111EB
-_TWO_POW_MINUS_53 = 2.0**-53
+MIX1 = 0xBF58476D1CE4E5B9
+MIX2 = 0x94D049BB133111EB
+TWO_POW_MINUS_53 = 2.0**-53
 
 
 def splitmix64_next(state: int) -> tuple[int, int]:
@@ -20,14 +20,14 @@ def splitmix64_next(state: int) -> tuple[int, int]:
     """
     state = (state + GOLDEN_GAMMA) & MASK64
     z = state
-    z = ((z ^ (z >> 30)) * _MIX1) & MASK64
-    z = ((z ^ (z >> 27)) * _MIX2) & MASK64
+    z = ((z ^ (z >> 30)) * MIX1) & MASK64
+    z = ((z ^ (z >> 27)) * MIX2) & MASK64
     return state, z ^ (z >> 31)
 
 
 def to_uniform(z: int) -> float:
     """The uniform in [0, 1) of one 64-bit output: U = (z >> 11) * 2^-53."""
-    return (z >> 11) * _TWO_POW_MINUS_53
+    return (z >> 11) * TWO_POW_MINUS_53
 
 
 class SplitMix64:
