@@ -35,7 +35,11 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
-    parser = _Parser(prog="subgoal-rl", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = _Parser(
+        prog="subgoal-rl",
+        description="Controlled use of subgoals in reinforcement learning (Murata 2008): "
+        "the reference implementation, its experiments and its porting kit.",
+    )
     parser.add_argument("--version", action="version", version=f"subgoal-rl {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for module in COMMANDS:
