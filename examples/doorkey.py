@@ -3,7 +3,7 @@
 The tabular state is read from the unwrapped environment (position, direction, carrying,
 door state), not from the image; the actions are left, right, forward, pickup and toggle.
 Subgoals ``key`` "the key is picked up" and ``door`` "the door is opened" (correct, in series);
-``corner`` "the agent walks into the top-left cell" (wrong). Structures: none, correct,
+``corner`` "the agent walks into the bottom-left cell" (wrong). Structures: none, correct,
 wrong, and wrong -> correct. Each seed fixes the layout (wall, door, key, start).
 
     python examples/doorkey.py --seeds 5 --plots docs/ecosystem
@@ -38,7 +38,7 @@ def demo(seed: int) -> None:
     """The adapter in full on one seed of DoorKey 5x5."""
     env = make_doorkey(5)
     graph = SubgoalGraph.parse("corner -> key -> door -> F")
-    detectors = {"key": doorkey_key, "door": doorkey_door, "corner": doorkey_corner}
+    detectors = {"key": doorkey_key, "door": doorkey_door, "corner": doorkey_corner(5)}
     kw = {"state_key": doorkey_state, "actions": DOORKEY_ACTIONS}
     optimum = shortest_episode(env, seed, **kw)
     config = LearnConfig(episodes=300, max_episodes=1500, seed=seed)

@@ -165,7 +165,9 @@ def test_doorkey_detectors_fire_on_the_transitions_they_name(
         assert doorkey_key(x, a, x2, info) == (a == 3 and front is not None and front.type == "key")
         opens = a == 5 and front is not None and front.type == "door" and x[4] != 0
         assert doorkey_door(x, a, x2, info) == (opens and (carrying or x[4] == 1))
-        assert doorkey_corner(x, a, x2, info) == (a == 2 and tuple(u.agent_pos) == (1, 1) != x[:2])
+        corner = (1, size - 2)
+        arrived = a == 2 and tuple(u.agent_pos) == corner != x[:2]
+        assert doorkey_corner(size)(x, a, x2, info) == arrived
         assert x2[:2] == tuple(int(v) for v in u.agent_pos) and x2[2] == u.agent_dir
         x = x2
         if terminated:
@@ -202,3 +204,7 @@ def test_detour_of_the_wrong_key_on_the_worlds() -> None:
     assert detours("gw2", 0) == {"key2": 8}
     assert detours("gw2x", 0) == {"key2": 0}
     assert detours("gw1", 0) == {}
+
+
+def test_the_doorkey_corner_is_off_every_shortest_path_of_the_first_layouts() -> None:
+    assert all(detours("doorkey5", seed)["corner"] > 0 for seed in range(3))

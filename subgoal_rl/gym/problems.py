@@ -17,7 +17,7 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
 - ``doorkey5``, ``doorkey6``: Minigrid ``MiniGrid-DoorKey-5x5-v0`` / ``6x6``, tabular state
   (x, y, direction, carrying, door state) from the unwrapped env, actions left, right,
   forward, pickup, toggle. Subgoals ``key`` "the key is picked up", ``door`` "the door is
-  opened"; wrong subgoal ``corner`` "the agent walks into the top-left cell (1, 1)".
+  opened"; wrong subgoal ``corner`` "the agent walks into the bottom-left cell (1, size-2)".
 
 Every reset uses the run's seed, so each seed is one fixed layout (start, passenger and
 destination; wall, door and key).
@@ -150,9 +150,24 @@ def doorkey_door(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool
     return bool(x[4] != DOOR_OPEN and x_next[4] == DOOR_OPEN)
 
 
-def doorkey_corner(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
-    """Wrong subgoal ``corner``: the agent walks into the top-left cell (1, 1)."""
-    return tuple(x_next[:2]) == (1, 1) and tuple(x[:2]) != (1, 1)
+def doorkey_corner(size: int) -> Detector:
+    """Wrong subgoal ``corner``: the agent walks into the bottom-left cell (1, size - 2).
+
+    That cell is in the key's room, the corner farthest from the goal; on seeds 0..9 of both
+    sizes the shortest episode through it is 2 to 8 steps longer than the shortest one.
+
+    Args:
+        size: the grid size of the DoorKey env (5 or 6).
+
+    Returns:
+        The detector.
+    """
+    corner = (1, size - 2)
+
+    def detect(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
+        return tuple(x_next[:2]) == corner and tuple(x[:2]) != corner
+
+    return detect
 
 
 def make_doorkey(size: int) -> Env:
@@ -209,7 +224,7 @@ def _doorkey_problem(size: int) -> Problem:
         name=f"doorkey{size}",
         title=f"MiniGrid-DoorKey-{size}x{size}-v0",
         make_env=lambda: make_doorkey(size),
-        detectors={"key": doorkey_key, "door": doorkey_door, "corner": doorkey_corner},
+        detectors={"key": doorkey_key, "door": doorkey_door, "corner": doorkey_corner(size)},
         structures={
             "correct": "key -> door -> F",
             "wrong": "corner -> F",
