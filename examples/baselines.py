@@ -6,12 +6,12 @@ writes every run to a JSON file; ``--report`` turns that file into the Markdown 
 the plots of ``docs/ecosystem.md``.
 
     python examples/baselines.py --problems gw1 gw2 gw2x gw3 gw2two --seeds 5 --jobs 2 \
-        --out docs/ecosystem/worlds.json
+        --out docs/ecosystem/worlds.json.gz
     python examples/baselines.py --problems taxi taxi-paper --seeds 5 --jobs 2 \
-        --out docs/ecosystem/taxi.json
+        --out docs/ecosystem/taxi.json.gz
     python examples/baselines.py --problems doorkey5 doorkey6 --seeds 5 --jobs 2 \
-        --out docs/ecosystem/doorkey.json
-    python examples/baselines.py --report docs/ecosystem/*.json --plots docs/ecosystem
+        --out docs/ecosystem/doorkey.json.gz
+    python examples/baselines.py --report docs/ecosystem/*.json.gz --plots docs/ecosystem
 
 Needs the extras ``gym`` (Gymnasium, Minigrid) and, for the plots, ``plot`` (matplotlib).
 """
@@ -19,14 +19,29 @@ Needs the extras ``gym`` (Gymnasium, Minigrid) and, for the plots, ``plot`` (mat
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from subgoal_rl.gym.baselines import Record, run_tasks, tasks
 from subgoal_rl.gym.problems import PROBLEMS
 from subgoal_rl.gym.report import baseline_tables, example_sections, write_plots
+
+
+def read(path: Path) -> dict[str, Any]:
+    """Load a records file (gzip-compressed if its name ends in .gz)."""
+    raw = path.read_bytes()
+    data: dict[str, Any] = json.loads(gzip.decompress(raw) if path.suffix == ".gz" else raw)
+    return data
+
+
+def write(path: Path, payload: dict[str, Any]) -> None:
+    """Write a records file (gzip-compressed, reproducibly, if its name ends in .gz)."""
+    raw = (json.dumps(payload) + "\n").encode("utf-8")
+    path.write_bytes(gzip.compress(raw, mtime=0) if path.suffix == ".gz" else raw)
 
 
 def main() -> int:
@@ -40,11 +55,7 @@ def main() -> int:
     parser.add_argument("--plots", type=Path, help="with --report: write the PNG plots here")
     args = parser.parse_args()
     if args.report is not None:
-        records = [
-            Record.from_json(r)
-            for path in args.report
-            for r in json.loads(path.read_text(encoding="utf-8"))["records"]
-        ]
+        records = [Record.from_json(r) for path in args.report for r in read(path)["records"]]
         print(baseline_tables(records))
         print(example_sections(records))
         if args.plots is not None:
@@ -67,7 +78,7 @@ def main() -> int:
             "seconds": round(time.perf_counter() - start, 1),
             "records": [r.to_json() for r in records],
         }
-        args.out.write_text(json.dumps(payload) + "\n", encoding="utf-8")
+        write(args.out, payload)
         print(f"wrote {args.out}", file=sys.stderr)
     print(baseline_tables(records))
     return 0

@@ -41,6 +41,10 @@ def _fmt(value: float | None, digits: int = 1) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
+def _g(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2g}"
+
+
 def summary_table(rows: Sequence[Row]) -> str:
     """One line per problem: speed with correct subgoals, survival of wrong ones, the tell."""
     by = {(r.problem, r.method, r.structure): r for r in rows}
@@ -48,9 +52,9 @@ def summary_table(rows: Sequence[Row]) -> str:
     head = (
         "| problem | none | naive, correct | shaping, correct | controlled, correct "
         "| optimal found with wrong subgoals: naive / shaping / controlled "
-        "| controlled d: wrong vs correct (wrong-correct) |"
+        "| controlled d_wrong, wrong alone | controlled d: wrong vs correct, wrong-correct |"
     )
-    lines = [head, "|---|---|---|---|---|---|---|"]
+    lines = [head, "|---|---|---|---|---|---|---|---|"]
     for p in problems:
 
         def speed(method: str, structure: str, p: str = p) -> str:
@@ -65,12 +69,14 @@ def summary_table(rows: Sequence[Row]) -> str:
                 return "-"
             return f"{sum(r.optimal for r in mine)}/{sum(r.seeds for r in mine)}"
 
+        alone = by.get((p, "controlled", "wrong"))
         wc = by.get((p, "controlled", "wrong-correct"))
-        tell = "-" if wc is None else f"{_fmt(wc.d_wrong, 4)} vs {_fmt(wc.d_correct, 3)}"
         lines.append(
             f"| {p} | {speed('none', '-')} | {speed('naive', 'correct')} "
             f"| {speed('shaping', 'correct')} | {speed('controlled', 'correct')} "
-            f"| {survive('naive')} / {survive('shaping')} / {survive('controlled')} | {tell} |"
+            f"| {survive('naive')} / {survive('shaping')} / {survive('controlled')} "
+            f"| {'-' if alone is None else _g(alone.d_wrong)} "
+            f"| {'-' if wc is None else f'{_g(wc.d_wrong)} vs {_g(wc.d_correct)}'} |"
         )
     return "\n".join(lines)
 
