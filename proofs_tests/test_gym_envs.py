@@ -151,12 +151,6 @@ def test_make_works_after_importing_the_gym_package_or_with_the_module_prefix() 
     assert int(_python(package)) == WORLDS["gw3"].start
 
 
-@pytest.mark.xfail(
-    reason="needs subgoal_rl/__init__.py to import subgoal_rl.gym when gymnasium is installed "
-    "(Gymnasium 1.x has no plugin entry points); see docs/ecosystem.md",
-    raises=subprocess.CalledProcessError,
-    strict=False,
-)
 def test_make_works_after_import_subgoal_rl() -> None:
     code = "import gymnasium, subgoal_rl\nprint(gymnasium.make('subgoal_rl/GW1-v0').reset()[0])\n"
     assert int(_python(code)) == WORLDS["gw1"].start

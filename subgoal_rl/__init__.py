@@ -5,6 +5,13 @@ The equations (3)-(16) are in :mod:`subgoal_rl.equations`, the subgoal DAG in
 :mod:`subgoal_rl.learner` and the grid worlds in :mod:`subgoal_rl.worlds`.
 """
 
+import importlib.util as _importlib_util
+
 __version__ = "0.1.0"
 SPEC_VERSION = "0.1.0"
 """The version of ``spec/`` that this code implements; test vectors carry it."""
+
+if _importlib_util.find_spec("gymnasium") is not None:
+    # The extra "gym": register subgoal_rl/GW1-v0 ... with Gymnasium, which has no plugin hook,
+    # so that gymnasium.make works after `import subgoal_rl`.
+    import subgoal_rl.gym  # noqa: F401

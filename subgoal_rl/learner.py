@@ -244,7 +244,7 @@ def run_trial(
     c = np.ones(n)
     d = np.ones(n)
     rng = SplitMix64(cfg.seed)
-    select = _selector(cfg)
+    select = selector(cfg)
     nxt = dynamics.next_state.tolist()
     rew = dynamics.reward.tolist()
     term = dynamics.terminal.tolist()
@@ -317,7 +317,8 @@ def run_trial(
     )
 
 
-def _selector(cfg: LearnConfig) -> Callable[[Sequence[float], float], int]:
+def selector(cfg: LearnConfig) -> Callable[[Sequence[float], float], int]:
+    """The action selector of a config: (Q_A row, uniform) -> action (I-11 or I-15)."""
     if cfg.selector == "softmax":
         temperature = cfg.temperature
         return lambda values, u: softmax_draw(values, temperature, u)

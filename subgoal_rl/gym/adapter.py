@@ -42,7 +42,7 @@ from subgoal_rl import equations as eq
 from subgoal_rl.control import control_step
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, _selector
+from subgoal_rl.learner import LearnConfig, selector
 from subgoal_rl.rng import SplitMix64
 from subgoal_rl.validate import FloatArray
 
@@ -359,7 +359,7 @@ def learn(
     c = np.ones(n)
     d = np.ones(n)
     rng = SplitMix64(cfg.seed)
-    select = _selector(cfg)
+    select = selector(cfg)
     delta = cfg.delta or ()
     controlled = n > 0 and cfg.control != "off"
     c_hist: list[FloatArray] = []
