@@ -179,3 +179,20 @@ def test_dask_needs_exactly_one_place(cluster: Any) -> None:
     with pytest.raises(ParameterError, match="workers"):
         run_on_dask([], workers=0)
     assert main(["sweep", "--workers", "0", "--seeds", "1", "--episodes", "1"]) == 2
+
+
+def test_reproduce_on_the_cluster_writes_the_local_results(
+    cluster: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """reproduce --scheduler: each (row, seed) a Dask task, results identical to a local run."""
+    args = ["reproduce", "table2", "--seeds", "2", "--horizon", "30", "--max-episodes", "30"]
+    args += ["--engine", "reference", "--no-plots"]
+    assert main([*args, "--jobs", "1", "--out", str(tmp_path / "local")]) == 0
+    local = capsys.readouterr().out
+    on_dask = ["--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "d")]
+    assert main([*args, *on_dask]) == 0
+    assert capsys.readouterr().out == local
+    tables = [json.loads((tmp_path / p / "table2.json").read_text()) for p in ("local", "d")]
+    for table in tables:
+        table.pop("provenance")
+    assert tables[0] == tables[1]

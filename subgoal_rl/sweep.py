@@ -15,13 +15,13 @@ import importlib
 import itertools
 import json
 import statistics
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.runner import Job, Summary, run_job, run_jobs
+from subgoal_rl.experiments.runner import Backend, Job, Summary, run_job, run_jobs
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import LearnConfig
 from subgoal_rl.worlds import load_world
@@ -187,19 +187,18 @@ def aggregate(rows: Sequence[SweepRow], cells: Sequence[Cell]) -> list[CellStats
     return out
 
 
-def run_on_dask(
-    jobs: Sequence[Job],
+def dask_backend(
     *,
     scheduler: str | None = None,
     workers: int | None = None,
     client: Any = None,
-    progress: Progress | None = None,
-) -> list[Summary]:
-    """Run every job as one task on Dask distributed; summaries in the order of ``jobs``.
+) -> Backend:
+    """Run jobs as tasks on Dask distributed, one task per job (a runner backend).
 
     Exactly one of ``client`` (an existing ``distributed.Client``), ``scheduler`` (an address
     such as ``tcp://HOST:PORT``) or ``workers`` (start a local cluster of that many worker
-    processes, one thread each, on the loopback interface) says where.
+    processes, one thread each, on the loopback interface) says where. A cluster or client
+    started here is closed when the jobs are done.
 
     Raises:
         ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
@@ -214,27 +213,48 @@ def run_on_dask(
         raise ParameterError(
             "running on Dask needs the optional extra 'dask' (pip install 'subgoal_rl[dask]')"
         ) from None
-    cluster = None
-    own = client is None
-    if workers is not None:
-        cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
-        )
-        client = distributed.Client(cluster)
-    elif scheduler is not None:
-        client = distributed.Client(scheduler)
-    try:
-        futures = client.map(run_job, list(jobs), pure=False)
-        if progress is not None:
-            for done, _ in enumerate(distributed.as_completed(futures), start=1):
-                progress(done, len(futures))
-        results: list[Summary] = client.gather(futures)
-    finally:
-        if own:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-    return results
+
+    def run(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
+        cluster = None
+        own = client
+        if workers is not None:
+            cluster = distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+            )
+            own = distributed.Client(cluster)
+        elif scheduler is not None:
+            own = distributed.Client(scheduler)
+        try:
+            futures = own.map(run_job, list(jobs), pure=False)
+            position = {future.key: k for k, future in enumerate(futures)}
+            for future in distributed.as_completed(futures):
+                yield position[future.key], future.result()
+        finally:
+            if own is not client:
+                own.close()
+            if cluster is not None:
+                cluster.close()
+
+    return run
+
+
+def run_on_dask(
+    jobs: Sequence[Job],
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    client: Any = None,
+    progress: Progress | None = None,
+) -> list[Summary]:
+    """Run every job as one task on Dask distributed; summaries in the order of ``jobs``.
+
+    See :func:`dask_backend` for ``scheduler``, ``workers`` and ``client``.
+
+    Raises:
+        ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
+    """
+    backend = dask_backend(scheduler=scheduler, workers=workers, client=client)
+    return run_jobs(jobs, progress=progress, backend=backend)
 
 
 def run_sweep(

@@ -13,6 +13,7 @@ from subgoal_rl.experiments import plots, report, store
 from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
+from subgoal_rl.sweep import dask_backend
 
 DEFAULT_TARGET = "all"
 DEFAULT_SEEDS = 3
@@ -39,6 +40,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=MAX_EPISODES,
         help=f"bound on episodes while the optimal path is not found (default {MAX_EPISODES})",
     )
+    p.add_argument("--scheduler", help="run the trials on a Dask scheduler (tcp://HOST:PORT)")
+    p.add_argument(
+        "--dask-workers", type=int, help="run the trials on a local Dask cluster of N workers"
+    )
     p.add_argument("--fresh", action="store_true", help="ignore and overwrite cached trials")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.set_defaults(func=run)
@@ -58,6 +63,9 @@ def run(args: argparse.Namespace) -> int:
     tables = selected_tables(args.target, args.horizon)
     seeds = list(range(args.seeds))
     cache = store.ResultCache(out / "cache", read=not args.fresh)
+    backend = None
+    if args.scheduler is not None or args.dask_workers is not None:
+        backend = dask_backend(scheduler=args.scheduler, workers=args.dask_workers)
     progress = ProgressLine(f"reproduce {args.target}")
     results = run_tables(
         tables,
@@ -67,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
         workers=args.jobs,
         cache=cache,
         progress=progress,
+        backend=backend,
     )
     by_name = {r.table.name: r for r in results}
     texts = []

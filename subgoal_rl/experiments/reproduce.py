@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments.paper import MAX_EPISODES, TABLES, PaperRow, PaperTable, ablation_tables
-from subgoal_rl.experiments.runner import Cache, Job, Summary, run_jobs
+from subgoal_rl.experiments.runner import Backend, Cache, Job, Summary, run_jobs
 from subgoal_rl.experiments.stats import Stat, describe
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import LearnConfig
@@ -146,15 +146,21 @@ def run_tables(
     workers: int | None = None,
     cache: Cache | None = None,
     progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
 ) -> list[TableResult]:
     """Run every row of every table for every seed (in parallel) and collect the results.
 
     Jobs shared by several tables (the same world, graph and parameters) run once.
+    ``backend`` says where they run (default: local worker processes, see ``run_jobs``).
     """
     jobs = table_jobs(tables, seeds, engine, max_episodes)
     unique = list(dict.fromkeys(jobs))
     summaries = dict(
-        zip(unique, run_jobs(unique, workers=workers, cache=cache, progress=progress), strict=True)
+        zip(
+            unique,
+            run_jobs(unique, workers=workers, cache=cache, progress=progress, backend=backend),
+            strict=True,
+        )
     )
     results = []
     for table in tables:

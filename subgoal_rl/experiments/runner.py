@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol
@@ -178,25 +178,49 @@ class Cache(Protocol):
         """Keep the summary of a finished job."""
 
 
+Backend = Callable[[Sequence[Job]], Iterator[tuple[int, Summary]]]
+"""Where jobs run: given jobs, yields (position in the list, summary) as each one finishes."""
+
+
+def local_backend(workers: int | None = None) -> Backend:
+    """Run jobs in ``workers`` local processes (default: all cores; 1: in this process)."""
+
+    def run(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
+        n = default_jobs() if workers is None else workers
+        if n <= 1 or len(jobs) <= 1:
+            for k, job in enumerate(jobs):
+                yield k, run_job(job)
+            return
+        with ProcessPoolExecutor(max_workers=min(n, len(jobs))) as pool:
+            futures = {pool.submit(run_job, job): k for k, job in enumerate(jobs)}
+            for future in as_completed(futures):
+                yield futures[future], future.result()
+
+    return run
+
+
 def run_jobs(
     jobs: Sequence[Job],
     *,
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     cache: Cache | None = None,
+    backend: Backend | None = None,
 ) -> list[Summary]:
     """Run every job and return the summaries in the order of ``jobs``.
 
     Args:
         jobs: the trials to run.
-        workers: worker processes (default: all cores); 1 runs serially in this process.
+        workers: local worker processes (default: all cores); 1 runs serially in this process.
         progress: called with (finished, total) after each job (cached ones count at once).
         cache: where finished jobs are looked up first and kept as soon as each finishes.
+        backend: where the jobs run (default: :func:`local_backend` with ``workers``), e.g.
+            :func:`subgoal_rl.sweep.dask_backend`.
 
     Returns:
-        One summary per job, in order; identical whatever the number of workers.
+        One summary per job, in order; identical whatever the backend and number of workers.
     """
-    workers = default_jobs() if workers is None else workers
+    backend = local_backend(workers) if backend is None else backend
     results: list[Summary | None] = [None] * len(jobs)
     if cache is not None:
         results = [cache.get(job) for job in jobs]
@@ -204,22 +228,13 @@ def run_jobs(
     done = len(jobs) - len(todo)
     if progress is not None and done:
         progress(done, len(jobs))
-
-    def finish(k: int, summary: Summary) -> None:
-        nonlocal done
-        results[k] = summary
-        if cache is not None:
-            cache.put(jobs[k], summary)
-        done += 1
-        if progress is not None:
-            progress(done, len(jobs))
-
-    if workers <= 1 or len(todo) <= 1:
-        for k in todo:
-            finish(k, run_job(jobs[k]))
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
-            futures = {pool.submit(run_job, jobs[k]): k for k in todo}
-            for future in as_completed(futures):
-                finish(futures[future], future.result())
+    if todo:
+        for position, summary in backend([jobs[k] for k in todo]):
+            k = todo[position]
+            results[k] = summary
+            if cache is not None:
+                cache.put(jobs[k], summary)
+            done += 1
+            if progress is not None:
+                progress(done, len(jobs))
     return [r for r in results if r is not None]
