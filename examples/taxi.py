@@ -13,15 +13,12 @@ Needs the extra ``gym`` (and ``plot`` for --plots).
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import learn, shortest_episode
-from subgoal_rl.gym.baselines import Task, run_tasks
 from subgoal_rl.gym.problems import make_taxi, taxi_pickup, taxi_wrong_depot
-from subgoal_rl.gym.report import example_sections, write_plots
+from subgoal_rl.gym.report import example_main
 from subgoal_rl.learner import LearnConfig
 
 PROBLEMS = ("taxi", "taxi-paper")
@@ -43,31 +40,5 @@ def demo(seed: int) -> None:
         print(f"  d_{name} after episode 300: {result.d[299, i]:.3g}")
 
 
-def main() -> int:
-    """Run the demo, then every structure and seed, and print the per-seed tables."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    parser.add_argument("--plots", type=Path, help="write taxi.png and taxi-paper.png here")
-    args = parser.parse_args()
-    demo(0)
-    todo = [
-        Task(p, method, structure, seed)
-        for p in PROBLEMS
-        for method, structures in (
-            ("none", ["-"]),
-            ("controlled", ["correct", "wrong", "wrong-correct"]),
-        )
-        for structure in structures
-        for seed in range(args.seeds)
-    ]
-    records = run_tasks(todo, jobs=args.jobs)
-    print(example_sections(records))
-    if args.plots is not None:
-        for path in write_plots(records, args.plots):
-            print(f"wrote {path}", file=sys.stderr)
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(example_main(PROBLEMS, demo, __doc__.splitlines()[0], "taxi.png and taxi-paper.png"))

@@ -5,15 +5,25 @@ Matplotlib (the extra ``plot``) is imported only by :func:`write_plots`.
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import statistics
-from collections.abc import Sequence
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import shortest_episode
-from subgoal_rl.gym.baselines import METHODS, Record, Row, aggregate, markdown_table
+from subgoal_rl.gym.baselines import (
+    METHODS,
+    Record,
+    Row,
+    Task,
+    aggregate,
+    markdown_table,
+    run_tasks,
+)
 from subgoal_rl.gym.problems import PROBLEMS
 
 EXAMPLES = ("taxi", "taxi-paper", "doorkey5", "doorkey6")
@@ -206,3 +216,41 @@ def write_plots(records: Sequence[Record], out: Path) -> list[Path]:
 
 
 __all__ = ["METHODS", "baseline_tables", "detours", "example_sections", "write_plots"]
+
+
+def example_main(
+    problems: Sequence[str], demo: Callable[[int], None], description: str, plots: str
+) -> int:
+    """The command line of an example script: a demo on seed 0, then every structure and seed.
+
+    Args:
+        problems: the problem names of :data:`subgoal_rl.gym.problems.PROBLEMS` to run.
+        demo: shows the adapter in full on one seed.
+        description: the script's one-line description.
+        plots: the names of the PNG files that ``--plots`` writes (for the help text).
+
+    Returns:
+        The exit code.
+    """
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--plots", type=Path, help=f"write {plots} here")
+    args = parser.parse_args()
+    demo(0)
+    todo = [
+        Task(p, method, structure, seed)
+        for p in problems
+        for method, structures in (
+            ("none", ["-"]),
+            ("controlled", ["correct", "wrong", "wrong-correct"]),
+        )
+        for structure in structures
+        for seed in range(args.seeds)
+    ]
+    records = run_tasks(todo, jobs=args.jobs)
+    print(example_sections(records))
+    if args.plots is not None:
+        for path in write_plots(records, args.plots):
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
