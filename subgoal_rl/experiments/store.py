@@ -134,9 +134,15 @@ def provenance(jobs: Sequence[Job], argv: Sequence[str] | None = None) -> dict[s
         "spec_version": SPEC_VERSION,
         "engines": sorted({job.describe()["engine"] for job in jobs}),
         "seeds": sorted({job.config.seed for job in jobs}),
-        "parameters": sorted(
-            {json.dumps(job.describe()["config"] | {"seed": None}, sort_keys=True) for job in jobs}
-        ),
+        "parameters": [
+            json.loads(text)
+            for text in sorted(
+                {
+                    json.dumps(job.describe()["config"] | {"seed": None}, sort_keys=True)
+                    for job in jobs
+                }
+            )
+        ],
         "world_sha256": {world: world_sha256(world) for world in worlds},
         "command": list(sys.argv if argv is None else argv),
         "time_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
