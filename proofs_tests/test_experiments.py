@@ -137,3 +137,15 @@ def test_claim_c5_decides_on_the_ratio(d_correct: float, d_wrong: float) -> None
         c for c in claims.check_claims({"table2": _fake_table2(d_correct, d_wrong)}) if c.id == "C5"
     ]
     assert c5.holds == (d_correct / d_wrong > 1e5)
+
+
+def test_learn_accepts_the_paper_presets(capsys: pytest.CaptureFixture[str]) -> None:
+    """`learn --subgoals correct-wrong` is Fig. 7 (c), the same trial as its graph text."""
+    from subgoal_rl.cli import main
+
+    args = ["learn", "--episodes", "20", "--engine", "reference", "--json", "--subgoals"]
+    assert main([*args, "correct-wrong"]) == 0
+    preset = json.loads(capsys.readouterr().out)
+    assert main([*args, "key1 -> key2 -> F"]) == 0
+    assert json.loads(capsys.readouterr().out) == preset
+    assert len(preset["d"][0]) == 2

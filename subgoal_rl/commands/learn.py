@@ -9,7 +9,7 @@ from typing import Any
 
 from subgoal_rl import engine as engines
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.graph import PRESETS, SubgoalGraph
 from subgoal_rl.learner import CONTROLS, LearnConfig, TrialResult
 from subgoal_rl.worlds import load_world
 
@@ -30,7 +30,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``learn`` subcommand."""
     p = sub.add_parser("learn", help="run one learning trial")
     p.add_argument("--world", default="gw2", help="built-in world name or map file (default gw2)")
-    p.add_argument("--subgoals", default="none", help='subgoal graph, e.g. "key1 -> key2 -> F"')
+    p.add_argument(
+        "--subgoals",
+        default="none",
+        help='subgoal graph, e.g. "key1 -> key2 -> F", or a preset of the paper: '
+        + ", ".join(PRESETS),
+    )
     p.add_argument("--delta", help="delta_i per subgoal, comma-separated (default: I-9)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--episodes", type=int, default=1000)
@@ -60,7 +65,7 @@ def result_json(result: TrialResult) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     """Run the trial and print it."""
     dynamics = load_world(args.world)
-    graph = SubgoalGraph.parse(args.subgoals)
+    graph = SubgoalGraph.parse(PRESETS.get(args.subgoals, args.subgoals))
     config = LearnConfig(
         episodes=args.episodes,
         seed=args.seed,
