@@ -11,7 +11,6 @@ the golden trajectories. Also: the engine selection of :mod:`subgoal_rl.engine`.
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from dataclasses import dataclass, replace
@@ -30,7 +29,6 @@ from subgoal_rl.rng import SplitMix64
 from subgoal_rl.worlds import build_dynamics, load_world, parse_map
 from subgoal_rl.worlds.dynamics import Dynamics
 
-from .conftest import GOLDEN
 from .strategies import dags
 
 DOOR_LETTERS = "ABCDEFHIJ"
@@ -387,35 +385,6 @@ def test_flush_regime_reaches_zero_weights_in_the_sums() -> None:
 
 
 # --- the golden trajectories ------------------------------------------------------------------
-
-GOLDEN_TRIALS = sorted(p for p in GOLDEN.glob("*.json") if not p.name.startswith("splitmix64"))
-
-
-@pytest.mark.parametrize("engine", ["reference", "fast"])
-@pytest.mark.parametrize("path", GOLDEN_TRIALS, ids=[p.stem for p in GOLDEN_TRIALS])
-def test_engines_reproduce_the_golden_trajectories(path: object, engine: str) -> None:
-    data = json.loads(path.read_text())  # type: ignore[attr-defined]
-    case, expected = data["case"], data["expected"]
-    dynamics = build_dynamics(parse_map("\n".join(case["map"]), "golden"))
-    graph = SubgoalGraph.from_indices([f"key{k}" for k in case["subgoals"]], case["edges"])
-    config = LearnConfig(
-        episodes=case["episodes"],
-        seed=case["seed"],
-        alpha=case["alpha"],
-        gamma=case["gamma"],
-        temperature=case["temperature"],
-        beta=case["beta"],
-        delta=tuple(case["delta"]),
-        max_steps=case["max_steps"],
-    )
-    result = engines.run(dynamics, graph, config, engine=engine)
-    assert result.first_arrival == expected["first_arrival"]
-    assert result.first_optimal == expected["first_optimal"]
-    assert result.steps == expected["steps"]
-    assert result.greedy_lengths == expected["greedy_lengths"]
-    assert result.c.tolist() == expected["c"]
-    assert result.d.tolist() == expected["d"]
-
 
 # --- engine selection -------------------------------------------------------------------------
 

@@ -12,8 +12,9 @@ from typing import Any
 
 import pytest
 
+from subgoal_rl import engine as engines
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, run_trial
+from subgoal_rl.learner import LearnConfig
 from subgoal_rl.rng import SplitMix64
 from subgoal_rl.worlds import build_dynamics, parse_map
 
@@ -27,8 +28,10 @@ def _case(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     return data["case"], data["expected"]
 
 
+@pytest.mark.parametrize("engine", ["reference", "fast"])
 @pytest.mark.parametrize("path", TRIALS, ids=[p.stem for p in TRIALS])
-def test_golden_trial_bit_for_bit(path: Path) -> None:
+def test_golden_trial_bit_for_bit(path: Path, engine: str) -> None:
+    """Both engines reproduce every golden trajectory exactly."""
     case, expected = _case(path)
     assert case["keys"] == "set" and case["ftz"] and case["control"]
     dynamics = build_dynamics(parse_map("\n".join(case["map"]), path.stem))
@@ -43,7 +46,7 @@ def test_golden_trial_bit_for_bit(path: Path) -> None:
         delta=tuple(case["delta"]),
         max_steps=case["max_steps"],
     )
-    result = run_trial(dynamics, graph, config)
+    result = engines.run(dynamics, graph, config, engine=engine)
     assert result.first_arrival == expected["first_arrival"]
     assert result.first_optimal == expected["first_optimal"]
     assert result.optimal_length == expected["optimal_length"]
