@@ -146,6 +146,7 @@ static void control(const Problem *P, int64_t s, const double *q, const double *
             double dc = (c[i] == 0.0 || isinf(m)) ? INFINITY : m / c[i];
             if (d[i] > dc) {
                 double di = (1.0 - P->delta[i]) * d[i] + P->delta[i] * dc;
+                di = di > d[i] ? d[i] : (di < dc ? dc : di);
                 d[i] = di < TINY ? 0.0 : di;
                 w[i] = c[i] * d[i];
             }

@@ -1,4 +1,4 @@
-"""Hypothesis strategies that CONSTRUCT the cases of the property proofs (no filtering).
+"""Hypothesis strategies that CONSTRUCT the cases of the property checks (no filtering).
 
 Action values come from a mix of small integers (to produce argmax ties) and bounded floats
 (including subnormals); ``dyadic_*`` strategies draw values on a binary grid coarse enough that

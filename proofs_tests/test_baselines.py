@@ -1,6 +1,6 @@
 """Baselines and the problems of the worked examples (issue 6, items 3 and 4).
 
-Proves: each baseline method is what it claims (none = the reference without subgoals, naive =
+Checks: each baseline method is what it claims (none = the reference without subgoals, naive =
 the reference with the control off, controlled = the reference, shaping = the adapter's
 shaping run), on the same seeds; the Taxi and DoorKey detectors fire exactly on the
 transitions they name, checked against the environments' own rules; records survive JSON;

@@ -1,6 +1,6 @@
 """The conformance harness, the reference program, the JavaScript port and broken variants.
 
-Proves: the reference conformance program and the Node port pass every vector of every suite;
+Checks: the reference conformance program and the Node port pass every vector of every suite;
 four deliberately wrong readings of the spec (highest-index argmax ties, the preconditions (9)
 skipped, d° = (1/c_i) m instead of m / c_i, the update order upstream first) each fail every
 case built to catch them, for the rule and not by crashing; the harness compares exactly

@@ -1,4 +1,5 @@
-"""Property proofs of the control step at s_t (Fig. 3, ``spec/coefficients.md``, ``spec/order.md``).
+"""Property checks (samples) of the control step at s_t (Fig. 3, ``spec/coefficients.md``,
+``spec/order.md``).
 
 The central property: every decision of ``control_step`` is what the equations say about
 Q~_i computed from the coefficients as they are AFTER the step. That is the sequential rule

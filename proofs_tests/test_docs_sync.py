@@ -79,7 +79,7 @@ def resolve(dotted: str) -> object:
 
 @dataclass(frozen=True)
 class PropertyTest:
-    """A test function whose docstring starts with the equations it proves."""
+    """A test function whose docstring starts with the equations it checks."""
 
     file: str
     name: str
@@ -157,7 +157,7 @@ def test_spec_functions_exist_and_cite_their_equation() -> None:
 
 
 def test_every_equation_has_a_property_test() -> None:
-    """Each of Eqs. (3)-(16) is proven by at least one tagged test; tags name real equations."""
+    """Each of Eqs. (3)-(16) is checked by at least one tagged test; tags name real equations."""
     tests = property_tests()
     for t in tests:
         unknown = set(t.equations) - set(EQUATIONS)

@@ -1,4 +1,4 @@
-"""Proofs of the key/door world dynamics (``spec/worlds.md``, I-10, I-16).
+"""Checks of the key/door world dynamics (``spec/worlds.md``, I-10, I-16).
 
 The tables of ``build_dynamics`` are compared with a direct transcription of the spec's rules
 (``_rule_step`` below) for every state and action of random small maps, and the five built-in

@@ -1,6 +1,6 @@
-"""Property proofs of Eqs. (3)-(16) (``spec/learning.md`` .. ``spec/coefficients.md``).
+"""Property checks (samples) of Eqs. (3)-(16) (``spec/learning.md`` .. ``spec/coefficients.md``).
 
-Each property test's docstring starts with the equation(s) it proves, "Eq. (N)" or
+Each property test's docstring starts with the equation(s) it checks, "Eq. (N)" or
 "Eqs. (N)(M)"; ``test_docs_sync.py`` builds the equation -> test map of ``docs/equations.md``
 from those tags. Exact claims about real numbers are checked in exact rational arithmetic
 (``fractions.Fraction`` of the binary64 inputs); claims about the binary64 results are checked
@@ -502,51 +502,57 @@ def _d_and_d_circ(draw: st.DrawFn) -> tuple[float, float]:
     return d, dc
 
 
+def _unclamped(d: float, dc: float, delta: float) -> float:
+    """spec 0.1.0's (16) without the clamp of N-9."""
+    return (1.0 - delta) * d + delta * dc
+
+
 @example((1.5, math.nextafter(1.5, 0.0)), 0.2)
 @given(_d_and_d_circ(), strat.deltas)
-def test_update_d_lies_between_d_circ_and_one_ulp_above_d(
-    pair: tuple[float, float], delta: float
-) -> None:
-    """Eq. (16): d° <= d_new <= nextafter(d, +inf), finite, >= 0; below d° only by the flush.
-
-    The exact d_new lies in [d°, d]; binary64 rounding can put it one ulp above d (see
-    test_update_d_rounding_can_raise_d_by_one_ulp and the open question in
-    spec/coefficients.md), never below d°.
-    """
+def test_update_d_lies_between_d_circ_and_d(pair: tuple[float, float], delta: float) -> None:
+    """Eq. (16): d° <= d_new <= d, finite; below d° only by the flush (checked here on
+    samples; proven for every input as P-33 and P-34)."""
     d, dc = pair
     new = eq.update_d(d, dc, delta)
     assert math.isfinite(new)
-    assert new <= math.nextafter(d, math.inf)
+    assert new <= d
     assert new >= dc or (new == 0.0 and dc < SMALLEST_NORMAL)
 
 
 @given(_d_and_d_circ(), strat.exact_weight_deltas)
-def test_update_d_never_increases_when_the_weights_sum_to_at_most_one(
+def test_unclamped_update_stays_in_the_interval_for_exact_weights(
     pair: tuple[float, float], delta: float
 ) -> None:
-    """Eq. (16): when fl(1 - delta) + delta <= 1 exactly (0.01, 0.005, ...), d_new <= d."""
+    """Eq. (16): when fl(1 - delta) + delta <= 1 exactly (0.01, 0.005, ...) and both products
+    are normal, the unclamped sum lies in [d°, d], so the clamp changes nothing (checked)."""
     assert Fraction(1.0 - delta) + Fraction(delta) <= 1
     d, dc = pair
-    assert eq.update_d(d, dc, delta) <= d
+    if (1.0 - delta) * d < SMALLEST_NORMAL or 0.0 < delta * dc < SMALLEST_NORMAL:
+        return
+    raw = _unclamped(d, dc, delta)
+    assert dc <= raw <= d
+    assert eq.update_d(d, dc, delta) == eq.flush_to_zero(raw)
 
 
-def test_update_d_rounding_can_raise_d_by_one_ulp() -> None:
-    """Eq. (16): counterexample to "d never increases" in binary64 (open question of the spec).
+def test_the_clamp_keeps_d_where_the_rounding_would_raise_it() -> None:
+    """Eq. (16), N-9: where the unclamped sum rounds above d, update_d returns d.
 
-    fl(1 - 0.2) + 0.2 = 1 + 2^-54 > 1, and with d° one ulp below d = 1.5 the convex
-    combination rounds up to 1.5 + 2^-52. The same happens with 0.1, 1e-9 and the I-9 default
-    0.0025 (three subgoals in series). The spec records this and leaves a clamp open.
+    fl(1 - 0.2) + 0.2 = 1 + 2^-54 > 1, so with d° one ulp below d = 1.5 the unclamped
+    combination rounds up to 1.5 + 2^-52; the same happens with the I-9 default 0.0025, and
+    with 1e-9 it would climb for over 10^7 updates.
     """
     d = 1.5
     dc = math.nextafter(d, 0.0)
     assert Fraction(1.0 - 0.2) + Fraction(0.2) == 1 + Fraction(1, 2**54)
-    assert eq.update_d(d, dc, 0.2) == math.nextafter(d, math.inf)
+    assert _unclamped(d, dc, 0.2) == math.nextafter(d, math.inf)
+    assert eq.update_d(d, dc, 0.2) == d
     d, dc = float.fromhex("0x1.b549a9144d27ep-260"), float.fromhex("0x1.b549a9144d27dp-260")
-    assert eq.update_d(d, dc, 0.0025) == math.nextafter(d, math.inf)
+    assert _unclamped(d, dc, 0.0025) == math.nextafter(d, math.inf)
+    assert eq.update_d(d, dc, 0.0025) == d
     x, dc = 0.3, math.nextafter(0.3, 0.0)
     for _ in range(1000):
         x = eq.update_d(x, dc, 1e-9)
-    assert x > 0.3
+    assert x == 0.3
 
 
 @st.composite

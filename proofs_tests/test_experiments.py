@@ -1,6 +1,6 @@
 """The experiment machinery: run-length histories, statistics, the runner, cache and claims.
 
-Proves: the protocol of ``spec/protocol.md`` (d_i read at the horizon, seeds 0..N-1), results
+Checks: the protocol of ``spec/protocol.md`` (d_i read at the horizon, seeds 0..N-1), results
 identical serial and parallel, and the claims report deciding on the numbers it is given.
 """
 

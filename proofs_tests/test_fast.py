@@ -1,6 +1,6 @@
 """The compiled engine is bit-identical to the reference engine (float64 bits, no tolerance).
 
-Proves: :func:`subgoal_rl.fast.run_trial` runs the loop of :func:`subgoal_rl.learner.run_trial`
+Checks: :func:`subgoal_rl.fast.run_trial` runs the loop of :func:`subgoal_rl.learner.run_trial`
 exactly: splitmix64 (I-11), the softmax and epsilon-greedy draws (I-11, I-15), Eqs. (3)(4)
 with the virtual reward (I-1, I-2, I-13), Eq. (5), the control of Fig. 3 in update order with
 Eqs. (6)-(16) (I-3, I-4, I-5, I-6, I-7), the greedy protocol with loop detection (I-12) and the

@@ -1,6 +1,6 @@
 """The benchmark's yardstick and worlds: the C loop does the engines' arithmetic, bit for bit.
 
-Proves: ``benchmarks/trial_loop.c`` (built with gcc -O2 as the benchmark builds it) reproduces
+Checks: ``benchmarks/trial_loop.c`` (built with gcc -O2 as the benchmark builds it) reproduces
 the compiled engine's Q, Q_i, final c and d, greedy lengths, steps and first arrival / optimal
 on random worlds and on GW2 correct->wrong, so that its speed is a fair comparison; the scaling
 study's corridor and room worlds have the shape ``docs/performance.md`` says; ``subgoal-rl

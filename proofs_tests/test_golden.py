@@ -1,6 +1,6 @@
 """The learner reproduces the golden trajectories of an independent implementation exactly.
 
-Proves: the whole learning step of the spec (dynamics with accumulating keys, splitmix64,
+Checks: the whole learning step of the spec (dynamics with accumulating keys, splitmix64,
 the softmax draw, Eqs. (3)-(16), the update order, the flush to zero, the greedy protocol).
 """
 

@@ -1,4 +1,5 @@
-"""Property proofs of the subgoal graph (``spec/order.md``): R_i, indices, the update order.
+"""Property checks (samples) of the subgoal graph (``spec/order.md``): R_i, indices, the
+update order.
 
 Reachability and the update order are recomputed here independently of networkx (a transitive
 closure and the literal rule of I-6), on random DAGs built by ``strategies.dags``.

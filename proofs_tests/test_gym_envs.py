@@ -1,6 +1,6 @@
 """The built-in worlds as Gymnasium environments (issue 6, item 1).
 
-Proves: every registered id passes Gymnasium's ``check_env``; the environment's transitions,
+Checks: every registered id passes Gymnasium's ``check_env``; the environment's transitions,
 rewards, terminations and ``info`` are the dynamics tables'; the registered ids truncate at
 200 steps; both render modes draw the state; registration is idempotent and the core package
 does not import Gymnasium.

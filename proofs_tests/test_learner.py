@@ -239,3 +239,15 @@ def test_invalid_configurations_raise() -> None:
     for text in ("key2 -> F", "door -> F"):
         with pytest.raises(GraphError):
             run_trial(dyn, SubgoalGraph.parse(text), LearnConfig(episodes=1))
+
+
+def test_action_values_stay_within_the_return_bound(gw2_modes: dict[str, TrialResult]) -> None:
+    """N-8 (P-54): |Q| and |Q_i| stay <= max |r| / (1 - gamma) in learning runs (checked).
+
+    Rewards are +-1 (goal, wall) and the virtual rewards 0 or 1; gamma = 0.9 by default.
+    """
+    bound = 1.0 / (1.0 - LearnConfig().gamma)
+    for r in gw2_modes.values():
+        assert np.abs(r.q).max() <= bound
+        assert r.q_sub.min() >= 0.0 and r.q_sub.max() <= bound
+        assert np.abs(r.q).max() > 0.0 and r.q_sub.max() > 0.0

@@ -1,4 +1,4 @@
-"""Property proofs of the reproducible randomness (``spec/randomness.md``, I-11, I-15)."""
+"""Property checks (samples) of the reproducible randomness (``spec/randomness.md``, I-11, I-15)."""
 
 from __future__ import annotations
 

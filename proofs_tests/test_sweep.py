@@ -1,6 +1,6 @@
 """Parameter sweeps, locally and on Dask distributed (issue 6, item 5).
 
-Proves: a sweep is the product of its axes times its seeds, each (cell, seed) one job with
+Checks: a sweep is the product of its axes times its seeds, each (cell, seed) one job with
 the cell's parameters; it is validated before anything runs; its rows are identical whether
 run serially, in local worker processes, or as tasks on a ``distributed.LocalCluster`` with two
 workers (through a client and through the scheduler's address, as ``--scheduler`` does); the

@@ -1,6 +1,6 @@
 """The test vectors: fresh, complete, well-formed, and encoded so that every float round-trips.
 
-Proves: the committed ``spec/vectors`` equal what the reference generates now (a stale file
+Checks: the committed ``spec/vectors`` equal what the reference generates now (a stale file
 fails); every function of :mod:`subgoal_rl.equations` and every interpretation I-1..I-16 has
 cases; manifests name real spec files, equations and error kinds; the JSON encoding
 (``{"float"}``, ``{"u64"}``, ``{"runs"}``) is exact for every binary64 value.

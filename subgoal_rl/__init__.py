@@ -8,7 +8,7 @@ The equations (3)-(16) are in :mod:`subgoal_rl.equations`, the subgoal DAG in
 import importlib.util as _importlib_util
 
 __version__ = "0.1.0"
-SPEC_VERSION = "0.1.0"
+SPEC_VERSION = "0.2.0"
 """The version of ``spec/`` that this code implements; test vectors carry it."""
 
 if _importlib_util.find_spec("gymnasium") is not None:

@@ -368,8 +368,9 @@ def d_circ(q_i: FloatArray, q_tilde_i: FloatArray, c_i: float, *, check: bool = 
 def update_d(d_i: float, d_circ_i: float, delta_i: float, *, check: bool = True) -> float:
     """Move the coefficient of a harmful subgoal towards d°_i, Eq. (16).
 
-    d_i := (1 - delta_i) * d_i + delta_i * d°_i when d_i > d°_i, else d_i unchanged;
-    the result flushes to 0.0 below the smallest normal double.
+    When d_i > d°_i: x = (1 - delta_i) * d_i + delta_i * d°_i, clamped to [d°_i, d_i] (the
+    rounding of x can leave that interval, spec rule N-9), then flushed to 0.0 below the
+    smallest normal double; otherwise d_i is unchanged.
 
     Args:
         d_i: the current coefficient, finite and >= 0.
@@ -391,5 +392,6 @@ def update_d(d_i: float, d_circ_i: float, delta_i: float, *, check: bool = True)
             raise ParameterError(f"d_circ_i must be >= 0 (+inf allowed), got {d_circ_i!r}")
         delta_i = validate.delta(delta_i, "delta_i")
     if d_i > d_circ_i:
-        return flush_to_zero((1.0 - delta_i) * d_i + delta_i * d_circ_i)
+        new = (1.0 - delta_i) * d_i + delta_i * d_circ_i
+        return flush_to_zero(d_i if new > d_i else (d_circ_i if new < d_circ_i else new))
     return d_i

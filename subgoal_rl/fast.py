@@ -213,6 +213,7 @@ def _control(
             d_circ = math.inf if c[i] == 0.0 or math.isinf(m) else m / c[i]
             if d[i] > d_circ:
                 di = (1.0 - delta[i]) * d[i] + delta[i] * d_circ
+                di = d[i] if di > d[i] else (d_circ if di < d_circ else di)
                 d[i] = 0.0 if di < _TINY else di
                 w[i] = c[i] * d[i]
 

@@ -225,5 +225,7 @@ export function updateD(di, dCircI, deltaI, check = true) {
     }
     checkDelta(deltaI, "delta_i");
   }
-  return di > dCircI ? flushToZero((1.0 - deltaI) * di + deltaI * dCircI) : di;
+  if (!(di > dCircI)) return di;
+  const x = (1.0 - deltaI) * di + deltaI * dCircI;
+  return flushToZero(x > di ? di : x < dCircI ? dCircI : x);
 }

@@ -690,9 +690,23 @@ def equation_cases() -> list[Case]:
     add(
         _c(
             f,
-            "one_ulp_above_d",
+            "clamped_to_d",
             {"d_i": 1.5, "d_circ_i": float.fromhex("0x1.7ffffffffffffp+0"), "delta_i": 0.2},
-            "OQ-1: unclamped, the result is one ulp above d (0x1.8000000000001p+0)",
+            "N-9: unclamped, the sum rounds one ulp above d (0x1.8000000000001p+0); "
+            "the clamp returns d",
+        )
+    )
+    add(
+        _c(
+            f,
+            "clamped_to_d_paper_delta",
+            {
+                "d_i": float.fromhex("0x1.724a02000001fp-1021"),
+                "d_circ_i": float.fromhex("0x1.724a02000001dp-1021"),
+                "delta_i": 0.01,
+            },
+            "N-9 with the paper's delta: delta d° is subnormal and the unclamped sum "
+            "rounds above d (0x1.724a020000020p-1021); the clamp returns d",
         )
     )
     add(
