@@ -534,6 +534,16 @@ def test_unclamped_update_stays_in_the_interval_for_exact_weights(
     assert eq.update_d(d, dc, delta) == eq.flush_to_zero(raw)
 
 
+def test_update_d_takes_an_integer_d_circ_as_binary64() -> None:
+    """Eq. (16), N-1: an int d° is rounded to binary64 first, and the result is a float.
+
+    2^53 + 1 rounds to 2^53; compared as an exact int it would be clamped to and returned.
+    """
+    new = eq.update_d(2.0**54, 2**53 + 1, 1.0)
+    assert type(new) is float
+    assert new == 2.0**53
+
+
 def test_the_clamp_keeps_d_where_the_rounding_would_raise_it() -> None:
     """Eq. (16), N-9: where the unclamped sum rounds above d, update_d returns d.
 

@@ -390,6 +390,7 @@ def update_d(d_i: float, d_circ_i: float, delta_i: float, *, check: bool = True)
             isinstance(d_circ_i, int | float) and d_circ_i >= 0.0
         ):
             raise ParameterError(f"d_circ_i must be >= 0 (+inf allowed), got {d_circ_i!r}")
+        d_circ_i = float(d_circ_i)  # binary64 (N-1): an int is rounded first, as every input
         delta_i = validate.delta(delta_i, "delta_i")
     if d_i > d_circ_i:
         new = (1.0 - delta_i) * d_i + delta_i * d_circ_i
