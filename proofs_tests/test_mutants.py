@@ -300,3 +300,13 @@ def test_progress_is_called_after_every_episode() -> None:
     graph = SubgoalGraph.parse("none")
     result = run_trial(dyn, graph, LearnConfig(episodes=3), progress=seen.append)
     assert seen == [1, 2, 3] == list(range(1, result.episodes + 1))
+
+
+def test_d_circ_keeps_the_first_of_two_tied_zero_ratios() -> None:
+    """Eq. (15), I-4: the minimum is taken with a strict <, so a later ratio -0.0 does not
+    replace an earlier +0.0 (it can arise: -0.0 - +0.0 = -0.0, P-26); d° is +0.0."""
+    q_i = np.array([0.0, 1.0, 1.0])
+    q_tilde_i = np.array([-0.0, -0.0, 0.0])
+    d_circ = eq.d_circ(q_i, q_tilde_i, 1.0)
+    assert d_circ == 0.0
+    assert math.copysign(1.0, d_circ) == 1.0
