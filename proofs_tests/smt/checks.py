@@ -74,8 +74,8 @@ def subgoal_values_stay_non_negative(timeout: float) -> Outcome:
     0 < alpha <= 1, 0 <= gamma < 1, terminal or not.
 
     Shown in four solver steps, each over every binary64 value of its free variables, so
-    that no step multiplies two symbolic values and adds the result (which neither solver
-    decided in 40 minutes as one query):
+    that no step multiplies two symbolic values and adds the result (bitwuzla had not decided
+    the single query when it was stopped after about 7 minutes):
     (a) the target t = r_i (+ fl(gamma max)) is finite and >= 0;
     (b) for finite t, q >= 0: x = fl(t - q) is finite and x >= -q;
     (c) for finite x, 0 < alpha <= 1: y = fl(alpha x) is finite and y >= min(x, 0);

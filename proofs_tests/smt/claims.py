@@ -178,8 +178,8 @@ CLAIMS: tuple[Claim, ...] = (
           ch.m_over_c_differs_from_m_times_reciprocal),
     Claim("P-28", "coefficients.md", "the binary64 d° is the exact supremum up to its four "
           "roundings (relative 4.01 * 2^-53), plus underflow when the ratio is subnormal",
-          "checked", "random rows, exact rationals; a bound relating binary64 to real "
-          "division is a mixed FP/real query that neither solver finished in 10 minutes",
+          "checked", "random rows, exact rationals; no proof was attempted: the bound relates "
+          "binary64 to real division, a mixed FP/real query (bitwuzla has no reals)",
           "hypothesis",
           tests=("test_equations.py::test_d_circ_is_the_exact_supremum_within_rounding",)),
     Claim("P-29", "coefficients.md", "a difference of finite values that overflows is "
@@ -305,7 +305,7 @@ CLAIMS: tuple[Claim, ...] = (
           "QF_FPBV", ch.draws_return_valid_actions, bound="A <= 8"),
     Claim("P-57", "randomness.md", "the softmax draw is non-decreasing in U", "checked",
           "random values and uniforms; it follows from P-48 once fl(U tot) is non-decreasing "
-          "in U (correct rounding is monotone), but neither solver decided that lemma for "
+          "in U (correct rounding is monotone), but bitwuzla did not decide that lemma for "
           "symbolic U and tot in 5 minutes", "hypothesis",
           tests=("test_rng.py::test_softmax_draw_is_monotone_in_u",)),
 )
