@@ -26,9 +26,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from subgoal_rl.gym.baselines import Record, run_tasks, tasks
-from subgoal_rl.gym.problems import PROBLEMS
-from subgoal_rl.gym.report import baseline_tables, example_sections, write_plots
+from subgoal_rl.experiments.gym_baselines.baselines import Record, run_tasks, tasks
+from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
+from subgoal_rl.experiments.gym_baselines.report import (
+    baseline_tables,
+    example_sections,
+    write_plots,
+)
 
 
 def read(path: Path) -> dict[str, Any]:

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import networkx as nx
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl.audit import (
@@ -28,8 +29,8 @@ from subgoal_rl.audit import (
 )
 from subgoal_rl.audit.core import execute
 from subgoal_rl.audit.rule import (
+    AuditVerdict,
     SeedEvidence,
-    Verdict,
     agreement,
     bootstrap_median,
     censored,
@@ -46,11 +47,12 @@ from subgoal_rl.audit.validation import (
     validation_row,
 )
 from subgoal_rl.cli import main
+from subgoal_rl.config import LearnConfig, default_delta
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.experiments.paper import TABLE2, TABLE5
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, default_delta
 
+from .conftest import budget
 from .strategies import Dag, dags
 
 RULE = Thresholds()
@@ -94,11 +96,12 @@ def test_d_above_soft_never_decays_even_far_below_another(k: float) -> None:
 
 def test_thresholds_are_checked() -> None:
     assert Thresholds(1e-4, 1e-3, 10.0).checked() == Thresholds(1e-4, 1e-3, 10.0)
-    with pytest.raises(ParameterError, match="soft"):
+    # Each message begins with the threshold it blames ("soft must lie in ...").
+    with pytest.raises(ParameterError, match=r"^soft must "):
         Thresholds(1e-2, 1e-3).checked()
-    with pytest.raises(ParameterError, match="gap"):
+    with pytest.raises(ParameterError, match=r"^gap must "):
         Thresholds(gap=0.5).checked()
-    with pytest.raises(ParameterError, match="decayed"):
+    with pytest.raises(ParameterError, match=r"^decayed must "):
         Thresholds(decayed=0.0).checked()
 
 
@@ -122,38 +125,162 @@ def test_helps_iff_the_optimal_path_comes_strictly_later_without(a: int, b: int)
     assert censored(a, horizon) == a
 
 
-@given(st.booleans(), st.booleans())
-def test_seed_verdict_branches(is_decayed: bool, is_helping: bool) -> None:
-    evidence = SeedEvidence(
-        d=1e-5 if is_decayed else 0.3,
-        d_others=(0.3,),
-        with_optimal=100,
-        without_optimal=150 if is_helping else 90,
-        horizon=1000,
-    )
-    expected: Verdict
-    if is_helping:
-        expected = "helpful"
-    elif is_decayed:
-        expected = "harmful"
+coefficients_at_horizon = st.one_of(
+    st.sampled_from([0.0, 5e-324, RULE.decayed, RULE.soft, 1.0]), st.floats(0.0, 1.0)
+)
+"""d at the horizon: in [0, 1], the flushed 0.0 and the thresholds often."""
+HARM_RANK = {"helpful": 0, "redundant-but-harmless": 1, "harmful": 2}
+"""How strongly a seed's verdict says harmful: helpful < redundant-but-harmless < harmful."""
+
+
+@st.composite
+def seed_evidence(draw: st.DrawFn, delays: bool | None = None) -> SeedEvidence:
+    """One seed's measurements; ``delays``: whether removing the subgoal delays the optimum.
+
+    Episodes to the optimal path lie in 1 .. horizon or are None (not found). A delay is built
+    (the optimum without the subgoal strictly later, or never found), or its absence (no later
+    than with it); None draws either.
+    """
+    horizon = draw(st.integers(1, 1000))
+    episodes = st.integers(1, horizon)
+    if delays is None:
+        delays = draw(st.booleans())
+    if delays:
+        with_optimal = draw(st.integers(1, horizon))
+        later = st.integers(with_optimal + 1, horizon) if with_optimal < horizon else st.nothing()
+        without_optimal = draw(st.one_of(st.none(), later))
     else:
-        expected = "redundant-but-harmless"
-    assert seed_verdict(evidence, RULE) == expected
+        without_optimal = draw(st.one_of(st.none(), episodes))
+        with_optimal = (
+            None if without_optimal is None else draw(st.integers(without_optimal, horizon))
+        )
+        if without_optimal is not None and draw(st.booleans()):
+            with_optimal = None  # found without the subgoal, never with it
+    others = draw(st.lists(coefficients_at_horizon, max_size=4))
+    d = draw(coefficients_at_horizon)
+    return SeedEvidence(d, tuple(others), with_optimal, without_optimal, horizon)
+
+
+@given(seed_evidence(delays=True))
+def test_a_subgoal_whose_removal_delays_learning_is_helpful_whatever_its_d(
+    evidence: SeedEvidence,
+) -> None:
+    """docs/audit.md, rule 3: the leave-one-out test overrides the decay of d.
+
+    Removing the subgoal makes the greedy path optimal strictly later (or never): helpful,
+    for every d and every other d_j, a decayed d included.
+    """
+    assert seed_verdict(evidence, RULE) == "helpful"
+    assert seed_verdict(replace(evidence, d=0.0), RULE) == "helpful"
+
+
+@given(seed_evidence(delays=False))
+def test_a_subgoal_whose_removal_costs_nothing_is_never_helpful(evidence: SeedEvidence) -> None:
+    """docs/audit.md, rules 2-3: without a delay the verdict rests on d alone.
+
+    Paper, Section 3.2: "d_i remains large if its corresponding subgoal is not harmful while
+    d_i associated with a harmful subgoal decreases to zero": d at or below the absolute
+    threshold (1e-3) is harmful whatever the other subgoals, d above the soft one (1e-2) never,
+    and d = 1 (never reduced) is redundant-but-harmless.
+    """
+    verdict = seed_verdict(evidence, RULE)
+    assert verdict != "helpful"
+    if evidence.d <= RULE.decayed:
+        assert verdict == "harmful"
+    if evidence.d > RULE.soft:
+        assert verdict == "redundant-but-harmless"
+    assert seed_verdict(replace(evidence, d=1.0), RULE) == "redundant-but-harmless"
+
+
+@given(seed_evidence(), st.floats(0.0, 1.0), coefficients_at_horizon)
+def test_the_seed_verdict_is_monotone_in_d_and_in_the_other_subgoals(
+    evidence: SeedEvidence, shrink: float, other: float
+) -> None:
+    """docs/audit.md, rule 1: a smaller d_i, or one more other subgoal, never says less harm.
+
+    Paper, Section 3.2: the harmful subgoal is the one whose d_i decreases (to zero) while the
+    others' remain large. Lowering d_i, or adding a subgoal (which can only raise the largest
+    other d_j), moves the verdict from redundant-but-harmless to harmful or keeps it, never
+    back; helpful stays helpful.
+    """
+    before = HARM_RANK[seed_verdict(evidence, RULE)]
+    lower = replace(evidence, d=evidence.d * shrink)
+    assert HARM_RANK[seed_verdict(lower, RULE)] >= before
+    more = replace(evidence, d_others=(*evidence.d_others, other))
+    assert HARM_RANK[seed_verdict(more, RULE)] >= before
 
 
 # --- the verdict over seeds -----------------------------------------------------------------
 
 
-@given(st.lists(verdicts, min_size=1, max_size=15))
-def test_combine_is_harmful_by_strict_majority_else_by_count(labels: list[Verdict]) -> None:
-    result = combine(labels)
-    harmful = labels.count("harmful")
-    if 2 * harmful > len(labels):
-        assert result == "harmful"
-    elif labels.count("helpful") > labels.count("redundant-but-harmless"):
-        assert result == "helpful"
-    else:
-        assert result == "redundant-but-harmless"
+seed_labels = st.lists(verdicts, min_size=1, max_size=15)
+"""One verdict per seed."""
+NOT_HARMFUL: tuple[AuditVerdict, ...] = ("helpful", "redundant-but-harmless")
+
+
+@st.composite
+def majorities(draw: st.DrawFn) -> tuple[AuditVerdict, list[AuditVerdict]]:
+    """A verdict and seeds' labels, in random order, more than half of which are that verdict."""
+    winner = draw(verdicts)
+    rest = draw(st.lists(verdicts, max_size=7))
+    extra = draw(st.integers(1, 4))
+    return winner, draw(st.permutations([winner] * (len(rest) + extra) + rest))
+
+
+@st.composite
+def harmful_minorities(draw: st.DrawFn) -> list[AuditVerdict]:
+    """Seeds' labels, in random order, at most half of which are harmful (exactly half too)."""
+    others = draw(st.lists(st.sampled_from(NOT_HARMFUL), min_size=1, max_size=8))
+    harmful = draw(st.integers(0, len(others)))
+    return draw(st.permutations(["harmful"] * harmful + others))
+
+
+@given(seed_labels, st.data())
+def test_combine_ignores_the_order_of_the_seeds(
+    labels: list[AuditVerdict], data: st.DataObject
+) -> None:
+    """docs/audit.md, the verdict over seeds: seeds are exchangeable (any run can be repeated
+    alone), so any permutation of their labels gives the same verdict."""
+    assert combine(data.draw(st.permutations(labels))) == combine(labels)
+
+
+@given(verdicts, st.integers(1, 15))
+def test_unanimous_seeds_give_their_verdict(verdict: AuditVerdict, n: int) -> None:
+    """docs/audit.md: when every seed says the same, so does the audit."""
+    assert combine([verdict] * n) == verdict
+
+
+@given(majorities())
+def test_a_strict_majority_of_seeds_decides(case: tuple[AuditVerdict, list[AuditVerdict]]) -> None:
+    """docs/audit.md: more than half of the seeds saying harmful makes it harmful; a strict
+    majority of helpful (or of redundant-but-harmless) seeds wins too, since it outnumbers
+    the other two verdicts together."""
+    winner, labels = case
+    assert combine(labels) == winner
+
+
+@given(harmful_minorities())
+def test_harmful_needs_a_strict_majority_and_otherwise_does_not_sway(
+    labels: list[AuditVerdict],
+) -> None:
+    """docs/audit.md: at most half harmful (a tie included) is not harmful, and the harmful
+    seeds then do not decide between helpful and redundant-but-harmless: dropping them changes
+    nothing."""
+    verdict = combine(labels)
+    assert verdict != "harmful"
+    assert verdict == combine([v for v in labels if v != "harmful"])
+
+
+@given(seed_labels, st.data())
+def test_a_seed_that_joins_the_verdict_keeps_it(
+    labels: list[AuditVerdict], data: st.DataObject
+) -> None:
+    """docs/audit.md: the combination is monotone: changing one seed's label to the verdict
+    over seeds, or repeating every seed k times, leaves that verdict unchanged."""
+    verdict = combine(labels)
+    k = data.draw(st.integers(0, len(labels) - 1))
+    assert combine([*labels[:k], verdict, *labels[k + 1 :]]) == verdict
+    assert combine(labels * data.draw(st.integers(2, 4))) == verdict
 
 
 def test_combine_ties() -> None:
@@ -165,16 +292,30 @@ def test_combine_ties() -> None:
         combine([])
 
 
-@settings(max_examples=60)
-@given(st.lists(verdicts, min_size=1, max_size=12), st.integers(0, 2**32))
-def test_agreement_counts_and_intervals(labels: list[Verdict], seed: int) -> None:
+@budget(0.5)
+@given(st.lists(verdicts, min_size=1, max_size=12), st.integers(0, 2**32), st.data())
+def test_agreement_counts_and_intervals(
+    labels: list[AuditVerdict], seed: int, data: st.DataObject
+) -> None:
+    """docs/audit.md, Confidence: the counts of the agreement and their bootstrap intervals.
+
+    The verdict is combine's; ``agree`` seeds share it and at least as many give the same
+    answer to "harmful or not", which is at least half of them (the harmful answer needs a
+    strict majority); the counts do not depend on the order of the seeds; each interval holds
+    its fraction; the same bootstrap seed gives the same agreement.
+    """
     a = agreement(labels, seed=seed, resamples=300)
     assert a.verdict == combine(labels)
     assert a.agree == labels.count(a.verdict)
     assert a.seeds == len(labels)
+    assert a.agree <= a.harm_agree <= a.seeds
+    assert 2 * a.harm_agree >= a.seeds
+    if a.verdict == "harmful":
+        assert a.harm_agree == a.agree
+    shuffled = agreement(data.draw(st.permutations(labels)), seed=seed, resamples=300)
+    counts = (a.verdict, a.agree, a.seeds, a.harm_agree)
+    assert (shuffled.verdict, shuffled.agree, shuffled.seeds, shuffled.harm_agree) == counts
     assert 0.0 <= a.low <= a.fraction <= a.high <= 1.0
-    harmful = labels.count("harmful")
-    assert a.harm_agree == (harmful if a.verdict == "harmful" else len(labels) - harmful)
     assert 0.0 <= a.harm_low <= a.harm_agree / a.seeds <= a.harm_high <= 1.0
     assert 0.0 <= a.stability <= 1.0
     assert agreement(labels, seed=seed, resamples=300) == a
@@ -182,7 +323,7 @@ def test_agreement_counts_and_intervals(labels: list[Verdict], seed: int) -> Non
 
 @given(verdicts, st.integers(1, 12))
 def test_unanimous_seeds_give_a_degenerate_interval_and_full_stability(
-    verdict: Verdict, n: int
+    verdict: AuditVerdict, n: int
 ) -> None:
     a = agreement([verdict] * n, resamples=200)
     assert (a.verdict, a.agree, a.low, a.high, a.stability) == (verdict, n, 1.0, 1.0, 1.0)
@@ -260,7 +401,7 @@ def test_plan_keeps_given_delta_by_name_and_defaults_otherwise() -> None:
     assert plan.without[1][0].config.delta == (0.002,)
     default = plan_audit("gw2", "key1 -> key2 -> F", 1, 10)
     assert default.full[0].config.delta is None
-    with pytest.raises(ParameterError, match="delta"):
+    with pytest.raises(ParameterError, match=r"^delta must have one value per subgoal"):
         plan_audit("gw2", "key1 -> key2 -> F", 1, 10, LearnConfig(delta=(0.1,)))
 
 
@@ -276,7 +417,7 @@ def test_plan_rejects_bad_seeds(seeds: object, episodes: int, error: type[Except
 def test_plan_rejects_the_empty_graph_and_a_bad_horizon() -> None:
     with pytest.raises(GraphError, match="at least one subgoal"):
         plan_audit("gw2", "none", 2, 10)
-    with pytest.raises(ParameterError, match="episodes"):
+    with pytest.raises(ParameterError, match=r"^episodes must "):
         plan_audit("gw2", "key1 -> F", 2, 0)
 
 

@@ -13,17 +13,21 @@ from pathlib import Path
 
 import gymnasium
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
-from subgoal_rl import engine as engines
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.engine import run
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym import GridWorldEnv
-from subgoal_rl.gym.adapter import learn, shortest_episode
-from subgoal_rl.gym.baselines import METHODS, Record, Task, aggregate, run_task, tasks
-from subgoal_rl.gym.envs import key_detectors
-from subgoal_rl.gym.problems import (
+from subgoal_rl.experiments.gym_baselines.baselines import (
+    METHODS,
+    Record,
+    Task,
+    aggregate,
+    run_task,
+    tasks,
+)
+from subgoal_rl.experiments.gym_baselines.problems import (
     DOORKEY_ACTIONS,
     IN_TAXI,
     PROBLEMS,
@@ -39,9 +43,19 @@ from subgoal_rl.gym.problems import (
     taxi_pickup,
     taxi_wrong_depot,
 )
-from subgoal_rl.gym.report import baseline_tables, detours, example_sections, write_plots
-from subgoal_rl.learner import LearnConfig
+from subgoal_rl.experiments.gym_baselines.report import (
+    baseline_tables,
+    detours,
+    example_sections,
+    write_plots,
+)
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym import GridWorldEnv
+from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.envs import key_detectors
 from subgoal_rl.worlds import load_world
+
+from .conftest import budget
 
 EPISODES = 40
 
@@ -50,9 +64,9 @@ def test_world_methods_are_the_reference_engine_runs() -> None:
     dyn = load_world("gw2")
     graph = SubgoalGraph.parse("key2 -> key1 -> F")
     expected = {
-        "none": engines.run(dyn, SubgoalGraph.parse("none"), LearnConfig(EPISODES, seed=3)),
-        "naive": engines.run(dyn, graph, LearnConfig(EPISODES, seed=3, control="off")),
-        "controlled": engines.run(dyn, graph, LearnConfig(EPISODES, seed=3)),
+        "none": run(dyn, SubgoalGraph.parse("none"), LearnConfig(EPISODES, seed=3)),
+        "naive": run(dyn, graph, LearnConfig(EPISODES, seed=3, control="off")),
+        "controlled": run(dyn, graph, LearnConfig(EPISODES, seed=3)),
     }
     for method, ref in expected.items():
         structure = "-" if method == "none" else "wrong-correct"
@@ -124,7 +138,7 @@ def test_taxi_decode_and_depots_match_the_environment() -> None:
     assert [paper_reward(r) for r in (20, -10, -1)] == [1.0, -1.0, 0.0]
 
 
-@settings(max_examples=25)
+@budget(0.1)
 @given(seed=st.integers(0, 10_000), actions=st.lists(st.integers(0, 5), max_size=80))
 def test_taxi_detectors_fire_on_the_transitions_they_name(seed: int, actions: list[int]) -> None:
     env = make_taxi(paper_rewards=True)
@@ -143,7 +157,7 @@ def test_taxi_detectors_fire_on_the_transitions_they_name(seed: int, actions: li
             break
 
 
-@settings(max_examples=15)
+@budget(0.05)
 @given(
     size=st.sampled_from([5, 6]),
     seed=st.integers(0, 1000),

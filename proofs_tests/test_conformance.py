@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
-from subgoal_rl import cli, learner
+from subgoal_rl import cli, loop
 from subgoal_rl import equations as eq
 from subgoal_rl.conformance import codec, functions, harness, reference
 from subgoal_rl.conformance.cases import VARIANTS
@@ -95,7 +95,7 @@ class _HighestIndexNumpy:
 
 def _highest_index_ties(mp: pytest.MonkeyPatch) -> None:
     mp.setattr(eq, "np", _HighestIndexNumpy())
-    mp.setattr(learner, "np", _HighestIndexNumpy())
+    mp.setattr(loop, "np", _HighestIndexNumpy())
 
 
 def _preconditions_skipped(mp: pytest.MonkeyPatch) -> None:
@@ -183,7 +183,6 @@ def test_a_float_differs_from_its_neighbour(magnitude: float, sign: float) -> No
     assert harness.difference(x, other, rel_tol=1e-9) is None
 
 
-@settings(max_examples=100)
 @given(st.lists(st.lists(finite, min_size=1, max_size=4), min_size=1, max_size=4), st.data())
 def test_one_bit_anywhere_is_found(rows: list[list[float]], data: st.DataObject) -> None:
     i = data.draw(st.integers(0, len(rows) - 1))

@@ -25,45 +25,16 @@ from subgoal_rl.validate import FloatArray
 from . import strategies as strat
 
 
-@st.composite
-def _cases(
-    draw: st.DrawFn,
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, SubgoalGraph, float, list[float]]:
-    """A random DAG, one state's rows for it, beta and one delta per subgoal.
-
-    Q_i rows are often built harmful or redundant against Q (exactly so when R_i is empty),
-    so that every verdict occurs.
-    """
-    dag = draw(strat.dags(max_n=5))
-    n = dag.graph.n
-    a = draw(st.integers(1, strat.MAX_ACTIONS))
-    q = draw(strat.action_vectors(a))
-    star = int(np.argmax(q))
-    rows = []
-    for _ in range(n):
-        q_i = draw(strat.action_vectors(a))
-        kind = draw(st.sampled_from(["any", "harmful", "redundant"]))
-        if kind == "harmful" and a >= 2:
-            b = (star + draw(st.integers(1, a - 1))) % a
-            q_i[b] = max(q_i[star], 0.0) + draw(strat.positive_values)
-        elif kind == "redundant":
-            q_i[star] = max(float(q_i.max()), draw(strat.positive_values))
-        rows.append(q_i)
-    q_sub = np.array(rows).reshape(n, a)
-    c = np.array(draw(st.lists(strat.coefficients, min_size=n, max_size=n)))
-    d = np.array(draw(st.lists(strat.coefficients, min_size=n, max_size=n)))
-    beta = draw(strat.betas)
-    delta = draw(st.lists(strat.deltas, min_size=n, max_size=n))
-    return q, q_sub, c, d, dag.graph, beta, delta
-
-
 def _expected_verdict(q_i: FloatArray, qt: FloatArray) -> Verdict:
     if not eq.preconditions_hold(q_i, qt):
         return Verdict.PRECONDITIONS_FAILED
     return Verdict.REDUNDANT if eq.is_redundant(q_i, qt) else Verdict.HARMFUL
 
 
-@given(_cases(), st.sampled_from([(True, True), (True, False), (False, True), (False, False)]))
+@given(
+    strat.control_cases(),
+    st.sampled_from([(True, True), (True, False), (False, True), (False, False)]),
+)
 def test_each_decision_is_the_equations_on_the_updated_coefficients(
     case: tuple[FloatArray, FloatArray, FloatArray, FloatArray, SubgoalGraph, float, list[float]],
     modes: tuple[bool, bool],
@@ -99,7 +70,7 @@ def test_each_decision_is_the_equations_on_the_updated_coefficients(
             assert dec.verdict is Verdict.HARMFUL
 
 
-@given(_cases())
+@given(strat.control_cases())
 def test_control_step_does_not_modify_its_inputs(
     case: tuple[FloatArray, FloatArray, FloatArray, FloatArray, SubgoalGraph, float, list[float]],
 ) -> None:
@@ -177,18 +148,21 @@ def test_no_subgoals_is_a_no_op() -> None:
 
 Z2, Z22, ONE2 = np.zeros(2), np.zeros((2, 2)), [1.0, 1.0]
 BAD_CALLS = [
-    (ArrayError, "rows", (Z2, np.zeros((1, 2)), [1.0], [1.0], 0.5, [0.1])),
-    (ParameterError, "beta", (Z2, Z22, ONE2, ONE2, 1.0, [0.1, 0.1])),
-    (ParameterError, "delta", (Z2, Z22, ONE2, ONE2, 0.5, [0.1])),
-    (ParameterError, "delta", (Z2, Z22, ONE2, ONE2, 0.5, [0.1, 0.0])),
-    (ParameterError, "c", (Z2, Z22, [1.0, -1.0], ONE2, 0.5, [0.1, 0.1])),
-    (ArrayError, "q", (np.array([0.0, math.nan]), Z22, ONE2, ONE2, 0.5, [0.1, 0.1])),
+    (ArrayError, r"^q_sub_s has 1 rows ", (Z2, np.zeros((1, 2)), [1.0], [1.0], 0.5, [0.1])),
+    (ParameterError, r"^beta must ", (Z2, Z22, ONE2, ONE2, 1.0, [0.1, 0.1])),
+    (ParameterError, r"^delta must have one value ", (Z2, Z22, ONE2, ONE2, 0.5, [0.1])),
+    (ParameterError, r"^delta\[1\] must ", (Z2, Z22, ONE2, ONE2, 0.5, [0.1, 0.0])),
+    (ParameterError, r"^c must ", (Z2, Z22, [1.0, -1.0], ONE2, 0.5, [0.1, 0.1])),
+    (ArrayError, r"^q_s must ", (np.array([0.0, math.nan]), Z22, ONE2, ONE2, 0.5, [0.1, 0.1])),
 ]
 
 
 @pytest.mark.parametrize(("error", "name", "args"), BAD_CALLS)
 def test_invalid_arguments_raise_typed_errors(error: type, name: str, args: tuple) -> None:
-    """Rows that do not match the graph, beta or delta outside their domains: typed errors."""
+    """Rows that do not match the graph, beta or delta outside their domains: typed errors.
+
+    Each message begins with the argument it blames (``^c must`` cannot match the message of d).
+    """
     q, q_sub, c, d, beta, delta = args
     with pytest.raises(error, match=name):
         control_step(q, q_sub, c, d, SubgoalGraph.parse("key1 -> key2 -> F"), beta, delta)

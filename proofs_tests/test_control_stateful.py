@@ -25,9 +25,9 @@ from hypothesis.stateful import (
 )
 
 from subgoal_rl import equations as eq
+from subgoal_rl.config import default_delta
 from subgoal_rl.control import ControlResult, Verdict, control_step
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import default_delta
 from subgoal_rl.validate import FloatArray
 
 from . import strategies as strat

@@ -10,11 +10,13 @@ from __future__ import annotations
 from collections import deque
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given
 
 from subgoal_rl.worlds import BUILTIN, Dynamics, build_dynamics, load_world, parse_map
 from subgoal_rl.worlds.maps import GridMap
+
+from .conftest import budget
+from .strategies import l_path_map_texts
 
 MOVES = {0: (0, -1), 1: (1, 0), 2: (0, 1), 3: (-1, 0)}
 """The spec's actions: 0 north (y-1), 1 east (x+1), 2 south (y+1), 3 west (x-1)."""
@@ -75,43 +77,8 @@ def _distance(grid: GridMap, a: tuple[int, int], b: tuple[int, int]) -> int:
     return min(d for (x, y, _), d in dist.items() if (x, y) == b)
 
 
-@st.composite
-def small_maps(draw: st.DrawFn) -> str:
-    """A random valid map text: an L-shaped floor path from S to G, walls, keys, doors.
-
-    Doors stand off the path (the goal stays reachable); a door opens with its default key or,
-    through a ``!door`` line, with a random non-empty set of the keys on the map.
-    """
-    w = draw(st.integers(2, 6))
-    h = draw(st.integers(1, 4))
-    cells = [(x, y) for y in range(h) for x in range(w)]
-    s, g = draw(st.lists(st.sampled_from(cells), min_size=2, max_size=2, unique=True))
-    path = {(x, s[1]) for x in range(min(s[0], g[0]), max(s[0], g[0]) + 1)}
-    path |= {(g[0], y) for y in range(min(s[1], g[1]), max(s[1], g[1]) + 1)}
-    grid = {c: draw(st.sampled_from(".#")) if c not in path else "." for c in cells}
-    grid[s], grid[g] = "S", "G"
-    free = [c for c in cells if c not in (s, g)]
-    n_keys = draw(st.integers(0, min(3, len(free))))
-    key_ids = draw(st.lists(st.integers(1, 4), min_size=n_keys, max_size=n_keys, unique=True))
-    key_cells = draw(st.permutations(free))[:n_keys]
-    for k, c in zip(key_ids, key_cells, strict=True):
-        grid[c] = str(k)
-    lines: list[str] = []
-    off_path = [c for c in free if c not in path and c not in key_cells]
-    if key_ids and off_path:
-        letters = draw(st.lists(st.sampled_from("ABCD"), max_size=2, unique=True))
-        door_cells = draw(st.permutations(off_path))[: len(letters)]
-        for letter, cell in zip(letters, door_cells, strict=False):
-            grid[cell] = letter
-            if ord(letter) - ord("A") + 1 not in key_ids or draw(st.booleans()):
-                openers = draw(st.lists(st.sampled_from(key_ids), min_size=1, unique=True))
-                lines.append(f"!door {letter} " + " ".join(map(str, openers)))
-    rows = ["".join(grid[(x, y)] for x in range(w)) for y in range(h)]
-    return "\n".join([*lines, *rows]) + "\n"
-
-
-@settings(max_examples=150)
-@given(small_maps())
+@budget(0.5)
+@given(l_path_map_texts())
 def test_tables_follow_the_spec_rules_for_every_state_and_action(text: str) -> None:
     """I-10, I-16: walls, boundary, doors, key set, goal: every table entry follows the rules."""
     dyn = build_dynamics(parse_map(text, "random"))

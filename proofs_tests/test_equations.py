@@ -14,7 +14,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from subgoal_rl import equations as eq
@@ -22,6 +22,7 @@ from subgoal_rl.errors import ArrayError, ParameterError
 from subgoal_rl.validate import FloatArray
 
 from . import strategies as strat
+from .conftest import budget
 
 U = 2.0**-53
 """The unit roundoff of binary64."""
@@ -118,7 +119,7 @@ def _value_iteration(mdp: strat.Mdp) -> list[list[float]]:
     return rows
 
 
-@settings(max_examples=60)
+@budget(0.5)
 @given(st.booleans().flatmap(lambda virtual: strat.mdps(virtual=virtual)))
 def test_synchronous_sweeps_converge_to_value_iteration(mdp: strat.Mdp) -> None:
     """Eqs. (3)(4): repeated synchronous sweeps of the update converge to value iteration's Q*.
@@ -146,7 +147,7 @@ def test_synchronous_sweeps_converge_to_value_iteration(mdp: strat.Mdp) -> None:
             assert abs(q[s][a] - star[s][a]) <= 1e-8
 
 
-@settings(max_examples=50)
+@budget(0.2)
 @given(st.integers(1, 8), st.floats(0.3, 1.0), st.floats(0.0, 0.9))
 def test_subgoal_values_learn_the_discounted_virtual_return(
     distance: int, alpha: float, gamma: float
@@ -347,7 +348,6 @@ def test_reduce_c_never_increases_never_goes_negative(c_i: float, beta: float) -
     assert new == (beta * c_i if beta * c_i >= SMALLEST_NORMAL else 0.0)
 
 
-@settings(max_examples=100)
 @given(strat.betas, st.integers(1, 60))
 def test_k_reductions_of_c_give_beta_to_the_k_until_the_flush(beta: float, k: int) -> None:
     """Eq. (11): c_0 = 1 reduced k times equals beta^k (within k roundings) until it flushes.
@@ -573,7 +573,6 @@ def _d_and_nearby_d_circ(draw: st.DrawFn) -> tuple[float, float]:
     return d, (dc if dc < d else math.nextafter(d, 0.0))
 
 
-@settings(max_examples=100)
 @given(
     _d_and_nearby_d_circ(),
     st.one_of(st.sampled_from([0.01, 0.005, 0.125, 0.25, 1.0]), st.floats(0.5, 1.0)),
@@ -635,6 +634,22 @@ def test_extreme_but_finite_values_give_finite_results(r: strat.Rows, data: st.D
     assert dc >= 0.0 and not math.isnan(dc)
 
 
+def _blames(name: str) -> str:
+    """A ``match=`` pattern for a message that blames the argument ``name`` and no other.
+
+    Every message begins with the argument it blames (``c must hold ...``), so the pattern is
+    anchored there: ``^c must`` cannot match the message about d (which contains a "c" too, in
+    "coefficients"), ``^q must`` not one about q_sub, ``^d_i must`` not one about d_circ_i.
+    ``"a+b"`` is a pair whose numbers of actions differ; that message names both, in order:
+    ``a has N actions but b has M``.
+    """
+    first, _, second = name.partition("+")
+    assert first.isidentifier() and (not second or second.isidentifier()), name
+    if second:
+        return rf"^{first} has \d+ actions but {second} has \d+;"
+    return rf"^{first} must "
+
+
 BAD_PARAMETERS = [
     ("alpha", lambda v: eq.q_learning_update(0.0, 0.0, None, v, 0.9), [0.0, -0.1, 1.5, math.nan]),
     ("gamma", lambda v: eq.q_learning_update(0.0, 0.0, None, 0.5, v), [1.0, -0.1, math.inf]),
@@ -659,7 +674,7 @@ def test_parameters_outside_their_domain_raise_parameter_error(
 ) -> None:
     """Each parameter outside its spec domain raises ParameterError naming it (and ValueError)."""
     assert callable(call)
-    with pytest.raises(ParameterError, match=name) as info:
+    with pytest.raises(ParameterError, match=_blames(name)) as info:
         call(value)
     assert isinstance(info.value, ValueError)
 
@@ -668,14 +683,14 @@ def test_coefficient_vectors_outside_their_domain_raise_parameter_error() -> Non
     """Negative or non-finite c or d vectors raise ParameterError naming c or d."""
     q, q_sub = np.zeros(2), np.zeros((1, 2))
     for bad in (np.array([-1.0]), np.array([math.nan]), np.array([math.inf])):
-        with pytest.raises(ParameterError, match="c"):
+        with pytest.raises(ParameterError, match=_blames("c")):
             eq.composite_q(q, q_sub, bad, np.ones(1))
-        with pytest.raises(ParameterError, match="d"):
+        with pytest.raises(ParameterError, match=_blames("d")):
             eq.q_tilde(q, q_sub, np.ones(1), bad, ())
 
 
 BAD_ARRAYS = [
-    ("q_sub", lambda: eq.composite_q(np.zeros(2), np.zeros((1, 3)), np.ones(1), np.ones(1))),
+    ("q_sub+q", lambda: eq.composite_q(np.zeros(2), np.zeros((1, 3)), np.ones(1), np.ones(1))),
     ("c", lambda: eq.composite_q(np.zeros(2), np.zeros((1, 2)), np.ones(2), np.ones(1))),
     ("d", lambda: eq.composite_q(np.zeros(2), np.zeros((2, 2)), np.ones(2), np.ones(3))),
     ("q", lambda: eq.composite_q(np.array([0.0, math.nan]), np.zeros((0, 2)), (), ())),
@@ -686,11 +701,11 @@ BAD_ARRAYS = [
     ("downstream", lambda: eq.q_tilde(np.zeros(2), np.zeros((2, 2)), [1, 1], [1, 1], [0, 0])),
     ("q_tilde_i", lambda: eq.downstream_greedy_action(np.array([math.nan]))),
     ("q_i", lambda: eq.subgoal_greedy_action(np.zeros((1, 1)))),
-    ("q_tilde_i", lambda: eq.preconditions_hold(np.zeros(2), np.zeros(3))),
+    ("q_i+q_tilde_i", lambda: eq.preconditions_hold(np.zeros(2), np.zeros(3))),
     ("q_i", lambda: eq.conflict_actions(np.array([math.inf, 0.0]), np.zeros(2))),
     ("q_tilde_i", lambda: eq.is_redundant(np.zeros(2), np.array([0.0, -math.inf]))),
     ("q_i", lambda: eq.is_harmful(np.zeros(()), np.zeros(1))),
-    ("q_tilde_i", lambda: eq.d_circ(np.zeros(2), np.zeros(1), 1.0)),
+    ("q_i+q_tilde_i", lambda: eq.d_circ(np.zeros(2), np.zeros(1), 1.0)),
     ("q_next", lambda: eq.q_learning_update(0.0, 0.0, np.array([math.nan]), 0.5, 0.5)),
 ]
 
@@ -701,5 +716,5 @@ BAD_ARRAYS = [
 def test_bad_arrays_raise_array_error(name: str, call: object) -> None:
     """Mismatched shapes, NaN or inf action values and bad indices raise ArrayError naming them."""
     assert callable(call)
-    with pytest.raises(ArrayError, match=name):
+    with pytest.raises(ArrayError, match=_blames(name)):
         call()

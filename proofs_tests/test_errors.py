@@ -12,6 +12,7 @@ import io
 import math
 import os
 import re
+import shlex
 import subprocess
 import sys
 from collections.abc import Callable
@@ -23,7 +24,8 @@ import pytest
 
 from subgoal_rl import cli, engine, validate
 from subgoal_rl import equations as eq
-from subgoal_rl.commands import learn as learn_command
+from subgoal_rl.commands import learn
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import control_step
 from subgoal_rl.errors import (
     ArrayError,
@@ -33,7 +35,7 @@ from subgoal_rl.errors import (
     SubgoalRLError,
 )
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, subgoal_keys
+from subgoal_rl.learner import subgoal_keys
 from subgoal_rl.worlds import build_dynamics, load_map, load_world, parse_map
 
 from .conftest import REPO
@@ -54,6 +56,9 @@ class Case:
     raises: type[SubgoalRLError]
     message: str
     call: Callable[[], object]
+    input: str = ""
+    """The "bad input" cell of docs/errors.md; empty for the entries written out here by hand,
+    whose text is in :data:`INPUTS`."""
 
 
 def map_file(content: str | bytes) -> Callable[[], object]:
@@ -464,6 +469,7 @@ def interval_cases(name: str, domain: str, bad: list[float]) -> list[Case]:
             ParameterError,
             f"{name} must lie in {domain}, got {value!r}",
             config(**{name: value}),
+            f"`LearnConfig({name}={value!r}).checked(graph)`",
         )
         for value in bad
     ]
@@ -474,6 +480,7 @@ def interval_cases(name: str, domain: str, bad: list[float]) -> list[Case]:
                 ParameterError,
                 f"{name} must be a finite real number in {domain}, got {value!r}",
                 config(**{name: value}),
+                f"`LearnConfig({name}={value!r}).checked(graph)`",
             )
         )
     cases.append(
@@ -482,6 +489,7 @@ def interval_cases(name: str, domain: str, bad: list[float]) -> list[Case]:
             ParameterError,
             f"{name} must be a finite real number in {domain}, got [0.5] of type list",
             config(**{name: [0.5]}),
+            f"`LearnConfig({name}=[0.5]).checked(graph)`",
         )
     )
     return cases
@@ -749,24 +757,28 @@ def array_cases() -> list[Case]:
                 ArrayError,
                 f"{arg} must have shape (A,) (1-d), got shape (1, 2)",
                 lambda f=f: f([[0.0, 1.0]]),
+                f"`{fn}`: a 2-d row",
             ),
             Case(
                 f"array-{fn}-empty",
                 ArrayError,
                 f"{arg} must hold at least one action (A >= 1), got shape (0,)",
                 lambda f=f: f([]),
+                f"`{fn}`: no action (`[]`)",
             ),
             Case(
                 f"array-{fn}-nan",
                 ArrayError,
                 f"{arg} {FINITE} {arg}[1] = nan",
                 lambda f=f: f([0.0, NAN]),
+                f"`{fn}`: a NaN",
             ),
             Case(
                 f"array-{fn}-inf",
                 ArrayError,
                 f"{arg} {FINITE} {arg}[0] = inf",
                 lambda f=f: f([INF, 0.0]),
+                f"`{fn}`: an infinity",
             ),
         ]
     for fn, g in pair_functions().items():
@@ -776,6 +788,7 @@ def array_cases() -> list[Case]:
                 ArrayError,
                 "q_i must have shape (A,) (1-d), got shape (2, 1)",
                 lambda g=g: g([[1.0], [0.0]], [0.0, 1.0]),
+                f"`{fn}`: a 2-d row",
             ),
             Case(
                 f"array-{fn}-lengths",
@@ -783,18 +796,21 @@ def array_cases() -> list[Case]:
                 "q_i has 2 actions but q_tilde_i has 3; "
                 "both must have the same number of actions A (the last axis)",
                 lambda g=g: g([1.0, 0.0], [0.0, 1.0, 0.0]),
+                f"`{fn}`: `q_i` and `q_tilde_i` of different lengths",
             ),
             Case(
                 f"array-{fn}-nan",
                 ArrayError,
                 f"q_tilde_i {FINITE} q_tilde_i[0] = nan",
                 lambda g=g: g([1.0, 0.0], [NAN, 1.0]),
+                f"`{fn}`: a NaN",
             ),
             Case(
                 f"array-{fn}-inf",
                 ArrayError,
                 f"q_i {FINITE} q_i[1] = -inf",
                 lambda g=g: g([1.0, -INF], [0.0, 1.0]),
+                f"`{fn}`: an infinity",
             ),
         ]
     for fn, h in row_functions().items():
@@ -805,12 +821,14 @@ def array_cases() -> list[Case]:
                 ArrayError,
                 f"{qn} must have shape (A,) (1-d), got shape (1, 2)",
                 lambda h=h: h([Q], Q_SUB, C, D),
+                f"`{fn}`: `{qn}` 2-d",
             ),
             Case(
                 f"array-{fn}-q-sub-shape",
                 ArrayError,
                 f"{qsn} must have shape (n, A) (2-d), got shape (2,)",
                 lambda h=h: h(Q, Q_SUB[0], C, D),
+                f"`{fn}`: `{qsn}` 1-d",
             ),
             Case(
                 f"array-{fn}-actions",
@@ -818,36 +836,42 @@ def array_cases() -> list[Case]:
                 f"{qsn} has 3 actions but {qn} has 2; "
                 "both must have the same number of actions A (the last axis)",
                 lambda h=h: h(Q, [[1.0, 0.0, 0.0]], C, D),
+                f"`{fn}`: `{qsn}` with 3 actions, `{qn}` with 2",
             ),
             Case(
                 f"array-{fn}-c-shape",
                 ArrayError,
                 "c must have shape (1,), one coefficient per subgoal, got shape (2,)",
                 lambda h=h: h(Q, Q_SUB, [1.0, 1.0], D),
+                f"`{fn}`: `c` of 2 values for 1 subgoal",
             ),
             Case(
                 f"array-{fn}-q-nan",
                 ArrayError,
                 f"{qn} {FINITE} {qn}[0] = nan",
                 lambda h=h: h([NAN, 1.0], Q_SUB, C, D),
+                f"`{fn}`: NaN in `{qn}`",
             ),
             Case(
                 f"array-{fn}-q-sub-inf",
                 ArrayError,
                 f"{qsn} {FINITE} {qsn}[0, 1] = inf",
                 lambda h=h: h(Q, [[1.0, INF]], C, D),
+                f"`{fn}`: inf in `{qsn}`",
             ),
             Case(
                 f"array-{fn}-d-nan",
                 ParameterError,
                 "d must hold finite coefficients >= 0, got d[0] = nan",
                 lambda h=h: h(Q, Q_SUB, C, [NAN]),
+                f"`{fn}`: NaN in `d`",
             ),
             Case(
                 f"array-{fn}-c-negative",
                 ParameterError,
                 "c must hold finite coefficients >= 0, got c[0] = -0.5",
                 lambda h=h: h(Q, Q_SUB, [-0.5], D),
+                f"`{fn}`: `c = [-0.5]`",
             ),
         ]
     cases += [
@@ -902,6 +926,109 @@ def array_cases() -> list[Case]:
 
 ARRAYS = array_cases()
 CATALOGUE = MAPS + GRAPHS + PARAMETERS + ARRAYS
+
+INPUTS: dict[str, str] = {
+    "map-empty": "empty file",
+    "map-no-rows": "only a comment, a blank line and a `!door` line",
+    "map-ragged-short": "a row shorter than the first",
+    "map-ragged-long": "a row longer than the first (CRLF line ends)",
+    "map-no-start": "no `S`",
+    "map-two-starts": "two `S`",
+    "map-no-goal": "no `G`",
+    "map-two-goals": "two `G`",
+    "map-unknown-character": "unknown character",
+    "map-lowercase-door": "a lowercase letter",
+    "map-tab": "a tab in a row",
+    "map-form-feed": "a form feed in a row (only `\\n`, `\\r\\n`, `\\r` end lines)",
+    "map-bom": "a UTF-8 byte-order mark",
+    "map-key-twice": "key 1 on two cells",
+    "map-door-no-key": "door `B` (key 2) with only key 1 on the map",
+    "map-door-keys-absent": "`!door A 5 6` with only key 1 on the map",
+    "map-directive-unknown": "`!wall A 1`",
+    "map-directive-short": "`!door A` (no key)",
+    "map-directive-start": "`!door S 1`",
+    "map-directive-goal": "`!door  G 1`",
+    "map-directive-letter": "`!door AB 1`",
+    "map-directive-key-0": "`!door A 1 0`",
+    "map-directive-key-10": "`!door A 10`",
+    "map-directive-key-unicode": "`!door A` with an Arabic-Indic digit one",
+    "map-directive-twice": "two `!door A` lines",
+    "map-directive-unused": "`!door B 1`, no door `B` on the map",
+    "map-not-utf8": "byte 0xff in a row",
+    "map-latin1": "a Latin-1 `é` in a comment",
+    "map-no-such-file": '`load_map("nosuch.txt")`',
+    "map-unknown-world": '`load_map("gw9")`',
+    "map-directory": '`load_map("maps")`, a folder',
+    "map-no-name": '`load_map("")`',
+    "map-unprintable-name": '`load_map("a\\nb")` (unprintable names are quoted)',
+    "map-name-too-long": '`load_map("a" * 256)`, longer than the file system allows',
+    "map-goal-unreachable": "`#S#G#`: a wall between S and G (`load_world`, `build_dynamics`)",
+    "map-key-behind-its-door": "`#SA1G#`: key 1 lies behind door A, which needs it",
+    "map-too-many-states": "9 keys on 13x1 cells, `max_states=1000`",
+    "map-too-many-states-default": "9 keys on 100x100 cells, default budget 2^22 states",
+    "map-max-states-not-int": '`max_states="x"` passed to `load_world`',
+    "graph-cycle": '`parse("key1 -> key2 -> key1 -> F")`',
+    "graph-self-loop": '`parse("key1 -> key1 -> F")`',
+    "graph-unknown-subgoal": '`SubgoalGraph(["key1"], [("key1", "key9"), ("key1", "F")])`',
+    "graph-unknown-index-name": '`parse("key1 -> F").index("key2")`',
+    "graph-not-a-key": '`subgoal_keys(parse("door1 -> F"), load_world("gw2"))`',
+    "graph-key-not-on-map": '`subgoal_keys(parse("key1 -> key3 -> F"), load_world("gw2"))`',
+    "graph-invalid-name": '`parse("key 1 -> F")`',
+    "graph-empty-name": '`parse("key1 -> -> F")`',
+    "graph-alone": '`parse("key1")`',
+    "graph-duplicate-name": '`SubgoalGraph(["key1", "key1"], [("key1", "F")])`',
+    "graph-duplicate-edge": '`parse("key1 -> F; key1 -> F")`',
+    "graph-goal-as-subgoal": '`SubgoalGraph(["F"], [])`',
+    "graph-edge-out-of-goal": '`parse("key1 -> F -> key2")`',
+    "graph-goal-unreachable": '`parse("key1 -> key2")`',
+    "graph-not-text": "`parse(None)`",
+    "graph-bad-index-edge": '`from_indices(["key1"], [[0, 1]])`',
+    "graph-empty-downstream": '`parse("none").downstream(0)`',
+    "graph-empty-required": '`validate.require_subgoals(parse("none").n, "the audit")`',
+    "param-alpha-str": '`alpha="0.1"`',
+    "param-alpha-none": "`alpha=None`",
+    "param-alpha-bool": "`alpha=True`",
+    "param-alpha-huge-int": "`alpha=10**400`",
+    "param-delta-0": "`delta=(0.0,)`",
+    "param-delta-above-1": "`delta=(1.5,)`",
+    "param-delta-nan": "`delta=(nan,)`",
+    "param-delta-str": '`delta=("x",)`',
+    "param-delta-length": "`delta=(0.01, 0.01)` for one subgoal",
+    "param-delta-length-empty-graph": '`LearnConfig(delta=(0.01,)).checked(parse("none"))`',
+    "param-delta-not-a-sequence": "`validate.deltas(0.01, 1)`",
+    "param-episodes-0": "`episodes=0`",
+    "param-episodes-float": "`episodes=2.5`",
+    "param-episodes-bool": "`episodes=True`",
+    "param-max-episodes-below": "`episodes=10, max_episodes=5`",
+    "param-max-steps-0": "`max_steps=0`",
+    "param-seed-negative": "`seed=-1`",
+    "param-seed-float": "`seed=1.5`",
+    "param-control": '`control="maybe"`',
+    "param-selector": '`selector="greedy"`',
+    "param-engine": '`engine.resolve("turbo")` (also `engine.run(..., engine="turbo")`)',
+    "param-reduce-c-beta": "`reduce_c(1.0, 1.0)`",
+    "param-reduce-c-negative": "`reduce_c(-1.0, 0.5)`",
+    "param-reduce-c-inf": "`reduce_c(inf, 0.5)`",
+    "param-d-circ-c-nan": "`d_circ(q_i, q_tilde_i, nan)`",
+    "param-update-d-nan": "`update_d(nan, 0.5, 0.1)`",
+    "param-update-d-circ-negative": "`update_d(1.0, -1.0, 0.1)`",
+    "param-update-d-circ-nan": "`update_d(1.0, nan, 0.1)`",
+    "param-update-d-delta": "`update_d(1.0, 0.5, 0.0)`",
+    "param-q-sa-nan": "`q_learning_update(nan, 0.0, None, 0.1, 0.9)`",
+    "param-reward-inf": "`q_learning_update(0.0, inf, None, 0.1, 0.9)`",
+    "param-update-alpha": "`q_learning_update(0.0, 1.0, None, 0.0, 0.9)`",
+    "param-control-step-delta": "`control_step(..., delta=[0.1, 0.2])`, one subgoal",
+    "param-control-step-beta": "`control_step(..., beta=nan, ...)`",
+    "array-q-tilde-downstream": "`q_tilde(q, q_sub, c, d, [3])`, one subgoal",
+    "array-control-step-graph": "`control_step` with 2 rows of `q_sub_s` and a graph of 1 subgoal",
+    "array-strings": '`composite_q(["0", "1"], ...)`',
+    "array-complex": "`composite_q([1j, 0.0], ...)`",
+    "array-bool": "`composite_q([True, False], ...)`",
+    "array-ragged": "`q_sub=[[1.0, 0.0], [1.0]]`",
+    "array-none": "`composite_q([None, 1.0], ...)`",
+}
+"""The "bad input" cell of docs/errors.md for the entries written out by hand, by id (the
+generated entries of ``interval_cases`` and ``array_cases`` carry their own)."""
 
 
 @pytest.mark.parametrize("case", CATALOGUE, ids=[c.id for c in CATALOGUE])
@@ -966,6 +1093,8 @@ class CliCase:
     last: str
     usage: bool = False
     """True for argparse usage errors (a usage line precedes the error line)."""
+    note: str = ""
+    """Said after the command in docs/errors.md, e.g. ``(a ragged map)``."""
 
 
 LEARN = ("learn", "--episodes", "1")
@@ -982,6 +1111,7 @@ LEARN_CASES = [
         (*LEARN, "--world", "bad.txt"),
         f"{ERR}bad.txt:2:5: ragged row of 4 cells, but the first row (line 1) has 5; "
         "every row must have 5 cells",
+        note="(a ragged map)",
     ),
     CliCase(
         "cli-learn-graph-cycle",
@@ -997,6 +1127,7 @@ LEARN_CASES = [
         "cli-learn-key-not-on-map",
         (*LEARN, "--subgoals", "key3 -> F"),
         f"{ERR}subgoal 'key3': there is no key 3 on map gw2 (keys: [1, 2])",
+        note="(gw2 has keys 1 and 2)",
     ),
     CliCase(
         "cli-learn-delta-text",
@@ -1018,11 +1149,13 @@ LEARN_CASES = [
         (*LEARN, *KEY1, "--delta", "0.01,0.02"),
         f"{ERR}delta must have one value per subgoal: 1 value(s) for 1 subgoal(s), "
         "got 2: [0.01, 0.02]",
+        note="(one subgoal)",
     ),
     CliCase(
         "cli-learn-delta-no-subgoals",
         (*LEARN, "--delta", "0.01"),
         f"{ERR}delta must have one value per subgoal: 0 value(s) for 0 subgoal(s), got 1: [0.01]",
+        note="(no subgoals)",
     ),
     CliCase(
         "cli-learn-seed-negative",
@@ -1094,11 +1227,13 @@ REPRODUCE_CASES = [
         "cli-reproduce-out-under-a-file",
         ("reproduce", "table2", "--out", "bad.txt/results", *QUICK),
         f"{ERR}--out bad.txt/results: cannot write there (Not a directory)",
+        note="(`bad.txt` is a file)",
     ),
     CliCase(
         "cli-reproduce-out-is-a-file",
         ("reproduce", "table2", "--out", "bad.txt", *QUICK),
         f"{ERR}--out bad.txt: cannot write there (File exists)",
+        note="(`bad.txt` is a file)",
     ),
 ]
 CLI_CASES = LEARN_CASES + REPRODUCE_CASES
@@ -1160,6 +1295,79 @@ def test_docs_match_the_catalogue() -> None:
         assert rows[key] == value, key
 
 
+SECTIONS = {"maps": MAPS, "graphs": GRAPHS, "parameters": PARAMETERS, "arrays": ARRAYS}
+"""The generated tables of docs/errors.md, one per part of the catalogue (and ``cli``)."""
+BEGIN = "<!-- BEGIN GENERATED TABLE {}: python -m proofs_tests.test_errors --write -->"
+END = "<!-- END GENERATED TABLE -->"
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def case_input(case: Case) -> str:
+    """The "bad input" cell of an entry: its own, or the hand-written one of :data:`INPUTS`."""
+    return case.input or INPUTS.get(case.id, "")
+
+
+def cli_command(case: CliCase) -> str:
+    """The "command" cell of a command-line entry: the command as a shell would take it."""
+    command = f"`subgoal-rl {shlex.join(case.argv)}`"
+    return f"{command} {case.note}" if case.note else command
+
+
+def render_table(name: str) -> str:
+    """One generated table of docs/errors.md, markers included, in catalogue order."""
+    if name == "cli":
+        rows = ["| id | command | exit | last line on stderr |", "|---|---|---|---|"]
+        rows += [
+            f"| `{c.id}` | {_cell(cli_command(c))} | {'2 + usage' if c.usage else '2'} | "
+            f"`{_cell(c.last)}` |"
+            for c in CLI_CASES
+        ]
+    else:
+        rows = ["| id | bad input | error | message |", "|---|---|---|---|"]
+        rows += [
+            f"| `{c.id}` | {_cell(case_input(c))} | {c.raises.__name__} | `{_cell(c.message)}` |"
+            for c in SECTIONS[name]
+        ]
+    return "\n".join([BEGIN.format(name), *rows, END])
+
+
+def render(text: str) -> str:
+    """``text`` (docs/errors.md) with each generated table replaced by the catalogue's.
+
+    Raises:
+        ValueError: a table's BEGIN ... END markers are missing.
+    """
+    for name in [*SECTIONS, "cli"]:
+        begin = BEGIN.format(name)
+        start = text.find(begin)
+        end = text.find(END, start)
+        if start < 0 or end < 0:
+            raise ValueError(f"docs/errors.md lacks the block {begin!r} ... {END!r}")
+        text = text[:start] + render_table(name) + text[end + len(END) :]
+    return text
+
+
+def test_docs_tables_are_generated_from_the_catalogue() -> None:
+    """docs/errors.md's tables are what the catalogue renders: ids, inputs, classes, messages.
+
+    Regenerate them with ``python -m proofs_tests.test_errors --write``.
+    """
+    text = DOC.read_text(encoding="utf-8")
+    assert render(text) == text, (
+        "docs/errors.md is stale: run `python -m proofs_tests.test_errors --write`"
+    )
+
+
+def test_every_entry_says_what_its_bad_input_is() -> None:
+    """Each entry has one "bad input" text: its own (generated entries) or one in INPUTS."""
+    for case in CATALOGUE:
+        assert bool(case.input) != (case.id in INPUTS), case.id
+    assert set(INPUTS) <= {c.id for c in CATALOGUE}, set(INPUTS) - {c.id for c in CATALOGUE}
+
+
 def test_cli_process_prints_one_line(tmp_path: Path) -> None:
     """The installed entry point, as a process: exit 2, one stderr line, no traceback."""
     done = subprocess.run(
@@ -1182,7 +1390,7 @@ def test_cli_bug_keeps_its_traceback(monkeypatch: pytest.MonkeyPatch) -> None:
     def broken(args: object) -> int:
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(learn_command, "run", broken)
+    monkeypatch.setattr(learn, "run", broken)
     with pytest.raises(RuntimeError, match="a bug"):
         cli.main(["learn", "--episodes", "1"])
 
@@ -1193,6 +1401,20 @@ def test_cli_interrupt_exits_130(monkeypatch: pytest.MonkeyPatch) -> None:
     def interrupted(args: object) -> int:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(learn_command, "run", interrupted)
+    monkeypatch.setattr(learn, "run", interrupted)
     code, out, err = run_cli(("learn", "--episodes", "1"))
     assert (code, out, err) == (130, "", "subgoal-rl: interrupted\n")
+
+
+def main(argv: list[str]) -> int:
+    """``--write`` regenerates the tables of docs/errors.md; otherwise exit 1 if they are stale."""
+    current = DOC.read_text(encoding="utf-8")
+    fresh = render(current)
+    if argv == ["--write"]:
+        DOC.write_text(fresh, encoding="utf-8")
+        return 0
+    return 0 if fresh == current else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

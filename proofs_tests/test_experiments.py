@@ -12,13 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.experiments import claims, report
-from subgoal_rl.experiments.paper import TABLE2, TABLES, ablation_tables
-from subgoal_rl.experiments.reproduce import RowResult, TableResult, run_tables, selected_tables
-from subgoal_rl.experiments.runner import (
+from subgoal_rl.experiments.backends import (
     Job,
     Summary,
     decode_runs,
@@ -26,10 +25,13 @@ from subgoal_rl.experiments.runner import (
     run_job,
     run_jobs,
 )
+from subgoal_rl.experiments.paper import TABLE2, TABLES, ablation_tables
+from subgoal_rl.experiments.reproduce import RowResult, TableResult, run_tables, selected_tables
 from subgoal_rl.experiments.stats import describe
 from subgoal_rl.experiments.store import ResultCache, atomic_write_text, job_key
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig
+
+from .conftest import budget
 
 values = st.lists(st.one_of(st.none(), st.integers(0, 3), st.sampled_from([0.0, 1.5, 2.0**-1074])))
 
@@ -129,7 +131,7 @@ def _fake_table2(d_correct: float, d_wrong: float) -> TableResult:
     return TableResult(TABLE2, tuple(rows))
 
 
-@settings(max_examples=20)
+@budget(0.1)
 @given(st.floats(1e-3, 1.0), st.floats(1e-12, 1e-3))
 def test_claim_c5_decides_on_the_ratio(d_correct: float, d_wrong: float) -> None:
     """Claim C5 (Table 2): holds iff every mean ratio d_correct / d_wrong exceeds 1e5."""

@@ -13,26 +13,24 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import event, given, settings
+from hypothesis import event, given
 from hypothesis import strategies as st
 
-from subgoal_rl import engine as engines
 from subgoal_rl import fast
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.engine import fast_available, resolve, run
 from subgoal_rl.errors import GraphError, ParameterError
-from subgoal_rl.graph import GOAL, SubgoalGraph
-from subgoal_rl.learner import CONTROLS, SELECTORS, LearnConfig, TrialResult, run_trial
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.learner import TrialResult, run_trial
 from subgoal_rl.rng import SplitMix64
-from subgoal_rl.worlds import build_dynamics, load_world, parse_map
-from subgoal_rl.worlds.dynamics import Dynamics
+from subgoal_rl.worlds import load_world
 
-from .strategies import dags
-
-DOOR_LETTERS = "ABCDEFHIJ"
-"""Door letters (G and S are the goal and the start)."""
+from .conftest import budget
+from .strategies import TrialCase, dags, trial_cases
 
 
 def bits(a: np.ndarray) -> bytes:
@@ -55,200 +53,12 @@ def assert_identical(ref: TrialResult, got: TrialResult) -> None:
     assert bits(got.q_sub) == bits(ref.q_sub), "some Q_i differs"
 
 
-# --- random worlds, built so that the goal is reachable ---------------------------------------
+# --- random worlds, built so that the goal is reachable (strategies.trial_cases) ---------------
 
 
-@dataclass(frozen=True)
-class World:
-    """A random map (its text) with its key ids."""
-
-    text: str
-    key_ids: tuple[int, ...]
-
-
-def _subsets(items: list[int]) -> st.SearchStrategy[list[int]]:
-    """A non-empty subset of distinct items (the keys that open a door)."""
-    return st.permutations(sorted(set(items))).flatmap(
-        lambda p: st.integers(1, len(p)).map(lambda k: list(p[:k]))
-    )
-
-
-@st.composite
-def worlds(draw: st.DrawFn, max_keys: int = 3) -> World:
-    """A random key/door world whose goal is reachable by construction.
-
-    A monotone path of cells joins the start to the goal; every door on the path opens with a
-    key that lies earlier on the path, so walking the path picks the keys up first (keys
-    accumulate). Cells off the path are floor, wall or doors opened by any keys on the map.
-    """
-    width, height = draw(st.integers(2, 7)), draw(st.integers(1, 5))
-    cells = [(x, y) for y in range(height) for x in range(width)]
-    start, goal = draw(st.permutations(cells))[:2]
-    if draw(st.booleans()):  # opposite corners: a longer path, more room for keys and doors
-        start, goal = draw(st.permutations([cells[0], cells[-1]]))
-    dx, dy = goal[0] - start[0], goal[1] - start[1]
-    moves = draw(st.permutations(["x"] * abs(dx) + ["y"] * abs(dy)))
-    path = [start]
-    for move in moves:
-        x, y = path[-1]
-        step_x, step_y = (1 if dx > 0 else -1, 0) if move == "x" else (0, 1 if dy > 0 else -1)
-        path.append((x + step_x, y + step_y))
-    free = [cell for cell in cells if cell not in (start, goal)]
-    n_keys = min(draw(st.integers(0, max_keys)), len(free))
-    key_ids = tuple(draw(st.permutations(range(1, 10)))[:n_keys])
-    inner_path = path[1:-1]
-    off_path = [cell for cell in free if cell not in inner_path]
-    # keys on the path first (they are picked up on the way), the rest anywhere
-    key_cells = (draw(st.permutations(inner_path)) + draw(st.permutations(off_path)))[:n_keys]
-    if n_keys and draw(st.booleans()):
-        key_cells = draw(st.permutations(free))[:n_keys]
-    grid = {cell: "." for cell in cells}
-    grid[start], grid[goal] = "S", "G"
-    for k, cell in zip(key_ids, key_cells, strict=True):
-        grid[cell] = str(k)
-    door_lines: list[str] = []
-    letters = iter(DOOR_LETTERS)
-
-    def add_door(cell: tuple[int, int], openers: list[int]) -> None:
-        letter = next(letters, None)
-        if letter is not None:
-            grid[cell] = letter
-            door_lines.append(f"!door {letter} {' '.join(map(str, sorted(openers)))}")
-
-    keys_so_far: list[int] = []
-    for cell in path[1:-1]:
-        if grid[cell] != ".":
-            keys_so_far += [int(grid[cell])] if grid[cell].isdigit() else []
-            continue
-        if keys_so_far and draw(st.integers(0, 3)) == 0:
-            add_door(cell, draw(_subsets(keys_so_far)))
-    on_path = set(path)
-    for cell in free:
-        if grid[cell] != "." or cell in on_path:
-            continue
-        kind = draw(st.sampled_from(["floor", "floor", "wall", "door"]))
-        if kind == "wall":
-            grid[cell] = "#"
-        elif kind == "door" and key_ids:
-            add_door(cell, draw(_subsets(list(key_ids))))
-    rows = ["#" * (width + 2)]
-    rows += ["#" + "".join(grid[(x, y)] for x in range(width)) + "#" for y in range(height)]
-    rows += ["#" * (width + 2)]
-    return World("\n".join(rows + door_lines) + "\n", key_ids)
-
-
-@st.composite
-def gated_worlds(draw: st.DrawFn) -> World:
-    """Rooms in a row joined by doors, each door's key in a room before it (as in GW1).
-
-    1 to 3 rooms of 1 to 3 columns and 1 to 4 rows; the start in the first room, the goal in
-    the last; door j opens with its own key (sometimes also with another key on the map),
-    which lies in one of rooms 1..j; sometimes one extra key that opens nothing. The keys
-    matter: the goal is reachable only through them.
-    """
-    height = draw(st.integers(1, 4))
-    widths = draw(st.lists(st.integers(1, 3), min_size=1, max_size=3))
-    if len(widths) == 1 and widths[0] * height < 2:  # room for a start and a goal
-        widths = [2]
-    n_doors = len(widths) - 1
-    extra = draw(st.integers(0, 1))
-    ids = draw(st.permutations(range(1, 10)))[: n_doors + extra]
-    rooms: list[list[tuple[int, int]]] = []
-    door_x: list[int] = []
-    x0 = 0
-    for j, w in enumerate(widths):
-        rooms.append([(x, y) for x in range(x0, x0 + w) for y in range(height)])
-        x0 += w
-        if j < n_doors:
-            door_x.append(x0)
-            x0 += 1
-    width = x0
-    grid = {(x, y): "#" if x in door_x else "." for x in range(width) for y in range(height)}
-    start = draw(st.sampled_from(rooms[0]))
-    goal = draw(st.sampled_from([cell for cell in rooms[-1] if cell != start]))
-    grid[start], grid[goal] = "S", "G"
-    door_lines = []
-    for j in range(n_doors):
-        free = [cell for room in rooms[: j + 1] for cell in room if grid[cell] == "."]
-        if not free:  # no room left for the key: leave the door open (floor)
-            grid[(door_x[j], draw(st.integers(0, height - 1)))] = "."
-            continue
-        grid[draw(st.sampled_from(free))] = str(ids[j])
-        letter = DOOR_LETTERS[j]
-        grid[(door_x[j], draw(st.integers(0, height - 1)))] = letter
-        openers = {ids[j]} | ({ids[-1]} if extra and draw(st.booleans()) else set())
-        door_lines.append(f"!door {letter} {' '.join(map(str, sorted(openers)))}")
-    free = [cell for cell, ch in grid.items() if ch == "."]
-    if extra and free:
-        grid[draw(st.sampled_from(free))] = str(ids[-1])
-    rows = ["#" * (width + 2)]
-    rows += ["#" + "".join(grid[(x, y)] for x in range(width)) + "#" for y in range(height)]
-    rows += ["#" * (width + 2)]
-    text = "\n".join(rows + door_lines) + "\n"
-    return World(text, tuple(sorted(int(ch) for ch in grid.values() if ch.isdigit())))
-
-
-@st.composite
-def subgoal_graphs(draw: st.DrawFn, key_ids: tuple[int, ...]) -> SubgoalGraph:
-    """A random subgoal DAG over some of the world's keys (``keyK``), indexed in random order."""
-    dag = draw(dags(min_n=min(1, len(key_ids)), max_n=len(key_ids)))
-    chosen = draw(st.permutations(key_ids))[: len(dag.names)]
-    rename = {name: f"key{k}" for name, k in zip(dag.names, chosen, strict=True)}
-    rename[GOAL] = GOAL
-    return SubgoalGraph(
-        [rename[name] for name in dag.names], [(rename[u], rename[v]) for u, v in dag.edges]
-    )
-
-
-@st.composite
-def configs(draw: st.DrawFn, n: int, max_episodes: int = 8, max_steps: int = 40) -> LearnConfig:
-    """Parameters in their domains (often the paper's), a seed, a control mode, a selector."""
-    episodes = draw(st.one_of(st.just(max_episodes), st.integers(1, max_episodes)))
-    delta = draw(
-        st.one_of(
-            st.none(),
-            st.lists(
-                st.one_of(st.sampled_from([0.01, 0.005, 1.0]), st.floats(1e-3, 1.0)),
-                min_size=n,
-                max_size=n,
-            ).map(tuple),
-        )
-    )
-    return LearnConfig(
-        episodes=episodes,
-        seed=draw(st.one_of(st.integers(0, 2**64 - 1), st.integers(0, 2**70))),
-        alpha=draw(st.one_of(st.sampled_from([1.0, 0.5, 0.05]), st.floats(1e-3, 1.0))),
-        gamma=draw(st.one_of(st.sampled_from([0.9, 0.99, 0.5, 0.0]), st.floats(0.0, 0.999))),
-        temperature=draw(st.one_of(st.sampled_from([0.1, 1e-3, 10.0]), st.floats(1e-4, 1e3))),
-        beta=draw(st.one_of(st.sampled_from([0.99, 0.5, 1e-3]), st.floats(1e-6, 0.999))),
-        delta=delta,
-        max_steps=draw(st.one_of(st.just(max_steps), st.integers(1, max_steps))),
-        control=draw(st.sampled_from(CONTROLS)),
-        selector=draw(st.sampled_from(SELECTORS)),
-        epsilon=draw(st.one_of(st.sampled_from([0.0, 0.1, 1.0]), st.floats(0.0, 1.0))),
-    )
-
-
-@dataclass(frozen=True)
-class Case:
-    """A world's dynamics, a subgoal graph over its keys and a config."""
-
-    dynamics: Dynamics
-    graph: SubgoalGraph
-    config: LearnConfig
-    text: str
-
-
-@st.composite
-def cases(draw: st.DrawFn, max_episodes: int = 8, max_steps: int = 40) -> Case:
-    """A random world, a random subgoal DAG over its keys and random parameters."""
-    world = draw(st.one_of(worlds(), gated_worlds()))
-    graph = draw(subgoal_graphs(world.key_ids))
-    config = draw(configs(graph.n, max_episodes, max_steps))
-    return Case(build_dynamics(parse_map(world.text, "random")), graph, config, world.text)
-
-
-def _run_both(case: Case, config: LearnConfig | None = None) -> tuple[TrialResult, TrialResult]:
+def _run_both(
+    case: TrialCase, config: LearnConfig | None = None
+) -> tuple[TrialResult, TrialResult]:
     cfg = case.config if config is None else config
     ref = run_trial(case.dynamics, case.graph, cfg)
     got = fast.run_trial(case.dynamics, case.graph, cfg)
@@ -256,7 +66,7 @@ def _run_both(case: Case, config: LearnConfig | None = None) -> tuple[TrialResul
     return ref, got
 
 
-def _events(case: Case, result: TrialResult) -> None:
+def _events(case: TrialCase, result: TrialResult) -> None:
     """Label what a case exercised (``--hypothesis-show-statistics``)."""
     event(f"subgoals: {case.graph.n}, edges between subgoals: {len(case.graph.edges())}")
     event(f"control {case.config.control}, selector {case.config.selector}")
@@ -269,26 +79,26 @@ def _events(case: Case, result: TrialResult) -> None:
     event(f"a greedy rollout failed: {None in result.greedy_lengths}")
 
 
-@settings(max_examples=150)
-@given(cases(max_episodes=6, max_steps=30))
-def test_random_worlds_identical_after_every_episode(case: Case) -> None:
+@budget(0.5)
+@given(trial_cases(max_episodes=6, max_steps=30))
+def test_random_worlds_identical_after_every_episode(case: TrialCase) -> None:
     # Q and Q_i after episode k are the final tables of the same trial cut at k episodes.
     for k in range(1, case.config.episodes + 1):
         ref, got = _run_both(case, replace(case.config, episodes=k))
         assert_identical(ref, got)
 
 
-@settings(max_examples=300)
-@given(cases(max_episodes=80, max_steps=60))
-def test_random_worlds_identical_longer_trials(case: Case) -> None:
+@budget(0.5)
+@given(trial_cases(max_episodes=80, max_steps=60))
+def test_random_worlds_identical_longer_trials(case: TrialCase) -> None:
     # c, d and the greedy length after every episode; Q and Q_i at the end.
     ref, got = _run_both(case)
     assert_identical(ref, got)
 
 
-@settings(max_examples=60)
-@given(cases(max_episodes=4, max_steps=30), st.integers(0, 12))
-def test_random_worlds_identical_with_max_episodes(case: Case, extra: int) -> None:
+@budget(0.2)
+@given(trial_cases(max_episodes=4, max_steps=30), st.integers(0, 12))
+def test_random_worlds_identical_with_max_episodes(case: TrialCase, extra: int) -> None:
     # Learning goes on past `episodes` until the greedy path is optimal or max_episodes.
     cfg = replace(case.config, max_episodes=case.config.episodes + extra)
     ref, got = _run_both(case, cfg)
@@ -296,9 +106,9 @@ def test_random_worlds_identical_with_max_episodes(case: Case, extra: int) -> No
     assert ref.episodes == got.episodes
 
 
-@settings(max_examples=40)
-@given(cases(max_episodes=10, max_steps=20), st.integers(1, 4))
-def test_chunked_kernel_calls_and_progress(case: Case, chunk: int) -> None:
+@budget(0.1)
+@given(trial_cases(max_episodes=10, max_steps=20), st.integers(1, 4))
+def test_chunked_kernel_calls_and_progress(case: TrialCase, chunk: int) -> None:
     # The kernel runs episodes in chunks; neither the chunk size nor progress changes a bit.
     ref = run_trial(case.dynamics, case.graph, case.config)
     seen: list[int] = []
@@ -314,7 +124,6 @@ def test_chunked_kernel_calls_and_progress(case: Case, chunk: int) -> None:
     assert seen == list(range(1, ref.episodes + 1))
 
 
-@settings(max_examples=100)
 @given(st.integers(0, 2**64 - 1))
 def test_kernel_splitmix64_matches_rng(seed: int) -> None:
     rng = SplitMix64(seed)
@@ -390,10 +199,10 @@ def test_flush_regime_reaches_zero_weights_in_the_sums() -> None:
 
 
 def test_auto_is_fast_when_numba_imports() -> None:
-    assert engines.fast_available()
-    assert engines.resolve("auto") == "fast"
-    assert engines.resolve("fast") == "fast"
-    assert engines.resolve("reference") == "reference"
+    assert fast_available()
+    assert resolve("auto") == "fast"
+    assert resolve("fast") == "fast"
+    assert resolve("reference") == "reference"
 
 
 def test_without_numba_auto_falls_back_with_one_notice_and_fast_is_an_error() -> None:
@@ -426,7 +235,7 @@ def test_without_numba_auto_falls_back_with_one_notice_and_fast_is_an_error() ->
 
 def test_unknown_engine_is_a_parameter_error() -> None:
     with pytest.raises(ParameterError, match="engine must be one of"):
-        engines.run(load_world("gw2"), SubgoalGraph.parse("none"), LearnConfig(), engine="gpu")
+        run(load_world("gw2"), SubgoalGraph.parse("none"), LearnConfig(), engine="gpu")
 
 
 def test_run_with_keys_is_run_trial_with_the_keys_given() -> None:

@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl import cli
@@ -23,52 +23,13 @@ from subgoal_rl.graph import GOAL, PRESETS, SubgoalGraph
 from subgoal_rl.worlds import BUILTIN, build_dynamics, load_map, parse_map
 from subgoal_rl.worlds.maps import GridMap
 
-EXPENSIVE = settings(max_examples=60)
-"""Budget of the properties that build dynamics tables or run the command line."""
+from .conftest import budget
+from .strategies import map_file_bytes, near_valid_map_texts
 
-# ---------------------------------------------------------------- maps
+EXPENSIVE = budget(0.2)
+"""Budget of the properties that run the command line (a tenth of a second each)."""
 
-FLOOR = "#......123AB"
-"""Cells of near-valid maps besides the start and goal: mostly floor, walls, keys and doors."""
-
-JUNK = " x\t\ufeff\x0c\u2028a!;"
-"""Characters that a map row may not hold (or that start a directive or comment line)."""
-
-door_lines = st.builds(
-    lambda word, letter, keys: " ".join([word, letter, *keys]),
-    st.sampled_from(["!door", "!door", "!door", "!dor", "!"]),
-    st.sampled_from(["A", "A", "B", "B", "C", "S", "G", "a", "AB", "1"]),
-    st.lists(st.sampled_from(["1", "2", "3", "1", "2", "0", "10", "x", "\u0661"]), max_size=3),
-)
-extra_lines = st.one_of(st.just("; comment"), st.just(""), st.just("   "), door_lines)
-line_breaks = st.sampled_from(["\n", "\r\n", "\r"])
-
-
-@st.composite
-def map_texts(draw: st.DrawFn) -> str:
-    """A near-valid map text, often valid: a grid with one S and one G, sometimes damaged.
-
-    The grid is drawn from floor, wall, key and door cells; the start and the goal are placed
-    on distinct cells; then, with some probability, a cell is replaced by a stray character or
-    a start/goal, a row is cut or lengthened, and directive, comment and blank lines are mixed
-    in.
-    """
-    width, height = draw(st.integers(2, 6)), draw(st.integers(1, 4))
-    grid = [[draw(st.sampled_from(FLOOR)) for _ in range(width)] for _ in range(height)]
-    cells = [(x, y) for y in range(height) for x in range(width)]
-    start, goal = draw(st.permutations(cells))[:2]
-    grid[start[1]][start[0]], grid[goal[1]][goal[0]] = "S", "G"
-    for _ in range(draw(st.integers(0, 2))):
-        x, y = draw(st.sampled_from(cells))
-        grid[y][x] = draw(st.sampled_from(JUNK + "SG"))
-    lines = ["".join(row) for row in grid]
-    if draw(st.integers(0, 4)) == 0:
-        y = draw(st.integers(0, height - 1))
-        lines[y] = lines[y][: draw(st.integers(0, width + 1))] + draw(st.sampled_from(["", "."]))
-    for extra in draw(st.lists(extra_lines, max_size=3)):
-        lines.insert(draw(st.integers(0, len(lines))), extra)
-    text = draw(line_breaks).join(lines)
-    return text + draw(st.sampled_from(["", "\n", "\r\n"]))
+# ---------------------------------------------------------------- maps (strategies.py builds them)
 
 
 def check_map(grid: GridMap) -> None:
@@ -92,7 +53,7 @@ def check_error(exc: SubgoalRLError, name: str) -> None:
     assert text.startswith(name + ":")
 
 
-@given(st.one_of(st.text(), map_texts()))
+@given(st.one_of(st.text(), near_valid_map_texts()))
 def test_parse_map_loads_or_raises_map_error(text: str) -> None:
     """Any text parses to a valid map or raises MapError naming the file, on one line."""
     try:
@@ -103,8 +64,7 @@ def test_parse_map_loads_or_raises_map_error(text: str) -> None:
         check_map(grid)
 
 
-@EXPENSIVE
-@given(map_texts())
+@given(near_valid_map_texts())
 def test_near_valid_maps_tabulate_or_raise_map_error(text: str) -> None:
     """A parsed map either tabulates its dynamics (goal reachable) or raises MapError."""
     try:
@@ -118,25 +78,13 @@ def test_near_valid_maps_tabulate_or_raise_map_error(text: str) -> None:
         )
 
 
-@st.composite
-def map_bytes(draw: st.DrawFn) -> bytes:
-    """Arbitrary bytes, or a near-valid map's UTF-8 with a few arbitrary bytes spliced in."""
-    if draw(st.booleans()):
-        return draw(st.binary(max_size=200))
-    data = bytearray(draw(map_texts()).encode("utf-8"))
-    for junk in draw(st.lists(st.binary(min_size=1, max_size=2), max_size=2)):
-        at = draw(st.integers(0, len(data)))
-        data[at:at] = junk
-    return bytes(data)
-
-
 @pytest.fixture(scope="module")
 def fuzz_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A folder for the map files of the byte fuzzer (module-scoped: reused by every example)."""
     return tmp_path_factory.mktemp("fuzz")
 
 
-@given(map_bytes())
+@given(map_file_bytes())
 def test_load_map_bytes_loads_or_raises_map_error(fuzz_dir: Path, data: bytes) -> None:
     """Any file content loads or raises MapError naming the file; non-UTF-8 is reported."""
     path = fuzz_dir / "fuzz.txt"

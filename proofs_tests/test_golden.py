@@ -12,9 +12,9 @@ from typing import Any
 
 import pytest
 
-from subgoal_rl import engine as engines
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.engine import run
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig
 from subgoal_rl.rng import SplitMix64
 from subgoal_rl.worlds import build_dynamics, parse_map
 
@@ -46,7 +46,7 @@ def test_golden_trial_bit_for_bit(path: Path, engine: str) -> None:
         delta=tuple(case["delta"]),
         max_steps=case["max_steps"],
     )
-    result = engines.run(dynamics, graph, config, engine=engine)
+    result = run(dynamics, graph, config, engine=engine)
     assert result.first_arrival == expected["first_arrival"]
     assert result.first_optimal == expected["first_optimal"]
     assert result.optimal_length == expected["optimal_length"]

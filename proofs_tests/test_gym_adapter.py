@@ -17,16 +17,20 @@ from typing import Any
 import gymnasium
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym import ENV_IDS, GridWorldEnv
 from subgoal_rl.gym.adapter import AdapterResult, learn, shaping_bonus, shortest_episode
 from subgoal_rl.gym.envs import key_detectors
-from subgoal_rl.learner import LearnConfig, TrialResult, run_trial
-from subgoal_rl.worlds import BUILTIN, Dynamics, build_dynamics, load_world, parse_map
+from subgoal_rl.learner import TrialResult, run_trial
+from subgoal_rl.worlds import BUILTIN, Dynamics, load_world
+
+from .conftest import budget
+from .strategies import corridor_worlds
 
 WORLDS = {world: load_world(world) for world in BUILTIN}
 
@@ -105,39 +109,9 @@ def test_long_run_reaches_the_optimum_like_the_reference() -> None:
     assert_same_trial(ref, got)
 
 
-@st.composite
-def small_worlds(draw: st.DrawFn) -> tuple[Dynamics, SubgoalGraph]:
-    """A small map whose top row is a free corridor from S to G, keys and doors below it,
-    and a random subgoal DAG over some of its keys."""
-    width = draw(st.integers(3, 7))
-    height = draw(st.integers(2, 5))
-    cells = [["."] * width for _ in range(height)]
-    sx, gx = draw(st.lists(st.integers(0, width - 1), min_size=2, max_size=2, unique=True))
-    cells[0][sx], cells[0][gx] = "S", "G"
-    free = [(x, y) for y in range(height) for x in range(width) if cells[y][x] == "."]
-    n_keys = draw(st.integers(0, min(3, len(free))))
-    chosen = draw(st.permutations(free))
-    for k in range(n_keys):
-        x, y = chosen[k]
-        cells[y][x] = str(k + 1)
-    for x, y in chosen[n_keys:]:
-        if y > 0:
-            kind = draw(st.sampled_from([".", "#", "door"] if n_keys else [".", "#"]))
-            if kind == "door":
-                cells[y][x] = chr(ord("A") + draw(st.integers(0, n_keys - 1)))
-            else:
-                cells[y][x] = kind
-    dyn = build_dynamics(parse_map("\n".join("".join(r) for r in cells), "small"))
-    keys = draw(st.lists(st.integers(1, n_keys), unique=True, max_size=n_keys)) if n_keys else []
-    names = [f"key{k}" for k in keys]
-    pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names))]
-    edges = draw(st.lists(st.sampled_from(pairs), unique=True)) if pairs else []
-    return dyn, SubgoalGraph.from_indices(names, [list(e) for e in edges])
-
-
-@settings(max_examples=40)
+@budget(0.1)
 @given(
-    world=small_worlds(),
+    world=corridor_worlds(),
     seed=st.integers(0, 2**64 - 1),
     episodes=st.integers(1, 12),
     max_steps=st.integers(1, 40),

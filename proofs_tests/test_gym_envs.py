@@ -15,13 +15,15 @@ import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.gym import ENV_IDS, MAX_EPISODE_STEPS, GridWorldEnv, register_envs
 from subgoal_rl.gym.envs import ansi_frame, rgb_frame
 from subgoal_rl.worlds import BUILTIN, load_world
+
+from .conftest import budget
 
 WORLDS = {world: load_world(world) for world in BUILTIN}
 
@@ -41,7 +43,7 @@ def test_every_builtin_world_has_one_id_in_the_namespace() -> None:
     assert all(i in gymnasium.registry for i in ENV_IDS.values())
 
 
-@settings(max_examples=60)
+@budget(0.5)
 @given(
     world=st.sampled_from(BUILTIN),
     actions=st.lists(st.integers(0, 3), min_size=1, max_size=120),
@@ -111,11 +113,11 @@ def test_rgb_render_draws_the_agent_where_it_is() -> None:
 
 
 def test_invalid_render_mode_and_action_are_rejected() -> None:
-    with pytest.raises(ParameterError, match="render_mode"):
+    with pytest.raises(ParameterError, match=r"^render_mode must "):
         GridWorldEnv("gw2", render_mode="human")
     env = GridWorldEnv("gw2")
     env.reset()
-    with pytest.raises(ParameterError, match="action"):
+    with pytest.raises(ParameterError, match=r"^action must "):
         env.step(4)
 
 
@@ -130,7 +132,8 @@ def test_core_runs_without_gymnasium_and_dask() -> None:
     code = (
         "import sys\n"
         "sys.modules.update(gymnasium=None, minigrid=None, dask=None, distributed=None)\n"
-        "import subgoal_rl, subgoal_rl.learner, subgoal_rl.engine, subgoal_rl.sweep\n"
+        "import subgoal_rl, subgoal_rl.learner, subgoal_rl.engine\n"
+        "import subgoal_rl.experiments.sweep\n"
         "from subgoal_rl.graph import SubgoalGraph\n"
         "from subgoal_rl.worlds import load_world\n"
         "r = subgoal_rl.learner.run_trial(load_world('gw2'), SubgoalGraph.parse('key1 -> F'),\n"

@@ -11,14 +11,17 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
+from subgoal_rl.config import LearnConfig, default_delta
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, TrialResult, default_delta, run_trial
+from subgoal_rl.learner import TrialResult, run_trial
 from subgoal_rl.rng import SplitMix64
 from subgoal_rl.worlds import build_dynamics, load_world, parse_map
+
+from .conftest import budget
 
 ALPHA, GAMMA = 0.05, 0.9
 NORTH, EAST, SOUTH, WEST = 0, 1, 2, 3
@@ -122,7 +125,7 @@ def test_the_last_step_of_a_truncated_episode_bootstraps(seed: int) -> None:
     assert result.steps <= 300 * 2
 
 
-@settings(max_examples=10, deadline=None)
+@budget(0.05)
 @given(st.integers(0, 2**32), st.sampled_from(["key1 -> key2 -> F", "key2 -> F; key1 -> F"]))
 def test_subgoal_values_vanish_once_the_key_is_held(seed: int, subgoals: str) -> None:
     """Eq. (4) (I-2, I-10): Q_i >= 0 (no wall penalty) and Q_i = 0 wherever key i is held.

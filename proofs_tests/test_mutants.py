@@ -14,10 +14,11 @@ import numpy as np
 import pytest
 
 from subgoal_rl import equations as eq
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import Decision, Verdict, control_step
 from subgoal_rl.errors import ArrayError, GraphError, MapError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, greedy_path, greedy_rollout, run_trial
+from subgoal_rl.learner import greedy_path, greedy_rollout, run_trial
 from subgoal_rl.rng import softmax_draw
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import Dynamics, build_dynamics, parse_map

@@ -29,6 +29,25 @@ temperatures = st.one_of(st.sampled_from([0.1, 1.0, 1e-3, 1e3]), st.floats(1e-3,
 uniforms = st.integers(0, 2**53 - 1).map(lambda k: k * 2.0**-53)
 """Every value U = (z >> 11) * 2^-53 can take."""
 
+BIG = 1e300
+LARGEST = 1.7976931348623157e308
+TINY = 5e-324
+"""The smallest positive double (subnormal)."""
+extreme_values = st.lists(
+    st.one_of(
+        st.sampled_from([BIG, -BIG, LARGEST, -LARGEST, 0.0, TINY]),
+        st.integers(-3, 3).map(float),
+        st.floats(allow_nan=False, allow_infinity=False),
+    ),
+    min_size=1,
+    max_size=8,
+)
+"""Any finite action values, the extremes (+-1e300, +-the largest double) often."""
+extreme_temperatures = st.one_of(
+    st.sampled_from([1e-3, 1e3, 1e-300, 1e300]), st.floats(TINY, LARGEST)
+)
+"""Any temperature T > 0, the extremes often."""
+
 
 def _mix(z: int) -> int:
     """The output function of splitmix64 (Vigna), written from the published constants."""
@@ -134,13 +153,21 @@ def test_softmax_draw_frequencies_are_the_boltzmann_probabilities(
 
 
 @given(
-    st.lists(st.integers(-3, 3).map(float), min_size=1, max_size=6), st.sampled_from([1e-3, 1e-30])
+    st.lists(
+        st.one_of(st.integers(-3, 3).map(float), st.floats(-1e6, 1e6)), min_size=1, max_size=8
+    ),
+    st.sampled_from([1e-3, 1e-30, 1e-300]),
 )
 def test_softmax_draw_at_small_temperature_shares_between_the_maximal_actions(
-    values: list[float], temperature: float
+    drawn: list[float], temperature: float
 ) -> None:
-    """I-11: as T -> 0 only the maximal actions keep a weight and they share U equally."""
-    best = max(values)
+    """I-11: as T -> 0 only the maximal actions keep a weight and they share U equally.
+
+    Every other action is put at least 1 below the maximum, so its weight exp(-1 / T) is 0.0
+    for these T: it is never drawn, and the maximal actions (ties) share a grid of U exactly.
+    """
+    best = max(drawn)
+    values = [v if v == best else min(v, best - 1.0) for v in drawn]
     ties = [a for a, v in enumerate(values) if v == best]
     n = 840
     counts = [0] * len(values)
@@ -151,23 +178,47 @@ def test_softmax_draw_at_small_temperature_shares_between_the_maximal_actions(
 
 
 @given(
-    st.lists(st.floats(-1.7976931348623157e308, 1.7976931348623157e308), min_size=1, max_size=6),
-    temperatures,
+    st.one_of(action_values, extreme_values),
+    st.one_of(temperatures, extreme_temperatures),
     uniforms,
 )
 def test_softmax_draw_never_overflows(values: list[float], temperature: float, u: float) -> None:
-    """I-11: max subtraction keeps every weight in [0, 1] for any finite values (no inf, NaN)."""
+    """I-11, P-51: for any finite values and any T > 0 the draw returns an action, no error.
+
+    With max subtraction every exponent (v_a - m) / T is <= 0 (-inf when the difference
+    overflows), so exp never overflows: every weight is in [0, 1] and the maximal action's is
+    exactly 1. The drawn action has a positive weight: the last-action fallback, which P-49
+    allows to draw a weight 0, is not reached, since fl(U * tot) < tot for tot >= 1.
+    """
     a = softmax_draw(values, temperature, u)
     assert 0 <= a < len(values)
     m = max(values)
-    assert math.exp((values[a] - m) / temperature) > 0.0 or a == len(values) - 1
+    weights = [math.exp((v - m) / temperature) for v in values]
+    assert all(0.0 <= w <= 1.0 for w in weights)
+    assert weights[values.index(m)] == 1.0
+    assert weights[a] > 0.0
 
 
-@given(action_values, st.floats(0.0, 1.0), uniforms)
+@given(st.lists(st.sampled_from([BIG, -BIG]), min_size=1, max_size=8), uniforms)
+def test_softmax_of_opposite_extremes(values: list[float], u: float) -> None:
+    """I-11: values +-1e300 at T = 1e3: only the +1e300 actions (or all, if none) are drawn.
+
+    Their difference 2e300 / 1e3 makes the weight of -1e300 exp(-2e297) = 0.
+    """
+    a = softmax_draw(values, 1e3, u)
+    assert values[a] == max(values)
+
+
+@given(st.one_of(action_values, extreme_values), st.floats(0.0, 1.0), uniforms)
 def test_epsilon_greedy_uses_one_uniform(values: list[float], epsilon: float, u: float) -> None:
-    """I-15: explore iff U < epsilon, then a = min(A - 1, floor(U / epsilon * A)); else greedy."""
+    """I-15: explore iff U < epsilon, then a = min(A - 1, floor(U / epsilon * A)); else greedy.
+
+    For any finite values (the extremes included) and epsilon in [0, 1] the result is an
+    action; the greedy branch takes the lowest-index maximum.
+    """
     a = epsilon_greedy_draw(values, epsilon, u)
     n = len(values)
+    assert 0 <= a < n
     if u < epsilon:
         assert a == min(n - 1, math.floor(u / epsilon * n))
     else:

@@ -1,12 +1,11 @@
 """Numerical robustness: no overflow, no NaN, no negative coefficient at the extremes.
 
-The softmax draw never overflows for any finite action values (+-1e300 and the largest doubles
-included) at any temperature, 1e-3 and 1e3 included; the coefficient control keeps every c_i and
-d_i finite, >= 0 and never growing for rows of magnitude up to 1e300 and extreme but valid
-parameters; and short learning trials at those parameters (beta near 0 and near 1, delta = 1,
-temperature 1e-3 and 1e3, alpha = 1, gamma near 1) keep every table finite. Every numpy
-floating-point overflow, invalid operation or division by zero raises here (``np.errstate``), on
-top of pytest's warnings-as-errors.
+The coefficient control keeps every c_i and d_i finite, >= 0 and never growing for rows of
+magnitude up to 1e300 and extreme but valid parameters; and short learning trials at those
+parameters (beta near 0 and near 1, delta = 1, temperature 1e-3 and 1e3, alpha = 1, gamma near
+1) keep every table finite. Every numpy floating-point overflow, invalid operation or division
+by zero raises here (``np.errstate``), on top of pytest's warnings-as-errors. The softmax and
+epsilon-greedy draws at the extremes are in ``test_rng.py``.
 """
 
 from __future__ import annotations
@@ -16,16 +15,19 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl import equations as eq
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import Verdict, control_step
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, TrialResult, run_trial
-from subgoal_rl.rng import epsilon_greedy_draw, softmax_draw
+from subgoal_rl.learner import TrialResult, run_trial
 from subgoal_rl.worlds import build_dynamics, load_world, parse_map
 from subgoal_rl.worlds.dynamics import Dynamics
+
+from . import strategies as strat
+from .conftest import budget
 
 SMALLEST_NORMAL = 2.2250738585072014e-308
 TINY = 5e-324
@@ -46,65 +48,7 @@ def _raise_on_floating_point_errors() -> Iterator[None]:
         yield
 
 
-# ---------------------------------------------------------------- the softmax draw
-
-finite_values = st.one_of(
-    st.sampled_from([BIG, -BIG, 1.7976931348623157e308, -1.7976931348623157e308, 0.0, TINY]),
-    st.integers(-3, 3).map(float),
-    st.floats(allow_nan=False, allow_infinity=False),
-)
-temperatures = st.one_of(
-    st.sampled_from(EXTREME_TEMPERATURES),
-    st.floats(TINY, 1.7976931348623157e308),
-)
-uniforms = st.integers(0, 2**53 - 1).map(lambda k: k * 2.0**-53)
-"""Every uniform U = (z >> 11) * 2^-53 the generator can produce."""
-
-
-@given(st.lists(finite_values, min_size=1, max_size=8), temperatures, uniforms)
-def test_softmax_never_overflows(values: list[float], temperature: float, u: float) -> None:
-    """For finite values the draw returns an action of positive Boltzmann weight, no error.
-
-    With max subtraction every exponent (v_a - m) / T is <= 0 (possibly -inf when the
-    difference overflows), so exp never overflows and the weight of the maximum is exactly 1.
-    """
-    a = softmax_draw(values, temperature, u)
-    assert 0 <= a < len(values)
-    m = max(values)
-    assert math.exp((values[a] - m) / temperature) > 0.0
-
-
-@given(
-    st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=8),
-    st.sampled_from([1e-3, 1e-300]),
-    uniforms,
-)
-def test_softmax_at_low_temperature_is_greedy(
-    values: list[float], temperature: float, u: float
-) -> None:
-    """At T = 1e-3, an action more than 1 below the maximum is never drawn (exp(-1000) = 0)."""
-    spread = [v if v == max(values) else min(v, max(values) - 1.0) for v in values]
-    a = softmax_draw(spread, temperature, u)
-    assert spread[a] == max(spread)
-
-
-@given(
-    st.lists(st.sampled_from([BIG, -BIG]), min_size=1, max_size=8), st.sampled_from([1e3]), uniforms
-)
-def test_softmax_of_opposite_extremes(values: list[float], temperature: float, u: float) -> None:
-    """Values +-1e300 at T = 1e3: only the +1e300 actions (or all, if none) can be drawn."""
-    a = softmax_draw(values, temperature, u)
-    assert values[a] == max(values)
-
-
-@given(st.lists(finite_values, min_size=1, max_size=8), st.floats(0.0, 1.0), uniforms)
-def test_epsilon_greedy_in_range(values: list[float], epsilon: float, u: float) -> None:
-    """Epsilon-greedy returns an action index for any finite values and epsilon in [0, 1]."""
-    a = epsilon_greedy_draw(values, epsilon, u)
-    assert 0 <= a < len(values)
-    if u >= epsilon:
-        assert values[a] == max(values)
-
+# The softmax and epsilon-greedy draws at the extremes are checked in test_rng.py.
 
 # ---------------------------------------------------------------- the coefficient control
 
@@ -120,28 +64,19 @@ coefficient_values = st.one_of(
 )
 
 
-@st.composite
-def control_cases(
-    draw: st.DrawFn,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SubgoalGraph, float, list[float]]:
-    """One state's rows, coefficients, a random subgoal DAG and extreme valid parameters."""
-    n = draw(st.integers(1, 4))
-    actions = draw(st.integers(1, 5))
-    names = [f"key{i + 1}" for i in range(n)]
-    edges = [[i, j] for i in range(n) for j in range(i + 1, n) if draw(st.booleans())]
-    graph = SubgoalGraph.from_indices(names, edges)
-    q = np.array(draw(st.lists(row_values, min_size=actions, max_size=actions)))
-    q_sub = np.array(
-        [draw(st.lists(row_values, min_size=actions, max_size=actions)) for _ in range(n)]
-    )
-    c = np.array(draw(st.lists(coefficient_values, min_size=n, max_size=n)))
-    d = np.array(draw(st.lists(coefficient_values, min_size=n, max_size=n)))
-    beta = draw(st.sampled_from(EXTREME_BETAS))
-    delta = draw(st.lists(st.sampled_from(EXTREME_DELTAS), min_size=n, max_size=n))
-    return q, q_sub, c, d, graph, beta, delta
+extreme_control_cases = strat.control_cases(
+    graphs=strat.index_ordered_graphs(1, 4),
+    max_actions=5,
+    elements=row_values,
+    coefs=coefficient_values,
+    beta_values=st.sampled_from(EXTREME_BETAS),
+    delta_values=st.sampled_from(EXTREME_DELTAS),
+    shaped=False,
+)
+"""One state's rows, coefficients, a random subgoal DAG and extreme valid parameters."""
 
 
-@given(control_cases())
+@given(extreme_control_cases)
 def test_control_keeps_coefficients_finite_nonnegative_nonincreasing(
     case: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SubgoalGraph, float, list[float]],
 ) -> None:
@@ -163,7 +98,7 @@ def test_control_keeps_coefficients_finite_nonnegative_nonincreasing(
             assert not math.isnan(decision.d_circ) and decision.d_circ >= 0.0
 
 
-@given(control_cases())
+@given(extreme_control_cases)
 def test_composite_values_stay_finite(
     case: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SubgoalGraph, float, list[float]],
 ) -> None:
@@ -268,7 +203,7 @@ def test_extreme_parameters_small_world(
     check_trial(run_trial(small, graph, config), config.max_steps)
 
 
-@settings(max_examples=15)
+@budget(0.05)
 @given(
     st.sampled_from(GRAPHS),
     st.sampled_from(EXTREME_BETAS),

@@ -13,7 +13,7 @@ import struct
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 z3 = pytest.importorskip("z3")
@@ -23,8 +23,10 @@ from subgoal_rl import equations as eq  # noqa: E402
 from subgoal_rl import rng  # noqa: E402
 
 from . import strategies as strat  # noqa: E402
+from .conftest import budget  # noqa: E402
 
-EXAMPLES = settings(max_examples=60)
+EXAMPLES = budget(0.25)
+"""Each encoding is evaluated by z3 on every example: a quarter of the profile's examples."""
 
 floats = st.one_of(
     st.integers(-3, 3).map(float),

@@ -21,11 +21,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl.cli import main
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
-from subgoal_rl.experiments.runner import Summary
+from subgoal_rl.experiments.backends import Summary, run_on_dask
+from subgoal_rl.experiments.sweep import Cell, Sweep, aggregate, run_sweep, write_results
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, run_trial
-from subgoal_rl.sweep import Cell, Sweep, aggregate, run_on_dask, run_sweep, write_results
+from subgoal_rl.learner import run_trial
 from subgoal_rl.worlds import load_world
 
 distributed = pytest.importorskip("distributed")
@@ -178,7 +179,7 @@ def test_dask_needs_exactly_one_place(cluster: Any) -> None:
         run_on_dask([])
     with pytest.raises(ParameterError, match="workers"):
         run_on_dask([], workers=0)
-    assert main(["sweep", "--workers", "0", "--seeds", "1", "--episodes", "1"]) == 2
+    assert main(["sweep", "--dask-workers", "0", "--seeds", "1", "--episodes", "1"]) == 2
 
 
 def test_reproduce_on_the_cluster_writes_the_local_results(

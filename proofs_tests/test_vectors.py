@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl import SPEC_VERSION, cli
@@ -26,7 +26,7 @@ from subgoal_rl import equations as eq
 from subgoal_rl.conformance import cases, codec, generate
 from subgoal_rl.conformance.codec import U64, CodecError, Runs
 
-from .conftest import REPO
+from .conftest import REPO, budget
 
 VECTORS = REPO / "spec" / "vectors"
 SPEC_FILES = {
@@ -205,7 +205,7 @@ values = st.recursive(
 )  # fmt: skip
 
 
-@settings(max_examples=100)
+@budget(0.25)
 @given(st.lists(values, max_size=30))
 def test_runs_expand_to_the_list(items: list[Any]) -> None:
     encoded = codec.encode(Runs(tuple(items)))

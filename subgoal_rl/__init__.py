@@ -12,6 +12,7 @@ SPEC_VERSION = "0.2.0"
 """The version of ``spec/`` that this code implements; test vectors carry it."""
 
 if _importlib_util.find_spec("gymnasium") is not None:
-    # The extra "gym": register subgoal_rl/GW1-v0 ... with Gymnasium, which has no plugin hook,
-    # so that gymnasium.make works after `import subgoal_rl`.
+    # The extra "gym": register subgoal_rl/GW1-v0 ... with Gymnasium, so that gymnasium.make
+    # works after `import subgoal_rl`. Gymnasium 1.x has no plugin hook to do it instead: the
+    # `gymnasium.envs` entry-point group of Gym 0.23 and Gymnasium 0.26-0.29 was removed in 1.0.0.
     import subgoal_rl.gym  # noqa: F401

@@ -2,8 +2,9 @@
 
 Each subcommand lives in its own module, listed in ``COMMANDS``; the module defines
 ``register(subparsers)``, which adds its parser and sets ``func`` to a function of the parsed
-arguments returning the exit code. Documented input errors (:class:`SubgoalRLError`) become one
-line on stderr and exit code 2; anything else is a bug and keeps its traceback.
+arguments returning the exit code; the options that several commands share, and their checks,
+are in :mod:`subgoal_rl.commands.options`. Documented input errors (:class:`SubgoalRLError`)
+become one line on stderr and exit code 2; anything else is a bug and keeps its traceback.
 """
 
 from __future__ import annotations

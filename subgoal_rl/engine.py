@@ -15,9 +15,10 @@ import sys
 from collections.abc import Callable
 from typing import Literal
 
+from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, TrialResult, run_trial
+from subgoal_rl.learner import TrialResult, run_trial
 from subgoal_rl.worlds.dynamics import Dynamics
 
 EngineName = Literal["reference", "fast", "auto"]
@@ -82,7 +83,7 @@ def resolve(engine: str) -> str:
 def run(
     dynamics: Dynamics,
     graph: SubgoalGraph,
-    config: LearnConfig,
+    config: LearnConfig | TrialConfig,
     *,
     engine: str = "auto",
     progress: Callable[[int], None] | None = None,

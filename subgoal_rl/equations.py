@@ -21,7 +21,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from subgoal_rl import validate
-from subgoal_rl.errors import ArrayError, ParameterError
+from subgoal_rl.errors import ArrayError
 from subgoal_rl.validate import FloatArray
 
 SMALLEST_NORMAL = 2.2250738585072014e-308
@@ -386,11 +386,7 @@ def update_d(d_i: float, d_circ_i: float, delta_i: float, *, check: bool = True)
     """
     if check:
         d_i = validate.coefficient("d_i", d_i)
-        if isinstance(d_circ_i, bool) or not (
-            isinstance(d_circ_i, int | float) and d_circ_i >= 0.0
-        ):
-            raise ParameterError(f"d_circ_i must be >= 0 (+inf allowed), got {d_circ_i!r}")
-        d_circ_i = float(d_circ_i)  # binary64 (N-1): an int is rounded first, as every input
+        d_circ_i = validate.d_circ(d_circ_i)
         delta_i = validate.delta(delta_i, "delta_i")
     if d_i > d_circ_i:
         new = (1.0 - delta_i) * d_i + delta_i * d_circ_i

@@ -5,7 +5,7 @@ returns the same :class:`~subgoal_rl.learner.TrialResult`, bit for bit (``proofs
 test_fast.py``). What the two engines share is not written again here: the world tables
 (:class:`~subgoal_rl.worlds.dynamics.Dynamics`), the graph's update order and R_i
 (:class:`~subgoal_rl.graph.SubgoalGraph`), parameter checking and delta
-(:meth:`~subgoal_rl.learner.LearnConfig.checked`), the subgoal keys
+(:meth:`~subgoal_rl.config.LearnConfig.checked`), the subgoal keys
 (:func:`~subgoal_rl.learner.subgoal_keys`), the splitmix64 constants and the flush threshold.
 
 The numerics the reference fixes and this kernel keeps (``spec/numerics.md``): splitmix64 in
@@ -41,10 +41,11 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.equations import SMALLEST_NORMAL
 from subgoal_rl.errors import GraphError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, TrialResult, subgoal_keys
+from subgoal_rl.learner import TrialResult, subgoal_keys
 from subgoal_rl.rng import GOLDEN_GAMMA, MASK64, MIX1, MIX2, TWO_POW_MINUS_53
 from subgoal_rl.worlds.dynamics import Dynamics
 
@@ -394,7 +395,7 @@ def downstream_arrays(graph: SubgoalGraph) -> tuple[IntArray, IntArray]:
 def run_trial(
     dynamics: Dynamics,
     graph: SubgoalGraph,
-    config: LearnConfig,
+    config: LearnConfig | TrialConfig,
     *,
     progress: Callable[[int], None] | None = None,
 ) -> TrialResult:
@@ -422,7 +423,7 @@ def run_trial(
 def run_with_keys(
     dynamics: Dynamics,
     graph: SubgoalGraph,
-    config: LearnConfig,
+    config: LearnConfig | TrialConfig,
     keys: Sequence[int],
     *,
     progress: Callable[[int], None] | None = None,
@@ -448,7 +449,7 @@ def run_with_keys(
 def _run(
     dynamics: Dynamics,
     graph: SubgoalGraph,
-    cfg: LearnConfig,
+    cfg: TrialConfig,
     keys: Sequence[int],
     progress: Callable[[int], None] | None,
 ) -> TrialResult:
@@ -456,7 +457,6 @@ def _run(
     key_ids = np.array(keys, dtype=np.int64)
     n, n_states, n_actions = graph.n, dynamics.n_states, dynamics.n_actions
     ds_ptr, ds_idx = downstream_arrays(graph)
-    max_episodes = cfg.max_episodes or cfg.episodes
     fparams = np.array([cfg.alpha, cfg.gamma, cfg.temperature, cfg.beta, cfg.epsilon])
     iparams = np.array(
         [
@@ -464,11 +464,11 @@ def _run(
             dynamics.optimal_length,
             cfg.max_steps,
             cfg.episodes,
-            max_episodes,
+            cfg.max_episodes,
             cfg.selector == "softmax",
-            cfg.control != "d-only",
-            cfg.control != "c-only",
-            n > 0 and cfg.control != "off",
+            cfg.update_c,
+            cfg.update_d,
+            n > 0 and cfg.controlled,
         ],
         dtype=np.int64,
     )
@@ -491,9 +491,9 @@ def _run(
         np.ascontiguousarray(dynamics.picked, dtype=np.int64),
     )
     order = np.array(graph.update_order(), dtype=np.int64)
-    delta = np.array(cfg.delta or (), dtype=np.float64)
+    delta = np.array(cfg.delta, dtype=np.float64)
     while True:
-        size = min(chunk, max_episodes - int(counters[0]))
+        size = min(chunk, cfg.max_episodes - int(counters[0]))
         if size <= 0:
             break
         c_hist = np.empty((size, n))

@@ -1,120 +1,34 @@
-"""The reference engine: one learning trial of controlled subgoal use, built from the spec.
+"""The reference engine: one learning trial of controlled subgoal use on a grid world.
 
-One learning step at s_t, in this order (``spec/learner.md``):
-
-1. a_t by softmax on Q_A(s_t, .) (5) with one splitmix64 uniform;
-2. step the world;
-3. update Q(s_t, a_t) by (3) with the real reward;
-4. update each Q_i(s_t, a_t), i ascending, by (4) with the virtual reward r_i = 1.0 on the
-   transition that achieves subgoal i, else 0.0 (no bootstrap on entering the goal);
-5. the coefficient control at s_t (Fig. 3, :func:`subgoal_rl.control.control_step`).
-
-After every episode a greedy rollout on Q_A measures the learnt path (``spec/protocol.md``).
+The loop is :func:`subgoal_rl.loop.run_episodes` (the step order of ``spec/learner.md``);
+this module gives it the grid world's tables (:class:`GridWorld`, :class:`DenseTables`), the
+virtual rewards of the subgoals ("key K picked up") and the result type.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
-from subgoal_rl import equations as eq
-from subgoal_rl import validate
-from subgoal_rl.control import control_step
-from subgoal_rl.errors import GraphError, ParameterError
+from subgoal_rl.config import LearnConfig, TrialConfig
+from subgoal_rl.errors import GraphError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw, softmax_draw
+from subgoal_rl.loop import (
+    Episodes,
+    Progress,
+    Rows,
+    Transition,
+    episodes_of,
+    greedy_walk,
+    run_episodes,
+)
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds.dynamics import Dynamics
 
-Control = Literal["on", "off", "c-only", "d-only"]
-Selector = Literal["softmax", "epsilon-greedy"]
-CONTROLS: tuple[Control, ...] = ("on", "off", "c-only", "d-only")
-SELECTORS: tuple[Selector, ...] = ("softmax", "epsilon-greedy")
 _KEY_NAME = re.compile(r"key([1-9])\Z")
-
-
-@dataclass(frozen=True)
-class LearnConfig:
-    """The parameters of one trial (defaults: the paper's, Section 3.1).
-
-    ``episodes`` episodes are run; if ``max_episodes`` is larger, learning goes on past
-    ``episodes`` until the greedy path is optimal or ``max_episodes`` is reached.
-    ``delta=None`` takes :func:`default_delta` of the graph.
-    """
-
-    episodes: int = 1000
-    seed: int = 0
-    alpha: float = 0.05
-    gamma: float = 0.9
-    temperature: float = 0.1
-    beta: float = 0.99
-    delta: tuple[float, ...] | None = None
-    max_steps: int = 200
-    control: Control = "on"
-    selector: Selector = "softmax"
-    epsilon: float = 0.1
-    max_episodes: int | None = None
-
-    def checked(self, graph: SubgoalGraph) -> LearnConfig:
-        """Return a copy with every parameter validated and delta filled in.
-
-        Raises:
-            ParameterError: a parameter outside its domain, or delta of the wrong length.
-        """
-        episodes = _positive_int("episodes", self.episodes)
-        max_episodes = (
-            episodes
-            if self.max_episodes is None
-            else _positive_int("max_episodes", self.max_episodes)
-        )
-        if max_episodes < episodes:
-            raise ParameterError(f"max_episodes ({max_episodes}) must be >= episodes ({episodes})")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ParameterError(f"seed must be an integer >= 0, got {self.seed!r}")
-        if self.control not in CONTROLS:
-            raise ParameterError(f"control must be one of {CONTROLS}, got {self.control!r}")
-        if self.selector not in SELECTORS:
-            raise ParameterError(f"selector must be one of {SELECTORS}, got {self.selector!r}")
-        delta = default_delta(graph) if self.delta is None else self.delta
-        return LearnConfig(
-            episodes=episodes,
-            seed=self.seed,
-            alpha=validate.alpha(self.alpha),
-            gamma=validate.gamma(self.gamma),
-            temperature=validate.temperature(self.temperature),
-            beta=validate.beta(self.beta),
-            delta=validate.deltas(delta, graph.n),
-            max_steps=_positive_int("max_steps", self.max_steps),
-            control=self.control,
-            selector=self.selector,
-            epsilon=validate.in_interval(
-                "epsilon", self.epsilon, 0.0, 1.0, low_open=False, high_open=False
-            ),
-            max_episodes=max_episodes,
-        )
-
-
-def _positive_int(name: str, value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
-
-
-def default_delta(graph: SubgoalGraph) -> tuple[float, ...]:
-    """The paper's delta_i (interpretation I-9): 0.01 halved once per subgoal downstream in series.
-
-    0.01 for a subgoal with no downstream subgoal (single, parallel, or last in series) and
-    0.01 * 0.5^k for one whose longest downstream chain has k subgoals (0.005 for the upstream
-    subgoal of two in series, as in Sections 3.1-3.3).
-    """
-    depth: dict[int, int] = {}
-    for i in graph.update_order():
-        depth[i] = max((depth[j] + 1 for j in graph.downstream(i)), default=0)
-    return tuple(0.01 * 0.5 ** depth[i] for i in range(graph.n))
 
 
 def subgoal_keys(graph: SubgoalGraph, dynamics: Dynamics) -> tuple[int, ...]:
@@ -138,36 +52,79 @@ def subgoal_keys(graph: SubgoalGraph, dynamics: Dynamics) -> tuple[int, ...]:
     return tuple(keys)
 
 
-@dataclass
-class TrialResult:
-    """What one trial produced (episodes are 1-based in ``first_*``).
+class GridWorld:
+    """A grid world's tables as a :class:`~subgoal_rl.loop.World`; the state is its index.
+
+    Subgoal i is achieved on the transition that picks up key ``keys[i]``.
+    """
+
+    def __init__(self, dynamics: Dynamics, keys: Sequence[int] = ()) -> None:
+        """The world of ``dynamics``, with the key id of each subgoal."""
+        self._start = dynamics.start
+        self._next = dynamics.next_state.tolist()
+        self._reward = dynamics.reward.tolist()
+        self._terminal = dynamics.terminal.tolist()
+        self._picked = dynamics.picked.tolist()
+        self._hits: dict[int, int] = {}
+        for i, k in enumerate(keys):
+            self._hits[k] = self._hits.get(k, 0) | 1 << i
+        self._s = self._start
+
+    def reset(self) -> int:
+        """Back to the start state."""
+        self._s = self._start
+        return self._s
+
+    def step(self, action: int) -> Transition[int]:
+        """Take ``action`` from the current state (the tables are deterministic)."""
+        s = self._s
+        self._s = s2 = self._next[s][action]
+        r = self._reward[s][action]
+        hits = self._hits.get(self._picked[s][action], 0)
+        return Transition(s2, r, r, self._terminal[s][action], False, hits)
+
+
+class DenseTables:
+    """Q of shape (S, A) and Q_i of shape (n, S, A), one row per state index."""
+
+    def __init__(self, q: FloatArray, q_sub: FloatArray) -> None:
+        """Tables over the arrays ``q`` and ``q_sub`` (updated in place)."""
+        self.q = q
+        self.q_sub = q_sub
+        self._tables = list(q_sub)
+        self._n = q_sub.shape[0]
+
+    def rows(self, state: int) -> Rows:
+        """State s is row s of every table."""
+        return state, (state,) * self._n
+
+    def values(self, rows: Rows) -> tuple[FloatArray, FloatArray]:
+        """Q(s, .) and Q_i(s, .) (views)."""
+        s = rows[0]
+        return self.q[s], self.q_sub[:, s]
+
+    def peek(self, state: int) -> tuple[FloatArray, FloatArray]:
+        """As :meth:`values` (every state has its rows)."""
+        return self.q[state], self.q_sub[:, state]
+
+    def arrays(self) -> tuple[FloatArray, Sequence[FloatArray]]:
+        """Q and the Q_i (views into ``q_sub``)."""
+        return self.q, self._tables
+
+
+@dataclass(frozen=True)
+class TrialResult(Episodes):
+    """What one trial produced (the fields of :class:`~subgoal_rl.loop.Episodes`, and the tables).
 
     Attributes:
-        first_arrival: the first episode whose greedy rollout reached the goal, or None.
-        first_optimal: the first episode whose greedy rollout had the optimal length, or None.
         optimal_length: the shortest path length of the world.
-        greedy_lengths: the greedy rollout length after each episode (None: failed).
-        c: c after each episode, shape (episodes, n).
-        d: d after each episode, shape (episodes, n).
-        steps: learning steps in all.
         q: the final Q table, shape (n_states, 4).
         q_sub: the final Q_i tables, shape (n, n_states, 4).
     """
 
-    first_arrival: int | None
-    first_optimal: int | None
     optimal_length: int
-    greedy_lengths: list[int | None]
-    c: FloatArray
-    d: FloatArray
-    steps: int
     q: FloatArray = field(repr=False)
     q_sub: FloatArray = field(repr=False)
-
-    @property
-    def episodes(self) -> int:
-        """The number of episodes run."""
-        return len(self.greedy_lengths)
 
 
 def greedy_path(
@@ -184,21 +141,7 @@ def greedy_path(
     random draws. A state visited twice means a loop (the policy is deterministic), so the
     path stops there and fails (protocol, interpretation I-12).
     """
-    nxt = dynamics.next_state
-    term = dynamics.terminal
-    s = dynamics.start
-    path = [s]
-    seen = {s}
-    for _ in range(max_steps):
-        a = int(np.argmax(eq.composite_q(q[s], q_sub[:, s], c, d, check=False)))
-        if term[s, a]:
-            return path, True
-        s = int(nxt[s, a])
-        if s in seen:
-            return path, False
-        seen.add(s)
-        path.append(s)
-    return path, False
+    return greedy_walk(GridWorld(dynamics), DenseTables(q, q_sub), c, d, max_steps)
 
 
 def greedy_rollout(
@@ -217,9 +160,9 @@ def greedy_rollout(
 def run_trial(
     dynamics: Dynamics,
     graph: SubgoalGraph,
-    config: LearnConfig,
+    config: LearnConfig | TrialConfig,
     *,
-    progress: Callable[[int], None] | None = None,
+    progress: Progress | None = None,
 ) -> TrialResult:
     """Run one learning trial with the reference engine.
 
@@ -237,90 +180,16 @@ def run_trial(
         GraphError: a subgoal that is not a key on this map.
     """
     cfg = config.checked(graph)
-    keys = subgoal_keys(graph, dynamics)
-    n, n_states = graph.n, dynamics.n_states
-    q = np.zeros((n_states, dynamics.n_actions))
-    q_sub = np.zeros((n, n_states, dynamics.n_actions))
-    c = np.ones(n)
-    d = np.ones(n)
-    rng = SplitMix64(cfg.seed)
-    select = selector(cfg)
-    nxt = dynamics.next_state.tolist()
-    rew = dynamics.reward.tolist()
-    term = dynamics.terminal.tolist()
-    picked = dynamics.picked.tolist()
-    delta = cfg.delta or ()
-    controlled = n > 0 and cfg.control != "off"
-    c_hist: list[FloatArray] = []
-    d_hist: list[FloatArray] = []
-    lengths: list[int | None] = []
-    steps = 0
-    first_arrival = first_optimal = None
-    episode = 0
-    max_episodes = cfg.max_episodes or cfg.episodes
-    while episode < cfg.episodes or (first_optimal is None and episode < max_episodes):
-        s = dynamics.start
-        for _ in range(cfg.max_steps):
-            a = select(eq.composite_q(q[s], q_sub[:, s], c, d, check=False).tolist(), rng.uniform())
-            s2, done, k = nxt[s][a], term[s][a], picked[s][a]
-            q[s, a] = eq.q_learning_update(
-                q[s, a], rew[s][a], None if done else q[s2], cfg.alpha, cfg.gamma, check=False
-            )
-            for i in range(n):
-                q_sub[i, s, a] = eq.q_learning_update(
-                    q_sub[i, s, a],
-                    1.0 if k == keys[i] else 0.0,
-                    None if done else q_sub[i, s2],
-                    cfg.alpha,
-                    cfg.gamma,
-                    check=False,
-                )
-            if controlled:
-                result = control_step(
-                    q[s],
-                    q_sub[:, s],
-                    c,
-                    d,
-                    graph,
-                    cfg.beta,
-                    delta,
-                    update_c=cfg.control != "d-only",
-                    update_d=cfg.control != "c-only",
-                    check=False,
-                )
-                c, d = result.c, result.d
-            steps += 1
-            s = s2
-            if done:
-                break
-        episode += 1
-        c_hist.append(c.copy())
-        d_hist.append(d.copy())
-        length = greedy_rollout(dynamics, q, q_sub, c, d, cfg.max_steps)
-        lengths.append(length)
-        if length is not None and first_arrival is None:
-            first_arrival = episode
-        if length == dynamics.optimal_length and first_optimal is None:
-            first_optimal = episode
-        if progress is not None:
-            progress(episode)
-    return TrialResult(
-        first_arrival=first_arrival,
-        first_optimal=first_optimal,
-        optimal_length=dynamics.optimal_length,
-        greedy_lengths=lengths,
-        c=np.array(c_hist).reshape(episode, n),
-        d=np.array(d_hist).reshape(episode, n),
-        steps=steps,
-        q=q,
-        q_sub=q_sub,
+    world = GridWorld(dynamics, subgoal_keys(graph, dynamics))
+    n = graph.n
+    tables = DenseTables(
+        np.zeros((dynamics.n_states, dynamics.n_actions)),
+        np.zeros((n, dynamics.n_states, dynamics.n_actions)),
     )
-
-
-def selector(cfg: LearnConfig) -> Callable[[Sequence[float], float], int]:
-    """The action selector of a config: (Q_A row, uniform) -> action (I-11 or I-15)."""
-    if cfg.selector == "softmax":
-        temperature = cfg.temperature
-        return lambda values, u: softmax_draw(values, temperature, u)
-    epsilon = cfg.epsilon
-    return lambda values, u: epsilon_greedy_draw(values, epsilon, u)
+    log = run_episodes(world, tables, n, graph, cfg, dynamics.optimal_length, progress)
+    return TrialResult(
+        **episodes_of(log, n),
+        optimal_length=dynamics.optimal_length,
+        q=tables.q,
+        q_sub=tables.q_sub,
+    )

@@ -141,6 +141,41 @@ def coefficient(name: str, value: object) -> float:
     return in_interval(name, value, 0.0, math.inf, low_open=False, high_open=True)
 
 
+def d_circ(value: object) -> float:
+    """d°_i of Eq. (15) as an input of Eq. (16): >= 0, +inf allowed, rounded to binary64 (N-1)."""
+    if isinstance(value, bool) or not (isinstance(value, int | float) and value >= 0.0):
+        raise ParameterError(f"d_circ_i must be >= 0 (+inf allowed), got {value!r}")
+    return float(value)
+
+
+def positive_int(name: str, value: object) -> int:
+    """A count (episodes, steps, states): an integer >= 1, numpy integers included, not a bool."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def seed(value: object) -> int:
+    """A trial's seed: an integer >= 0 (not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ParameterError(f"seed must be an integer >= 0, got {value!r}")
+    return value
+
+
+def seeds(value: int | Sequence[int]) -> tuple[int, ...]:
+    """Seeds given as a count n (seeds 0..n-1) or as a non-empty list of distinct seeds."""
+    if isinstance(value, bool):
+        raise ParameterError(f"seeds must be a count or a list of seeds, got {value!r}")
+    if isinstance(value, int):
+        if value < 1:
+            raise ParameterError(f"seeds must be >= 1, got {value}")
+        return tuple(range(value))
+    values = tuple(value)
+    if not values or len(set(values)) != len(values):
+        raise ParameterError(f"seeds must be a non-empty list of distinct seeds, got {values!r}")
+    return values
+
+
 def deltas(values: object, n: int) -> tuple[float, ...]:
     """One delta_i per subgoal, each in (0, 1] (Eq. (16)).
 

@@ -65,10 +65,20 @@ MODULES: dict[str, str] = {
     "rng": "subgoal_rl/rng.py",
     "dynamics": "subgoal_rl/worlds/dynamics.py",
     "learner": "subgoal_rl/learner.py",
+    "loop": "subgoal_rl/loop.py",
+    "config": "subgoal_rl/config.py",
 }
 
 _GOLDEN = "proofs_tests/test_golden.py::test_golden_trial_bit_for_bit"
 _MUTANTS = "proofs_tests/test_mutants.py"
+_TRIAL = [
+    "proofs_tests/test_learner.py",
+    f"{_GOLDEN}[gw2_none_seed0_200-reference]",
+    f"{_GOLDEN}[gw2_key1_key2_seed7_300-reference]",
+    "proofs_tests/test_errors.py",
+    _MUTANTS,
+]
+"""The selection of the three modules of the reference trial (the loop, its config, the engine)."""
 SELECTION: dict[str, list[str]] = {
     # The module's own proof file first (fast, most direct), then the argument checks, then the
     # tests added to kill survivors. No numba engine (test_fast*, golden 'fast' cases).
@@ -99,13 +109,9 @@ SELECTION: dict[str, list[str]] = {
         "proofs_tests/test_errors.py",
         _MUTANTS,
     ],
-    "learner": [
-        "proofs_tests/test_learner.py",
-        f"{_GOLDEN}[gw2_none_seed0_200-reference]",
-        f"{_GOLDEN}[gw2_key1_key2_seed7_300-reference]",
-        "proofs_tests/test_errors.py",
-        _MUTANTS,
-    ],
+    "learner": _TRIAL,
+    "loop": _TRIAL,
+    "config": _TRIAL,
 }
 
 PROFILE = {"max_examples": 100, "derandomize": True, "database": None, "deadline": None,

@@ -19,7 +19,7 @@ from subgoal_rl.audit.core import (
     leave_one_out,
     plan_audit,
 )
-from subgoal_rl.audit.rule import VERDICTS, Agreement, Thresholds, Verdict
+from subgoal_rl.audit.rule import VERDICTS, Agreement, AuditVerdict, Thresholds
 
 __all__ = [
     "VERDICTS",
@@ -27,12 +27,12 @@ __all__ = [
     "ArrayOutcome",
     "AuditPlan",
     "AuditReport",
+    "AuditVerdict",
     "SubgoalAudit",
     "Thresholds",
     "TrialOutcome",
     "TrialRequest",
     "Trials",
-    "Verdict",
     "audit",
     "default_horizon",
     "grid_trials",

@@ -9,7 +9,7 @@ For a graph and N seeds the audit runs, with the same seeds and parameters:
 - no subgoal at all, likewise.
 
 The trials are run by a :data:`Trials` function: :func:`grid_trials` runs them on a grid world
-with :func:`subgoal_rl.experiments.runner.run_jobs`; any callable with the same contract (for
+with :func:`subgoal_rl.experiments.backends.run_jobs`; any callable with the same contract (for
 example one built on the Gymnasium adapter) can be passed to :func:`audit` instead.
 """
 
@@ -17,19 +17,18 @@ from __future__ import annotations
 
 import statistics
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import numpy as np
 
-from subgoal_rl import SPEC_VERSION, __version__, validate
-from subgoal_rl import engine as engines
+from subgoal_rl import SPEC_VERSION, __version__, records, validate
 from subgoal_rl.audit.rule import (
     BOOTSTRAP_RESAMPLES,
     Agreement,
+    AuditVerdict,
     SeedEvidence,
     Thresholds,
-    Verdict,
     agreement,
     bootstrap_median,
     censored,
@@ -37,11 +36,13 @@ from subgoal_rl.audit.rule import (
     log10_d,
     seed_verdict,
 )
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.engine import resolve
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
-from subgoal_rl.experiments.runner import Cache, Job, Runs, decode_runs, encode_runs, run_jobs
+from subgoal_rl.experiments.backends import Cache, Job, Runs, decode_runs, encode_runs, run_jobs
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, subgoal_keys
+from subgoal_rl.learner import subgoal_keys
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import load_world
 
@@ -76,7 +77,7 @@ class TrialRequest:
 
 
 class TrialOutcome(Protocol):
-    """What the audit reads of a trial (:class:`subgoal_rl.experiments.runner.Summary` is one)."""
+    """What the audit reads of a trial (:class:`subgoal_rl.experiments.backends.Summary` is one)."""
 
     @property
     def first_arrival(self) -> int | None:
@@ -169,19 +170,6 @@ def leave_one_out(graph: SubgoalGraph, name: str) -> SubgoalGraph:
     return SubgoalGraph([n for n in graph.subgoals if n != name], list(g.edges))
 
 
-def _seeds(seeds: int | Sequence[int]) -> tuple[int, ...]:
-    if isinstance(seeds, bool):
-        raise ParameterError(f"seeds must be a count or a list of seeds, got {seeds!r}")
-    if isinstance(seeds, int):
-        if seeds < 1:
-            raise ParameterError(f"seeds must be >= 1, got {seeds}")
-        return tuple(range(seeds))
-    values = tuple(seeds)
-    if not values or len(set(values)) != len(values):
-        raise ParameterError(f"seeds must be a non-empty list of distinct seeds, got {values!r}")
-    return values
-
-
 @dataclass(frozen=True)
 class AuditPlan:
     """The trials of one audit.
@@ -251,13 +239,11 @@ def plan_audit(
     """
     graph = SubgoalGraph.parse(subgoals)
     validate.require_subgoals(graph.n, "the audit")
-    seed_list = _seeds(seeds)
+    seed_list = validate.seeds(seeds)
     horizon = default_horizon(world) if episodes is None else episodes
     base = replace(config or LearnConfig(), episodes=horizon, max_episodes=None)
     checked = base.checked(graph)
-    by_name = (
-        None if base.delta is None else dict(zip(graph.subgoals, checked.delta or (), strict=True))
-    )
+    by_name = None if base.delta is None else dict(zip(graph.subgoals, checked.delta, strict=True))
 
     def trials(g: SubgoalGraph, text: str, until_optimal: bool) -> tuple[TrialRequest, ...]:
         cfg = replace(base, delta=_delta_for(g, by_name))
@@ -285,10 +271,11 @@ def plan_audit(
 
 def _full_key(request: TrialRequest) -> tuple[SubgoalGraph, LearnConfig]:
     """The identity of the full-length trial whose measurements a request needs."""
+    graph = SubgoalGraph.parse(request.subgoals)
     cfg = request.config
     if request.until_optimal:
-        cfg = replace(cfg, episodes=cfg.max_episodes or cfg.episodes, max_episodes=None)
-    return SubgoalGraph.parse(request.subgoals), cfg
+        cfg = replace(cfg, episodes=cfg.checked(graph).max_episodes, max_episodes=None)
+    return graph, cfg
 
 
 def execute(
@@ -373,11 +360,11 @@ class SubgoalAudit:
     effect_median: float
     effect_low: float
     effect_high: float
-    labels: tuple[Verdict, ...]
+    labels: tuple[AuditVerdict, ...]
     agreement: Agreement
 
     @property
-    def verdict(self) -> Verdict:
+    def verdict(self) -> AuditVerdict:
         """The verdict over seeds."""
         return self.agreement.verdict
 
@@ -387,8 +374,7 @@ class SubgoalAudit:
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict (floats round-trip exactly; derived values added for readers)."""
-        data = asdict(self)
-        data["d_history"] = [[list(run) for run in runs] for runs in self.d_history]
+        data: dict[str, Any] = records.to_json(self)
         data["agreement"] |= {
             "fraction": self.agreement.fraction,
             "confident": self.agreement.confident,
@@ -399,34 +385,8 @@ class SubgoalAudit:
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> SubgoalAudit:
-        """The inverse of :meth:`to_json`."""
-        a = data["agreement"]
-        rel = data["relative_log10"]
-        return cls(
-            name=data["name"],
-            without=data["without"],
-            d_final=tuple(data["d_final"]),
-            d_history=tuple(tuple((v, int(n)) for v, n in runs) for runs in data["d_history"]),
-            d_median=data["d_median"],
-            d_q25=data["d_q25"],
-            d_q75=data["d_q75"],
-            d_min=data["d_min"],
-            d_max=data["d_max"],
-            log10_median_low=data["log10_median_low"],
-            log10_median_high=data["log10_median_high"],
-            relative_log10=None if rel is None else tuple(rel),
-            decayed=tuple(data["decayed"]),
-            arrival_without=tuple(data["arrival_without"]),
-            optimal_without=tuple(data["optimal_without"]),
-            effect=tuple(data["effect"]),
-            effect_median=data["effect_median"],
-            effect_low=data["effect_low"],
-            effect_high=data["effect_high"],
-            labels=tuple(data["labels"]),
-            agreement=Agreement(
-                **{k: a[k] for k in Agreement.__dataclass_fields__},
-            ),
-        )
+        """The inverse of :meth:`to_json` (the derived values are dropped)."""
+        return records.from_json(cls, data)
 
 
 @dataclass(frozen=True)
@@ -438,7 +398,7 @@ class AuditReport:
         subgoals: the graph text as given.
         seeds: the seeds.
         horizon: the episodes of the full-graph trials (d_i is read after the last).
-        config: the base parameters (``dataclasses.asdict`` of the :class:`LearnConfig`).
+        config: the base parameters.
         thresholds: the thresholds of the rule.
         bootstrap_seed, resamples: the bootstrap's Generator seed and resample count.
         arrival_with, optimal_with: per seed, first arrival and first optimal, full graph.
@@ -451,7 +411,7 @@ class AuditReport:
     subgoals: str
     seeds: tuple[int, ...]
     horizon: int
-    config: dict[str, Any]
+    config: LearnConfig
     thresholds: Thresholds
     bootstrap_seed: int
     resamples: int
@@ -462,7 +422,7 @@ class AuditReport:
     subgoal_audits: tuple[SubgoalAudit, ...]
     provenance: dict[str, Any] = field(compare=False)
 
-    def verdicts(self) -> dict[str, Verdict]:
+    def verdicts(self) -> dict[str, AuditVerdict]:
         """The verdict of each subgoal by name."""
         return {s.name: s.verdict for s in self.subgoal_audits}
 
@@ -479,54 +439,14 @@ class AuditReport:
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict (floats round-trip exactly)."""
-        return {
-            "world": self.world,
-            "subgoals": self.subgoals,
-            "seeds": list(self.seeds),
-            "horizon": self.horizon,
-            "config": _jsonable(self.config),
-            "thresholds": asdict(self.thresholds),
-            "bootstrap_seed": self.bootstrap_seed,
-            "resamples": self.resamples,
-            "arrival_with": list(self.arrival_with),
-            "optimal_with": list(self.optimal_with),
-            "arrival_none": list(self.arrival_none),
-            "optimal_none": list(self.optimal_none),
-            "subgoal_audits": [s.to_json() for s in self.subgoal_audits],
-            "provenance": _jsonable(self.provenance),
-        }
+        data: dict[str, Any] = records.to_json(self)
+        data["subgoal_audits"] = [s.to_json() for s in self.subgoal_audits]
+        return data
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> AuditReport:
         """The inverse of :meth:`to_json`."""
-        config = dict(data["config"])
-        if config.get("delta") is not None:
-            config["delta"] = tuple(config["delta"])
-        return cls(
-            world=data["world"],
-            subgoals=data["subgoals"],
-            seeds=tuple(data["seeds"]),
-            horizon=data["horizon"],
-            config=config,
-            thresholds=Thresholds(**data["thresholds"]),
-            bootstrap_seed=data["bootstrap_seed"],
-            resamples=data["resamples"],
-            arrival_with=tuple(data["arrival_with"]),
-            optimal_with=tuple(data["optimal_with"]),
-            arrival_none=tuple(data["arrival_none"]),
-            optimal_none=tuple(data["optimal_none"]),
-            subgoal_audits=tuple(SubgoalAudit.from_json(s) for s in data["subgoal_audits"]),
-            provenance=dict(data["provenance"]),
-        )
-
-
-def _jsonable(value: Any) -> Any:
-    """Tuples as lists, recursively (what ``json`` makes of them)."""
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    return value
+        return records.from_json(cls, data)
 
 
 def _d_at(outcome: TrialOutcome, horizon: int, n: int) -> FloatArray:
@@ -537,6 +457,70 @@ def _d_at(outcome: TrialOutcome, horizon: int, n: int) -> FloatArray:
             f"a full trial must return a d history of shape ({horizon}, {n}), got {hist.shape}"
         )
     return hist[:horizon]
+
+
+def _subgoal_audit(
+    name: str,
+    requests: Sequence[TrialRequest],
+    without: Sequence[TrialOutcome],
+    finals: FloatArray,
+    i: int,
+    history: Sequence[list[float]],
+    optimal_with: Sequence[int | None],
+    horizon: int,
+    rule: Thresholds,
+    bootstrap: Mapping[str, int],
+) -> SubgoalAudit:
+    """The rule applied to subgoal i: its final d_i per seed (column i of ``finals``), the
+    trials without it, and its d history per seed."""
+    n = finals.shape[1]
+    others = [[float(x) for k, x in enumerate(row) if k != i] for row in finals]
+    evidence = [
+        SeedEvidence(
+            float(finals[s, i]), tuple(others[s]), optimal_with[s], w.first_optimal, horizon
+        )
+        for s, w in enumerate(without)
+    ]
+    labels = tuple(seed_verdict(e, rule) for e in evidence)
+    d_final = tuple(float(x) for x in finals[:, i])
+    effect = tuple(
+        censored(e.without_optimal, horizon) - censored(e.with_optimal, horizon) for e in evidence
+    )
+    q25, _, q75 = (
+        statistics.quantiles(d_final, n=4, method="inclusive")
+        if len(d_final) > 1
+        else (d_final[0],) * 3
+    )
+    seed, resamples = bootstrap["seed"], bootstrap["resamples"]
+    log_low, log_high = bootstrap_median(
+        [log10_d(d) for d in d_final], seed=seed, resamples=resamples
+    )
+    eff_low, eff_high = bootstrap_median([float(e) for e in effect], seed=seed, resamples=resamples)
+    return SubgoalAudit(
+        name=name,
+        without=requests[0].subgoals,
+        d_final=d_final,
+        d_history=tuple(encode_runs(h) for h in history),
+        d_median=float(statistics.median(d_final)),
+        d_q25=float(q25),
+        d_q75=float(q75),
+        d_min=min(d_final),
+        d_max=max(d_final),
+        log10_median_low=log_low,
+        log10_median_high=log_high,
+        relative_log10=None
+        if n == 1
+        else tuple(log10_d(d) - log10_d(max(o)) for d, o in zip(d_final, others, strict=True)),
+        decayed=tuple(decayed(e.d, e.d_others, rule) for e in evidence),
+        arrival_without=tuple(w.first_arrival for w in without),
+        optimal_without=tuple(w.first_optimal for w in without),
+        effect=effect,
+        effect_median=float(statistics.median(effect)),
+        effect_low=eff_low,
+        effect_high=eff_high,
+        labels=labels,
+        agreement=agreement(labels, seed=seed, resamples=resamples),
+    )
 
 
 def assemble(
@@ -570,65 +554,29 @@ def assemble(
     d_hist = [_d_at(o, h, n) for o in full]
     finals = np.array([hist[-1] for hist in d_hist]).reshape(len(full), n)
     optimal_with = tuple(o.first_optimal for o in full)
-    audits = []
-    for i, name in enumerate(plan.graph.subgoals):
-        others = [[float(x) for k, x in enumerate(row) if k != i] for row in finals]
-        without = [outcome(r) for r in plan.without[i]]
-        evidence = [
-            SeedEvidence(float(finals[s, i]), tuple(others[s]), optimal_with[s], w.first_optimal, h)
-            for s, w in enumerate(without)
-        ]
-        labels = tuple(seed_verdict(e, rule) for e in evidence)
-        d_final = tuple(float(x) for x in finals[:, i])
-        logs = [log10_d(d) for d in d_final]
-        effect = tuple(
-            censored(e.without_optimal, h) - censored(e.with_optimal, h) for e in evidence
+    bootstrap = {"seed": bootstrap_seed, "resamples": resamples}
+    audits = [
+        _subgoal_audit(
+            name,
+            plan.without[i],
+            [outcome(r) for r in plan.without[i]],
+            finals,
+            i,
+            [hist[:, i].tolist() for hist in d_hist],
+            optimal_with,
+            h,
+            rule,
+            bootstrap,
         )
-        q25, _, q75 = (
-            statistics.quantiles(d_final, n=4, method="inclusive")
-            if len(d_final) > 1
-            else (d_final[0],) * 3
-        )
-        log_low, log_high = bootstrap_median(logs, seed=bootstrap_seed, resamples=resamples)
-        eff_low, eff_high = bootstrap_median(
-            [float(e) for e in effect], seed=bootstrap_seed, resamples=resamples
-        )
-        audits.append(
-            SubgoalAudit(
-                name=name,
-                without=plan.without[i][0].subgoals,
-                d_final=d_final,
-                d_history=tuple(encode_runs(hist[:, i].tolist()) for hist in d_hist),
-                d_median=float(statistics.median(d_final)),
-                d_q25=float(q25),
-                d_q75=float(q75),
-                d_min=min(d_final),
-                d_max=max(d_final),
-                log10_median_low=log_low,
-                log10_median_high=log_high,
-                relative_log10=None
-                if n == 1
-                else tuple(
-                    log10_d(d) - log10_d(max(o)) for d, o in zip(d_final, others, strict=True)
-                ),
-                decayed=tuple(decayed(e.d, e.d_others, rule) for e in evidence),
-                arrival_without=tuple(w.first_arrival for w in without),
-                optimal_without=tuple(w.first_optimal for w in without),
-                effect=effect,
-                effect_median=float(statistics.median(effect)),
-                effect_low=eff_low,
-                effect_high=eff_high,
-                labels=labels,
-                agreement=agreement(labels, seed=bootstrap_seed, resamples=resamples),
-            )
-        )
+        for i, name in enumerate(plan.graph.subgoals)
+    ]
     none = [outcome(r) for r in plan.none]
     return AuditReport(
         world=plan.world,
         subgoals=plan.subgoals,
         seeds=plan.seeds,
         horizon=h,
-        config=asdict(plan.config),
+        config=plan.config,
         thresholds=rule,
         bootstrap_seed=bootstrap_seed,
         resamples=resamples,
@@ -645,7 +593,7 @@ def basic_provenance(engine: str | None = None) -> dict[str, Any]:
     """Versions (and the engine) for a report whose trials are not a grid world's."""
     out: dict[str, Any] = {"package_version": __version__, "spec_version": SPEC_VERSION}
     if engine is not None:
-        out["engine"] = engines.resolve(engine)
+        out["engine"] = resolve(engine)
     return out
 
 

@@ -30,8 +30,8 @@ from subgoal_rl.equations import SMALLEST_NORMAL
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.validate import FloatArray
 
-Verdict = Literal["harmful", "redundant-but-harmless", "helpful"]
-VERDICTS: tuple[Verdict, ...] = ("harmful", "redundant-but-harmless", "helpful")
+AuditVerdict = Literal["harmful", "redundant-but-harmless", "helpful"]
+VERDICTS: tuple[AuditVerdict, ...] = ("harmful", "redundant-but-harmless", "helpful")
 """The verdicts."""
 
 BOOTSTRAP_RESAMPLES = 2000
@@ -134,7 +134,7 @@ class SeedEvidence:
     horizon: int
 
 
-def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> Verdict:
+def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict:
     """The verdict of one seed: helpful if it helps, else harmful if d decayed, else redundant.
 
     Args:
@@ -151,7 +151,7 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> Verdict:
     return "redundant-but-harmless"
 
 
-def combine(labels: Sequence[Verdict]) -> Verdict:
+def combine(labels: Sequence[AuditVerdict]) -> AuditVerdict:
     """The verdict over seeds: harmful by strict majority, else helpful or redundant by count.
 
     Args:
@@ -187,7 +187,7 @@ class Agreement:
         harm_low, harm_high: the 95% bootstrap interval of that fraction.
     """
 
-    verdict: Verdict
+    verdict: AuditVerdict
     agree: int
     seeds: int
     low: float
@@ -220,7 +220,7 @@ def _interval(fractions: FloatArray) -> tuple[float, float]:
 
 
 def agreement(
-    labels: Sequence[Verdict], *, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES
+    labels: Sequence[AuditVerdict], *, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES
 ) -> Agreement:
     """The verdict over seeds, with the fractions agreeing and their bootstrap intervals.
 

@@ -24,20 +24,20 @@ from subgoal_rl.audit.core import (
 from subgoal_rl.audit.rule import (
     BOOTSTRAP_RESAMPLES,
     VERDICTS,
+    AuditVerdict,
     Thresholds,
-    Verdict,
     decayed,
     helps,
 )
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
+from subgoal_rl.experiments.backends import Cache
 from subgoal_rl.experiments.paper import TABLE2, TABLE3, TABLE4, TABLE5, PaperRow, PaperTable
-from subgoal_rl.experiments.runner import Cache
 
 TABLES: tuple[PaperTable, ...] = (TABLE2, TABLE3, TABLE4, TABLE5)
 
-NOT_HARMFUL: frozenset[Verdict] = frozenset({"redundant-but-harmless", "helpful"})
-HARMFUL: frozenset[Verdict] = frozenset({"harmful"})
+NOT_HARMFUL: frozenset[AuditVerdict] = frozenset({"redundant-but-harmless", "helpful"})
+HARMFUL: frozenset[AuditVerdict] = frozenset({"harmful"})
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ class Expectation:
             have both (None: no such check).
     """
 
-    allowed: frozenset[Verdict]
+    allowed: frozenset[AuditVerdict]
     text: str
     source: str
     below: str | None = None
@@ -129,7 +129,7 @@ class ValidationRow:
     expected: str
     paper_d: float | None
     paper_decayed: bool | None
-    verdict: Verdict
+    verdict: AuditVerdict
     agree: int
     seeds: int
     low: float
@@ -209,7 +209,7 @@ def validation_row(
     )
     notes = []
     ok = sub.verdict in expectation.allowed
-    d_only: set[Verdict] = (
+    d_only: set[AuditVerdict] = (
         {"harmful"} if 2 * sum(sub.decayed) > len(sub.decayed) else set(NOT_HARMFUL)
     )
     ranked = True

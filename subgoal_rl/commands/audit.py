@@ -13,18 +13,23 @@ import sys
 import time
 from pathlib import Path
 
-from subgoal_rl.audit import core
-from subgoal_rl.audit import render as render_mod
-from subgoal_rl.audit import validation as validation_mod
-from subgoal_rl.engine import ENGINES
+from subgoal_rl.audit import core, render, validation
+from subgoal_rl.commands.options import (
+    SubParsers,
+    add_engine,
+    add_jobs,
+    add_results,
+    check_at_least,
+    plots_wanted,
+)
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import plots, store
+from subgoal_rl.experiments import store
 from subgoal_rl.experiments.progress import ProgressLine
 
 MODES = ("run", "validate")
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     """Add the ``audit`` subcommand."""
     p = sub.add_parser(
         "audit",
@@ -44,40 +49,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--episodes", type=int, help="the horizon: d is read after it (default 1000, gw1 10000)"
     )
     p.add_argument("--out", type=Path, default=Path("audit"), help="output folder (audit)")
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    p.add_argument("--engine", choices=ENGINES, default="auto")
+    add_jobs(p)
+    add_engine(p)
     p.add_argument("--bootstrap-seed", type=int, default=0, help="seed of the bootstrap (0)")
-    p.add_argument("--fresh", action="store_true", help="ignore and overwrite cached trials")
-    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    add_results(p)
     p.set_defaults(func=run)
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
-    if args.jobs is not None and args.jobs < 1:
-        raise ParameterError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.episodes is not None and args.episodes < 1:
-        raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
-    if args.bootstrap_seed < 0:
-        raise ParameterError(f"--bootstrap-seed must be >= 0, got {args.bootstrap_seed}")
+    check_at_least(args, 1, "seeds", "jobs", "episodes")
+    check_at_least(args, 0, "bootstrap_seed")
     if args.mode == "run":
         for name in ("world", "subgoals"):
             if getattr(args, name) is None:
                 raise ParameterError(f"audit needs --{name} (or the mode validate)")
-
-
-def _plots_wanted(args: argparse.Namespace) -> bool:
-    if args.no_plots:
-        print("plots skipped (--no-plots)", file=sys.stderr)
-        return False
-    if not plots.plots_available():
-        print(
-            "plots skipped: matplotlib is not installed (pip install 'subgoal_rl[plot]')",
-            file=sys.stderr,
-        )
-        return False
-    return True
 
 
 def _slug(text: str) -> str:
@@ -113,10 +98,10 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
         bootstrap_seed=args.bootstrap_seed,
     )
     store.write_json(out / "audit.json", report.to_json())
-    text = render_mod.render(report)
+    text = render.render(report)
     store.atomic_write_text(out / "audit.txt", text + "\n")
     print(text)
-    if _plots_wanted(args):
+    if plots_wanted(args):
         write_plots(report, out)
 
 
@@ -128,7 +113,7 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
     def progress(table: str, done: int, total: int) -> None:
         bars.setdefault(table, ProgressLine(f"audit validate {table}"))(done, total)
 
-    report = validation_mod.validate(
+    report = validation.validate(
         args.seeds,
         horizon=args.episodes,
         engine=args.engine,
@@ -137,7 +122,7 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
         progress=progress,
         bootstrap_seed=args.bootstrap_seed,
     )
-    want_plots = _plots_wanted(args)
+    want_plots = plots_wanted(args)
     for table, audits in report.audits.items():
         for a in audits:
             name = f"{table}-{_slug(a.subgoals)}"
@@ -148,7 +133,7 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
     command = f"subgoal-rl audit validate --seeds {args.seeds}"
     if args.episodes is not None:
         command += f" --episodes {args.episodes}"
-    store.atomic_write_text(out / "validation.md", validation_mod.markdown(report, command) + "\n")
-    text = validation_mod.render(report)
+    store.atomic_write_text(out / "validation.md", validation.markdown(report, command) + "\n")
+    text = validation.render(report)
     store.atomic_write_text(out / "validation.txt", text + "\n")
     print(text)

@@ -6,13 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from subgoal_rl.commands.options import SubParsers
 from subgoal_rl.commands.vectors import vectors_dir
 from subgoal_rl.conformance import harness
 from subgoal_rl.conformance.cases import SUITES
 from subgoal_rl.errors import ParameterError
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     """Add the ``conformance`` subcommand."""
     p = sub.add_parser(
         "conformance",

@@ -7,29 +7,24 @@ import json
 import sys
 from typing import Any
 
-from subgoal_rl import engine as engines
-from subgoal_rl.errors import ParameterError
+from subgoal_rl import engine
+from subgoal_rl.commands.options import (
+    SubParsers,
+    add_engine,
+    add_learning,
+    add_world,
+    parse_floats,
+)
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.graph import PRESETS, SubgoalGraph
-from subgoal_rl.learner import CONTROLS, LearnConfig, TrialResult
+from subgoal_rl.learner import TrialResult
 from subgoal_rl.worlds import load_world
 
 
-def parse_floats(name: str, text: str) -> tuple[float, ...]:
-    """Parse a comma-separated list of floats such as ``0.005,0.01``.
-
-    Raises:
-        ParameterError: an item that is not a number.
-    """
-    try:
-        return tuple(float(part) for part in text.split(","))
-    except ValueError:
-        raise ParameterError(f"{name} must be comma-separated numbers, got {text!r}") from None
-
-
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     """Add the ``learn`` subcommand."""
     p = sub.add_parser("learn", help="run one learning trial")
-    p.add_argument("--world", default="gw2", help="built-in world name or map file (default gw2)")
+    add_world(p)
     p.add_argument(
         "--subgoals",
         default="none",
@@ -39,12 +34,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--delta", help="delta_i per subgoal, comma-separated (default: I-9)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--episodes", type=int, default=1000)
-    p.add_argument("--control", choices=CONTROLS, default="on")
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--gamma", type=float, default=0.9)
+    add_learning(p)
     p.add_argument("--temperature", type=float, default=0.1)
     p.add_argument("--beta", type=float, default=0.99)
-    p.add_argument("--engine", choices=engines.ENGINES, default="auto")
+    add_engine(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -76,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         delta=None if args.delta is None else parse_floats("--delta", args.delta),
         control=args.control,
     )
-    result = engines.run(dynamics, graph, config, engine=args.engine)
+    result = engine.run(dynamics, graph, config, engine=args.engine)
     if args.json:
         json.dump(result_json(result), sys.stdout)
         sys.stdout.write("\n")

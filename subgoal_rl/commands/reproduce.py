@@ -6,20 +6,27 @@ import argparse
 import sys
 from pathlib import Path
 
-from subgoal_rl.engine import ENGINES
-from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import claims as claims_mod
+from subgoal_rl.commands.options import (
+    SubParsers,
+    add_dask,
+    add_engine,
+    add_jobs,
+    add_results,
+    check_at_least,
+    plots_wanted,
+)
 from subgoal_rl.experiments import plots, report, store
+from subgoal_rl.experiments.backends import dask_backend
+from subgoal_rl.experiments.claims import check_claims, render_claims
 from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
-from subgoal_rl.sweep import dask_backend
 
 DEFAULT_TARGET = "all"
 DEFAULT_SEEDS = 3
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     """Add the ``reproduce`` subcommand."""
     p = sub.add_parser(
         "reproduce",
@@ -29,8 +36,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("target", nargs="?", default=DEFAULT_TARGET, choices=TARGETS)
     p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, help="runs per row: seeds 0..N-1")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results)")
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    p.add_argument("--engine", choices=ENGINES, default="auto")
+    add_jobs(p)
+    add_engine(p)
     p.add_argument(
         "--horizon", type=int, help="episodes before d_i is read, for every table (quick runs)"
     )
@@ -40,25 +47,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=MAX_EPISODES,
         help=f"bound on episodes while the optimal path is not found (default {MAX_EPISODES})",
     )
-    p.add_argument("--scheduler", help="run the trials on a Dask scheduler (tcp://HOST:PORT)")
-    p.add_argument(
-        "--dask-workers", type=int, help="run the trials on a local Dask cluster of N workers"
-    )
-    p.add_argument("--fresh", action="store_true", help="ignore and overwrite cached trials")
-    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    add_dask(p)
+    add_results(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the experiments, print the tables and claims, write the result files."""
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
-    if args.jobs is not None and args.jobs < 1:
-        raise ParameterError(f"--jobs must be >= 1, got {args.jobs}")
-    for name in ("horizon", "max_episodes"):
-        value = getattr(args, name)
-        if value is not None and value < 1:
-            raise ParameterError(f"--{name.replace('_', '-')} must be >= 1, got {value}")
+    check_at_least(args, 1, "seeds", "jobs", "horizon", "max_episodes", "dask_workers")
     out = store.ensure_writable(args.out)
     tables = selected_tables(args.target, args.horizon)
     seeds = list(range(args.seeds))
@@ -84,23 +80,16 @@ def run(args: argparse.Namespace) -> int:
         store.write_json(out / f"{result.table.name}.json", report.table_json(result, prov))
         store.atomic_write_text(out / f"{result.table.name}.csv", report.table_csv(result, prov))
         texts.append(report.render_table(result))
-    claims = claims_mod.check_claims(by_name)
-    texts.append(claims_mod.render_claims(claims))
+    claims = check_claims(by_name)
+    texts.append(render_claims(claims))
     store.write_json(out / "claims.json", [c.__dict__ for c in claims])
     summary = "\n\n".join(texts)
     store.atomic_write_text(out / "summary.txt", summary + "\n")
     store.atomic_write_text(out / "report.md", report.markdown(results, texts, seeds))
     print(summary)
-    if args.no_plots:
-        print("plots skipped (--no-plots)", file=sys.stderr)
-    elif plots.plots_available():
+    if plots_wanted(args):
         for result in results:
             plots.plot_table(result, out)
-    else:
-        print(
-            "plots skipped: matplotlib is not installed (pip install 'subgoal_rl[plot]')",
-            file=sys.stderr,
-        )
     print(
         f"\nresults written to {out}/ (JSON, CSV, summary.txt, report.md, claims.json, PNGs)",
         file=sys.stderr,

@@ -7,11 +7,19 @@ import json
 import sys
 from pathlib import Path
 
-from subgoal_rl import engine as engines
-from subgoal_rl.commands.learn import parse_floats
+from subgoal_rl.commands.options import (
+    SubParsers,
+    add_dask,
+    add_engine,
+    add_jobs,
+    add_learning,
+    add_world,
+    check_at_least,
+    parse_floats,
+)
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.experiments.sweep import Sweep, format_table, run_sweep, write_results
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import CONTROLS, LearnConfig
-from subgoal_rl.sweep import Sweep, format_table, run_sweep, write_results
 
 
 def parse_delta(text: str) -> tuple[float, ...] | None:
@@ -23,18 +31,18 @@ def parse_delta(text: str) -> tuple[float, ...] | None:
     return None if text == "default" else parse_floats("--delta", text)
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     """Add the ``sweep`` subcommand."""
     p = sub.add_parser(
         "sweep",
         help="run a grid of parameters times seeds, locally or on Dask",
         description=(
             "Run every (cell, seed) of the grid beta x delta x temperature as one trial: in "
-            "local worker processes, or as Dask tasks (--scheduler or --workers; extra 'dask'). "
-            "Results are identical wherever they run."
+            "local worker processes (--jobs), or as Dask tasks (--scheduler or --dask-workers; "
+            "extra 'dask'). Results are identical wherever they run."
         ),
     )
-    p.add_argument("--world", default="gw2", help="built-in world name or map file (default gw2)")
+    add_world(p)
     p.add_argument("--subgoals", default="key1 -> F", help="subgoal graph (default 'key1 -> F')")
     p.add_argument("--beta", type=float, nargs="+", default=[0.99], help="beta values")
     p.add_argument(
@@ -48,14 +56,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--first-seed", type=int, default=0, help="the first seed (default 0)")
     p.add_argument("--episodes", type=int, default=300)
     p.add_argument("--max-episodes", type=int, help="go on to this many episodes until optimal")
-    p.add_argument("--control", choices=CONTROLS, default="on")
-    p.add_argument("--alpha", type=float, default=0.05)
-    p.add_argument("--gamma", type=float, default=0.9)
-    p.add_argument("--engine", choices=engines.ENGINES, default="auto")
+    add_learning(p)
+    add_engine(p)
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
-    where.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")
-    where.add_argument("--workers", type=int, help="start a local Dask cluster of N workers")
+    add_jobs(where)
+    add_dask(where)
     p.add_argument("--out", type=Path, help="write sweep.json, sweep.csv and cells.csv here")
     p.add_argument("--json", action="store_true", help="print the rows as one JSON object")
     p.set_defaults(func=run)
@@ -84,6 +89,7 @@ def build_sweep(args: argparse.Namespace) -> Sweep:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep, print its table, write the files."""
+    check_at_least(args, 1, "jobs", "dask_workers")
     sweep = build_sweep(args)
 
     def progress(done: int, total: int) -> None:
@@ -93,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         sweep,
         jobs=args.jobs,
         scheduler=args.scheduler,
-        workers=args.workers,
+        workers=args.dask_workers,
         progress=None if args.json else progress,
     )
     if not args.json:

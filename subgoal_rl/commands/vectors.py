@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from subgoal_rl.commands.options import SubParsers
 from subgoal_rl.conformance import generate
 
 
@@ -15,7 +16,7 @@ def vectors_dir() -> Path:
     return default if default.parent.is_dir() else Path("spec") / "vectors"
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     """Add the ``vectors`` subcommand (``generate`` and ``check``)."""
     p = sub.add_parser("vectors", help="generate or check the test vectors (spec/vectors)")
     actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)

@@ -14,11 +14,12 @@ from typing import Any, cast
 import numpy as np
 
 from subgoal_rl import equations as eq
+from subgoal_rl.config import LearnConfig, default_delta
 from subgoal_rl.conformance.codec import U64, Runs
 from subgoal_rl.control import control_step
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import GOAL, SubgoalGraph
-from subgoal_rl.learner import LearnConfig, default_delta, greedy_rollout, run_trial
+from subgoal_rl.learner import greedy_rollout, run_trial
 from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw, softmax_draw, to_uniform
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds.dynamics import DEFAULT_MAX_STATES, Dynamics, build_dynamics

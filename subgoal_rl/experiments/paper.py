@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from subgoal_rl.learner import Control
+from subgoal_rl.config import Control
 
 MAX_EPISODES = 200_000
 """Learning goes on past the horizon until the optimal path is found, up to this many episodes

@@ -10,12 +10,12 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
+from subgoal_rl.experiments.backends import Backend, Cache, Job, Summary, run_jobs
 from subgoal_rl.experiments.paper import MAX_EPISODES, TABLES, PaperRow, PaperTable, ablation_tables
-from subgoal_rl.experiments.runner import Backend, Cache, Job, Summary, run_jobs
 from subgoal_rl.experiments.stats import Stat, describe
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig
 
 TARGETS = (*TABLES, "ablation", "all")
 

@@ -9,7 +9,6 @@ finished and produces the same results.
 
 from __future__ import annotations
 
-import datetime as _dt
 import hashlib
 import json
 import os
@@ -17,13 +16,14 @@ import subprocess
 import sys
 import tempfile
 from collections.abc import Sequence
+from datetime import UTC, datetime
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 from subgoal_rl import SPEC_VERSION, __version__
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.runner import Job, Summary
+from subgoal_rl.experiments.backends import Job, Summary
 from subgoal_rl.worlds import load_map
 
 
@@ -145,7 +145,7 @@ def provenance(jobs: Sequence[Job], argv: Sequence[str] | None = None) -> dict[s
         ],
         "world_sha256": {world: world_sha256(world) for world in worlds},
         "command": list(sys.argv if argv is None else argv),
-        "time_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "time_utc": datetime.now(UTC).isoformat(timespec="seconds"),
         "git_commit": git_commit(),
         "python": sys.version.split()[0],
     }

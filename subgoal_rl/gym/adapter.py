@@ -38,12 +38,10 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from subgoal_rl import equations as eq
-from subgoal_rl.control import control_step
+from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, selector
-from subgoal_rl.rng import SplitMix64
+from subgoal_rl.loop import Episodes, Progress, Rows, Transition, episodes_of, run_episodes
 from subgoal_rl.validate import FloatArray
 
 Detector = Callable[[Any, int, Any, dict[str, Any]], bool]
@@ -51,6 +49,8 @@ Detector = Callable[[Any, int, Any, dict[str, Any]], bool]
 StateKey = Callable[[Any, Any], Hashable]
 """``(obs, env) -> x``: the tabular observation of an observation (``env``: the env given)."""
 Env = gymnasium.Env[Any, Any]
+EnvState = tuple[Hashable, int]
+"""The adapter's tabular state: the tabular observation x and the mask of achieved subgoals."""
 
 _INITIAL_ROWS = 64
 
@@ -98,7 +98,7 @@ class Table:
 
 
 class Tables:
-    """Q and the Q_i of the adapter.
+    """Q and the Q_i of the adapter, a :class:`~subgoal_rl.loop.Tables` over states (x, mask).
 
     Q is keyed by the tabular observation x (the real reward does not depend on which
     subgoals were achieved), or by (x, mask) for the shaping baseline (Phi depends on the mask).
@@ -116,63 +116,99 @@ class Tables:
         """The key of Q's row for tabular observation x and achieved mask."""
         return (x, mask) if self.shaping else x
 
-    def rows(self, x: Hashable, mask: int) -> tuple[int, list[int]]:
+    def rows(self, state: EnvState) -> Rows:
         """The rows of (x, mask) in Q and in each Q_i, added if new."""
+        x, mask = state
         return self.q.row(self.q_key(x, mask)), [
             t.row((x, mask >> i & 1)) for i, t in enumerate(self.q_sub)
         ]
 
-    def sub_rows(self, rows: Sequence[int]) -> FloatArray:
-        """Q_i(s, .) for every i at the given rows, shape (n, A)."""
+    def values(self, rows: Rows) -> tuple[FloatArray, FloatArray]:
+        """Q(s, .) and Q_i(s, .) for every i at the given rows, shapes (A,) and (n, A)."""
+        s, s_sub = rows
         if not self.q_sub:
-            return self._empty
-        return np.array([t.values[r] for t, r in zip(self.q_sub, rows, strict=True)])
+            return self.q.values[s], self._empty
+        return self.q.values[s], np.array(
+            [t.values[r] for t, r in zip(self.q_sub, s_sub, strict=True)]
+        )
 
-    def greedy_rows(self, x: Hashable, mask: int) -> tuple[FloatArray, FloatArray]:
+    def peek(self, state: EnvState) -> tuple[FloatArray, FloatArray]:
         """Q(s, .) and Q_i(s, .) of (x, mask) without growing (zero rows where unseen)."""
+        x, mask = state
         q_s = self.q.get(self.q_key(x, mask))
         if not self.q_sub:
             return q_s, self._empty
         return q_s, np.array([t.get((x, mask >> i & 1)) for i, t in enumerate(self.q_sub)])
 
+    def arrays(self) -> tuple[FloatArray, Sequence[FloatArray]]:
+        """The current arrays of Q and of each Q_i (a table that grew has a new array)."""
+        return self.q.values, [t.values for t in self.q_sub]
 
-@dataclass
-class AdapterResult:
-    """What one adapter trial produced (episodes 1-based in ``first_*``, as ``TrialResult``).
+
+class EnvWorld:
+    """A Gymnasium environment as a :class:`~subgoal_rl.loop.World` over states (x, mask).
+
+    Every reset is ``env.reset(seed=reset_seed)``; x is the tabular observation and bit i of
+    the mask says that subgoal i was achieved earlier in the episode. With ``shaping_gamma``
+    set, the learning reward is r + F (:func:`shaping_bonus`).
+    """
+
+    def __init__(
+        self,
+        env: Env,
+        key: StateKey,
+        detectors: Sequence[Detector],
+        actions: Sequence[int],
+        reset_seed: int,
+        shaping_gamma: float | None = None,
+    ) -> None:
+        """The world of ``env`` with the given state key, detectors and action columns."""
+        self._env, self._key, self._detectors = env, key, detectors
+        self._actions, self._seed, self._shaping_gamma = actions, reset_seed, shaping_gamma
+        self._state: EnvState = (None, 0)
+
+    def reset(self) -> EnvState:
+        """``env.reset(seed=reset_seed)``; nothing achieved yet."""
+        obs, _ = self._env.reset(seed=self._seed)
+        self._state = (self._key(obs, self._env), 0)
+        return self._state
+
+    def step(self, action: int) -> Transition[EnvState]:
+        """``env.step`` with the action of column ``action``; the subgoals first achieved."""
+        x, mask = self._state
+        act = self._actions[action]
+        obs, reward, terminated, truncated, info = self._env.step(act)
+        x2 = self._key(obs, self._env)
+        hits = achieved(self._detectors, mask, x, act, x2, info)
+        self._state = (x2, mask | hits)
+        real = float(reward)
+        learnt = real
+        if self._shaping_gamma is not None:
+            learnt += shaping_bonus(mask, mask | hits, terminated, self._shaping_gamma)
+        return Transition(self._state, learnt, real, bool(terminated), bool(truncated), hits)
+
+
+@dataclass(frozen=True)
+class AdapterResult(Episodes):
+    """What one adapter trial produced: :class:`~subgoal_rl.loop.Episodes`, returns and tables.
+
+    ``first_arrival`` counts a greedy rollout that terminated; ``first_optimal`` is always
+    None when ``optimal_length`` (the shortest episode length) is unknown; c and d have n = 0
+    columns for the shaping baseline.
 
     Attributes:
-        first_arrival: the first episode whose greedy rollout terminated, or None.
-        first_optimal: the first episode whose greedy rollout had ``optimal_length`` steps,
-            or None (always None when the optimum is unknown).
-        optimal_length: the shortest episode length if known, else None.
-        greedy_lengths: the greedy rollout length after each episode (None: failed).
         returns: the real (environment) return of each learning episode.
-        c: c after each episode, shape (episodes, n); n = 0 for the shaping baseline.
-        d: d after each episode, shape (episodes, n).
-        steps: learning steps in all.
         q_states: the keys of Q's rows (x, or (x, mask) for shaping), in row order.
         q: the final Q table, shape (len(q_states), A).
         q_sub_states: for each subgoal, the keys (x, achieved_i) of its rows.
         q_sub: for each subgoal, its final Q_i table.
     """
 
-    first_arrival: int | None
-    first_optimal: int | None
-    optimal_length: int | None
-    greedy_lengths: list[int | None]
     returns: list[float]
-    c: FloatArray
-    d: FloatArray
-    steps: int
     q_states: list[Hashable] = field(repr=False)
     q: FloatArray = field(repr=False)
     q_sub_states: list[list[Hashable]] = field(repr=False)
     q_sub: list[FloatArray] = field(repr=False)
-
-    @property
-    def episodes(self) -> int:
-        """The number of episodes run."""
-        return len(self.greedy_lengths)
 
 
 def ordered_detectors(graph: SubgoalGraph, detectors: Mapping[str, Detector]) -> list[Detector]:
@@ -264,65 +300,28 @@ def shaping_bonus(mask: int, mask_next: int, terminated: bool, gamma: float) -> 
     return gamma * phi_next - float(mask.bit_count())
 
 
-def greedy_rollout(
-    env: Env,
-    tables: Tables,
-    c: FloatArray,
-    d: FloatArray,
-    key: StateKey,
-    detectors: Sequence[Detector],
-    actions: Sequence[int],
-    reset_seed: int,
-    max_steps: int,
-) -> int | None:
-    """The length of the greedy episode on Q_A, or None if it fails (protocol I-12).
-
-    Greedy = argmax of Q_A (5), lowest index on ties (an unseen state has zero rows, hence
-    action column 0); at most ``max_steps`` steps; no learning, no random draws; the tables do
-    not grow. It fails on truncation, at the cap, or when a tabular state (x, mask) comes back
-    (a loop, for a deterministic environment).
-    """
-    obs, _ = env.reset(seed=reset_seed)
-    x, mask = key(obs, env), 0
-    seen = {(x, mask)}
-    for t in range(1, max_steps + 1):
-        q_s, q_sub_s = tables.greedy_rows(x, mask)
-        a = int(np.argmax(eq.composite_q(q_s, q_sub_s, c, d, check=False)))
-        obs, _, terminated, truncated, info = env.step(actions[a])
-        if terminated:
-            return t
-        if truncated:
-            return None
-        x2 = key(obs, env)
-        mask |= achieved(detectors, mask, x, actions[a], x2, info)
-        x = x2
-        if (x, mask) in seen:
-            return None
-        seen.add((x, mask))
-    return None
-
-
 def learn(
     env: Env,
     graph: SubgoalGraph,
     detectors: Mapping[str, Detector],
-    config: LearnConfig,
+    config: LearnConfig | TrialConfig,
     *,
     state_key: StateKey | None = None,
     actions: Sequence[int] | None = None,
     reset_seed: int | None = None,
     optimal_length: int | None = None,
     shaping: bool = False,
-    progress: Callable[[int], None] | None = None,
+    progress: Progress | None = None,
 ) -> AdapterResult:
     """Run one learning trial of controlled subgoal use on a Gymnasium environment.
 
-    Each step, in the reference engine's order (I-7): a_t by the selector on Q_A(s_t, .) (5)
-    with one splitmix64 uniform; ``env.step``; Q by (3) with the real reward; each Q_i,
-    i ascending, by (4) with r_i = 1.0 on the transition that first achieves subgoal i;
-    then the control step (Fig. 3) at s_t. With ``shaping=True`` it is instead the
-    potential-based shaping baseline: plain Q-learning on r + F (:func:`shaping_bonus`), no
-    Q_i and no control (c and d have zero columns).
+    The loop is the reference engine's (:func:`subgoal_rl.loop.run_episodes`, I-7): a_t by
+    the selector on Q_A(s_t, .) (5) with one splitmix64 uniform; ``env.step``; Q by (3) with
+    the real reward; each Q_i, i ascending, by (4) with r_i = 1.0 on the transition that first
+    achieves subgoal i; then the control step (Fig. 3) at s_t; after each episode the greedy
+    rollout (I-12). With ``shaping=True`` it is instead the potential-based shaping baseline:
+    plain Q-learning on r + F (:func:`shaping_bonus`), no Q_i and no control (c and d have
+    zero columns).
 
     Args:
         env: the environment (reset with a seed, stepped with actions of ``actions``).
@@ -349,103 +348,21 @@ def learn(
     detect = ordered_detectors(graph, detectors)
     key = tabular_key(env, state_key)
     acts = action_list(env, actions)
-    max_episodes = cfg.max_episodes or cfg.episodes
-    if optimal_length is None and max_episodes > cfg.episodes:
+    if optimal_length is None and cfg.max_episodes > cfg.episodes:
         raise ParameterError("max_episodes > episodes needs a known optimal_length")
     seed = cfg.seed if reset_seed is None else reset_seed
+    world = EnvWorld(env, key, detect, acts, seed, cfg.gamma if shaping else None)
     n = 0 if shaping else graph.n
     tables = Tables(n, len(acts), shaping=shaping)
-    q_table, sub_tables = tables.q, tables.q_sub
-    c = np.ones(n)
-    d = np.ones(n)
-    rng = SplitMix64(cfg.seed)
-    select = selector(cfg)
-    delta = cfg.delta or ()
-    controlled = n > 0 and cfg.control != "off"
-    c_hist: list[FloatArray] = []
-    d_hist: list[FloatArray] = []
-    lengths: list[int | None] = []
-    returns: list[float] = []
-    steps = 0
-    first_arrival = first_optimal = None
-    episode = 0
-    while episode < cfg.episodes or (first_optimal is None and episode < max_episodes):
-        obs, _ = env.reset(seed=seed)
-        x, mask = key(obs, env), 0
-        s, s_sub = tables.rows(x, mask)
-        total = 0.0
-        for _ in range(cfg.max_steps):
-            q_s = q_table.values[s]
-            a = select(
-                eq.composite_q(q_s, tables.sub_rows(s_sub), c, d, check=False).tolist(),
-                rng.uniform(),
-            )
-            obs, reward, terminated, truncated, info = env.step(acts[a])
-            x2 = key(obs, env)
-            hits = achieved(detect, mask, x, acts[a], x2, info)
-            mask2 = mask | hits
-            s2, s2_sub = tables.rows(x2, mask2)
-            real = float(reward)
-            total += real
-            if shaping:
-                real += shaping_bonus(mask, mask2, terminated, cfg.gamma)
-            q = q_table.values
-            q[s, a] = eq.q_learning_update(
-                q[s, a], real, None if terminated else q[s2], cfg.alpha, cfg.gamma, check=False
-            )
-            for i, table in enumerate(sub_tables):
-                q_i, r, r2 = table.values, s_sub[i], s2_sub[i]
-                q_i[r, a] = eq.q_learning_update(
-                    q_i[r, a],
-                    1.0 if hits >> i & 1 else 0.0,
-                    None if terminated else q_i[r2],
-                    cfg.alpha,
-                    cfg.gamma,
-                    check=False,
-                )
-            if controlled:
-                result = control_step(
-                    q[s],
-                    tables.sub_rows(s_sub),
-                    c,
-                    d,
-                    graph,
-                    cfg.beta,
-                    delta,
-                    update_c=cfg.control != "d-only",
-                    update_d=cfg.control != "c-only",
-                    check=False,
-                )
-                c, d = result.c, result.d
-            steps += 1
-            x, mask, s, s_sub = x2, mask2, s2, s2_sub
-            if terminated or truncated:
-                break
-        episode += 1
-        returns.append(total)
-        c_hist.append(c.copy())
-        d_hist.append(d.copy())
-        length = greedy_rollout(env, tables, c, d, key, detect, acts, seed, cfg.max_steps)
-        lengths.append(length)
-        if length is not None and first_arrival is None:
-            first_arrival = episode
-        if optimal_length is not None and length == optimal_length and first_optimal is None:
-            first_optimal = episode
-        if progress is not None:
-            progress(episode)
+    log = run_episodes(world, tables, n, graph, cfg, optimal_length, progress)
     return AdapterResult(
-        first_arrival=first_arrival,
-        first_optimal=first_optimal,
+        **episodes_of(log, n),
         optimal_length=optimal_length,
-        greedy_lengths=lengths,
-        returns=returns,
-        c=np.array(c_hist).reshape(episode, n),
-        d=np.array(d_hist).reshape(episode, n),
-        steps=steps,
-        q_states=list(q_table.states),
-        q=q_table.trimmed(),
-        q_sub_states=[list(t.states) for t in sub_tables],
-        q_sub=[t.trimmed() for t in sub_tables],
+        returns=log.returns,
+        q_states=list(tables.q.states),
+        q=tables.q.trimmed(),
+        q_sub_states=[list(t.states) for t in tables.q_sub],
+        q_sub=[t.trimmed() for t in tables.q_sub],
     )
 
 

@@ -16,7 +16,8 @@ import networkx as nx
 import numpy as np
 import numpy.typing as npt
 
-from subgoal_rl.errors import MapError, ParameterError
+from subgoal_rl import validate
+from subgoal_rl.errors import MapError
 from subgoal_rl.worlds.maps import GridMap
 
 ACTIONS: tuple[tuple[int, int], ...] = ((0, -1), (1, 0), (0, 1), (-1, 0))
@@ -89,8 +90,7 @@ def build_dynamics(grid: GridMap, max_states: int = DEFAULT_MAX_STATES) -> Dynam
             from the start even with every key.
         ParameterError: ``max_states`` is not an integer >= 1.
     """
-    if isinstance(max_states, bool) or not isinstance(max_states, int) or max_states < 1:
-        raise ParameterError(f"max_states must be an integer >= 1, got {max_states!r}")
+    max_states = validate.positive_int("max_states", max_states)
     key_ids = grid.key_ids
     n_cells = grid.width * grid.height
     n_states = (1 << len(key_ids)) * n_cells

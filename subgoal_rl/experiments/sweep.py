@@ -1,29 +1,26 @@
 """Parameter sweeps: a grid of (beta, delta, temperature) cells times seeds, locally or on Dask.
 
-Each (cell, seed) is one :class:`subgoal_rl.experiments.runner.Job`, run by
-:func:`subgoal_rl.experiments.runner.run_job` either in local worker processes
-(:func:`subgoal_rl.experiments.runner.run_jobs`) or as one task of a Dask distributed cluster
-(the optional extra ``dask``: a scheduler address ``tcp://HOST:PORT``, a local cluster of N
-workers, or a client the caller made). A trial is a pure function of its job, so the summaries
-are identical wherever they ran. Dask is imported only when a sweep runs on it.
+Each (cell, seed) is one :class:`subgoal_rl.experiments.backends.Job`, run either in local
+worker processes or as one task of a Dask distributed cluster (the two backends of
+:mod:`subgoal_rl.experiments.backends`). A trial is a pure function of its job, so the
+summaries are identical wherever they ran.
 """
 
 from __future__ import annotations
 
 import csv
-import importlib
 import itertools
 import json
 import statistics
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.runner import Backend, Job, Summary, run_job, run_jobs
+from subgoal_rl.experiments.backends import Job, Summary, run_jobs, run_on_dask
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig
 from subgoal_rl.worlds import load_world
 
 Progress = Callable[[int, int], None]
@@ -187,76 +184,6 @@ def aggregate(rows: Sequence[SweepRow], cells: Sequence[Cell]) -> list[CellStats
     return out
 
 
-def dask_backend(
-    *,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    client: Any = None,
-) -> Backend:
-    """Run jobs as tasks on Dask distributed, one task per job (a runner backend).
-
-    Exactly one of ``client`` (an existing ``distributed.Client``), ``scheduler`` (an address
-    such as ``tcp://HOST:PORT``) or ``workers`` (start a local cluster of that many worker
-    processes, one thread each, on the loopback interface) says where. A cluster or client
-    started here is closed when the jobs are done.
-
-    Raises:
-        ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
-    """
-    if sum(x is not None for x in (scheduler, workers, client)) != 1:
-        raise ParameterError("give exactly one of a Dask scheduler address, workers or a client")
-    if workers is not None and workers < 1:
-        raise ParameterError(f"workers must be >= 1, got {workers}")
-    try:
-        distributed: Any = importlib.import_module("distributed")
-    except ImportError:
-        raise ParameterError(
-            "running on Dask needs the optional extra 'dask' (pip install 'subgoal_rl[dask]')"
-        ) from None
-
-    def run(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
-        cluster = None
-        own = client
-        if workers is not None:
-            cluster = distributed.LocalCluster(
-                n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
-            )
-            own = distributed.Client(cluster)
-        elif scheduler is not None:
-            own = distributed.Client(scheduler)
-        try:
-            futures = own.map(run_job, list(jobs), pure=False)
-            position = {future.key: k for k, future in enumerate(futures)}
-            for future in distributed.as_completed(futures):
-                yield position[future.key], future.result()
-        finally:
-            if own is not client:
-                own.close()
-            if cluster is not None:
-                cluster.close()
-
-    return run
-
-
-def run_on_dask(
-    jobs: Sequence[Job],
-    *,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    client: Any = None,
-    progress: Progress | None = None,
-) -> list[Summary]:
-    """Run every job as one task on Dask distributed; summaries in the order of ``jobs``.
-
-    See :func:`dask_backend` for ``scheduler``, ``workers`` and ``client``.
-
-    Raises:
-        ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
-    """
-    backend = dask_backend(scheduler=scheduler, workers=workers, client=client)
-    return run_jobs(jobs, progress=progress, backend=backend)
-
-
 def run_sweep(
     sweep: Sweep,
     *,
@@ -266,13 +193,14 @@ def run_sweep(
     client: Any = None,
     progress: Progress | None = None,
 ) -> list[SweepRow]:
-    """Run a sweep locally (``jobs`` worker processes) or on Dask (see :func:`run_on_dask`).
+    """Run a sweep locally (``jobs`` worker processes) or on Dask.
 
     Args:
         sweep: the sweep (validated here before any task runs).
         jobs: local worker processes (default: every core); ignored on Dask.
         scheduler: a Dask scheduler address.
-        workers: the workers of a local Dask cluster.
+        workers: the workers of a local Dask cluster (see
+            :func:`subgoal_rl.experiments.backends.dask_backend`).
         client: an existing ``distributed.Client``.
         progress: called with (finished, total) after each task.
 

@@ -13,9 +13,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym.adapter import shortest_episode
-from subgoal_rl.gym.baselines import (
+from subgoal_rl.experiments.gym_baselines.baselines import (
     METHODS,
     Record,
     Row,
@@ -24,7 +22,9 @@ from subgoal_rl.gym.baselines import (
     markdown_table,
     run_tasks,
 )
-from subgoal_rl.gym.problems import PROBLEMS
+from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym.adapter import shortest_episode
 
 EXAMPLES = ("taxi", "taxi-paper", "doorkey5", "doorkey6")
 """The problems with an example section of their own."""
@@ -224,7 +224,8 @@ def example_main(
     """The command line of an example script: a demo on seed 0, then every structure and seed.
 
     Args:
-        problems: the problem names of :data:`subgoal_rl.gym.problems.PROBLEMS` to run.
+        problems: the names of the problems to run (keys of
+            :data:`subgoal_rl.experiments.gym_baselines.problems.PROBLEMS`).
         demo: shows the adapter in full on one seed.
         description: the script's one-line description.
         plots: the names of the PNG files that ``--plots`` writes (for the help text).

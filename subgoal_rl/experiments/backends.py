@@ -1,12 +1,17 @@
-"""Run many learning trials, in parallel worker processes, with results identical to serial.
+"""Run many learning trials, locally or on Dask, with results identical to serial.
 
 A :class:`Job` names everything that determines a trial (world, subgoal graph, parameters,
-seed, engine); :func:`run_jobs` runs a list of them and returns their summaries in order.
+seed, engine) and :class:`Summary` is what is kept of it; :func:`run_jobs` runs a list of them
+on a backend and returns their summaries in order. The two backends: :func:`local_backend`
+(worker processes of this machine) and :func:`dask_backend` (tasks of a Dask distributed
+cluster, the optional extra ``dask``: a scheduler address ``tcp://HOST:PORT``, a local cluster
+of N workers, or a client the caller made). A trial is a pure function of its job, so the
+summaries are identical wherever they ran. Dask is imported only when jobs run on it.
 """
 
 from __future__ import annotations
 
-import json
+import importlib
 import os
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -15,9 +20,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from subgoal_rl import engine as engines
+from subgoal_rl import engine, records
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import LearnConfig, TrialResult, greedy_path
+from subgoal_rl.learner import TrialResult, greedy_path
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import load_world
 
@@ -36,7 +43,7 @@ class Job:
         return {
             "world": self.world,
             "subgoals": self.subgoals,
-            "engine": engines.resolve(self.engine),
+            "engine": engine.resolve(self.engine),
             "config": asdict(self.config),
         }
 
@@ -128,34 +135,20 @@ class Summary:
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict (floats round-trip exactly through ``json``)."""
-        data: dict[str, Any] = json.loads(json.dumps(asdict(self)))
+        data: dict[str, Any] = records.to_json(self)
         return data
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Summary:
         """The inverse of :meth:`to_json`."""
-
-        def runs(items: list[list[Any]]) -> Runs:
-            return tuple((v, int(n)) for v, n in items)
-
-        return cls(
-            first_arrival=data["first_arrival"],
-            first_optimal=data["first_optimal"],
-            optimal_length=data["optimal_length"],
-            steps=data["steps"],
-            episodes=data["episodes"],
-            lengths=runs(data["lengths"]),
-            c=tuple(runs(col) for col in data["c"]),
-            d=tuple(runs(col) for col in data["d"]),
-            path=tuple(data["path"]),
-        )
+        return records.from_json(cls, data)
 
 
 def run_job(job: Job) -> Summary:
     """Run one job in this process."""
     dynamics = load_world(job.world)
     graph = SubgoalGraph.parse(job.subgoals)
-    result = engines.run(dynamics, graph, job.config, engine=job.engine)
+    result = engine.run(dynamics, graph, job.config, engine=job.engine)
     c, d = np.ones(graph.n), np.ones(graph.n)
     if result.episodes:
         c, d = result.c[-1], result.d[-1]
@@ -185,7 +178,7 @@ Backend = Callable[[Sequence[Job]], Iterator[tuple[int, Summary]]]
 def local_backend(workers: int | None = None) -> Backend:
     """Run jobs in ``workers`` local processes (default: all cores; 1: in this process)."""
 
-    def run(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
+    def run_local(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
         n = default_jobs() if workers is None else workers
         if n <= 1 or len(jobs) <= 1:
             for k, job in enumerate(jobs):
@@ -196,7 +189,58 @@ def local_backend(workers: int | None = None) -> Backend:
             for future in as_completed(futures):
                 yield futures[future], future.result()
 
-    return run
+    return run_local
+
+
+def dask_backend(
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    client: Any = None,
+) -> Backend:
+    """Run jobs as tasks on Dask distributed, one task per job (a runner backend).
+
+    Exactly one of ``client`` (an existing ``distributed.Client``), ``scheduler`` (an address
+    such as ``tcp://HOST:PORT``) or ``workers`` (start a local cluster of that many worker
+    processes, one thread each, on the loopback interface) says where. A cluster or client
+    started here is closed when the jobs are done.
+
+    Raises:
+        ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
+    """
+    if sum(x is not None for x in (scheduler, workers, client)) != 1:
+        raise ParameterError("give exactly one of a Dask scheduler address, workers or a client")
+    if workers is not None and workers < 1:
+        raise ParameterError(f"workers must be >= 1, got {workers}")
+    try:
+        distributed: Any = importlib.import_module("distributed")
+    except ImportError:
+        raise ParameterError(
+            "running on Dask needs the optional extra 'dask' (pip install 'subgoal_rl[dask]')"
+        ) from None
+
+    def run_on_cluster(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
+        cluster = None
+        own = client
+        if workers is not None:
+            cluster = distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+            )
+            own = distributed.Client(cluster)
+        elif scheduler is not None:
+            own = distributed.Client(scheduler)
+        try:
+            futures = own.map(run_job, list(jobs), pure=False)
+            position = {future.key: k for k, future in enumerate(futures)}
+            for future in distributed.as_completed(futures):
+                yield position[future.key], future.result()
+        finally:
+            if own is not client:
+                own.close()
+            if cluster is not None:
+                cluster.close()
+
+    return run_on_cluster
 
 
 def run_jobs(
@@ -215,7 +259,7 @@ def run_jobs(
         progress: called with (finished, total) after each job (cached ones count at once).
         cache: where finished jobs are looked up first and kept as soon as each finishes.
         backend: where the jobs run (default: :func:`local_backend` with ``workers``), e.g.
-            :func:`subgoal_rl.sweep.dask_backend`.
+            :func:`dask_backend`.
 
     Returns:
         One summary per job, in order; identical whatever the backend and number of workers.
@@ -238,3 +282,22 @@ def run_jobs(
             if progress is not None:
                 progress(done, len(jobs))
     return [r for r in results if r is not None]
+
+
+def run_on_dask(
+    jobs: Sequence[Job],
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    client: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Summary]:
+    """Run every job as one task on Dask distributed; summaries in the order of ``jobs``.
+
+    See :func:`dask_backend` for ``scheduler``, ``workers`` and ``client``.
+
+    Raises:
+        ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
+    """
+    backend = dask_backend(scheduler=scheduler, workers=workers, client=client)
+    return run_jobs(jobs, progress=progress, backend=backend)

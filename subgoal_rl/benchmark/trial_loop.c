@@ -5,11 +5,12 @@
  * with loop detection), so that its speed is a fair yardstick for the compiled engine and its
  * tables can be checked bit for bit against the engines'.
  *
- * Build (benchmarks/bench.py does it in a temporary directory):
+ * Build (subgoal_rl/benchmark/c_loop.py does it in a temporary directory):
  *     gcc -O2 -std=c11 -o trial_loop trial_loop.c -lm
  * Usage:
  *     trial_loop INPUT [REPEATS]
- * INPUT is written by benchmarks/bench.py (write_c_input): little-endian int64 header
+ * INPUT is written by subgoal_rl/benchmark/c_loop.py (write_c_input): little-endian int64
+ * header
  *     n_states n_actions n start optimal_length max_steps episodes max_episodes seed
  *     softmax update_c update_d controlled ds_len
  * then float64 alpha gamma temperature beta epsilon, float64 delta[n], int64 keys[n],

@@ -21,16 +21,16 @@ from __future__ import annotations
 import statistics
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
-from subgoal_rl import engine as engines
+from subgoal_rl import engine, records
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.runner import decode_runs, encode_runs
+from subgoal_rl.experiments.backends import decode_runs, encode_runs
+from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS, Problem
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import learn, shortest_episode
-from subgoal_rl.gym.problems import PROBLEMS, Problem
-from subgoal_rl.learner import LearnConfig
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import load_world
 
@@ -80,20 +80,15 @@ class Record:
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict (``lengths`` run-length encoded as [[value, count], ...])."""
-        data = asdict(self)
-        data["lengths"] = [list(run) for run in encode_runs(self.lengths)]
+        data: dict[str, Any] = records.to_json(self)
+        data["lengths"] = records.to_json(encode_runs(self.lengths))
         return data
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Record:
         """The inverse of :meth:`to_json`."""
-        fields = dict(data)
-        fields["task"] = Task(**data["task"])
-        fields["lengths"] = decode_runs(tuple((v, int(n)) for v, n in data["lengths"]))
-        fields["history"] = {
-            k: [(int(e), float(c), float(d)) for e, c, d in v] for k, v in data["history"].items()
-        }
-        return cls(**fields)
+        lengths = decode_runs(tuple((v, int(n)) for v, n in data["lengths"]))
+        return records.from_json(cls, {**data, "lengths": lengths})
 
 
 def graph_of(problem: Problem, method: str, structure: str) -> SubgoalGraph:
@@ -133,7 +128,7 @@ def run_task(task: Task, episodes: int | None = None, max_episodes: int | None =
     if problem.world is not None and task.method != "shaping":
         dyn = load_world(problem.world)
         optimal: int | None = dyn.optimal_length
-        result: Any = engines.run(dyn, graph, cfg)
+        result: Any = engine.run(dyn, graph, cfg)
     else:
         env = problem.make_env()
         optimal = shortest_episode(

@@ -1,0 +1,104 @@
+"""The package's layers: no module of ``subgoal_rl`` imports from a layer above its own.
+
+The layers, from the bottom (README, "Layout"):
+
+0. core: the equations and everything they stand on (``errors``, ``validate``, ``equations``,
+   ``graph``, ``rng``, ``control``, ``config``, ``loop``, ``records``, ``worlds/``);
+1. engines: ``learner`` (the reference engine), ``fast`` (numba), ``engine`` (the choice);
+2. integrations: ``gym/`` (Gymnasium), ``conformance/`` (the porting kit);
+3. studies: ``experiments/``, ``audit/``, ``benchmark/``;
+4. interface: ``commands/``, ``cli``, ``__main__``.
+
+The package's ``__init__`` holds only the versions (importable from every layer) and the
+Gymnasium registration (it imports ``gym/``).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "subgoal_rl"
+
+LAYERS: dict[str, int] = {
+    **dict.fromkeys(
+        (
+            "errors",
+            "validate",
+            "equations",
+            "graph",
+            "rng",
+            "control",
+            "config",
+            "loop",
+            "records",
+            "worlds",
+        ),
+        0,
+    ),
+    **dict.fromkeys(("learner", "fast", "engine"), 1),
+    **dict.fromkeys(("gym", "conformance"), 2),
+    **dict.fromkeys(("experiments", "audit", "benchmark"), 3),
+    **dict.fromkeys(("commands", "cli", "__main__"), 4),
+}
+METADATA = frozenset({"SPEC_VERSION", "__version__"})
+"""Names of the package ``__init__`` that every layer may import."""
+
+
+def _part(module: str) -> str:
+    """The top-level part of ``subgoal_rl.<part>...`` (a sub-package or a module)."""
+    return module.split(".")[1]
+
+
+def _modules() -> list[tuple[str, Path]]:
+    """Every module of the package but its ``__init__``, with its top-level part."""
+    out = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE)
+        if rel == Path("__init__.py"):
+            continue
+        out.append((rel.parts[0].removesuffix(".py"), path))
+    return out
+
+
+def imported_parts(path: Path) -> set[str]:
+    """The top-level parts of ``subgoal_rl`` that a module imports (metadata names excluded)."""
+    parts = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module == "subgoal_rl":
+                parts |= {a.name for a in node.names if a.name not in METADATA}
+            elif node.module.startswith("subgoal_rl."):
+                parts.add(_part(node.module))
+        elif isinstance(node, ast.Import):
+            parts |= {_part(a.name) for a in node.names if a.name.startswith("subgoal_rl.")}
+    return parts
+
+
+def test_every_part_of_the_package_has_a_layer() -> None:
+    """Layers: each module and sub-package of ``subgoal_rl`` is in exactly one layer."""
+    assert {part for part, _ in _modules()} == set(LAYERS)
+
+
+@pytest.mark.parametrize(
+    ("part", "path"), _modules(), ids=[str(p.relative_to(PACKAGE)) for _, p in _modules()]
+)
+def test_no_module_imports_from_a_layer_above_its_own(part: str, path: Path) -> None:
+    """Layers: a module imports only from its own layer or the layers below it."""
+    above = {p for p in imported_parts(path) if LAYERS[p] > LAYERS[part]}
+    assert not above, f"{path.name} (layer {LAYERS[part]}) imports {sorted(above)}"
+
+
+def test_the_checker_sees_an_upward_import(tmp_path: Path) -> None:
+    """Layers: the import scan finds every form of import (so the test above can fail)."""
+    module = tmp_path / "m.py"
+    module.write_text(
+        "import subgoal_rl.cli\n"
+        "from subgoal_rl import commands, SPEC_VERSION\n"
+        "from subgoal_rl.audit.core import audit\n"
+        "def f():\n    from subgoal_rl.gym import adapter\n",
+        encoding="utf-8",
+    )
+    assert imported_parts(module) == {"cli", "commands", "audit", "gym"}

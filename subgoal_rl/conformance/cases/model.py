@@ -1,0 +1,127 @@
+"""What a case is: the suites, the known wrong readings, the functions and their spec sections."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+SUITES: tuple[str, ...] = ("equations", "graph", "control", "rng", "dynamics", "protocol", "trials")
+"""The suites in the order a port implements them."""
+
+VARIANTS: tuple[str, ...] = (
+    "highest-index-ties",
+    "preconditions-skipped",
+    "reciprocal-d-circ",
+    "upstream-first",
+)
+"""Known wrong readings; a case's ``catches`` lists the ones it is built to expose."""
+
+
+@dataclass(frozen=True)
+class Info:
+    """Where a function is specified: its suite, equations and spec sections (FILE#ANCHOR)."""
+
+    suite: str
+    equations: tuple[str, ...]
+    spec: tuple[str, ...]
+    interpretations: tuple[str, ...] = ()
+
+
+FUNCTIONS: dict[str, Info] = {
+    "q_learning_update": Info(
+        "equations", ("(3)", "(4)"), ("learning#eq-3", "learning#eq-4"), ("I-1", "I-14")
+    ),
+    "composite_q": Info("equations", ("(5)",), ("composite#eq-5", "numerics"), ("I-14",)),
+    "q_tilde": Info("equations", ("(6)",), ("composite#eq-6", "numerics"), ("I-8", "I-14")),
+    "downstream_greedy_action": Info("equations", ("(7)",), ("judgement#eq-7", "numerics")),
+    "subgoal_greedy_action": Info("equations", ("(8)",), ("judgement#eq-8", "numerics")),
+    "preconditions_hold": Info("equations", ("(9)",), ("judgement#eq-9",), ("I-3",)),
+    "conflict_actions": Info(
+        "equations", ("(15)",), ("coefficients#eq-15", "judgement#eq-12"), ("I-3",)
+    ),
+    "is_redundant": Info("equations", ("(9)", "(10)"), ("judgement#eq-10",), ("I-3",)),
+    "is_harmful": Info("equations", ("(9)", "(12)"), ("judgement#eq-12",), ("I-3",)),
+    "reduce_c": Info("equations", ("(11)",), ("coefficients#eq-11", "numerics"), ("I-5",)),
+    "d_circ": Info("equations", ("(13)", "(14)", "(15)"), ("coefficients#eq-15",), ("I-4",)),
+    "update_d": Info("equations", ("(16)",), ("coefficients#eq-16", "numerics"), ("I-4", "I-5")),
+    "flush_to_zero": Info("equations", ("(11)", "(16)"), ("numerics",), ("I-5",)),
+    "subgoal_graph": Info(
+        "graph",
+        ("(6)",),
+        ("order#r_i", "order#the-update-order", "learner#default-delta-i-9"),
+        ("I-6", "I-8", "I-9"),
+    ),
+    "parse_graph": Info("graph", ("(6)",), ("order#the-graph", "notation"), ("I-6", "I-8", "I-9")),
+    "control_step": Info(
+        "control",
+        ("Fig. 3", "(6)", "(9)", "(10)", "(11)", "(12)", "(15)", "(16)"),
+        ("order#the-control-step-fig-3", "judgement", "coefficients"),
+        ("I-3", "I-4", "I-6"),
+    ),
+    "splitmix64": Info(
+        "rng", (), ("randomness#splitmix64-i-11", "randomness#the-uniform"), ("I-11",)
+    ),
+    "softmax_draw": Info("rng", (), ("randomness#the-softmax-draw-i-11",), ("I-11",)),
+    "epsilon_greedy_draw": Info("rng", (), ("randomness#epsilon-greedy-i-15",), ("I-15",)),
+    "dynamics": Info("dynamics", (), ("worlds#map-files", "worlds#dynamics"), ("I-10", "I-16")),
+    "greedy_rollout": Info("protocol", ("(5)",), ("protocol#greedy-rollout-i-12",), ("I-12",)),
+    "trial": Info(
+        "trials",
+        ("(3)", "(4)", "(5)", "(6)", "(9)", "(10)", "(11)", "(12)", "(15)", "(16)", "Fig. 3"),
+        ("learner#one-learning-step-at-s_t-fig-3", "protocol#the-measures", "randomness"),
+        ("I-1", "I-2", "I-6", "I-7", "I-10", "I-11", "I-12", "I-13", "I-14", "I-16"),
+    ),
+}
+"""Every function a vector names, with where the spec states it."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One test vector before its expected result is computed."""
+
+    function: str
+    name: str
+    input: dict[str, Any]
+    description: str
+    interpretations: tuple[str, ...] = ()
+    catches: tuple[str, ...] = ()
+    equations: tuple[str, ...] = ()
+
+    @property
+    def info(self) -> Info:
+        """The function's :class:`Info`."""
+        return FUNCTIONS[self.function]
+
+    @property
+    def suite(self) -> str:
+        """The suite the case belongs to."""
+        return self.info.suite
+
+    @property
+    def full_name(self) -> str:
+        """The case name, unique across suites: ``function.name``."""
+        return f"{self.function}.{self.name}"
+
+    def manifest(self, spec_version: str) -> dict[str, Any]:
+        """The case's manifest (every list sorted or in the spec's order)."""
+        interps = sorted(
+            set(self.info.interpretations) | set(self.interpretations),
+            key=lambda s: int(s.split("-")[1]),
+        )
+        return {
+            "case": self.full_name,
+            "suite": self.suite,
+            "function": self.function,
+            "equations": list(self.equations or self.info.equations),
+            "interpretations": interps,
+            "spec": [spec_link(name) for name in self.info.spec],
+            "spec_version": spec_version,
+            "catches": list(self.catches),
+            "description": self.description,
+        }
+
+
+def spec_link(name: str) -> str:
+    """``spec/FILE.md`` or ``spec/FILE.md#ANCHOR`` for ``FILE`` or ``FILE#ANCHOR``."""
+    file, _, anchor = name.partition("#")
+    return f"spec/{file}.md" + (f"#{anchor}" if anchor else "")

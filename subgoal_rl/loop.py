@@ -1,0 +1,347 @@
+"""The learning loop of controlled subgoal use, written once for every Python engine.
+
+One learning step at s_t, in this order (``spec/learner.md``, interpretation I-7):
+
+1. a_t by the selector on Q_A(s_t, .) (5) with one splitmix64 uniform;
+2. step the world;
+3. update Q(s_t, a_t) by (3) with the reward;
+4. update each Q_i(s_t, a_t), i ascending, by (4) with the virtual reward r_i = 1.0 on the
+   transition that achieves subgoal i, else 0.0 (no bootstrap on entering the goal);
+5. the coefficient control at s_t (Fig. 3, :func:`subgoal_rl.control.control_step`).
+
+After every episode a greedy walk on Q_A measures the learnt path (``spec/protocol.md``,
+I-12). What differs between the engines is only where the states come from (a
+:class:`World`) and how the tables are indexed (:class:`Tables`): the reference engine
+(:mod:`subgoal_rl.learner`) passes a grid world's tables, the Gymnasium adapter
+(:mod:`subgoal_rl.gym.adapter`) an environment and tables that grow. The compiled engines
+(numba, C, JavaScript) are deliberate copies, checked bit for bit against this loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass
+from typing import Generic, NamedTuple, Protocol, TypedDict, TypeVar
+
+import numpy as np
+
+from subgoal_rl import equations as eq
+from subgoal_rl.config import TrialConfig
+from subgoal_rl.control import control_step
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw, softmax_draw
+from subgoal_rl.validate import FloatArray
+
+Rows = tuple[int, Sequence[int]]
+"""Where a state's values are: its row in Q and its row in each Q_i."""
+Progress = Callable[[int], None]
+"""Called with the 1-based episode number after each episode."""
+State = TypeVar("State", bound=Hashable)
+"""A world's state: a grid world's state index, or an environment's (x, mask)."""
+StateIn = TypeVar("StateIn", bound=Hashable, contravariant=True)
+
+
+class Transition(NamedTuple, Generic[State]):
+    """What one step of a world returned.
+
+    Attributes:
+        state: the next state (hashable; the greedy walk stops when one comes back).
+        reward: the reward Q learns from.
+        real: the world's own reward (differs from ``reward`` only for reward shaping).
+        terminated: the episode ended in a terminal state (no bootstrap).
+        truncated: the world cut the episode short (bootstrapped, I-13).
+        hits: the subgoals achieved on this transition, bit i for subgoal i.
+    """
+
+    state: State
+    reward: float
+    real: float
+    terminated: bool
+    truncated: bool
+    hits: int
+
+
+class World(Protocol[State]):
+    """Where the states come from: a fixed start and deterministic or stochastic steps."""
+
+    def reset(self) -> State:
+        """Start an episode and return its first state."""
+        ...
+
+    def step(self, action: int) -> Transition[State]:
+        """Take action column ``action`` in the current state."""
+        ...
+
+
+class Tables(Protocol[StateIn]):
+    """Q and the n tables Q_i, indexed by rows of states."""
+
+    def rows(self, state: StateIn) -> Rows:
+        """The rows of ``state`` (added, zero, if the tables grow and it is new)."""
+        ...
+
+    def values(self, rows: Rows) -> tuple[FloatArray, FloatArray]:
+        """Q(s, .) of shape (A,) and Q_i(s, .) of shape (n, A) at the given rows."""
+        ...
+
+    def peek(self, state: StateIn) -> tuple[FloatArray, FloatArray]:
+        """:meth:`values` of ``state`` without adding rows (zero rows where unseen)."""
+        ...
+
+    def arrays(self) -> tuple[FloatArray, Sequence[FloatArray]]:
+        """Q and each Q_i as arrays of rows, to update in place."""
+        ...
+
+
+def selector(cfg: TrialConfig) -> Callable[[Sequence[float], float], int]:
+    """The action selector of a config: (Q_A row, uniform) -> action (I-11 or I-15)."""
+    if cfg.selector == "softmax":
+        temperature = cfg.temperature
+        return lambda values, u: softmax_draw(values, temperature, u)
+    epsilon = cfg.epsilon
+    return lambda values, u: epsilon_greedy_draw(values, epsilon, u)
+
+
+def update_values(
+    tables: Tables[State],
+    rows: Rows,
+    rows_next: Rows,
+    action: int,
+    step: Transition[State],
+    cfg: TrialConfig,
+) -> None:
+    """Steps 3 and 4: Q(s, a) by Eq. (3) with the reward, then each Q_i(s, a) by Eq. (4).
+
+    r_i = 1.0 if bit i of ``step.hits`` is set, else 0.0; no bootstrap when terminated.
+    """
+    (s, s_sub), (s2, s2_sub) = rows, rows_next
+    done = step.terminated
+    q, q_sub = tables.arrays()
+    q[s, action] = eq.q_learning_update(
+        q[s, action], step.reward, None if done else q[s2], cfg.alpha, cfg.gamma, check=False
+    )
+    for i, q_i in enumerate(q_sub):
+        r, r2 = s_sub[i], s2_sub[i]
+        q_i[r, action] = eq.q_learning_update(
+            q_i[r, action],
+            1.0 if step.hits >> i & 1 else 0.0,
+            None if done else q_i[r2],
+            cfg.alpha,
+            cfg.gamma,
+            check=False,
+        )
+
+
+def control(
+    tables: Tables[State],
+    rows: Rows,
+    c: FloatArray,
+    d: FloatArray,
+    graph: SubgoalGraph,
+    cfg: TrialConfig,
+) -> tuple[FloatArray, FloatArray]:
+    """Step 5: the control at s_t (Fig. 3) in the config's mode; c and d are not modified."""
+    q_s, q_sub_s = tables.values(rows)
+    result = control_step(
+        q_s,
+        q_sub_s,
+        c,
+        d,
+        graph,
+        cfg.beta,
+        cfg.delta,
+        update_c=cfg.update_c,
+        update_d=cfg.update_d,
+        check=False,
+    )
+    return result.c, result.d
+
+
+def greedy_walk(
+    world: World[State], tables: Tables[State], c: FloatArray, d: FloatArray, max_steps: int
+) -> tuple[list[State], bool]:
+    """The greedy path on Q_A from the start: the states visited and whether it terminated.
+
+    Greedy = argmax of Q_A (5), lowest index on ties; at most ``max_steps`` steps; no
+    learning, no random draws, the tables do not grow. It fails on truncation, at the cap,
+    or when a state comes back (a loop, for a deterministic world; I-12).
+    """
+    state = world.reset()
+    path = [state]
+    seen = {state}
+    for _ in range(max_steps):
+        q_s, q_sub_s = tables.peek(state)
+        step = world.step(int(np.argmax(eq.composite_q(q_s, q_sub_s, c, d, check=False))))
+        if step.terminated:
+            return path, True
+        if step.truncated or step.state in seen:
+            return path, False
+        state = step.state
+        seen.add(state)
+        path.append(state)
+    return path, False
+
+
+def greedy_length(
+    world: World[State], tables: Tables[State], c: FloatArray, d: FloatArray, max_steps: int
+) -> int | None:
+    """The length (steps to termination) of the greedy walk, or None if it fails (I-12)."""
+    path, reached = greedy_walk(world, tables, c, d, max_steps)
+    return len(path) if reached else None
+
+
+class EpisodeLog:
+    """The record of a trial's episodes and the rule of how many to run (``spec/protocol.md``).
+
+    Attributes:
+        c: c after each episode.
+        d: d after each episode.
+        lengths: the greedy length after each episode (None: failed).
+        returns: the sum of the world's rewards in each learning episode.
+        steps: learning steps in all.
+        first_arrival: the first episode (1-based) whose greedy walk terminated, or None.
+        first_optimal: the first episode whose greedy walk had the optimal length, or None
+            (always None when the optimum is unknown).
+    """
+
+    def __init__(self, cfg: TrialConfig, optimal_length: int | None) -> None:
+        """An empty log for a trial of ``cfg``; ``optimal_length`` None when unknown."""
+        self._episodes = cfg.episodes
+        self._max_episodes = cfg.max_episodes
+        self.optimal_length = optimal_length
+        self.c: list[FloatArray] = []
+        self.d: list[FloatArray] = []
+        self.lengths: list[int | None] = []
+        self.returns: list[float] = []
+        self.steps = 0
+        self.first_arrival: int | None = None
+        self.first_optimal: int | None = None
+
+    def running(self) -> bool:
+        """Whether to run another episode: ``episodes`` in all, then on until optimal or cap."""
+        done = len(self.lengths)
+        return done < self._episodes or (self.first_optimal is None and done < self._max_episodes)
+
+    def record(self, c: FloatArray, d: FloatArray, length: int | None, total: float) -> int:
+        """Log one episode's end (copies of c and d) and return its 1-based number."""
+        self.c.append(c.copy())
+        self.d.append(d.copy())
+        self.lengths.append(length)
+        self.returns.append(total)
+        episode = len(self.lengths)
+        if length is not None and self.first_arrival is None:
+            self.first_arrival = episode
+        if (
+            self.optimal_length is not None
+            and length == self.optimal_length
+            and self.first_optimal is None
+        ):
+            self.first_optimal = episode
+        return episode
+
+    def history(self, n: int) -> tuple[FloatArray, FloatArray]:
+        """c and d after each episode, each of shape (episodes, n)."""
+        episodes = len(self.lengths)
+        return np.array(self.c).reshape(episodes, n), np.array(self.d).reshape(episodes, n)
+
+
+@dataclass(frozen=True)
+class Episodes:
+    """What every engine's trial result has (episodes 1-based in ``first_*``).
+
+    Attributes:
+        first_arrival: the first episode whose greedy rollout reached the goal, or None.
+        first_optimal: the first episode whose greedy rollout had the optimal length, or None.
+        optimal_length: the shortest path length (None when unknown: the adapter only).
+        greedy_lengths: the greedy rollout length after each episode (None: failed).
+        c: c after each episode, shape (episodes, n).
+        d: d after each episode, shape (episodes, n).
+        steps: learning steps in all.
+    """
+
+    first_arrival: int | None
+    first_optimal: int | None
+    optimal_length: int | None
+    greedy_lengths: list[int | None]
+    c: FloatArray
+    d: FloatArray
+    steps: int
+
+    @property
+    def episodes(self) -> int:
+        """The number of episodes run."""
+        return len(self.greedy_lengths)
+
+
+class EpisodeFields(TypedDict):
+    """The fields of :class:`Episodes` but ``optimal_length``, as keyword arguments."""
+
+    first_arrival: int | None
+    first_optimal: int | None
+    greedy_lengths: list[int | None]
+    c: FloatArray
+    d: FloatArray
+    steps: int
+
+
+def episodes_of(log: EpisodeLog, n: int) -> EpisodeFields:
+    """The fields of :class:`Episodes` (but the optimum) of a finished log, ``n`` columns."""
+    c, d = log.history(n)
+    return {
+        "first_arrival": log.first_arrival,
+        "first_optimal": log.first_optimal,
+        "greedy_lengths": log.lengths,
+        "c": c,
+        "d": d,
+        "steps": log.steps,
+    }
+
+
+def run_episodes(
+    world: World[State],
+    tables: Tables[State],
+    n: int,
+    graph: SubgoalGraph,
+    cfg: TrialConfig,
+    optimal_length: int | None,
+    progress: Progress | None = None,
+) -> EpisodeLog:
+    """Run a trial's episodes: learning steps 1-5, then the greedy walk, until the rule stops.
+
+    Args:
+        world: the states and rewards.
+        tables: Q and ``n`` tables Q_i, zero at the start.
+        n: the number of subgoal tables (0: no Q_i and no control, as in reward shaping).
+        graph: the subgoal graph of the control (``graph.n == n`` when ``n > 0``).
+        cfg: the checked parameters.
+        optimal_length: the shortest episode length, None when unknown.
+        progress: called with the 1-based episode number after each episode.
+
+    Returns:
+        The log of the episodes.
+    """
+    c, d = np.ones(n), np.ones(n)
+    rng = SplitMix64(cfg.seed)
+    select = selector(cfg)
+    controlled = n > 0 and cfg.controlled
+    log = EpisodeLog(cfg, optimal_length)
+    while log.running():
+        rows = tables.rows(world.reset())
+        total = 0.0
+        for _ in range(cfg.max_steps):
+            q_s, q_sub_s = tables.values(rows)
+            a = select(eq.composite_q(q_s, q_sub_s, c, d, check=False).tolist(), rng.uniform())
+            step = world.step(a)
+            rows_next = tables.rows(step.state)
+            total += step.real
+            update_values(tables, rows, rows_next, a, step, cfg)
+            if controlled:
+                c, d = control(tables, rows, c, d, graph, cfg)
+            log.steps += 1
+            rows = rows_next
+            if step.terminated or step.truncated:
+                break
+        episode = log.record(c, d, greedy_length(world, tables, c, d, cfg.max_steps), total)
+        if progress is not None:
+            progress(episode)
+    return log
