@@ -6,7 +6,10 @@ Subgoals ``key`` "the key is picked up" and ``door`` "the door is opened" (corre
 ``corner`` "the agent walks into the bottom-left cell" (wrong). Structures: none, correct,
 wrong, and wrong -> correct. Each seed fixes the layout (wall, door, key, start).
 
-    python examples/doorkey.py --seeds 5 --plots docs/ecosystem
+    python examples/doorkey.py --seeds 5 --plots out/ecosystem
+
+(``docs/ecosystem``'s figures of the same names are drawn by ``examples/baselines.py
+--report``, with the baselines: do not write over them.) Progress goes to stderr.
 
 Needs the extra ``gym`` (and ``plot`` for --plots).
 """

@@ -6,7 +6,10 @@ waits" (wrong). Structures: none, correct, wrong, and wrong -> correct. Each see
 layout (taxi, passenger, destination). Taxi is run twice: as registered (-1 a step), and with
 its rewards in the paper's convention (+1 the delivery, -1 an illegal action, 0 otherwise).
 
-    python examples/taxi.py --seeds 5 --plots docs/ecosystem
+    python examples/taxi.py --seeds 5 --plots out/ecosystem
+
+(``docs/ecosystem``'s figures of the same names are drawn by ``examples/baselines.py
+--report``, with the baselines: do not write over them.) Progress goes to stderr.
 
 Needs the extra ``gym`` (and ``plot`` for --plots).
 """

@@ -631,7 +631,7 @@ def learn_configs(
     )
     return LearnConfig(
         episodes=episodes,
-        seed=draw(st.one_of(st.integers(0, 2**64 - 1), st.integers(0, 2**70))),
+        seed=draw(st.one_of(st.integers(0, 2**64 - 1), st.sampled_from([0, 2**64 - 1]))),
         alpha=draw(st.one_of(st.sampled_from([1.0, 0.5, 0.05]), st.floats(1e-3, 1.0))),
         gamma=draw(st.one_of(st.sampled_from([0.9, 0.99, 0.5, 0.0]), st.floats(0.0, 0.999))),
         temperature=draw(st.one_of(st.sampled_from([0.1, 1e-3, 10.0]), st.floats(1e-4, 1e3))),

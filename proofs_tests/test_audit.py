@@ -701,3 +701,25 @@ def test_a_gymnasium_adapter_trials_function_plugs_in_and_agrees_with_the_grid()
     via_gym = audit("gw2", "key1 -> key2 -> F", 2, 40, trials=trials)
     via_grid = audit("gw2", "key1 -> key2 -> F", 2, 40, engine="reference", workers=1)
     assert via_gym == via_grid
+
+
+def test_the_gymnasium_snippet_of_docs_audit_runs_as_written() -> None:
+    """docs/audit.md, "Another environment": the Python block runs and its equality holds."""
+    pytest.importorskip("gymnasium")
+    text = (Path(__file__).resolve().parent.parent / "docs" / "audit.md").read_text("utf-8")
+    section = text[text.index("## Another environment") :]
+    block = section[section.index("```python\n") + len("```python\n") :]
+    block = block[: block.index("```")]
+    assert "assert report == grid" in block
+    exec(compile(block, "docs/audit.md", "exec"), {"__name__": "docs_audit"})
+
+
+def test_the_audit_table_keeps_its_columns_aligned_and_whole() -> None:
+    """render.align pads every column to its widest cell: nothing is cut, columns line up."""
+    from subgoal_rl.audit.render import align
+
+    rows = [["a", "n"], ["less preferable: d below the near key's", "10/10"], ["b", "1/2"]]
+    lines = align(rows, right=(False, True))
+    assert lines[1].startswith("less preferable: d below the near key's  10/10")
+    assert len({len(line) for line in lines}) == 1  # the right-aligned last column ends evenly
+    assert [line.index("n") for line in lines[:1]] == [lines[1].index("10/10") + 4]

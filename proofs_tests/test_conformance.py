@@ -1,9 +1,13 @@
 """The conformance harness, the reference program, the JavaScript port and broken variants.
 
 Checks: the reference conformance program and the Node port pass every vector of every suite;
-four deliberately wrong readings of the spec (highest-index argmax ties, the preconditions (9)
-skipped, d° = (1/c_i) m instead of m / c_i, the update order upstream first) each fail every
-case built to catch them, for the rule and not by crashing; the harness compares exactly
+thirteen deliberately wrong readings of the spec (highest-index argmax ties, the preconditions
+(9) skipped, d° = (1/c_i) m instead of m / c_i, the update order upstream first, a greedy
+rollout capped at 200 steps, learning that stops only while the current episode is optimal, a
+flush by magnitude keeping the sign, a line of spaces taken as a grid row, a chain ``F``
+refused, a lone ``\r`` splitting graph chains, unchecked draws, a seed in one encoding only,
+``delta: null`` refused) each fail every case built to catch them, for the rule and not by
+crashing; the harness compares exactly
 (float bits, types), reports each failure with its spec section and equations, ends with
 ``N passed, N failed`` and exits 1 on a failure; a program that dies or hangs fails its cases.
 """
@@ -13,9 +17,12 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
+import re
 import shlex
 import shutil
 import sys
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -26,15 +33,16 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from subgoal_rl import cli, loop
+from subgoal_rl import cli, loop, rng
 from subgoal_rl import equations as eq
-from subgoal_rl.conformance import codec, functions, harness, reference
+from subgoal_rl.conformance import codec, functions, fuzz, harness, reference
 from subgoal_rl.conformance.cases import VARIANTS
+from subgoal_rl.errors import GraphError, MapError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
 
 from .conftest import REPO
 
-VECTORS = REPO / "spec" / "vectors"
+VECTORS = REPO / "subgoal_rl" / "conformance" / "vectors"
 PYTHON = shlex.quote(sys.executable)
 REFERENCE = f"{PYTHON} -m subgoal_rl.conformance.reference"
 NODE = shutil.which("node")
@@ -133,11 +141,94 @@ def _upstream_first(mp: pytest.MonkeyPatch) -> None:
     mp.setattr(functions, "default_delta", delta)
 
 
+def _greedy_cap_200(mp: pytest.MonkeyPatch) -> None:
+    honest_rollout, honest_length = functions.greedy_rollout, loop.greedy_length
+    mp.setattr(functions, "greedy_rollout", lambda dyn, q, qs, c, d, _: honest_rollout(
+        dyn, q, qs, c, d, 200))  # fmt: skip
+    mp.setattr(loop, "greedy_length", lambda w, t, c, d, _: honest_length(w, t, c, d, 200))
+
+
+def _stop_while_optimal(mp: pytest.MonkeyPatch) -> None:
+    def running(self: loop.EpisodeLog) -> bool:
+        done = len(self.lengths)
+        optimal_now = bool(self.lengths) and self.lengths[-1] == self.optimal_length
+        return done < self._episodes or (not optimal_now and done < self._max_episodes)
+
+    mp.setattr(loop.EpisodeLog, "running", running)
+
+
+def _flush_by_magnitude(mp: pytest.MonkeyPatch) -> None:
+    mp.setattr(eq, "flush_to_zero", lambda x: math.copysign(0.0, x) if abs(x) < eq.SMALLEST_NORMAL
+               else x)  # fmt: skip
+
+
+def _space_line_is_row(mp: pytest.MonkeyPatch) -> None:
+    honest = functions._world
+
+    def world(lines: Any, max_states: int = functions.DEFAULT_MAX_STATES) -> Any:
+        if any(line and not line.strip() for line in lines):
+            raise MapError("map:1: ragged rows (a line of spaces read as a grid row)")
+        return honest(lines, max_states)
+
+    mp.setattr(functions, "_world", world)
+
+
+def _wrap(mp: pytest.MonkeyPatch, function: str, before: Callable[[Any], Any]) -> None:
+    """Replace a handler by ``before`` (which may raise or rewrite the input) then the honest."""
+    honest = functions.HANDLERS[function]
+    mp.setitem(functions.HANDLERS, function, lambda inp: honest(before(inp)))
+
+
+def _refuse(error: type[Exception], message: str, when: Callable[[Any], bool]) -> Any:
+    def check(inp: Any) -> Any:
+        if when(inp):
+            raise error(message)
+        return inp
+
+    return check
+
+
+def _goal_chain_refused(mp: pytest.MonkeyPatch) -> None:
+    alone = _refuse(GraphError, "a chain of F alone", lambda inp: any(
+        chain.strip() == "F" for chain in re.split(r"[;\n]", inp["text"])))  # fmt: skip
+    _wrap(mp, "parse_graph", alone)
+
+
+def _cr_splits_chains(mp: pytest.MonkeyPatch) -> None:
+    _wrap(mp, "parse_graph", lambda inp: {"text": inp["text"].replace("\r", "\n")})
+
+
+def _draws_unchecked(mp: pytest.MonkeyPatch) -> None:
+    mp.setitem(functions.HANDLERS, "softmax_draw", lambda inp: rng.softmax_draw(
+        inp["values"], inp["temperature"], inp["u"], check=False))  # fmt: skip
+    mp.setitem(functions.HANDLERS, "epsilon_greedy_draw", lambda inp: rng.epsilon_greedy_draw(
+        inp["values"], inp["epsilon"], inp["u"], check=False))  # fmt: skip
+
+
+def _seed_one_form(mp: pytest.MonkeyPatch) -> None:
+    is_tag = lambda inp: isinstance(inp["seed"], codec.U64)  # noqa: E731
+    _wrap(mp, "splitmix64", _refuse(ParameterError, "a u64 seed", lambda inp: not is_tag(inp)))
+    _wrap(mp, "trial", _refuse(ParameterError, "an int seed", is_tag))
+
+
+def _delta_null_refused(mp: pytest.MonkeyPatch) -> None:
+    _wrap(mp, "trial", _refuse(ParameterError, "delta", lambda inp: inp["delta"] is None))
+
+
 BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "highest-index-ties": _highest_index_ties,
     "preconditions-skipped": _preconditions_skipped,
     "reciprocal-d-circ": _reciprocal_d_circ,
     "upstream-first": _upstream_first,
+    "greedy-cap-200": _greedy_cap_200,
+    "stop-while-optimal": _stop_while_optimal,
+    "flush-by-magnitude": _flush_by_magnitude,
+    "space-line-is-row": _space_line_is_row,
+    "goal-chain-refused": _goal_chain_refused,
+    "cr-splits-chains": _cr_splits_chains,
+    "draws-unchecked": _draws_unchecked,
+    "seed-one-form": _seed_one_form,
+    "delta-null-refused": _delta_null_refused,
 }
 
 
@@ -165,8 +256,12 @@ def test_broken_variant_fails_the_cases_meant_to_catch_it(
 def test_broken_variant_still_passes_what_it_does_not_touch(
     broken: str, records: list[dict[str, Any]]
 ) -> None:
-    untouched = [r for r in records if r["manifest"]["function"] in ("splitmix64", "dynamics")]
-    assert failures(harness.run(untouched, in_process)) == {}
+    untouched = [
+        r
+        for r in records
+        if r["manifest"]["function"] in ("splitmix64", "dynamics") and not r["manifest"]["catches"]
+    ]
+    assert untouched and failures(harness.run(untouched, in_process)) == {}
 
 
 # --- the comparison -----------------------------------------------------------------------------
@@ -301,7 +396,7 @@ def test_reference_serves_until_the_input_ends() -> None:
 def test_cli_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
     ok = ["conformance", "--program", REFERENCE, "--suite", "rng", "--case", "softmax_draw.*"]
     assert cli.main(ok) == 0
-    assert capsys.readouterr().out.splitlines()[-1] == "12 passed, 0 failed"
+    assert capsys.readouterr().out.splitlines()[-1] == "21 passed, 0 failed"
     wrong = _program(
         "import json, sys\n"
         "for line in sys.stdin:\n"
@@ -315,8 +410,218 @@ def test_cli_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["conformance", "--program", REFERENCE, "--rel-tol", "-1"]) == 2
 
 
-def test_vectors_dir_is_the_source_tree() -> None:
+def test_vectors_dir_is_the_package_directory() -> None:
     from subgoal_rl.commands.vectors import vectors_dir
+    from subgoal_rl.conformance import generate
 
-    assert vectors_dir().resolve() == VECTORS.resolve()
+    assert vectors_dir().resolve() == VECTORS.resolve() == generate.VECTORS_DIR
     assert isinstance(vectors_dir(), Path)
+
+
+def test_conformance_works_from_any_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["conformance", "--program", REFERENCE, "--case", "flush_to_zero.*"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "10 passed, 0 failed"
+
+
+def test_vectors_check_elsewhere_says_where_it_looked(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert cli.main(["vectors", "check", "--dir", str(tmp_path / "none")]) == 1
+    err = capsys.readouterr().err
+    assert "no vectors to check (no such directory" in err and "stale" not in err
+    assert str(tmp_path / "none") in err
+
+
+# --- the random mode ----------------------------------------------------------------------------
+
+
+def test_random_mode_is_deterministic_and_covers_every_function() -> None:
+    first = fuzz.random_records(3, 5)
+    assert first == fuzz.random_records(3, 5)
+    assert first != fuzz.random_records(3, 6)
+    assert {r["manifest"]["function"] for r in first} == set(functions.HANDLERS)
+    assert len(first) == 3 * len(functions.HANDLERS)
+
+
+def test_random_mode_passes_the_reference_and_catches_a_variant(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    records = fuzz.random_records(40, 0)
+    assert failures(harness.run(records, in_process)) == {}
+    _flush_by_magnitude(monkeypatch)  # the reference broken: random flushes of x < 0 differ
+    failed = failures(harness.run(records, in_process))
+    assert failed and {name.split(".")[0] for name in failed} <= {"flush_to_zero"}
+
+
+def test_cli_random_mode(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["conformance", "--program", REFERENCE, "--random", "3", "--suite", "graph"]
+    assert cli.main(argv) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "6 passed, 0 failed"
+    assert cli.main([*argv[:4], "0"]) == 2
+    assert cli.main([*argv, "--vectors", "."]) == 2
+
+
+@pytest.mark.skipif(NODE is None, reason="node is not installed")
+def test_javascript_port_passes_random_cases() -> None:
+    program = harness.Subprocess(f"{NODE} ports/js/main.js", timeout=600.0, cwd=REPO)
+    try:
+        outcomes = harness.run(fuzz.random_records(50, 1), program)
+    finally:
+        assert program.close() == 0
+    assert failures(outcomes) == {}
+
+
+# --- a hostile program, and hostile vector files (issue 15 item 6) ------------------------------
+
+
+def _answering(output: str) -> str:
+    """A program answering every request with ``{"id": ID, "output": OUTPUT}`` (raw text)."""
+    return _program(
+        "import json, sys\n"
+        "for line in sys.stdin:\n"
+        "    rid = json.dumps(json.loads(line)['id'])\n"
+        f"    sys.stdout.write('{{\"id\": ' + rid + ', \"output\": ' + {output} + '}}\\n')\n"
+        "    sys.stdout.flush()\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("output", "problem"),
+    [
+        ("'[' * 200000 + ']' * 200000", "not JSON"),
+        ("'9' * 5000", "not JSON"),
+        ("json.dumps({'u64': '\\u00b2'})", "malformed output"),
+        ("json.dumps({'runs': [[0, 100000000000]]})", "malformed output"),
+        ("'[' * 100 + ']' * 100", "malformed output"),
+    ],
+)
+def test_hostile_answers_fail_their_case(
+    records: list[dict[str, Any]], output: str, problem: str
+) -> None:
+    program = harness.Subprocess(_answering(output), timeout=60.0)
+    try:
+        outcomes = harness.run(records[:2], program)
+    finally:
+        program.close()
+    assert all(problem in (o.problem or "") for o in outcomes), [o.problem for o in outcomes]
+
+
+def test_output_that_is_not_utf8_fails_one_case_quickly(records: list[dict[str, Any]]) -> None:
+    code = (
+        "import json, sys\n"
+        "for k, line in enumerate(sys.stdin):\n"
+        "    if k == 0:\n"
+        "        sys.stdout.buffer.write(b'\\xff\\xfe\\n'); sys.stdout.flush(); continue\n"
+        "    print(json.dumps({'id': json.loads(line)['id'], 'output': 0}), flush=True)\n"
+    )
+    program = harness.Subprocess(_program(code), timeout=120.0)
+    start = time.monotonic()
+    try:
+        outcomes = harness.run(records[:2], program)
+    finally:
+        program.close()
+    assert time.monotonic() - start < 30.0
+    assert "not UTF-8" in (outcomes[0].problem or "")
+    assert "not run" not in (outcomes[1].problem or "") and "exited" not in (
+        outcomes[1].problem or ""
+    )
+
+
+def test_a_background_child_holding_stdout_does_not_hang(records: list[dict[str, Any]]) -> None:
+    program = harness.Subprocess("sh -c 'sleep 300 & exit 0'", timeout=120.0)
+    start = time.monotonic()
+    outcomes = harness.run(records[:2], program)
+    assert program.close() == 0
+    assert time.monotonic() - start < 30.0
+    assert "exited" in (outcomes[0].problem or "")
+    with pytest.raises(ProcessLookupError):  # close() ended the program's process group
+        for _ in range(100):
+            os.killpg(program._proc.pid, 0)
+            time.sleep(0.05)
+
+
+def test_a_program_that_never_reads_is_stopped() -> None:
+    big = {**_record({"output": 1}), "input": {"x": "a" * 1_000_000}}  # more than a pipe buffer
+    program = harness.Subprocess(_program("import time; time.sleep(3600)"), timeout=1.0)
+    outcomes = harness.run([big, big], program)
+    program.close()
+    assert "no answer" in (outcomes[0].problem or "")
+
+
+@pytest.mark.parametrize(
+    ("argv", "files"),
+    [
+        (["--program", ""], {}),
+        (["--program", "'unclosed"], {}),
+        (["--program", REFERENCE, "--vectors", "{dir}"], {"rng.json": "not json"}),
+        (["--program", REFERENCE, "--vectors", "{dir}"], {"rng.json": '{"cases": 3}'}),
+        (
+            ["--program", REFERENCE, "--vectors", "{dir}"],
+            {"rng.json": json.dumps({"cases": [{"manifest": {"suite": "rng"}, "input": {}}]})},
+        ),
+        (["--program", REFERENCE, "--vectors", "{dir}/missing"], {}),
+    ],
+)
+def test_harness_misuse_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], files: dict[str, str]
+) -> None:
+    for name, text in files.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    argv = [a.replace("{dir}", str(tmp_path)) for a in argv]
+    assert cli.main(["conformance", *argv, "--suite", "rng"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("subgoal-rl: error:"), err
+
+
+# --- the decoder on anything --------------------------------------------------------------------
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4)
+    | st.dictionaries(st.sampled_from(["float", "u64", "runs", "x"]) | st.text(max_size=3),
+                      inner, max_size=3),
+    max_leaves=20,
+)  # fmt: skip
+tagged = st.one_of(
+    st.builds(lambda v: {"float": v}, json_values),
+    st.builds(lambda v: {"u64": v}, json_values),
+    st.builds(lambda v: {"runs": v}, json_values),
+    st.builds(lambda v, n: {"runs": [[v, n]]}, json_values, st.integers(-2, 10**12)),
+    st.builds(lambda t: {"u64": t}, st.text(alphabet="0123456789²٣ -+", max_size=25)),
+)
+
+
+@given(st.one_of(json_values, tagged, st.lists(tagged, max_size=3)))
+def test_the_decoder_answers_or_raises_codec_error(value: Any) -> None:
+    try:
+        decoded = codec.decode(value)
+    except codec.CodecError:
+        return
+    codec.encode(decoded) if not _has_big_int(decoded) else None  # encodable, or a big int
+
+
+def _has_big_int(value: Any) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, int):
+        return abs(value) > 2**53
+    if isinstance(value, list):
+        return any(_has_big_int(v) for v in value)
+    if isinstance(value, dict):
+        return any(_has_big_int(v) for v in value.values())
+    return False
+
+
+@given(st.text(max_size=200) | st.builds(json.dumps, json_values))
+def test_judge_answers_every_line(line: str) -> None:
+    outcome = harness.judge(_record({"output": 1}), line)
+    assert outcome.problem is None or isinstance(outcome.problem, str)
+
+
+def test_judge_on_a_response_with_a_matching_id_and_hostile_output() -> None:
+    for output in ("[" * 100_000 + "]" * 100_000, "1" * 5000, '{"u64": "\u00b2"}'):
+        line = '{"id": "d_circ.x", "output": ' + output + "}"
+        assert harness.judge(_record({"output": 1}), line).problem is not None

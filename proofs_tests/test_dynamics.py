@@ -7,6 +7,7 @@ worlds are checked against the prose of the paper and their shortest path length
 
 from __future__ import annotations
 
+import tracemalloc
 from collections import deque
 
 import pytest
@@ -239,3 +240,20 @@ def test_gw2two_has_two_correct_keys_near_and_far() -> None:
     assert set(grid.doors.values()) == {frozenset({1, 2})}
     assert not _needs(grid, 1) and not _needs(grid, 2)
     assert _distance(grid, grid.start, grid.keys[1]) < _distance(grid, grid.start, grid.keys[2])
+
+
+def test_tabulating_a_world_takes_the_documented_memory() -> None:
+    """build_dynamics allocates about its tables, 100 bytes per state (docs/errors.md), at most
+    1.5 times that at its peak: the shortest path search no longer builds a graph object per
+    state (which took over 1 100 bytes per state, 4.5 GB at the default budget)."""
+    side = 256
+    first = ("S" + "G").ljust(side, ".")
+    grid = parse_map("\n".join([first] + ["." * side] * (side - 1)) + "\n")
+    tracemalloc.start()
+    try:
+        dynamics = build_dynamics(grid)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert dynamics.n_states == side * side
+    assert peak <= 150 * dynamics.n_states

@@ -36,6 +36,7 @@ from subgoal_rl.errors import (
 )
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import subgoal_keys
+from subgoal_rl.rng import epsilon_greedy_draw, softmax_draw
 from subgoal_rl.worlds import build_dynamics, load_map, load_world, parse_map
 
 from .conftest import REPO
@@ -91,6 +92,26 @@ def big_map(keys: str, side: int) -> str:
     """A side x side floor map whose first row holds S, the given keys and G."""
     first = ("S" + keys + "G").ljust(side, ".")
     return "\n".join([first] + ["." * side] * (side - 1)) + "\n"
+
+
+def special_file(make: Callable[[Path], object], name: str = "bad.txt") -> Callable[[], object]:
+    """Make ``name`` with ``make`` (a FIFO, a symbolic link ...) and load it as a map."""
+
+    def call() -> object:
+        make(Path(name))
+        return load_map(name)
+
+    return call
+
+
+def named_world(name: str, text: str) -> Callable[[], object]:
+    """Write a map under an unprintable file name and tabulate its dynamics."""
+
+    def call() -> object:
+        Path(name).write_text(text, encoding="utf-8")
+        return load_world(name)
+
+    return call
 
 
 def key_keys(graph: str) -> Callable[[], object]:
@@ -347,6 +368,73 @@ MAPS = [
         "max_states must be an integer >= 1, got 'x'",
         world_file("#S.G#\n", max_states="x"),  # type: ignore[arg-type]
     ),
+    Case(
+        "map-fifo",
+        MapError,
+        f"bad.txt: is not a regular file (a FIFO); give a map file or a built-in world {BUILT_IN}",
+        special_file(lambda path: os.mkfifo(path)),
+        input="a FIFO (named pipe) given as the map: refused without opening it",
+    ),
+    Case(
+        "map-device",
+        MapError,
+        f"/dev/zero: is not a regular file (a device); give a map file or a built-in world "
+        f"{BUILT_IN}",
+        lambda: load_map("/dev/zero"),
+        input='`load_map("/dev/zero")`, a device',
+    ),
+    Case(
+        "map-symlink-loop",
+        MapError,
+        "bad.txt: cannot read the map file: Too many levels of symbolic links",
+        special_file(lambda path: path.symlink_to(path.name)),
+        input="a symbolic link to itself",
+    ),
+    Case(
+        "map-broken-symlink",
+        MapError,
+        "bad.txt: a symbolic link to a file that does not exist (nosuch.txt)",
+        special_file(lambda path: path.symlink_to("nosuch.txt")),
+        input="a symbolic link to `nosuch.txt`, which does not exist",
+    ),
+    Case(
+        "map-unprintable-name-states",
+        MapError,
+        "'a\\nb.txt': 9 keys on 100x100 cells make 5120000 states, more than "
+        "max_states=4194304 (the tables grow as 2^K)",
+        named_world("a\nb.txt", big_map("123456789", 100)),
+        input="9 keys on 100x100 cells in a file named `a\\nb.txt` (the name is quoted)",
+    ),
+    Case(
+        "map-unprintable-name-unreachable",
+        MapError,
+        "'a\\nb.txt': the goal is unreachable from the start, even with every key: "
+        "open a path of floor, keys and doors from S to G",
+        named_world("a\nb.txt", "#S#G#\n"),
+        input="`#S#G#` in a file named `a\\nb.txt` (the name is quoted)",
+    ),
+    Case(
+        "map-name-nul",
+        MapError,
+        "'a\\x00b': not a file name: it holds a NUL character",
+        lambda: load_map("a\0b"),
+        input='`load_map("a\\0b")`',
+    ),
+    Case(
+        "map-directive-key-repeated",
+        MapError,
+        "bad.txt:2:11: key 1 of door A is given twice",
+        map_file("#S1AG#\n!door A 1 1 1\n"),
+        input="`!door A 1 1 1`",
+    ),
+    Case(
+        "map-directive-nbsp",
+        MapError,
+        "bad.txt:2:6: '\\xa0' (U+00A0) is not a field separator; separate the fields of "
+        "'!door LETTER KEY [KEY ...]' with ASCII spaces",
+        map_file("#S1AG#\n!door\u00a0A 1\n"),
+        input="`!door` and `A` separated by a non-breaking space",
+    ),
 ]
 
 GRAPHS = [
@@ -431,7 +519,8 @@ GRAPHS = [
     Case(
         "graph-goal-unreachable",
         GraphError,
-        "the final goal F is unreachable from subgoal 'key1'",
+        "subgoal 'key2' does not reach the final goal F: no edge leaves it "
+        "(write key2 -> F to say that it leads to the final goal)",
         lambda: SubgoalGraph.parse("key1 -> key2"),
     ),
     Case(
@@ -451,6 +540,70 @@ GRAPHS = [
         GraphError,
         "the graph has no subgoals, so there is no subgoal index 0",
         lambda: SubgoalGraph.parse("none").downstream(0),
+    ),
+    Case(
+        "graph-key-not-on-map-unprintable",
+        GraphError,
+        "subgoal 'key3': there is no key 3 on map 'a\\nb.txt' (keys: [1])",
+        lambda: subgoal_keys(SubgoalGraph.parse("key3 -> F"), named_world("a\nb.txt", "#S1G#\n")()),
+        input='`subgoal_keys(parse("key3 -> F"), ...)` on a map file named `a\\nb.txt`',
+    ),
+    Case(
+        "graph-too-many-subgoals",
+        GraphError,
+        "the subgoal graph has 5000 subgoals, more than the 1000 allowed (the R_i sets cost "
+        "O(n^2), and the default delta of a chain that long underflows to 0.0)",
+        lambda: SubgoalGraph.parse(" -> ".join(f"k{i}" for i in range(5000)) + " -> F"),
+        input="a chain of 5000 subgoals (refused before any graph work)",
+    ),
+    Case(
+        "graph-names-a-string",
+        GraphError,
+        "the subgoal names must be a sequence of strings, got 5",
+        lambda: SubgoalGraph(5, []),  # type: ignore[arg-type]
+        input="`SubgoalGraph(5, [])`",
+    ),
+    Case(
+        "graph-edges-not-iterable",
+        GraphError,
+        "the edges must be an iterable of pairs, got None",
+        lambda: SubgoalGraph.from_edges(None),  # type: ignore[arg-type]
+        input="`from_edges(None)`",
+    ),
+    Case(
+        "graph-edge-not-a-pair",
+        GraphError,
+        "an edge must be a pair (upstream, downstream), got 'key1'",
+        lambda: SubgoalGraph.from_edges(["key1"]),  # type: ignore[list-item]
+        input='`from_edges(["key1"])`',
+    ),
+    Case(
+        "graph-edge-name-not-text",
+        GraphError,
+        "edge ('key1', ['F']): a subgoal name is a string, got ['F'] of type list",
+        lambda: SubgoalGraph(["key1"], [("key1", ["F"])]),  # type: ignore[list-item]
+        input='`SubgoalGraph(["key1"], [("key1", ["F"])])`',
+    ),
+    Case(
+        "graph-index-edge-float",
+        GraphError,
+        "edge [0, 1.0] must be two indices in 0..1",
+        lambda: SubgoalGraph.from_indices(["key1", "key2"], [[0, 1.0]]),  # type: ignore[list-item]
+        input='`from_indices(["key1", "key2"], [[0, 1.0]])`',
+    ),
+    Case(
+        "graph-index-edge-not-a-pair",
+        GraphError,
+        "edge 3 must be two indices in 0..1",
+        lambda: SubgoalGraph.from_indices(["key1", "key2"], [3]),  # type: ignore[list-item]
+        input='`from_indices(["key1", "key2"], [3])`',
+    ),
+    Case(
+        "graph-index-name-not-text",
+        GraphError,
+        "a subgoal name is a string, got ['key1'] of type list",
+        lambda: ONE.index(["key1"]),  # type: ignore[arg-type]
+        input='`parse("key1 -> F").index(["key1"])`',
     ),
     Case(
         "graph-empty-required",
@@ -501,6 +654,27 @@ PARAMETERS = [
     *interval_cases("beta", "(0.0, 1.0)", [0.0, 1.0]),
     *interval_cases("temperature", "(0.0, inf)", [0.0, -1.0]),
     *interval_cases("epsilon", "[0.0, 1.0]", [-0.1, 1.5]),
+    Case(
+        "param-draw-u-one",
+        ParameterError,
+        "u must lie in [0.0, 1.0), got 1.0",
+        lambda: softmax_draw([0.0, 0.0], 0.1, 1.0),
+        "`softmax_draw([0.0, 0.0], 0.1, 1.0)`: a uniform u outside [0, 1)",
+    ),
+    Case(
+        "param-draw-temperature-zero",
+        ParameterError,
+        "temperature must lie in (0.0, inf), got 0.0",
+        lambda: softmax_draw([0.0, 0.0], 0.0, 0.5),
+        "`softmax_draw([0.0, 0.0], 0.0, 0.5)` (the draws check their arguments, N-7)",
+    ),
+    Case(
+        "param-draw-epsilon-above-one",
+        ParameterError,
+        "epsilon must lie in [0.0, 1.0], got 1.5",
+        lambda: epsilon_greedy_draw([0.0, 0.0], 1.5, 0.5),
+        "`epsilon_greedy_draw([0.0, 0.0], 1.5, 0.5)`",
+    ),
     Case(
         "param-alpha-str",
         ParameterError,
@@ -705,6 +879,63 @@ PARAMETERS = [
         "beta must be a finite real number in (0.0, 1.0), got nan",
         lambda: control_step([0.0, 1.0], [[1.0, 0.0]], [1.0], [1.0], ONE, NAN, [0.1]),
     ),
+    Case(
+        "param-control-step-not-a-graph",
+        GraphError,
+        "graph must be a SubgoalGraph, got 'key1 -> F' of type str (build one with "
+        "SubgoalGraph.parse)",
+        lambda: control_step(
+            [0.0, 1.0], [[1.0, 0.0]], [1.0], [1.0], "key1 -> F", 0.5, [0.1]  # type: ignore[arg-type]
+        ),
+        input='`control_step(..., graph="key1 -> F", ...)`',
+    ),
+    Case(
+        "param-episodes-huge",
+        ParameterError,
+        "episodes must be at most 2**62 - 1 = 4611686018427387903 (the engines' 64-bit "
+        "counters), got 100000000000000000000",
+        config(episodes=10**20),
+        input="`episodes=10**20`",
+    ),
+    Case(
+        "param-max-episodes-huge",
+        ParameterError,
+        "max_episodes must be at most 2**62 - 1 = 4611686018427387903 (the engines' 64-bit "
+        "counters), got 4611686018427387904",
+        config(max_episodes=2**62),
+        input="`max_episodes=2**62`",
+    ),
+    Case(
+        "param-max-steps-huge",
+        ParameterError,
+        "max_steps must be at most 2**62 - 1 = 4611686018427387903 (the engines' 64-bit "
+        "counters), got 4611686018427387904",
+        config(max_steps=2**62),
+        input="`max_steps=2**62`",
+    ),
+    Case(
+        "param-seed-2-64",
+        ParameterError,
+        "seed must be below 2**64 = 18446744073709551616 (one 64-bit word), got "
+        "18446744073709551616",
+        config(seed=2**64),
+        input="`seed=2**64` (it used to run as seed 0)",
+    ),
+    Case(
+        "param-control-array",
+        ParameterError,
+        "control must be one of ('on', 'off', 'c-only', 'd-only'), got array(['on', 'off'], "
+        "dtype='<U3')",
+        config(control=np.array(["on", "off"])),
+        input='`control=np.array(["on", "off"])`',
+    ),
+    Case(
+        "param-selector-list",
+        ParameterError,
+        "selector must be one of ('softmax', 'epsilon-greedy'), got ['softmax']",
+        config(selector=["softmax"]),
+        input='`selector=["softmax"]`',
+    ),
 ]
 
 # The arrays of one state's rows: q (A,), q_sub (n, A), c and d (n,), all fine.
@@ -882,6 +1113,27 @@ def array_cases() -> list[Case]:
             lambda: eq.q_tilde(Q, Q_SUB, C, D, [3]),
         ),
         Case(
+            "array-q-tilde-downstream-float",
+            ArrayError,
+            "downstream must hold distinct indices in 0..0, got [0.5]",
+            lambda: eq.q_tilde(Q, Q_SUB, C, D, [0.5]),
+            input="`q_tilde(q, q_sub, c, d, [0.5])`",
+        ),
+        Case(
+            "array-q-tilde-downstream-bool",
+            ArrayError,
+            "downstream must hold distinct indices in 0..0, got [True]",
+            lambda: eq.q_tilde(Q, Q_SUB, C, D, [True]),
+            input="`q_tilde(q, q_sub, c, d, [True])`",
+        ),
+        Case(
+            "array-q-tilde-downstream-none",
+            ArrayError,
+            "downstream must hold distinct indices in 0..0, got None",
+            lambda: eq.q_tilde(Q, Q_SUB, C, D, None),  # type: ignore[arg-type]
+            input="`q_tilde(q, q_sub, c, d, None)`",
+        ),
+        Case(
             "array-control-step-graph",
             ArrayError,
             "q_sub_s has 2 rows but the graph 1 subgoals",
@@ -938,7 +1190,7 @@ INPUTS: dict[str, str] = {
     "map-two-goals": "two `G`",
     "map-unknown-character": "unknown character",
     "map-lowercase-door": "a lowercase letter",
-    "map-tab": "a tab in a row",
+    "map-tab": "a tab inside a grid row (a line of only spaces and tabs is blank, not an error)",
     "map-form-feed": "a form feed in a row (only `\\n`, `\\r\\n`, `\\r` end lines)",
     "map-bom": "a UTF-8 byte-order mark",
     "map-key-twice": "key 1 on two cells",
@@ -1191,6 +1443,36 @@ LEARN_CASES = [
         usage=True,
     ),
     CliCase(
+        "cli-learn-episodes-huge",
+        ("learn", "--episodes", "99999999999999999999"),
+        f"{ERR}episodes must be at most 2**62 - 1 = 4611686018427387903 (the engines' 64-bit "
+        "counters), got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-learn-seed-2-64",
+        (*LEARN, "--seed", "18446744073709551616"),
+        f"{ERR}seed must be below 2**64 = 18446744073709551616 (one 64-bit word), got "
+        "18446744073709551616",
+    ),
+    CliCase(
+        "cli-learn-delta-underflow",
+        (*LEARN, *KEY1, "--delta", "1e-400"),
+        f"{ERR}--delta: 1e-400 underflows to 0.0 in binary64 (the smallest positive double is "
+        "about 4.9e-324)",
+    ),
+    CliCase(
+        "cli-learn-delta-overflow",
+        (*LEARN, *KEY1, "--delta", "1e400"),
+        f"{ERR}--delta: 1e400 overflows binary64 (to an infinity)",
+    ),
+    CliCase(
+        "cli-learn-delta-arabic-digits",
+        (*LEARN, *KEY1, "--delta", "\u0660.\u0660\u0661"),
+        f"{ERR}--delta must be comma-separated numbers in ASCII digits, got "
+        "'\u0660.\u0660\u0661'",
+        note="(Arabic-Indic digits, which maps refuse too)",
+    ),
+    CliCase(
         "cli-unknown-option",
         (*LEARN, "--bogus"),
         "subgoal-rl: error: unrecognized arguments: --bogus",
@@ -1236,7 +1518,103 @@ REPRODUCE_CASES = [
         note="(`bad.txt` is a file)",
     ),
 ]
-CLI_CASES = LEARN_CASES + REPRODUCE_CASES
+REPRODUCE_CASES += [
+    CliCase(
+        "cli-reproduce-seeds-huge",
+        ("reproduce", "table2", "--seeds", "99999999999999999999", *QUICK),
+        f"{ERR}--seeds must be <= 1000000, got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-reproduce-horizon-huge",
+        ("reproduce", "table2", "--seeds", "1", "--jobs", "1", "--no-plots",
+         "--horizon", "99999999999999999999"),
+        f"{ERR}--horizon must be <= 4611686018427387903, got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-reproduce-max-episodes-huge",
+        ("reproduce", "table2", "--max-episodes", "99999999999999999999", *QUICK),
+        f"{ERR}--max-episodes must be <= 4611686018427387903, got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-reproduce-out-empty",
+        ("reproduce", "table2", "--out", "", *QUICK),
+        f"{ERR}--out must name a folder, got ''",
+        note="(it used to write into the current folder)",
+    ),
+    CliCase(
+        "cli-reproduce-out-dev-null",
+        ("reproduce", "table2", "--out", "/dev/null", *QUICK),
+        f"{ERR}--out /dev/null: cannot write there (File exists)",
+    ),
+]  # fmt: skip
+SWEEP = ("sweep", "--episodes", "1", "--seeds", "1", "--jobs", "1")
+"""Bounds a sweep, should a check below ever let one start."""
+SWEEP_CASES = [
+    CliCase(
+        "cli-sweep-seeds-huge",
+        ("sweep", "--episodes", "1", "--jobs", "1", "--seeds", "100000000000"),
+        f"{ERR}--seeds must be <= 1000000, got 100000000000",
+        note="(the seed list is no longer built first)",
+    ),
+    CliCase(
+        "cli-sweep-seeds-past-2-64",
+        (*SWEEP, "--first-seed", "18446744073709551616"),
+        f"{ERR}seeds 18446744073709551616..18446744073709551616 go past 2**64 - 1, "
+        "the largest seed",
+    ),
+    CliCase(
+        "cli-sweep-episodes-huge",
+        ("sweep", "--seeds", "1", "--jobs", "1", "--episodes", "99999999999999999999"),
+        f"{ERR}--episodes must be <= 4611686018427387903, got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-sweep-jobs-0",
+        ("sweep", "--episodes", "1", "--seeds", "1", "--jobs", "0"),
+        f"{ERR}--jobs must be >= 1, got 0",
+    ),
+    CliCase(
+        "cli-sweep-out-is-a-file",
+        (*SWEEP, "--out", "bad.txt"),
+        f"{ERR}--out bad.txt: cannot write there (File exists)",
+        note="(`bad.txt` is a file; checked before any trial runs)",
+    ),
+    CliCase(
+        "cli-sweep-out-dev-null",
+        (*SWEEP, "--out", "/dev/null"),
+        f"{ERR}--out /dev/null: cannot write there (File exists)",
+    ),
+    CliCase(
+        "cli-sweep-out-in-proc",
+        (*SWEEP, "--out", "/proc/x"),
+        f"{ERR}--out /proc/x: cannot write there (No such file or directory)",
+    ),
+    CliCase(
+        "cli-sweep-out-empty",
+        (*SWEEP, "--out", ""),
+        f"{ERR}--out must name a folder, got ''",
+    ),
+    CliCase(
+        "cli-sweep-delta-underflow",
+        (*SWEEP, "--delta", "1e-400"),
+        f"{ERR}--delta: 1e-400 underflows to 0.0 in binary64 (the smallest positive double is "
+        "about 4.9e-324)",
+    ),
+]
+AUDIT = ("audit", "--world", "gw2", "--subgoals", "key1 -> F", "--episodes", "1", "--jobs", "1")
+"""Bounds an audit, should a check below ever let one start."""
+AUDIT_CASES = [
+    CliCase(
+        "cli-audit-seeds-huge",
+        (*AUDIT, "--seeds", "99999999999999999999"),
+        f"{ERR}--seeds must be <= 1000000, got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-audit-out-empty",
+        (*AUDIT, "--seeds", "1", "--out", ""),
+        f"{ERR}--out must name a folder, got ''",
+    ),
+]
+CLI_CASES = LEARN_CASES + REPRODUCE_CASES + SWEEP_CASES + AUDIT_CASES
 
 
 def run_cli(argv: tuple[str, ...]) -> tuple[int, str, str]:

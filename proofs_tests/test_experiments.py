@@ -82,9 +82,9 @@ def test_cache_is_used_and_keys_separate_seeds(tmp_path: Path) -> None:
     cache = ResultCache(tmp_path)
     first = run_jobs(jobs, workers=1, cache=cache)
     assert len(list(tmp_path.glob("*.json"))) == 2
-    poisoned = Summary.from_json(first[0].to_json() | {"steps": -1})
+    poisoned = Summary.from_json(first[0].to_json() | {"steps": first[0].steps + 1})
     cache.put(jobs[0], poisoned)
-    assert run_jobs(jobs, workers=1, cache=cache)[0].steps == -1
+    assert run_jobs(jobs, workers=1, cache=cache)[0].steps == first[0].steps + 1
     assert run_jobs(jobs, workers=1, cache=ResultCache(tmp_path, read=False))[0] == first[0]
 
 
@@ -145,9 +145,145 @@ def test_learn_accepts_the_paper_presets(capsys: pytest.CaptureFixture[str]) -> 
     """`learn --subgoals correct-wrong` is Fig. 7 (c), the same trial as its graph text."""
     from subgoal_rl.cli import main
 
-    args = ["learn", "--episodes", "20", "--engine", "reference", "--json", "--subgoals"]
+    args = ["learn", "--episodes", "20", "--max-episodes", "20", "--engine", "reference", "--json"]
+    args.append("--subgoals")
     assert main([*args, "correct-wrong"]) == 0
     preset = json.loads(capsys.readouterr().out)
     assert main([*args, "key1 -> key2 -> F"]) == 0
     assert json.loads(capsys.readouterr().out) == preset
     assert len(preset["d"][0]) == 2
+
+
+def _run_summary(episodes: int, first_optimal: int | None, n: int) -> Summary:
+    """A summary of a run of ``episodes`` episodes, on the optimal path from ``first_optimal``."""
+    stop = episodes if first_optimal is None else first_optimal - 1
+    lengths: list[int | None] = [None] * stop + [16] * (episodes - stop)
+    d = tuple(encode_runs([0.5] * episodes) for _ in range(n))
+    runs = encode_runs(lengths)
+    return Summary(first_optimal, first_optimal, 16, 100, episodes, runs, d, d, (0,))
+
+
+seed_runs = st.integers(1, 400).flatmap(
+    lambda episodes: st.tuples(st.just(episodes), st.one_of(st.none(), st.integers(1, episodes)))
+)
+
+
+@budget(0.5)
+@given(st.lists(st.lists(seed_runs, min_size=3, max_size=3), min_size=6, max_size=6))
+def test_curve_data_reaches_the_last_event_of_every_seed(
+    runs: list[list[tuple[int, int | None]]],
+) -> None:
+    """Figures never contradict tables: the curves run to the last episode of every seed, and
+    the plotted fraction that found the optimal path ends at the table's count."""
+    from subgoal_rl.experiments import plots
+
+    table = selected_tables("table2", horizon=10)[0]
+    rows = []
+    for paper_row, row_runs in zip(table.rows, runs, strict=True):
+        n = SubgoalGraph.parse(paper_row.subgoals).n
+        summaries = tuple(_run_summary(e, f, n) for e, f in row_runs)
+        rows.append(RowResult(paper_row, (0, 1, 2), summaries, 10))
+    result = TableResult(table, tuple(rows))
+    last = max(e for row_runs in runs for e, _ in row_runs)
+    for curve, row in zip(plots.curve_data(result), result.rows, strict=True):
+        assert curve.episodes[0] == 1 and curve.episodes[-1] == last
+        stat = row.stat("optimal")
+        assert curve.found[-1] == stat.reached / stat.n
+        for first in row.first_optimals():
+            if first is not None:  # the step up is drawn at the seed's first optimal episode
+                assert curve.found[first - 1] > (curve.found[first - 2] if first > 1 else 0.0)
+        assert curve.median_length.shape == curve.episodes.shape
+
+
+def _table2_result() -> TableResult:
+    table = selected_tables("table2", horizon=10)[0]
+    rows = []
+    for k, paper_row in enumerate(table.rows):
+        n = SubgoalGraph.parse(paper_row.subgoals).n
+        summaries = (_run_summary(20 + k, 15, n), _run_summary(12, None, n))
+        rows.append(RowResult(paper_row, (0, 1), summaries, 10))
+    return TableResult(table, tuple(rows))
+
+
+def test_csvs_load_with_plain_pandas_read_csv(tmp_path: Path) -> None:
+    """results/<table>.csv and <table>_long.csv load with a plain read_csv (no comment lines),
+    and the long file has one line per row x seed x measure with the wide file's values."""
+    pd = pytest.importorskip("pandas")
+    result = _table2_result()
+    (tmp_path / "t.csv").write_text(report.table_csv(result), encoding="utf-8")
+    (tmp_path / "t_long.csv").write_text(report.table_long_csv(result), encoding="utf-8")
+    wide = pd.read_csv(tmp_path / "t.csv")
+    long = pd.read_csv(tmp_path / "t_long.csv")
+    assert list(wide.columns) == list(report.CSV_COLUMNS) and len(wide) == 12
+    assert list(long.columns) == list(report.LONG_COLUMNS)
+    d_lines = sum(2 * len(r.row.roles) for r in result.rows)
+    assert len(long) == 12 * len(report.LONG_MEASURES) + d_lines
+    merged = long[long.measure == "first_optimal"].merge(wide, on=["row", "seed"])
+    assert (merged.value.isna() == merged.first_optimal.isna()).all()
+    assert (merged.value.dropna() == merged.first_optimal.dropna()).all()
+    d_wrong = long[(long.measure == "d") & (long.role == "wrong")].merge(wide, on=["row", "seed"])
+    assert len(d_wrong) > 0 and (d_wrong.value == d_wrong.d_b).all()
+
+
+def test_report_links_only_the_figures_written() -> None:
+    """report.md links a PNG only when it was written, and says so when none were."""
+    result = _table2_result()
+    texts = [report.render_table(result), "claims"]
+    none = report.markdown([result], texts, [0, 1])
+    assert ".png" not in none and "no figures written" in none
+    some = report.markdown([result], texts, [0, 1], {"table2": ["table2_curves.png"]})
+    assert "(table2_curves.png)" in some and "coefficients.png" not in some
+
+
+def test_smoke_runs_say_so_and_c6_gives_numbers() -> None:
+    """Fewer than 20 seeds: the claims say it is a smoke run and name --seeds 20; a failed C6
+    gives both medians."""
+    fake = _fake_table2(1e-6, 1e-2)  # d_wrong > d_correct: C6 fails
+    found = claims.check_claims({"table2": fake})
+    text = claims.render_claims(found, 3)
+    assert "smoke run" in text and "--seeds 20" in text
+    assert "smoke run" not in claims.render_claims(found, 20)
+    (c6,) = [c for c in found if c.id == "C6"]
+    assert not c6.holds and "1.0e-02 >= 1.0e-06 (not smaller)" in c6.ours
+    assert "d read after episode 1000" in report.render_table(fake)
+
+
+def test_learn_runs_the_protocol_of_reproduce(capsys: pytest.CaptureFixture[str]) -> None:
+    """`learn` defaults to the world's horizon and then goes on to the optimal path, as a table
+    row does (`reproduce`'s jobs); every option's help names its default."""
+    from subgoal_rl.cli import main
+    from subgoal_rl.experiments.reproduce import row_jobs
+
+    table = TABLE2
+    row = next(r for r in table.rows if r.subgoals == "key1 -> key2 -> F")
+    (job,) = row_jobs(table, row, [3], "reference", max_episodes=400)
+    expected = run_job(job)
+    args = ["learn", "--world", "gw2", "--subgoals", row.subgoals, "--seed", "3"]
+    assert main([*args, "--max-episodes", "400", "--engine", "reference", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["first_optimal"] == expected.first_optimal
+    assert len(out["greedy_lengths"]) == expected.episodes >= 1000
+    with pytest.raises(SystemExit):
+        main(["learn", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    for option in ("--seed", "--episodes", "--max-episodes", "--alpha", "--gamma", "--beta"):
+        assert option in help_text
+    assert help_text.count("(default") >= 10
+
+
+def test_reproduce_without_plots_names_no_png(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`reproduce --no-plots`: no PNG, the last line does not list PNGs, report.md links none,
+    and the CSVs and the long CSV are written (a smoke run says so)."""
+    from subgoal_rl.cli import main
+
+    args = ["reproduce", "table2", "--seeds", "1", "--horizon", "5", "--max-episodes", "5"]
+    assert main([*args, "--engine", "reference", "--no-plots", "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    assert "PNG" not in captured.err.splitlines()[-1] and "long CSV" in captured.err
+    assert "smoke run" in captured.out
+    assert not list(tmp_path.glob("*.png"))
+    assert ".png" not in (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert (tmp_path / "table2.csv").read_text(encoding="utf-8").startswith("table,row,")
+    assert (tmp_path / "table2_long.csv").exists()

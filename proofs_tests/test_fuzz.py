@@ -203,7 +203,7 @@ argv_tokens = st.lists(
     st.one_of(option_pairs, option_pairs, option_pairs, stray_tokens), max_size=5
 ).map(lambda parts: [token for part in parts for token in part])
 
-TINY_RUN = ("--episodes", "1", "--engine", "reference")
+TINY_RUN = ("--episodes", "1", "--max-episodes", "1", "--engine", "reference")
 """Appended to every fuzzed command: one episode on the reference engine keeps it quick."""
 
 

@@ -161,7 +161,7 @@ BAD_GRAPHS = [
     ("a -> b -> F; b -> a", "cycle"),
     ("a -> a -> F", "self-loop"),
     ("a -> F -> b", "out of the final goal"),
-    ("a -> b", "unreachable from subgoal 'a'"),
+    ("a -> b", "subgoal 'b' does not reach the final goal F: no edge leaves it"),
     ("a", "stands alone"),
     ("a -> -> F", "empty subgoal name"),
     ("a b -> F", "invalid subgoal name"),
@@ -182,7 +182,7 @@ BAD_CONSTRUCTIONS = [
     (lambda: SubgoalGraph(["a", "a"], [("a", "F")]), "duplicate subgoal name 'a'"),
     (lambda: SubgoalGraph(["a"], [("a", "b")]), "unknown subgoal 'b'"),
     (lambda: SubgoalGraph(["F"], []), "final goal"),
-    (lambda: SubgoalGraph(["a", "b"], [("a", "F")]), "unreachable from subgoal 'b'"),
+    (lambda: SubgoalGraph(["a", "b"], [("a", "F")]), "subgoal 'b' does not reach the final goal F"),
     (lambda: SubgoalGraph.from_indices(["a"], [[0, 1]]), "two indices"),
     (lambda: SubgoalGraph.from_indices(["a", "b"], [[0, 1], [1, 0]]), "cycle"),
     (lambda: SubgoalGraph.parse("a -> F").index("b"), "unknown subgoal 'b'"),
@@ -208,3 +208,23 @@ def test_a_back_edge_on_a_random_dag_is_a_cycle(dag: strat.Dag, data: st.DataObj
     i, j = data.draw(st.sampled_from(pairs))
     with pytest.raises(GraphError, match=r"cycle|self-loop"):
         SubgoalGraph(dag.names, [*dag.edges, (dag.names[j], dag.names[i])])
+
+
+def test_to_text_writes_chains() -> None:
+    """An edge that starts where the one before it ends continues the chain: the text echoed
+    for ``key1 -> key2 -> F`` is that text (it was ``key1 -> key2; key2 -> F``)."""
+    for text in ("key1 -> key2 -> F", "key2 -> key1 -> F", "a -> b -> c -> F; d -> F"):
+        assert SubgoalGraph.parse(text).to_text() == text
+
+
+@given(strat.dags(min_n=1))
+def test_a_dead_end_is_named(dag: strat.Dag) -> None:
+    """Cutting a subgoal's edges to F and its downstream subgoals: the error names a subgoal
+    that has no edge out, which really cannot reach F."""
+    g = dag.graph
+    cut = g.subgoals[-1]
+    edges = [(u, v) for u, v in g.digraph.edges if u != cut]
+    with pytest.raises(GraphError) as info:
+        SubgoalGraph(g.subgoals, edges)
+    named = str(info.value).split("'")[1]
+    assert not any(u == named for u, _ in edges)

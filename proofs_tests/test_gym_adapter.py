@@ -158,6 +158,40 @@ def test_a_given_state_key_learns_the_same_values() -> None:
     assert default.first_optimal is None and default.optimal_length is None
 
 
+class _RewardLog(gymnasium.Wrapper[Any, Any, Any, Any]):
+    """Sums the environment's rewards between resets (learning and greedy episodes alike)."""
+
+    def __init__(self, env: gymnasium.Env[Any, Any]) -> None:
+        super().__init__(env)
+        self.sums: list[float] = []
+
+    def reset(self, **kwargs: Any) -> Any:
+        self.sums.append(0.0)
+        return self.env.reset(**kwargs)
+
+    def step(self, action: Any) -> Any:
+        out = self.env.step(action)
+        self.sums[-1] += float(out[1])
+        return out
+
+
+@pytest.mark.parametrize("shaping", [False, True])
+def test_returns_are_the_real_rewards_of_each_learning_episode(shaping: bool) -> None:
+    """I-12: returns[k] is the environment's reward summed over learning episode k + 1.
+
+    Every learning episode is followed by a greedy one, so the learning episodes are every
+    other reset; the shaping bonus is not part of the return.
+    """
+    dyn = WORLDS["gw2"]
+    graph = SubgoalGraph.parse("key1 -> key2 -> F")
+    env = _RewardLog(GridWorldEnv(dyn))
+    result = learn(
+        env, graph, key_detectors(graph, dyn), LearnConfig(episodes=12, seed=4), shaping=shaping
+    )
+    assert result.returns == env.sums[0::2]
+    assert len(result.returns) == 12 and any(r != 0.0 for r in result.returns)
+
+
 def test_shaping_without_subgoals_is_plain_q_learning() -> None:
     dyn = WORLDS["gw2"]
     none = SubgoalGraph.parse("none")

@@ -7,10 +7,10 @@ The layers, from the bottom (README, "Layout"):
 1. engines: ``learner`` (the reference engine), ``fast`` (numba), ``engine`` (the choice);
 2. integrations: ``gym/`` (Gymnasium), ``conformance/`` (the porting kit);
 3. studies: ``experiments/``, ``audit/``, ``benchmark/``;
-4. interface: ``commands/``, ``cli``, ``__main__``.
+4. interface: ``commands/``, ``cli``, ``__main__``, ``api`` (``subgoal_rl.learn`` / ``audit``).
 
-The package's ``__init__`` holds only the versions (importable from every layer) and the
-Gymnasium registration (it imports ``gym/``).
+The package's ``__init__`` holds the versions (importable from every layer), the Gymnasium
+registration (it imports ``gym/``) and ``learn`` and ``audit``, which import ``api`` when called.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ LAYERS: dict[str, int] = {
     **dict.fromkeys(("learner", "fast", "engine"), 1),
     **dict.fromkeys(("gym", "conformance"), 2),
     **dict.fromkeys(("experiments", "audit", "benchmark"), 3),
-    **dict.fromkeys(("commands", "cli", "__main__"), 4),
+    **dict.fromkeys(("commands", "cli", "__main__", "api"), 4),
 }
 METADATA = frozenset({"SPEC_VERSION", "__version__"})
 """Names of the package ``__init__`` that every layer may import."""

@@ -7,6 +7,7 @@ with the arithmetic order of I-14 (``q + alpha * (target - q)``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -178,6 +179,35 @@ def test_d_only_keeps_c_at_one(gw2_modes: dict[str, TrialResult]) -> None:
     r = gw2_modes["d-only"]
     assert (r.c == 1.0).all()
     assert r.d.min() < 1.0
+
+
+def test_the_control_modes_decode_to_the_updates_they_allow() -> None:
+    """Fig. 3 ablations: each control mode of a checked config allows exactly its updates."""
+    graph = SubgoalGraph.parse("key1 -> F")
+    decoded = {
+        mode: (cfg.update_c, cfg.update_d, cfg.controlled)
+        for mode in ("on", "off", "c-only", "d-only")
+        for cfg in [LearnConfig(control=mode).checked(graph)]  # type: ignore[arg-type]
+    }
+    assert decoded == {
+        "on": (True, True, True),
+        "off": (False, False, False),
+        "c-only": (True, False, True),
+        "d-only": (False, True, True),
+    }
+
+
+def test_a_checked_config_is_checked_again_against_the_graph_it_is_used_with() -> None:
+    """I-9: a TrialConfig (frozen) made for one graph is refused by a graph of another size."""
+    one, two = SubgoalGraph.parse("key1 -> F"), SubgoalGraph.parse("key1 -> key2 -> F")
+    cfg = LearnConfig(episodes=3).checked(two)
+    assert cfg.checked(two) is cfg
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.seed = 1  # type: ignore[misc]
+    with pytest.raises(ParameterError, match=r"^delta must have one value per subgoal: 1 value"):
+        cfg.checked(one)
+    with pytest.raises(ParameterError, match=r"^delta must have one value per subgoal"):
+        run_trial(load_world("gw2"), one, cfg)
 
 
 def test_coefficient_histories_never_increase(gw2_modes: dict[str, TrialResult]) -> None:

@@ -48,9 +48,10 @@ def test_check_false_skips_every_check_down_to_the_helpers() -> None:
 
 
 def test_verdict_values_are_the_strings_of_the_conformance_vectors() -> None:
-    """control: Verdict.value is the wire format of spec/vectors/control.json, every one used."""
+    """control: Verdict.value is the wire format of the control.json vectors, every one used."""
     # control.py:21-23: "preconditions_failed" / "redundant" / "harmful" -> "XX".
-    cases = json.loads((REPO / "spec" / "vectors" / "control.json").read_text(encoding="utf-8"))
+    vectors = REPO / "subgoal_rl" / "conformance" / "vectors"
+    cases = json.loads((vectors / "control.json").read_text(encoding="utf-8"))
     used = {
         dec["verdict"]
         for case in cases["cases"]
@@ -138,10 +139,10 @@ def test_to_text_is_canonical() -> None:
     """graph: to_text's exact output (printed by the CLI): joins by lowest key, then the rest."""
     # graph.py:231/232 (`if not joins: break` deleted, break -> continue), 233 (min -> max).
     assert SubgoalGraph(["a", "b", "c"], [("a", "c"), ("c", "F"), ("b", "F")]).to_text() == (
-        "a -> c; b -> F; c -> F"
+        "a -> c -> F; b -> F"
     )
     assert SubgoalGraph.parse("a -> F; b -> a; b -> F").to_text() == "a -> F; b -> a; b -> F"
-    assert SubgoalGraph.parse("a -> b -> F").to_text() == "a -> b; b -> F"
+    assert SubgoalGraph.parse("a -> b -> F").to_text() == "a -> b -> F"
 
 
 def test_graph_equality_and_hash() -> None:
@@ -161,7 +162,7 @@ def test_graph_repr_evaluates_back() -> None:
     """graph: repr is the parse call that rebuilds an equal graph."""
     # graph.py:249: __repr__ -> None / pass.
     g = SubgoalGraph.parse("key1 -> key2 -> F")
-    assert repr(g) == "SubgoalGraph.parse('key1 -> key2; key2 -> F')"
+    assert repr(g) == "SubgoalGraph.parse('key1 -> key2 -> F')"
     assert eval(repr(g), {"SubgoalGraph": SubgoalGraph}) == g
 
 
@@ -190,8 +191,8 @@ def test_softmax_falls_back_to_the_last_action_only_when_no_running_sum_exceeds_
     # rng.py:77: `return len(weights) - 1` -> None / pass / len + 1 / len - 2.
     values = [0.0, 0.0, -1e6]  # the last action has weight exp(-1e7) = 0.0
     assert softmax_draw(values, 0.1, 1.0 - 2.0**-53) == 1
-    assert softmax_draw(values, 0.1, 1.0) == 2
-    assert softmax_draw([math.nan, 0.0, 0.0], 0.1, 0.5) == 2
+    assert softmax_draw(values, 0.1, 1.0, check=False) == 2
+    assert softmax_draw([math.nan, 0.0, 0.0], 0.1, 0.5, check=False) == 2
 
 
 # --------------------------------------------------------------------------- dynamics

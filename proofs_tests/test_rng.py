@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 import math
+from typing import Any
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from subgoal_rl.errors import ArrayError, ParameterError
 from subgoal_rl.rng import (
     GOLDEN_GAMMA,
     MASK64,
@@ -93,6 +95,47 @@ def test_a_seed_must_be_an_int(seed: object) -> None:
     """I-11: only integers seed the generator."""
     with pytest.raises(TypeError, match="seed"):
         SplitMix64(seed)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="seed"):
+        SplitMix64(seed)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("call", "kind"),
+    [
+        (lambda: softmax_draw([0.0, 0.0], 0.0, 0.5), ParameterError),
+        (lambda: softmax_draw([0.0, 0.0], math.inf, 0.5), ParameterError),
+        (lambda: softmax_draw([0.0, 0.0], 0.1, 1.0), ParameterError),
+        (lambda: softmax_draw([0.0, 0.0], 0.1, -0.0 - 1e-9), ParameterError),
+        (lambda: softmax_draw([], 0.1, 0.5), ArrayError),
+        (lambda: softmax_draw([math.nan, 0.0], 0.1, 0.5), ArrayError),
+        (lambda: epsilon_greedy_draw([0.0, 0.0], 1.5, 0.5), ParameterError),
+        (lambda: epsilon_greedy_draw([0.0, 0.0], math.nan, 0.5), ParameterError),
+        (lambda: epsilon_greedy_draw([0.0, 0.0], 0.1, 1.0), ParameterError),
+        (lambda: epsilon_greedy_draw([], 0.1, 0.5), ArrayError),
+        (lambda: splitmix64_next(-1), ParameterError),
+        (lambda: splitmix64_next(2**64), ParameterError),
+    ],
+)
+def test_the_draws_check_their_arguments(call: Any, kind: type[Exception]) -> None:
+    """N-7: the draws and one generator step refuse arguments outside their domains."""
+    with pytest.raises(kind):
+        call()
+
+
+@given(
+    st.lists(st.floats(-1e6, 1e6), min_size=1, max_size=6),
+    st.floats(1e-3, 1e3),
+    st.floats(0.0, 1.0, exclude_max=True),
+)
+def test_unchecked_draws_are_the_checked_draws(
+    values: list[float], parameter: float, u: float
+) -> None:
+    """N-7: ``check=False`` (the learning loop's call) changes no draw."""
+    assert softmax_draw(values, parameter, u) == softmax_draw(values, parameter, u, check=False)
+    epsilon = min(parameter, 1.0)
+    assert epsilon_greedy_draw(values, epsilon, u) == epsilon_greedy_draw(
+        values, epsilon, u, check=False
+    )
 
 
 @given(U64)

@@ -28,7 +28,7 @@ from subgoal_rl.conformance.codec import U64, CodecError, Runs
 
 from .conftest import REPO, budget
 
-VECTORS = REPO / "spec" / "vectors"
+VECTORS = REPO / "subgoal_rl" / "conformance" / "vectors"
 SPEC_FILES = {
     "notation", "learning", "composite", "judgement", "coefficients", "order", "numerics",
     "randomness", "worlds", "learner", "protocol", "interpretations",
@@ -82,7 +82,7 @@ def test_every_function_has_outputs_and_every_validating_one_errors(
     outputs = {r["manifest"]["function"] for r in records if "output" in r}
     errors = {r["manifest"]["function"] for r in records if "error" in r}
     assert outputs == set(cases.FUNCTIONS)
-    unchecked = {"flush_to_zero", "softmax_draw", "epsilon_greedy_draw", "splitmix64"}
+    unchecked = {"flush_to_zero"}
     assert set(cases.FUNCTIONS) - unchecked - {"greedy_rollout"} <= errors
 
 
@@ -235,3 +235,15 @@ def test_encode_refuses_what_json_cannot_carry() -> None:
         codec.encode(object())
     assert codec.encode(-0.0) == {"float": "-0.0"}
     assert codec.encode(math.nan) == {"float": "nan"}
+
+
+def test_the_vectors_ship_in_the_package() -> None:
+    """The vector files live in the package and pyproject.toml makes them package data."""
+    import tomllib
+
+    assert generate.VECTORS_DIR.parent == Path(generate.__file__).resolve().parent
+    assert VECTORS.resolve() == generate.VECTORS_DIR
+    pyproject = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))
+    data = pyproject["tool"]["setuptools"]["package-data"]["subgoal_rl"]
+    assert "conformance/vectors/*.json" in data
+    assert not list((REPO / "spec" / "vectors").glob("*.json"))  # one place only

@@ -10,12 +10,17 @@ become one line on stderr and exit code 2; anything else is a bug and keeps its 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from subgoal_rl import __version__
 from subgoal_rl.errors import SubgoalRLError
+from subgoal_rl.experiments import progress
 
 COMMANDS: tuple[str, ...] = (
     "subgoal_rl.commands.learn",
@@ -48,21 +53,54 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM handler: stop as Ctrl-C does (cached work kept, workers stopped, exit 130)."""
+    raise KeyboardInterrupt
+
+
+def _quiet_broken_pipe() -> int:
+    """Exit quietly when the reader of stdout went away (``subgoal-rl learn ... | head -1``).
+
+    Points stdout at the null device so that the interpreter's final flush cannot fail again.
+
+    Returns:
+        The exit code 141 (128 + SIGPIPE), as a shell reports a program ended by SIGPIPE.
+    """
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    return 141
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code (0 success, 1 failure, 2 input error)."""
+    """Run the command line; return the exit code (0 success, 1 failure, 2 input error).
+
+    SIGTERM is handled as Ctrl-C (one line, exit code 130); a closed stdout pipe ends the
+    command quietly (exit code 141).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         code: int = args.func(args)
+        sys.stdout.flush()
     except SubgoalRLError as exc:
         print(f"subgoal-rl: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        progress.end_line()
         print("subgoal-rl: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return code
 
 

@@ -59,10 +59,14 @@ class LearnConfig:
         if max_episodes < episodes:
             raise ParameterError(f"max_episodes ({max_episodes}) must be >= episodes ({episodes})")
         seed = validate.seed(self.seed)
-        if self.control not in CONTROLS:
-            raise ParameterError(f"control must be one of {CONTROLS}, got {self.control!r}")
-        if self.selector not in SELECTORS:
-            raise ParameterError(f"selector must be one of {SELECTORS}, got {self.selector!r}")
+        if not isinstance(self.control, str) or self.control not in CONTROLS:
+            raise ParameterError(
+                f"control must be one of {CONTROLS}, got {validate.shown(self.control)}"
+            )
+        if not isinstance(self.selector, str) or self.selector not in SELECTORS:
+            raise ParameterError(
+                f"selector must be one of {SELECTORS}, got {validate.shown(self.selector)}"
+            )
         delta = default_delta(graph) if self.delta is None else self.delta
         return TrialConfig(
             episodes=episodes,
@@ -115,8 +119,8 @@ class TrialConfig:
 
     @property
     def controlled(self) -> bool:
-        """Whether the control runs at all (control is not "off")."""
-        return self.control != "off"
+        """Whether the control runs at all: it updates c or d (control is not "off")."""
+        return self.update_c or self.update_d
 
     def checked(self, graph: SubgoalGraph) -> TrialConfig:
         """This config, after checking that it was made for a graph of ``graph.n`` subgoals.

@@ -10,7 +10,7 @@ import numpy as np
 
 from subgoal_rl import equations as eq
 from subgoal_rl import validate
-from subgoal_rl.errors import ArrayError
+from subgoal_rl.errors import ArrayError, GraphError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.validate import FloatArray
 
@@ -78,8 +78,14 @@ def control_step(
     Raises:
         ArrayError: shapes that do not match each other or the graph; non-finite values.
         ParameterError: a parameter outside its domain.
+        GraphError: ``graph`` is not a :class:`SubgoalGraph`.
     """
     if check:
+        if not isinstance(graph, SubgoalGraph):
+            raise GraphError(
+                f"graph must be a SubgoalGraph, got {validate.shown(graph)} of type "
+                f"{type(graph).__name__} (build one with SubgoalGraph.parse)"
+            )
         q_s, q_sub_s, c, d = validate.rows(q_s, q_sub_s, c, d, ("q_s", "q_sub_s"))
         if q_sub_s.shape[0] != graph.n:
             raise ArrayError(

@@ -9,11 +9,14 @@ one-line notice on stderr, once per process. Every engine returns identical resu
 
 from __future__ import annotations
 
+import atexit
 import functools
 import importlib
+import shutil
 import sys
+import tempfile
 from collections.abc import Callable
-from typing import Literal
+from typing import Any, Literal
 
 from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.errors import ParameterError
@@ -29,13 +32,44 @@ Runner = Callable[..., TrialResult]
 
 @functools.cache
 def _fast_runner() -> Runner | None:
-    """:func:`subgoal_rl.fast.run_trial`, or None when numba does not import."""
+    """:func:`subgoal_rl.fast.run_trial`, or None when numba does not import.
+
+    numba caches the compiled kernel beside the package (``__pycache__``) or under ``$HOME``;
+    when neither can be written (another user's installation, a read-only home) it refuses to
+    compile at all. Then the cache goes to a new temporary folder instead, with a one-line
+    notice (compiled once per process, so each run pays the compile time).
+    """
     try:
         module = importlib.import_module("subgoal_rl.fast")
     except ImportError:
         return None
+    except RuntimeError as exc:
+        if "cannot cache" not in str(exc):
+            raise
+        module = _import_with_temporary_cache()
     runner: Runner = module.run_trial
     return runner
+
+
+def _import_with_temporary_cache() -> Any:
+    """Import :mod:`subgoal_rl.fast` with numba's cache in a new temporary folder (a notice).
+
+    The folder is removed when the process exits.
+
+    Returns:
+        The module.
+    """
+    numba = importlib.import_module("numba")
+    folder = tempfile.mkdtemp(prefix="subgoal-rl-numba-")
+    atexit.register(shutil.rmtree, folder, True)
+    numba.config.CACHE_DIR = folder
+    print(
+        "subgoal-rl: numba cannot write its cache beside the package or under $HOME; "
+        "caching the compiled engine in a temporary folder for this run",
+        file=sys.stderr,
+    )
+    sys.modules.pop("subgoal_rl.fast", None)
+    return importlib.import_module("subgoal_rl.fast")
 
 
 def fast_available() -> bool:
@@ -48,7 +82,7 @@ def _notice_reference() -> None:
     """Print, once per process, that ``auto`` fell back to the reference engine."""
     print(
         "subgoal-rl: numba is not installed, using the reference engine "
-        '(pip install "subgoal_rl[fast]" for the compiled one)',
+        '(in the checkout, pip install -e ".[fast]" for the compiled one)',
         file=sys.stderr,
     )
 
@@ -74,7 +108,7 @@ def resolve(engine: str) -> str:
     if engine == "fast":
         raise ParameterError(
             'engine "fast" needs numba, which does not import here: '
-            'pip install "subgoal_rl[fast]", or use --engine reference'
+            'in the checkout, pip install -e ".[fast]"; or use --engine reference'
         )
     _notice_reference()
     return "reference"

@@ -146,15 +146,38 @@ def q_tilde(
         ArrayError: mismatched shapes, non-finite values, or an index outside 0..n-1.
         ParameterError: a negative or non-finite coefficient.
     """
-    indices = sorted(downstream)
     if check:
         q, q_sub, c, d = validate.rows(q, q_sub, c, d)
+        downstream = _index_list(downstream, q_sub.shape[0])
+    indices = sorted(downstream)
+    if check:
         bad = [j for j in indices if not 0 <= j < q_sub.shape[0]]
         if bad or len(set(indices)) != len(indices):
             raise ArrayError(
                 f"downstream must hold distinct indices in 0..{q_sub.shape[0] - 1}, got {indices}"
             )
     return _weighted_sum(q, q_sub, c, d, indices)
+
+
+def _index_list(downstream: object, n: int) -> list[int]:
+    """R_i as a list of ints (numpy integers accepted), refusing other types.
+
+    Raises:
+        ArrayError: not an iterable of integers (a bool, a float, None ...).
+    """
+    items = (
+        list(downstream)
+        if isinstance(downstream, Iterable) and not isinstance(downstream, str | bytes)
+        else None
+    )
+    if items is None or not all(
+        isinstance(j, int | np.integer) and not isinstance(j, bool | np.bool_) for j in items
+    ):
+        raise ArrayError(
+            f"downstream must hold distinct indices in 0..{n - 1}, got "
+            f"{validate.shown(downstream if items is None else items)}"
+        )
+    return [int(j) for j in items]
 
 
 def _greedy(values: FloatArray, name: str, check: bool) -> int:

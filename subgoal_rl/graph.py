@@ -12,6 +12,7 @@ from collections.abc import Iterable, Sequence
 from functools import cached_property
 
 import networkx as nx
+import numpy as np
 
 from subgoal_rl.errors import GraphError
 
@@ -31,6 +32,12 @@ PRESETS: dict[str, str] = {
 """The paper's subgoal structures: Fig. 5 (grid world 1) and the five of Fig. 7 (a)-(e)."""
 
 
+MAX_SUBGOALS = 1000
+"""The most subgoals a graph may have. Building R_i costs O(n^2) (0.4 s at 1000 in series),
+and the default delta of I-9 of a chain of k subgoals in series, 0.01 * 2^-(k-1), underflows
+to 0.0 past k = 1068 (``docs/errors.md``)."""
+
+
 class SubgoalGraph:
     """A validated subgoal DAG ending at the final goal F.
 
@@ -48,12 +55,19 @@ class SubgoalGraph:
             GraphError: duplicate, unknown or invalid names; F among the subgoals; an edge
                 out of F; a self-loop; a duplicate edge; a cycle; a subgoal that cannot reach F.
         """
-        self._names = tuple(names)
+        self._names = _name_list(names)
+        if len(self._names) > MAX_SUBGOALS:
+            raise GraphError(
+                f"the subgoal graph has {len(self._names)} subgoals, more than the "
+                f"{MAX_SUBGOALS} allowed (the R_i sets cost O(n^2), and the default delta of a "
+                "chain that long underflows to 0.0)"
+            )
         _check_names(self._names)
         g = nx.DiGraph()
         g.add_node(GOAL)
         g.add_nodes_from(self._names)
-        for u, v in edges:
+        for edge in _edge_list(edges):
+            u, v = _pair(edge)
             _check_edge(u, v, self._names, g)
             g.add_edge(u, v)
         _check_acyclic_and_reaching(g, self._names)
@@ -82,6 +96,7 @@ class SubgoalGraph:
             return cls((), ())
         edges: list[tuple[str, str]] = []
         names: list[str] = []
+        known: set[str] = set()
         for chain in re.split(r"[;\n]", text):
             if not chain.strip():
                 continue
@@ -90,8 +105,9 @@ class SubgoalGraph:
                 if not node:
                     raise GraphError(f"empty subgoal name in chain {chain.strip()!r}")
                 _check_name(node)
-                if node != GOAL and node not in names:
+                if node != GOAL and node not in known:
                     names.append(node)
+                    known.add(node)
             if len(nodes) == 1 and nodes[0] != GOAL:
                 raise GraphError(
                     f"subgoal {nodes[0]!r} stands alone; write {nodes[0]} -> F "
@@ -107,7 +123,7 @@ class SubgoalGraph:
         Raises:
             GraphError: see the constructor.
         """
-        edge_list = list(edges)
+        edge_list = [_pair(edge) for edge in _edge_list(edges)]
         names: list[str] = []
         for edge in edge_list:
             for node in edge:
@@ -122,13 +138,14 @@ class SubgoalGraph:
         A subgoal with no outgoing edge leads directly to F.
 
         Raises:
-            GraphError: an index outside 0..n-1, or any error of the constructor.
+            GraphError: an edge that is not two integers (numpy integers count) in 0..n-1,
+                or any error of the constructor.
         """
+        names = _name_list(names)
         pairs: list[tuple[str, str]] = []
-        for edge in edges:
-            if len(edge) != 2 or not all(isinstance(k, int) and 0 <= k < len(names) for k in edge):
-                raise GraphError(f"edge {list(edge)!r} must be two indices in 0..{len(names) - 1}")
-            pairs.append((names[edge[0]], names[edge[1]]))
+        for edge in _edge_list(edges):
+            i, j = _index_pair(edge, len(names))
+            pairs.append((names[i], names[j]))
         has_out = {u for u, _ in pairs}
         pairs.extend((name, GOAL) for name in names if name not in has_out)
         return cls(names, pairs)
@@ -154,6 +171,10 @@ class SubgoalGraph:
         Raises:
             GraphError: no such subgoal.
         """
+        if not isinstance(name, str):
+            raise GraphError(
+                f"a subgoal name is a string, got {_shown(name)} of type {type(name).__name__}"
+            )
         try:
             return self._index[name]
         except KeyError:
@@ -198,9 +219,9 @@ class SubgoalGraph:
     def _checked(self, i: int) -> int:
         if self.n == 0:
             raise GraphError(f"the graph has no subgoals, so there is no subgoal index {i!r}")
-        if not isinstance(i, int) or not 0 <= i < self.n:
-            raise GraphError(f"subgoal index must be in 0..{self.n - 1}, got {i!r}")
-        return i
+        if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < self.n:
+            raise GraphError(f"subgoal index must be in 0..{self.n - 1}, got {_shown(i)}")
+        return int(i)
 
     def to_text(self) -> str:
         """The graph as a text that :meth:`parse` reads back to an equal graph.
@@ -208,7 +229,10 @@ class SubgoalGraph:
         Edges are written so that the names first appear in index order, which is possible
         whenever the index order is the first appearance in some edge list (always for graphs
         from :meth:`parse` and :meth:`from_edges`). Otherwise (names given in an order no text
-        can produce) the text still has the same edges, but parses to other indices.
+        can produce) the text still has the same edges, but parses to other indices. Edges are
+        joined into chains (``key1 -> key2 -> F``) wherever that leaves the order of first
+        appearance as it is: an edge continues the chain that ends where it starts, and a chain
+        goes on along the edges into names already written.
         """
 
         def key(edge: tuple[str, str]) -> tuple[int, int]:
@@ -234,8 +258,36 @@ class SubgoalGraph:
             ordered.append(edge)
             remaining.remove(edge)
             mentioned.update(edge)
-        edges = ordered + remaining
-        return "; ".join(f"{u} -> {v}" for u, v in edges) or "none"
+        chains: list[list[str]] = []
+        written: set[str] = {GOAL}
+
+        def extend(chain: list[str]) -> None:
+            # Go on along edges not yet written into names already written: the order of
+            # first appearance stays as it is.
+            while True:
+                more = [e for e in remaining if e[0] == chain[-1] and e[1] in written]
+                if not more:
+                    return
+                edge = min(more, key=key)
+                remaining.remove(edge)
+                chain.append(edge[1])
+
+        for k, (u, v) in enumerate(ordered):
+            if chains and chains[-1][-1] == u:
+                chains[-1].append(v)
+            else:
+                chains.append([u, v])
+            written.update((u, v))
+            if k + 1 == len(ordered) or ordered[k + 1][0] != v:
+                extend(chains[-1])
+        while remaining:
+            u, v = remaining.pop(0)
+            if chains and chains[-1][-1] == u:
+                chains[-1].append(v)
+            else:
+                chains.append([u, v])
+            extend(chains[-1])
+        return "; ".join(" -> ".join(chain) for chain in chains) or "none"
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, SubgoalGraph):
@@ -247,6 +299,73 @@ class SubgoalGraph:
 
     def __repr__(self) -> str:
         return f"SubgoalGraph.parse({self.to_text()!r})"
+
+
+_MAX_SHOWN = 60
+"""Longest repr of an offending value quoted in a message."""
+
+
+def _shown(value: object) -> str:
+    """The repr of an offending value on one line, cut to a readable length."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
+
+
+def _name_list(names: object) -> tuple[str, ...]:
+    """The subgoal names as a tuple, refusing a single string or a non-iterable.
+
+    Raises:
+        GraphError: ``names`` is a string or not iterable.
+    """
+    if isinstance(names, str | bytes) or not isinstance(names, Iterable):
+        raise GraphError(f"the subgoal names must be a sequence of strings, got {_shown(names)}")
+    return tuple(names)
+
+
+def _edge_list(edges: object) -> list[object]:
+    """The edges as a list, refusing a string or a non-iterable.
+
+    Raises:
+        GraphError: ``edges`` is a string or not iterable.
+    """
+    if isinstance(edges, str | bytes) or not isinstance(edges, Iterable):
+        raise GraphError(f"the edges must be an iterable of pairs, got {_shown(edges)}")
+    return list(edges)
+
+
+def _pair(edge: object) -> tuple[str, str]:
+    """An edge as an (upstream, downstream) pair of names.
+
+    Raises:
+        GraphError: not a pair (tuple or list of two), or a name that is not a string.
+    """
+    if not isinstance(edge, tuple | list) or len(edge) != 2:
+        raise GraphError(f"an edge must be a pair (upstream, downstream), got {_shown(edge)}")
+    u, v = edge
+    for node in (u, v):
+        if not isinstance(node, str):
+            raise GraphError(
+                f"edge {_shown(edge)}: a subgoal name is a string, got {_shown(node)} of type "
+                f"{type(node).__name__}"
+            )
+    return u, v
+
+
+def _index_pair(edge: object, n: int) -> tuple[int, int]:
+    """An index edge as two ints in 0..n-1 (numpy integers accepted, bools refused).
+
+    Raises:
+        GraphError: not two integers in range.
+    """
+    ok = isinstance(edge, Sequence | np.ndarray) and not isinstance(edge, str) and len(edge) == 2
+    items = list(edge) if ok else []  # type: ignore[call-overload]
+    if not ok or not all(
+        not isinstance(k, bool | np.bool_) and isinstance(k, int | np.integer) and 0 <= k < n
+        for k in items
+    ):
+        shown = _shown(items if ok else edge)
+        raise GraphError(f"edge {shown} must be two indices in 0..{n - 1}")
+    return int(items[0]), int(items[1])
 
 
 def _check_name(name: object) -> None:
@@ -286,6 +405,12 @@ def _check_acyclic_and_reaching(g: nx.DiGraph, names: tuple[str, ...]) -> None:
         path = " -> ".join([str(u) for u, _ in cycle] + [str(cycle[0][0])])
         raise GraphError(f"the subgoal graph has a cycle: {path}")
     reaching = nx.ancestors(g, GOAL)
-    for name in names:
-        if name not in reaching:
-            raise GraphError(f"the final goal F is unreachable from subgoal {name!r}")
+    stuck = [name for name in names if name not in reaching]
+    if stuck:
+        # Every subgoal that cannot reach F leads only to such subgoals, so (the graph being
+        # acyclic) some of them have no edge out at all: name the first such dead end.
+        dead = next(name for name in stuck if g.out_degree(name) == 0)
+        raise GraphError(
+            f"subgoal {dead!r} does not reach the final goal F: no edge leaves it "
+            f"(write {dead} -> F to say that it leads to the final goal)"
+        )

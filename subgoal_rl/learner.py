@@ -27,6 +27,7 @@ from subgoal_rl.loop import (
 )
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds.dynamics import Dynamics
+from subgoal_rl.worlds.maps import display_name
 
 _KEY_NAME = re.compile(r"key([1-9])\Z")
 
@@ -45,7 +46,8 @@ def subgoal_keys(graph: SubgoalGraph, dynamics: Dynamics) -> tuple[int, ...]:
         k = int(match.group(1))
         if k not in dynamics.grid.keys:
             raise GraphError(
-                f"subgoal {name!r}: there is no key {k} on map {dynamics.grid.name} "
+                f"subgoal {name!r}: there is no key {k} on map "
+                f"{display_name(dynamics.grid.name)} "
                 f"(keys: {list(dynamics.grid.key_ids)})"
             )
         keys.append(k)
@@ -92,7 +94,7 @@ class DenseTables:
         self.q = q
         self.q_sub = q_sub
         self._tables = list(q_sub)
-        self._n = q_sub.shape[0]
+        self._n = len(self._tables)
 
     def rows(self, state: int) -> Rows:
         """State s is row s of every table."""
@@ -187,9 +189,4 @@ def run_trial(
         np.zeros((n, dynamics.n_states, dynamics.n_actions)),
     )
     log = run_episodes(world, tables, n, graph, cfg, dynamics.optimal_length, progress)
-    return TrialResult(
-        **episodes_of(log, n),
-        optimal_length=dynamics.optimal_length,
-        q=tables.q,
-        q_sub=tables.q_sub,
-    )
+    return TrialResult(**episodes_of(log, n), q=tables.q, q_sub=tables.q_sub)

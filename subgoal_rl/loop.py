@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
-from typing import Generic, NamedTuple, Protocol, TypedDict, TypeVar
+from typing import Any, Generic, NamedTuple, Protocol, TypeVar
 
 import numpy as np
 
@@ -97,9 +97,9 @@ def selector(cfg: TrialConfig) -> Callable[[Sequence[float], float], int]:
     """The action selector of a config: (Q_A row, uniform) -> action (I-11 or I-15)."""
     if cfg.selector == "softmax":
         temperature = cfg.temperature
-        return lambda values, u: softmax_draw(values, temperature, u)
+        return lambda values, u: softmax_draw(values, temperature, u, check=False)
     epsilon = cfg.epsilon
-    return lambda values, u: epsilon_greedy_draw(values, epsilon, u)
+    return lambda values, u: epsilon_greedy_draw(values, epsilon, u, check=False)
 
 
 def update_values(
@@ -273,23 +273,13 @@ class Episodes:
         return len(self.greedy_lengths)
 
 
-class EpisodeFields(TypedDict):
-    """The fields of :class:`Episodes` but ``optimal_length``, as keyword arguments."""
-
-    first_arrival: int | None
-    first_optimal: int | None
-    greedy_lengths: list[int | None]
-    c: FloatArray
-    d: FloatArray
-    steps: int
-
-
-def episodes_of(log: EpisodeLog, n: int) -> EpisodeFields:
-    """The fields of :class:`Episodes` (but the optimum) of a finished log, ``n`` columns."""
+def episodes_of(log: EpisodeLog, n: int) -> dict[str, Any]:
+    """The fields of :class:`Episodes` of a finished log with ``n`` subgoal columns."""
     c, d = log.history(n)
     return {
         "first_arrival": log.first_arrival,
         "first_optimal": log.first_optimal,
+        "optimal_length": log.optimal_length,
         "greedy_lengths": log.lengths,
         "c": c,
         "d": d,

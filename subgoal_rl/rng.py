@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from subgoal_rl import validate
+from subgoal_rl.errors import ParameterError
+
 MASK64 = (1 << 64) - 1
 GOLDEN_GAMMA = 0x9E3779B97F4A7C15
 MIX1 = 0xBF58476D1CE4E5B9
@@ -12,12 +15,26 @@ MIX2 = 0x94D049BB133111EB
 TWO_POW_MINUS_53 = 2.0**-53
 
 
-def splitmix64_next(state: int) -> tuple[int, int]:
+def splitmix64_next(state: int, *, check: bool = True) -> tuple[int, int]:
     """Advance splitmix64 once: return (new state, output), all arithmetic mod 2^64.
 
     state += 0x9E3779B97F4A7C15; z = state; z = (z ^ z>>30) * 0xBF58476D1CE4E5B9;
     z = (z ^ z>>27) * 0x94D049BB133111EB; output = z ^ z>>31.
+
+    Args:
+        state: the generator state, an integer in 0 .. 2^64 - 1.
+        check: validate ``state`` (N-7); the generator itself passes False.
+
+    Returns:
+        The new state and the 64-bit output.
+
+    Raises:
+        ParameterError: ``state`` is not an integer in 0 .. 2^64 - 1 (with ``check``).
     """
+    if check and (
+        isinstance(state, bool) or not isinstance(state, int) or not 0 <= state <= MASK64
+    ):
+        raise ParameterError(f"state must be an integer in 0 .. 2^64 - 1, got {state!r}")
     state = (state + GOLDEN_GAMMA) & MASK64
     z = state
     z = ((z ^ (z >> 30)) * MIX1) & MASK64
@@ -30,18 +47,26 @@ def to_uniform(z: int) -> float:
     return (z >> 11) * TWO_POW_MINUS_53
 
 
+class SeedTypeError(ParameterError, TypeError):
+    """A seed that is not an int: a ParameterError (N-7), and a TypeError as it always was."""
+
+
 class SplitMix64:
     """The splitmix64 generator seeded with the run's seed; one :meth:`uniform` per step."""
 
     def __init__(self, seed: int) -> None:
-        """Seed the generator (the seed is taken mod 2^64)."""
+        """Seed the generator (the seed is taken mod 2^64).
+
+        Raises:
+            SeedTypeError: ``seed`` is not an int (bool refused).
+        """
         if isinstance(seed, bool) or not isinstance(seed, int):
-            raise TypeError(f"seed must be an int, got {seed!r}")
+            raise SeedTypeError(f"seed must be an int, got {seed!r}")
         self.state = seed & MASK64
 
     def next_u64(self) -> int:
         """The next 64-bit output."""
-        self.state, z = splitmix64_next(self.state)
+        self.state, z = splitmix64_next(self.state, check=False)
         return z
 
     def uniform(self) -> float:
@@ -49,7 +74,27 @@ class SplitMix64:
         return to_uniform(self.next_u64())
 
 
-def softmax_draw(values: Sequence[float], temperature: float, u: float) -> int:
+def uniform_value(u: object) -> float:
+    """A uniform U as an argument of the draws: a finite real in [0, 1) (N-7).
+
+    Raises:
+        ParameterError: not a real number, or outside [0, 1).
+    """
+    return validate.in_interval("u", u, 0.0, 1.0, low_open=False, high_open=True)
+
+
+def _checked_values(values: Sequence[float]) -> list[float]:
+    """The action values of a draw as Python floats: finite, 1-d, at least one (N-7).
+
+    Raises:
+        ArrayError: not a non-empty 1-d list of finite real numbers.
+    """
+    return [float(v) for v in validate.values("values", values, 1)]
+
+
+def softmax_draw(
+    values: Sequence[float], temperature: float, u: float, *, check: bool = True
+) -> int:
     """Draw an action from the Boltzmann distribution of ``values`` with one uniform ``u``.
 
     m = max_a v_a; w_a = exp((v_a - m) / T) (C library exp); tot = sum of w in ascending a;
@@ -57,12 +102,22 @@ def softmax_draw(values: Sequence[float], temperature: float, u: float) -> int:
 
     Args:
         values: the action values Q_A(s, .) as Python floats.
-        temperature: T > 0 (validated by the caller).
+        temperature: T > 0, finite.
         u: a uniform in [0, 1).
+        check: validate the arguments (N-7); the learning loop, which checked the temperature
+            once and draws u from the generator, passes False.
 
     Returns:
         The drawn action index.
+
+    Raises:
+        ArrayError: ``values`` empty, not 1-d, or not finite (with ``check``).
+        ParameterError: ``temperature`` not in (0, inf) or ``u`` not in [0, 1) (with ``check``).
     """
+    if check:
+        values = _checked_values(values)
+        temperature = validate.temperature(temperature)
+        u = uniform_value(u)
     m = max(values)
     weights = [math.exp((v - m) / temperature) for v in values]
     total = 0.0
@@ -77,17 +132,30 @@ def softmax_draw(values: Sequence[float], temperature: float, u: float) -> int:
     return len(weights) - 1
 
 
-def epsilon_greedy_draw(values: Sequence[float], epsilon: float, u: float) -> int:
+def epsilon_greedy_draw(
+    values: Sequence[float], epsilon: float, u: float, *, check: bool = True
+) -> int:
     """Epsilon-greedy with one uniform: explore iff u < epsilon, then a = floor(u / epsilon * A).
 
     Args:
         values: the action values Q_A(s, .).
         epsilon: exploration probability in [0, 1].
         u: a uniform in [0, 1).
+        check: validate the arguments (N-7); the learning loop passes False.
 
     Returns:
         A uniformly drawn action when exploring, else the greedy action (lowest index on ties).
+
+    Raises:
+        ArrayError: ``values`` empty, not 1-d, or not finite (with ``check``).
+        ParameterError: ``epsilon`` not in [0, 1] or ``u`` not in [0, 1) (with ``check``).
     """
+    if check:
+        values = _checked_values(values)
+        epsilon = validate.in_interval(
+            "epsilon", epsilon, 0.0, 1.0, low_open=False, high_open=False
+        )
+        u = uniform_value(u)
     n = len(values)
     if u < epsilon:
         return min(n - 1, int(u / epsilon * n))

@@ -25,8 +25,10 @@ _MAX_SHOWN = 60
 
 
 def _shown(value: object) -> str:
-    """The repr of an offending value, cut to a readable length."""
+    """The repr of an offending value on one line (an array's rows joined), cut to length."""
     text = repr(value)
+    if "\n" in text:
+        text = " ".join(text.split())
     return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
 
 
@@ -35,6 +37,18 @@ def _is_real(value: object) -> TypeGuard[int | float | np.floating[Any] | np.int
     return not isinstance(value, bool | np.bool_) and isinstance(
         value, int | float | np.floating | np.integer
     )
+
+
+def shown(value: object) -> str:
+    """An offending value as the messages quote it: its repr, on one line, at most 60 chars.
+
+    Args:
+        value: any value.
+
+    Returns:
+        The text to put in a message.
+    """
+    return _shown(value)
 
 
 def real(name: str, value: object, valid: str = "") -> float:
@@ -148,18 +162,46 @@ def d_circ(value: object) -> float:
     return float(value)
 
 
+MAX_COUNT = (1 << 62) - 1
+"""The largest count (episodes, max_episodes, max_steps) accepted: 2**62 - 1, which the
+compiled engine's 64-bit counters hold with room for the sums it forms."""
+
+SEED_LIMIT = 1 << 64
+"""Seeds are below 2**64: the generator's state is one 64-bit word (``spec/rng.md``)."""
+
+
 def positive_int(name: str, value: object) -> int:
-    """A count (episodes, steps, states): an integer >= 1, numpy integers included, not a bool."""
+    """A count (episodes, steps, states): an integer >= 1, numpy integers included, not a bool.
+
+    Counts named ``episodes``, ``max_episodes`` or ``max_steps`` are also at most
+    :data:`MAX_COUNT`.
+
+    Raises:
+        ParameterError: not an integer >= 1, or a count above :data:`MAX_COUNT`.
+    """
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
+        raise ParameterError(f"{name} must be an integer >= 1, got {_shown(value)}")
+    if name in ("episodes", "max_episodes", "max_steps") and value > MAX_COUNT:
+        raise ParameterError(
+            f"{name} must be at most 2**62 - 1 = {MAX_COUNT} (the engines' 64-bit counters), "
+            f"got {_shown(value)}"
+        )
     return int(value)
 
 
 def seed(value: object) -> int:
-    """A trial's seed: an integer >= 0 (not a bool)."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ParameterError(f"seed must be an integer >= 0, got {value!r}")
-    return value
+    """A trial's seed: an integer in 0..2**64 - 1 (not a bool; numpy integers accepted).
+
+    Raises:
+        ParameterError: not an integer, negative, or 2**64 or more (which would wrap).
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise ParameterError(f"seed must be an integer >= 0, got {_shown(value)}")
+    if value >= SEED_LIMIT:
+        raise ParameterError(
+            f"seed must be below 2**64 = {SEED_LIMIT} (one 64-bit word), got {_shown(value)}"
+        )
+    return int(value)
 
 
 def seeds(value: int | Sequence[int]) -> tuple[int, ...]:

@@ -40,18 +40,27 @@ function positiveInt(name, x) {
   return x;
 }
 
+/** A seed: a plain integer in 0 .. 2^53, or a BigInt from {"u64": DECIMAL} (0 .. 2^64 - 1). */
+export function seedValue(x) {
+  if (typeof x === "bigint") return x;
+  if (!Number.isInteger(x) || x < 0 || x > 2 ** 53) {
+    throw new eq.ParameterError(`seed must be an integer in 0 .. 2^53 or {"u64": DECIMAL}, got ${x}`);
+  }
+  return BigInt(x);
+}
+
 /** Validate the parameters once (LearnConfig.checked of the reference). */
 export function checkConfig(p, graph) {
   const episodes = positiveInt("episodes", p.episodes);
   const maxEpisodes = p.max_episodes === null ? episodes : positiveInt("max_episodes", p.max_episodes);
   if (maxEpisodes < episodes) throw new eq.ParameterError("max_episodes must be >= episodes");
-  if (!Number.isInteger(p.seed) || p.seed < 0) throw new eq.ParameterError("seed must be >= 0");
+  const seed = seedValue(p.seed);
   if (!CONTROLS.includes(p.control)) throw new eq.ParameterError(`unknown control ${p.control}`);
   if (!SELECTORS.includes(p.selector)) throw new eq.ParameterError(`unknown selector ${p.selector}`);
   return {
     episodes,
     maxEpisodes,
-    seed: p.seed,
+    seed,
     alpha: eq.checkAlpha(p.alpha),
     gamma: eq.checkGamma(p.gamma),
     temperature: eq.checkTemperature(p.temperature),
@@ -87,8 +96,8 @@ export function runTrial(dyn, graph, params) {
   const rng = new SplitMix64(cfg.seed);
   const select =
     cfg.selector === "softmax"
-      ? (v, u) => softmaxDraw(v, cfg.temperature, u)
-      : (v, u) => epsilonGreedyDraw(v, cfg.epsilon, u);
+      ? (v, u) => softmaxDraw(v, cfg.temperature, u, false)
+      : (v, u) => epsilonGreedyDraw(v, cfg.epsilon, u, false);
   const controlled = n > 0 && cfg.control !== "off";
   const options = { updateC: cfg.control !== "d-only", updateD: cfg.control !== "c-only", check: false };
   const history = { c: [], d: [], lengths: [] };

@@ -6,7 +6,7 @@ import { controlStep } from "./control.js";
 import { SubgoalGraph } from "./graph.js";
 import { SplitMix64, epsilonGreedyDraw, softmaxDraw, toUniform } from "./rng.js";
 import { buildDynamics, parseMap } from "./worlds.js";
-import { Table, greedyRollout, runTrial } from "./learner.js";
+import { Table, greedyRollout, runTrial, seedValue } from "./learner.js";
 
 // --- the encoding of the vectors: tagged floats and u64, run-length lists --------------------
 
@@ -86,7 +86,8 @@ const HANDLERS = {
     return { c: floats(r.c), d: floats(r.d), decisions };
   },
   splitmix64: (i) => {
-    const rng = new SplitMix64(i.seed);
+    if (!Number.isInteger(i.count) || i.count < 0) throw new eq.ParameterError("count must be an integer >= 0");
+    const rng = new SplitMix64(seedValue(i.seed));
     const outputs = Array.from({ length: i.count }, () => rng.nextU64());
     return { outputs: outputs.map(u64), uniforms: outputs.map((z) => f(toUniform(z))), state: u64(rng.state) };
   },

@@ -1,6 +1,6 @@
 // Randomness reproducible bit for bit (spec/randomness.md, I-11, I-15).
 import { exp } from "./exp.js";
-import { argmax, max } from "./equations.js";
+import { argmax, checkTemperature, interval, max, vector } from "./equations.js";
 
 const MASK = (1n << 64n) - 1n;
 
@@ -30,8 +30,16 @@ export class SplitMix64 {
   }
 }
 
+/** A uniform argument of the draws: a finite number in [0, 1) (N-7). */
+const checkUniform = (u) => interval("u", u, 0, 1, false, true);
+
 /** Boltzmann draw with one uniform: the lowest a with u * tot < w_0 + ... + w_a. */
-export function softmaxDraw(values, temperature, u) {
+export function softmaxDraw(values, temperature, u, check = true) {
+  if (check) {
+    vector("values", values);
+    checkTemperature(temperature);
+    checkUniform(u);
+  }
   const m = max(values);
   const w = values.map((v) => exp((v - m) / temperature));
   let total = 0;
@@ -46,7 +54,12 @@ export function softmaxDraw(values, temperature, u) {
 }
 
 /** Explore iff u < epsilon, then a = min(A - 1, floor(u / epsilon * A)); else greedy. */
-export function epsilonGreedyDraw(values, epsilon, u) {
+export function epsilonGreedyDraw(values, epsilon, u, check = true) {
+  if (check) {
+    vector("values", values);
+    interval("epsilon", epsilon, 0, 1, false, false);
+    checkUniform(u);
+  }
   const n = values.length;
   return u < epsilon ? Math.min(n - 1, Math.floor((u / epsilon) * n)) : argmax(values);
 }

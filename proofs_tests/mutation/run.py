@@ -77,8 +77,10 @@ _TRIAL = [
     f"{_GOLDEN}[gw2_key1_key2_seed7_300-reference]",
     "proofs_tests/test_errors.py",
     _MUTANTS,
+    "proofs_tests/test_gym_adapter.py",
 ]
-"""The selection of the three modules of the reference trial (the loop, its config, the engine)."""
+"""The selection of the three modules of the reference trial (the loop, its config, the engine);
+the adapter's tests last, since the loop also runs the adapter (its returns are read only there)."""
 SELECTION: dict[str, list[str]] = {
     # The module's own proof file first (fast, most direct), then the argument checks, then the
     # tests added to kill survivors. No numba engine (test_fast*, golden 'fast' cases).

@@ -25,6 +25,27 @@ def median_episodes(values: Sequence[int | None], horizon: int) -> str:
     return text if reached == len(values) else f"{text} ({reached}/{len(values)})"
 
 
+def align(rows: Sequence[Sequence[str]], right: Sequence[bool] = ()) -> list[str]:
+    """Pad each column to its widest cell, so that no cell is cut and the columns line up.
+
+    Args:
+        rows: the header row, then the data rows (all of one length).
+        right: per column, whether it is right-aligned (numbers); default left.
+
+    Returns:
+        One line per row, columns separated by two spaces, trailing spaces removed.
+    """
+    widths = [max(len(row[k]) for row in rows) for k in range(len(rows[0]))]
+    flags = [k < len(right) and right[k] for k in range(len(widths))]
+    return [
+        "  ".join(
+            cell.rjust(w) if flag else cell.ljust(w)
+            for cell, w, flag in zip(row, widths, flags, strict=True)
+        ).rstrip()
+        for row in rows
+    ]
+
+
 def render(report: AuditReport) -> str:
     """The audit as a short text table (one line per subgoal) with the rule in one line."""
     h, n = report.horizon, len(report.seeds)
@@ -36,25 +57,36 @@ def render(report: AuditReport) -> str:
         f"no subgoal {median_episodes(report.optimal_none, h)}",
         "",
     ]
-    header = (
-        f"{'subgoal':<10} {'d: median [q25, q75]':<29} {'decayed':>7}  "
-        f"{'without it':>10}  {'effect [95% CI]':<22} {'harmful? agree [95% CI]':<30} "
-        f"{'verdict':<22} {'agree [95% CI]':<19} stable"
-    )
-    lines.append(header)
+    table = [
+        [
+            "subgoal",
+            "d: median [q25, q75]",
+            "decayed",
+            "without it",
+            "effect [95% CI]",
+            "harmful? agree [95% CI]",
+            "verdict",
+            "agree [95% CI]",
+            "stable",
+        ]
+    ]
     for s in report.subgoal_audits:
         a = s.agreement
-        d_text = f"{s.d_median:.2e} [{s.d_q25:.2e}, {s.d_q75:.2e}]"
-        effect = f"{s.effect_median:+.1f} [{s.effect_low:+.1f}, {s.effect_high:+.1f}]"
         harm = "harmful" if a.verdict == "harmful" else "not harmful"
-        harm_text = f"{harm} {a.harm_agree}/{a.seeds} [{a.harm_low:.2f}, {a.harm_high:.2f}]"
-        agree_text = f"{a.agree}/{a.seeds} [{a.low:.2f}, {a.high:.2f}]"
-        lines.append(
-            f"{s.name:<10} {d_text:<29} {sum(s.decayed):>3}/{n:<3}  "
-            f"{median_episodes(s.optimal_without, h):>10}  {effect:<22} {harm_text:<30} "
-            f"{s.verdict:<22} {agree_text:<19} {a.stability:.2f}"
-            + ("" if a.confident else "  (verdict not confident)")
+        table.append(
+            [
+                s.name,
+                f"{s.d_median:.2e} [{s.d_q25:.2e}, {s.d_q75:.2e}]",
+                f"{sum(s.decayed)}/{n}",
+                median_episodes(s.optimal_without, h),
+                f"{s.effect_median:+.1f} [{s.effect_low:+.1f}, {s.effect_high:+.1f}]",
+                f"{harm} {a.harm_agree}/{a.seeds} [{a.harm_low:.2f}, {a.harm_high:.2f}]",
+                s.verdict,
+                f"{a.agree}/{a.seeds} [{a.low:.2f}, {a.high:.2f}]",
+                f"{a.stability:.2f}" + ("" if a.confident else "  (verdict not confident)"),
+            ]
         )
+    lines += align(table, right=(False, False, True, True))
     lines += [
         "",
         f"rule (docs/audit.md): decayed = d <= {t.decayed:g}, or d <= {t.soft:g} and {t.gap:g}x "

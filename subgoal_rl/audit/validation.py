@@ -366,17 +366,24 @@ def markdown(report: ValidationReport, command: str | None = None) -> str:
 
 def render(report: ValidationReport) -> str:
     """The validation table as short terminal text."""
-    lines = [
-        f"validation of the audit rule on Tables 2-5, {len(report.seeds)} seeds",
-        f"{'table':<7} {'structure':<26} {'subgoal':<14} {'expected':<22} {'verdict':<22} "
-        f"{'agree':>5}  {'d median':>8}  match",
-    ]
+    from subgoal_rl.audit.render import align
+
+    lines = [f"validation of the audit rule on Tables 2-5, {len(report.seeds)} seeds"]
+    table = [["table", "structure", "subgoal", "expected", "verdict", "agree", "d median", "match"]]
     for r in report.rows:
-        lines.append(
-            f"{r.table:<7} {r.structure:<26} {r.subgoal + ' (' + r.role + ')':<14} "
-            f"{r.expected[:22]:<22} {r.verdict:<22} {r.agree:>2}/{r.seeds:<2}  {r.d_median:8.1e}  "
-            + ("yes" if r.match else f"NO ({r.note})")
+        table.append(
+            [
+                r.table,
+                r.structure,
+                f"{r.subgoal} ({r.role})",
+                r.expected,
+                r.verdict,
+                f"{r.agree}/{r.seeds}",
+                f"{r.d_median:.1e}",
+                "yes" if r.match else f"NO ({r.note})",
+            ]
         )
+    lines += align(table, right=(False, False, False, False, False, True, True))
     d_only = sum(r.d_only_match for r in report.rows)
     lines.append(
         f"{report.matched} of {len(report.rows)} verdicts agree with the paper "

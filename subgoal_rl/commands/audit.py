@@ -20,6 +20,8 @@ from subgoal_rl.commands.options import (
     add_jobs,
     add_results,
     check_at_least,
+    check_counts,
+    check_seeds,
     plots_wanted,
 )
 from subgoal_rl.errors import ParameterError
@@ -48,7 +50,7 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--episodes", type=int, help="the horizon: d is read after it (default 1000, gw1 10000)"
     )
-    p.add_argument("--out", type=Path, default=Path("audit"), help="output folder (audit)")
+    p.add_argument("--out", default="audit", help="output folder (audit)")
     add_jobs(p)
     add_engine(p)
     p.add_argument("--bootstrap-seed", type=int, default=0, help="seed of the bootstrap (0)")
@@ -57,7 +59,9 @@ def register(sub: SubParsers) -> None:
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    check_at_least(args, 1, "seeds", "jobs", "episodes")
+    check_at_least(args, 1, "jobs")
+    check_seeds(args.seeds)
+    check_counts(args, "episodes")
     check_at_least(args, 0, "bootstrap_seed")
     if args.mode == "run":
         for name in ("world", "subgoals"):

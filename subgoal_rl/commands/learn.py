@@ -8,14 +8,17 @@ import sys
 from typing import Any
 
 from subgoal_rl import engine
+from subgoal_rl.audit.core import DEFAULT_HORIZON, default_horizon
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
     add_learning,
     add_world,
+    check_at_least,
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.graph import PRESETS, SubgoalGraph
 from subgoal_rl.learner import TrialResult
 from subgoal_rl.worlds import load_world
@@ -23,22 +26,64 @@ from subgoal_rl.worlds import load_world
 
 def register(sub: SubParsers) -> None:
     """Add the ``learn`` subcommand."""
-    p = sub.add_parser("learn", help="run one learning trial")
+    p = sub.add_parser(
+        "learn",
+        help="run one learning trial",
+        description="One learning trial with the protocol of `reproduce` (spec/protocol.md): "
+        "the world's horizon (10000 episodes on gw1, 1000 on the others), then on until the "
+        f"greedy path is optimal, at most --max-episodes ({MAX_EPISODES}); d_i is read after "
+        "the horizon. A row of a table is `learn` with its world, graph, delta and a seed.",
+    )
     add_world(p)
     p.add_argument(
         "--subgoals",
         default="none",
         help='subgoal graph, e.g. "key1 -> key2 -> F", or a preset of the paper: '
-        + ", ".join(PRESETS),
+        + ", ".join(PRESETS)
+        + " (default %(default)s)",
     )
-    p.add_argument("--delta", help="delta_i per subgoal, comma-separated (default: I-9)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--episodes", type=int, default=1000)
+    p.add_argument(
+        "--delta",
+        help="delta_i per subgoal, comma-separated (default: 0.01, halved once per subgoal "
+        "downstream in series, I-9)",
+    )
+    defaults = LearnConfig()
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=defaults.seed,
+        help="the trial's random seed (default %(default)s)",
+    )
+    p.add_argument(
+        "--episodes",
+        type=int,
+        help="the horizon: episodes before d_i is read (default: the world's, 10000 on gw1, "
+        f"{DEFAULT_HORIZON} otherwise)",
+    )
+    p.add_argument(
+        "--max-episodes",
+        type=int,
+        default=MAX_EPISODES,
+        help="after the horizon, learning goes on until the greedy path is optimal, at most "
+        "this many episodes (default %(default)s; set it to --episodes to stop at the horizon)",
+    )
     add_learning(p)
-    p.add_argument("--temperature", type=float, default=0.1)
-    p.add_argument("--beta", type=float, default=0.99)
+    p.add_argument(
+        "--temperature",
+        type=float,
+        default=defaults.temperature,
+        help="softmax temperature of the action selection (default %(default)s)",
+    )
+    p.add_argument(
+        "--beta",
+        type=float,
+        default=defaults.beta,
+        help="c_i decay factor of Eq. (11) (default %(default)s)",
+    )
     add_engine(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--json", action="store_true", help="print one JSON object instead of the summary"
+    )
     p.set_defaults(func=run)
 
 
@@ -57,10 +102,13 @@ def result_json(result: TrialResult) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the trial and print it."""
+    check_at_least(args, 1, "max_episodes")
     dynamics = load_world(args.world)
     graph = SubgoalGraph.parse(PRESETS.get(args.subgoals, args.subgoals))
+    episodes = default_horizon(args.world) if args.episodes is None else args.episodes
     config = LearnConfig(
-        episodes=args.episodes,
+        episodes=episodes,
+        max_episodes=max(args.max_episodes, episodes),
         seed=args.seed,
         alpha=args.alpha,
         gamma=args.gamma,
@@ -77,8 +125,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"world {dynamics.grid.name}, subgoals {graph.to_text()}, seed {args.seed}")
     print(
         f"first arrival: {result.first_arrival}, first optimal: {result.first_optimal} "
-        f"(optimal length {result.optimal_length}), steps {result.steps}"
+        f"(optimal length {result.optimal_length}), steps {result.steps}, "
+        f"episodes run {result.episodes}"
     )
+    read = min(episodes, result.episodes)
+    if graph.n:
+        print(f"after episode {read} (the horizon, where the tables read d):")
     for i, name in enumerate(graph.subgoals):
-        print(f"  {name}: c = {result.c[-1, i]:.3e}, d = {result.d[-1, i]:.3e}")
+        print(f"  {name}: c = {result.c[read - 1, i]:.3e}, d = {result.d[read - 1, i]:.3e}")
     return 0

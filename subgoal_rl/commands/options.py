@@ -8,9 +8,11 @@ bad value is one line on stderr and exit code 2 from :func:`subgoal_rl.cli.main`
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from typing import TypeAlias
 
+from subgoal_rl import validate
 from subgoal_rl.config import CONTROLS, LearnConfig
 from subgoal_rl.engine import ENGINES
 from subgoal_rl.errors import ParameterError
@@ -23,8 +25,16 @@ Group: TypeAlias = argparse._ActionsContainer
 """Where an option is added: a parser, or a group of options that exclude each other."""
 
 
+MAX_SEEDS = 1_000_000
+"""The most seeds a command runs (``--seeds``): their list is built before the first trial."""
+
+
 def parse_floats(name: str, text: str) -> tuple[float, ...]:
     """Parse a comma-separated list of floats such as ``0.005,0.01``.
+
+    Only ASCII is read (Python's ``float`` would also take other scripts' digits, which the
+    map files refuse), and a number that rounds to 0.0 or to an infinity in binary64 is
+    refused rather than read as that.
 
     Args:
         name: the option, for the error message.
@@ -34,29 +44,88 @@ def parse_floats(name: str, text: str) -> tuple[float, ...]:
         The numbers, in order.
 
     Raises:
-        ParameterError: an item that is not a number.
+        ParameterError: an item that is not an ASCII number, or one that underflows or
+            overflows binary64.
     """
-    try:
-        return tuple(float(part) for part in text.split(","))
-    except ValueError:
-        raise ParameterError(f"{name} must be comma-separated numbers, got {text!r}") from None
+    values = []
+    for part in text.split(","):
+        if not part.isascii():
+            raise ParameterError(
+                f"{name} must be comma-separated numbers in ASCII digits, got {text!r}"
+            )
+        try:
+            value = float(part)
+        except ValueError:
+            raise ParameterError(f"{name} must be comma-separated numbers, got {text!r}") from None
+        digits = part.strip().lower().lstrip("+-")
+        if value == 0.0 and any(ch in "123456789" for ch in digits.split("e")[0]):
+            raise ParameterError(
+                f"{name}: {part.strip()} underflows to 0.0 in binary64 (the smallest positive "
+                "double is about 4.9e-324)"
+            )
+        if math.isinf(value) and digits not in ("inf", "infinity"):
+            raise ParameterError(f"{name}: {part.strip()} overflows binary64 (to an infinity)")
+        values.append(value)
+    return tuple(values)
 
 
-def check_at_least(args: argparse.Namespace, minimum: int, *names: str) -> None:
-    """Check that each named option, when given, is at least ``minimum``.
+def check_at_least(
+    args: argparse.Namespace, minimum: int, *names: str, at_most: int | None = None
+) -> None:
+    """Check that each named option, when given, is at least ``minimum`` (and at most ``at_most``).
 
     Args:
         args: the parsed arguments.
         minimum: the smallest valid value.
         names: the options' destinations (``max_episodes`` for ``--max-episodes``).
+        at_most: the largest valid value, if bounded.
 
     Raises:
-        ParameterError: ``--NAME must be >= MINIMUM, got VALUE`` for the first one below.
+        ParameterError: ``--NAME must be >= MINIMUM, got VALUE`` for the first one below, or
+            ``--NAME must be <= AT_MOST, got VALUE`` for the first one above.
     """
     for name in names:
         value = getattr(args, name)
+        option = f"--{name.replace('_', '-')}"
         if value is not None and value < minimum:
-            raise ParameterError(f"--{name.replace('_', '-')} must be >= {minimum}, got {value}")
+            raise ParameterError(f"{option} must be >= {minimum}, got {value}")
+        if value is not None and at_most is not None and value > at_most:
+            raise ParameterError(f"{option} must be <= {at_most}, got {value}")
+
+
+def check_counts(args: argparse.Namespace, *names: str) -> None:
+    """Check episode counts (``--episodes``, ``--horizon``, ``--max-episodes``): 1..2**62 - 1.
+
+    Raises:
+        ParameterError: one below 1 or above :data:`subgoal_rl.validate.MAX_COUNT`.
+    """
+    check_at_least(args, 1, *names, at_most=validate.MAX_COUNT)
+
+
+def check_seeds(count: int, first: int = 0) -> range:
+    """The seeds ``first .. first + count - 1`` of ``--seeds`` (and ``--first-seed``), checked.
+
+    Args:
+        count: how many seeds.
+        first: the first seed.
+
+    Returns:
+        The seeds, as a range (nothing is built yet).
+
+    Raises:
+        ParameterError: ``count`` outside 1..:data:`MAX_SEEDS`, or a seed outside 0..2**64 - 1.
+    """
+    if count < 1:
+        raise ParameterError(f"--seeds must be >= 1, got {count}")
+    if count > MAX_SEEDS:
+        raise ParameterError(f"--seeds must be <= {MAX_SEEDS}, got {count}")
+    if first < 0:
+        raise ParameterError(f"--first-seed must be >= 0, got {first}")
+    if first + count > validate.SEED_LIMIT:
+        raise ParameterError(
+            f"seeds {first}..{first + count - 1} go past 2**64 - 1, the largest seed"
+        )
+    return range(first, first + count)
 
 
 def add_world(parser: argparse.ArgumentParser) -> None:
@@ -68,15 +137,31 @@ def add_world(parser: argparse.ArgumentParser) -> None:
 
 def add_engine(parser: argparse.ArgumentParser) -> None:
     """Add ``--engine`` (:data:`subgoal_rl.engine.ENGINES`, default ``auto``)."""
-    parser.add_argument("--engine", choices=ENGINES, default="auto")
+    parser.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="auto",
+        help="reference (readable), fast (numba) or auto (fast when numba imports); the "
+        "results are identical (default %(default)s)",
+    )
 
 
 def add_learning(parser: argparse.ArgumentParser) -> None:
     """Add ``--control``, ``--alpha`` and ``--gamma`` (defaults: :class:`LearnConfig`'s)."""
     defaults = LearnConfig()
-    parser.add_argument("--control", choices=CONTROLS, default=defaults.control)
-    parser.add_argument("--alpha", type=float, default=defaults.alpha)
-    parser.add_argument("--gamma", type=float, default=defaults.gamma)
+    parser.add_argument(
+        "--control",
+        choices=CONTROLS,
+        default=defaults.control,
+        help="which coefficients the control updates: both, none (off, the ablation), "
+        "c only or d only (default %(default)s)",
+    )
+    parser.add_argument(
+        "--alpha", type=float, default=defaults.alpha, help="learning rate (default %(default)s)"
+    )
+    parser.add_argument(
+        "--gamma", type=float, default=defaults.gamma, help="discount factor (default %(default)s)"
+    )
 
 
 def add_jobs(where: Group) -> None:
@@ -109,7 +194,8 @@ def plots_wanted(args: argparse.Namespace) -> bool:
         return False
     if not plots_available():
         print(
-            "plots skipped: matplotlib is not installed (pip install 'subgoal_rl[plot]')",
+            "plots skipped: matplotlib is not installed "
+            "(in the checkout: pip install -e '.[plot]')",
             file=sys.stderr,
         )
         return False

@@ -13,6 +13,8 @@ from subgoal_rl.commands.options import (
     add_jobs,
     add_results,
     check_at_least,
+    check_counts,
+    check_seeds,
     plots_wanted,
 )
 from subgoal_rl.experiments import plots, report, store
@@ -35,7 +37,7 @@ def register(sub: SubParsers) -> None:
     )
     p.add_argument("target", nargs="?", default=DEFAULT_TARGET, choices=TARGETS)
     p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, help="runs per row: seeds 0..N-1")
-    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results)")
+    p.add_argument("--out", default="results", help="output folder (results)")
     add_jobs(p)
     add_engine(p)
     p.add_argument(
@@ -54,10 +56,11 @@ def register(sub: SubParsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the experiments, print the tables and claims, write the result files."""
-    check_at_least(args, 1, "seeds", "jobs", "horizon", "max_episodes", "dask_workers")
+    check_at_least(args, 1, "jobs", "dask_workers")
+    check_counts(args, "horizon", "max_episodes")
+    seeds = list(check_seeds(args.seeds))
     out = store.ensure_writable(args.out)
     tables = selected_tables(args.target, args.horizon)
-    seeds = list(range(args.seeds))
     cache = store.ResultCache(out / "cache", read=not args.fresh)
     backend = None
     if args.scheduler is not None or args.dask_workers is not None:
@@ -75,23 +78,31 @@ def run(args: argparse.Namespace) -> int:
     )
     by_name = {r.table.name: r for r in results}
     texts = []
+    files: dict[Path, bytes] = {}
     for result in results:
         prov = store.provenance(table_jobs([result.table], seeds, args.engine, args.max_episodes))
-        store.write_json(out / f"{result.table.name}.json", report.table_json(result, prov))
-        store.atomic_write_text(out / f"{result.table.name}.csv", report.table_csv(result, prov))
+        files[out / f"{result.table.name}.json"] = store.json_bytes(report.table_json(result, prov))
+        files[out / f"{result.table.name}.csv"] = report.table_csv(result).encode("utf-8")
+        files[out / f"{result.table.name}_long.csv"] = report.table_long_csv(result).encode()
         texts.append(report.render_table(result))
     claims = check_claims(by_name)
-    texts.append(render_claims(claims))
-    store.write_json(out / "claims.json", [c.__dict__ for c in claims])
+    texts.append(render_claims(claims, len(seeds)))
+    files[out / "claims.json"] = store.json_bytes([c.__dict__ for c in claims])
     summary = "\n\n".join(texts)
-    store.atomic_write_text(out / "summary.txt", summary + "\n")
-    store.atomic_write_text(out / "report.md", report.markdown(results, texts, seeds))
+    files[out / "summary.txt"] = (summary + "\n").encode("utf-8")
+    files[out / "report.md"] = report.markdown(results, texts, seeds).encode("utf-8")
+    try:
+        store.atomic_write_many(files)
+    except OSError as exc:
+        raise store.cannot_write(out, exc) from None
     print(summary)
+    figures: dict[str, list[str]] = {}
     if plots_wanted(args):
         for result in results:
-            plots.plot_table(result, out)
-    print(
-        f"\nresults written to {out}/ (JSON, CSV, summary.txt, report.md, claims.json, PNGs)",
-        file=sys.stderr,
+            figures[result.table.name] = [p.name for p in plots.plot_table(result, out)]
+    store.atomic_write_text(out / "report.md", report.markdown(results, texts, seeds, figures))
+    written = "JSON, CSV, long CSV, summary.txt, report.md, claims.json" + (
+        ", PNGs" if figures else ""
     )
+    print(f"\nresults written to {out}/ ({written})", file=sys.stderr)
     return 0

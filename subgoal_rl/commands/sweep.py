@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from subgoal_rl.commands.options import (
     SubParsers,
@@ -15,9 +14,13 @@ from subgoal_rl.commands.options import (
     add_learning,
     add_world,
     check_at_least,
+    check_counts,
+    check_seeds,
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.experiments import store
+from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.sweep import Sweep, format_table, run_sweep, write_results
 from subgoal_rl.graph import SubgoalGraph
 
@@ -61,7 +64,12 @@ def register(sub: SubParsers) -> None:
     where = p.add_mutually_exclusive_group()
     add_jobs(where)
     add_dask(where)
-    p.add_argument("--out", type=Path, help="write sweep.json, sweep.csv and cells.csv here")
+    p.add_argument(
+        "--out",
+        help="write sweep.json, sweep.csv and cells.csv here, and keep every finished trial in "
+        "OUT/cache, so that a rerun after an interruption resumes",
+    )
+    p.add_argument("--fresh", action="store_true", help="ignore and overwrite cached trials")
     p.add_argument("--json", action="store_true", help="print the rows as one JSON object")
     p.set_defaults(func=run)
 
@@ -81,31 +89,29 @@ def build_sweep(args: argparse.Namespace) -> Sweep:
         betas=tuple(args.beta),
         deltas=tuple(parse_delta(d) for d in args.delta),
         temperatures=tuple(args.temperature),
-        seeds=tuple(range(args.first_seed, args.first_seed + args.seeds)),
+        seeds=tuple(check_seeds(args.seeds, args.first_seed)),
         base=base,
         engine=args.engine,
     )
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep, print its table, write the files."""
+    """Run the sweep, print its table, write the files (``--out`` is checked first)."""
     check_at_least(args, 1, "jobs", "dask_workers")
+    check_counts(args, "episodes", "max_episodes")
     sweep = build_sweep(args)
-
-    def progress(done: int, total: int) -> None:
-        print(f"\r{done}/{total} trials", end="", file=sys.stderr, flush=True)
-
+    out = None if args.out is None else store.ensure_writable(args.out)
+    cache = None if out is None else store.ResultCache(out / "cache", read=not args.fresh)
     rows = run_sweep(
         sweep,
         jobs=args.jobs,
         scheduler=args.scheduler,
         workers=args.dask_workers,
-        progress=None if args.json else progress,
+        progress=None if args.json else ProgressLine("sweep"),
+        cache=cache,
     )
-    if not args.json:
-        print(file=sys.stderr)
-    if args.out is not None:
-        for path in write_results(sweep, rows, args.out):
+    if out is not None:
+        for path in write_results(sweep, rows, out):
             print(f"wrote {path}", file=sys.stderr)
     if args.json:
         data = {

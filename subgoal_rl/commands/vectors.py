@@ -11,20 +11,29 @@ from subgoal_rl.conformance import generate
 
 
 def vectors_dir() -> Path:
-    """The default vector directory: the source tree's ``spec/vectors``, else ./spec/vectors."""
-    default = generate.default_dir()
-    return default if default.parent.is_dir() else Path("spec") / "vectors"
+    """The default vector directory: the package's ``subgoal_rl/conformance/vectors``.
+
+    The vectors ship inside the package (a checkout and an installed wheel alike), so the
+    default does not depend on the current directory.
+    """
+    return generate.default_dir()
 
 
 def register(sub: SubParsers) -> None:
     """Add the ``vectors`` subcommand (``generate`` and ``check``)."""
-    p = sub.add_parser("vectors", help="generate or check the test vectors (spec/vectors)")
+    p = sub.add_parser(
+        "vectors", help="generate or check the test vectors (subgoal_rl/conformance/vectors)"
+    )
     actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     gen = actions.add_parser("generate", help="write the vectors from the reference")
-    gen.add_argument("--out", type=Path, default=None, help="directory (default spec/vectors)")
+    gen.add_argument(
+        "--out", type=Path, default=None, help="directory (default: the package's vectors)"
+    )
     gen.set_defaults(func=run_generate)
-    chk = actions.add_parser("check", help="exit 1 if the vectors on disk are stale")
-    chk.add_argument("--dir", type=Path, default=None, help="directory (default spec/vectors)")
+    chk = actions.add_parser("check", help="exit 1 if the vectors on disk are stale or missing")
+    chk.add_argument(
+        "--dir", type=Path, default=None, help="directory (default: the package's vectors)"
+    )
     chk.set_defaults(func=run_check)
 
 
@@ -40,9 +49,19 @@ def run_generate(args: argparse.Namespace) -> int:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    """Regenerate in memory and compare with the files on disk."""
+    """Regenerate in memory and compare with the files on disk (missing files are not stale)."""
     directory = args.dir or vectors_dir()
-    stale = generate.stale(directory, generate.build())
+    files = generate.build()
+    missing = generate.missing(directory, files)
+    if missing:
+        where = "no such directory" if not directory.is_dir() else f"{len(missing)} file(s) absent"
+        print(
+            f"{directory}: no vectors to check ({where}: {', '.join(missing)}); "
+            "give the directory with --dir, or write them with `subgoal-rl vectors generate`",
+            file=sys.stderr,
+        )
+        return 1
+    stale = generate.stale(directory, files)
     for name in stale:
         print(f"stale: {directory / name}", file=sys.stderr)
     if stale:

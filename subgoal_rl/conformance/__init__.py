@@ -6,7 +6,9 @@
 - :mod:`~subgoal_rl.conformance.cases`: the inputs of every suite, with their manifests;
 - :mod:`~subgoal_rl.conformance.generate`: the vector files, built deterministically;
 - :mod:`~subgoal_rl.conformance.harness`: runs the vectors against a program over JSON lines;
-- :mod:`~subgoal_rl.conformance.reference`: the reference itself as such a program.
+- :mod:`~subgoal_rl.conformance.reference`: the reference itself as such a program;
+- :mod:`~subgoal_rl.conformance.fuzz`: random cases for the harness's ``--random`` mode.
 
-The format and the protocol are documented in ``spec/vectors/README.md``.
+The vector files are package data, ``subgoal_rl/conformance/vectors/*.json``; the format and
+the protocol are documented in ``spec/vectors/README.md``.
 """

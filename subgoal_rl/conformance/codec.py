@@ -10,13 +10,17 @@ objects. Three tagged objects, each with exactly one key, carry the rest exactly
   precision above 2^53 in many languages).
 - ``{"runs": [[VALUE, COUNT], ...]}``: a list, run-length encoded: VALUE repeated COUNT times,
   in order (used for long per-episode histories; a program may answer with the plain list).
+
+:func:`decode` also reads what a program under test answers, so it is bounded: nesting at
+most :data:`MAX_DEPTH` deep, at most :data:`MAX_ITEMS` list items after run expansion, u64
+text of ASCII digits only. Anything else is a :class:`CodecError`, never another exception.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,9 +31,16 @@ from subgoal_rl.errors import SubgoalRLError
 FLOAT = "float"
 U64_TAG = "u64"
 RUNS = "runs"
-_DECIMAL = re.compile(r"-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?\Z")
+_DECIMAL = re.compile(r"-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?\Z", re.ASCII)
 _SPECIAL = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
 _MAX_U64 = (1 << 64) - 1
+_U64_TEXT = re.compile(r"[0-9]{1,20}\Z")
+
+MAX_DEPTH = 64
+"""The deepest nesting of lists and objects :func:`decode` accepts (the vectors need 5)."""
+
+MAX_ITEMS = 4_000_000
+"""The most list items one :func:`decode` produces, runs expanded (the vectors need < 10^6)."""
 
 
 class CodecError(SubgoalRLError):
@@ -75,11 +86,11 @@ def parse_float(text: object) -> float:
         CodecError: not a string of that form.
     """
     if not isinstance(text, str):
-        raise CodecError(f"a float must be encoded as a string, got {text!r}")
+        raise CodecError(f"a float must be encoded as a string, got {_brief(text)}")
     if text in _SPECIAL:
         return _SPECIAL[text]
     if not _DECIMAL.match(text):
-        raise CodecError(f"malformed float text {text!r} (a decimal, inf, -inf or nan)")
+        raise CodecError(f"malformed float text {_brief(text)} (a decimal, inf, -inf or nan)")
     return float(text)
 
 
@@ -149,37 +160,65 @@ def decode(value: Any) -> Any:
         The decoded value (JSON objects become dicts, lists lists).
 
     Raises:
-        CodecError: a malformed tagged object.
+        CodecError: a malformed tagged object, nesting deeper than :data:`MAX_DEPTH`, or more
+            than :data:`MAX_ITEMS` list items.
     """
-    if isinstance(value, list):
-        return [decode(v) for v in value]
-    if not isinstance(value, dict):
-        return value
-    if len(value) == 1:
-        ((key, inner),) = value.items()
-        if key == FLOAT:
-            return parse_float(inner)
-        if key == U64_TAG:
-            return U64(_parse_u64(inner))
-        if key == RUNS:
-            return _expand(inner)
-    return {k: decode(v) for k, v in value.items()}
+    return _Decoder().decode(value, 0)
+
+
+def _brief(value: object) -> str:
+    """A short repr of an offending value for a message."""
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+class _Decoder:
+    """One decoding, with its budget of list items."""
+
+    def __init__(self) -> None:
+        self.items = 0
+
+    def count(self, n: int) -> None:
+        """Spend ``n`` list items of the budget."""
+        self.items += n
+        if self.items > MAX_ITEMS:
+            raise CodecError(f"more than {MAX_ITEMS} list items (runs expanded)")
+
+    def decode(self, value: Any, depth: int) -> Any:
+        """Decode ``value`` found ``depth`` levels down."""
+        if depth > MAX_DEPTH:
+            raise CodecError(f"nesting deeper than {MAX_DEPTH} levels")
+        if isinstance(value, list):
+            self.count(len(value))
+            return [self.decode(v, depth + 1) for v in value]
+        if not isinstance(value, dict):
+            return value
+        if len(value) == 1:
+            ((key, inner),) = value.items()
+            if key == FLOAT:
+                return parse_float(inner)
+            if key == U64_TAG:
+                return U64(_parse_u64(inner))
+            if key == RUNS:
+                return self.expand(inner, depth)
+        return {k: self.decode(v, depth + 1) for k, v in value.items()}
+
+    def expand(self, runs: object, depth: int) -> list[Any]:
+        """The list a ``runs`` tag stands for."""
+        if not isinstance(runs, list):
+            raise CodecError(f"runs must be a list of [value, count] pairs, got {_brief(runs)}")
+        out: list[Any] = []
+        for run in runs:
+            ok = isinstance(run, list) and len(run) == 2
+            count = run[1] if ok else None
+            if not ok or isinstance(count, bool) or not isinstance(count, int) or count < 1:
+                raise CodecError(f"a run must be [value, count >= 1], got {_brief(run)}")
+            self.count(count)
+            out.extend([self.decode(run[0], depth + 2)] * count)
+        return out
 
 
 def _parse_u64(text: object) -> int:
-    if not isinstance(text, str) or not text.isdigit() or int(text) > _MAX_U64:
-        raise CodecError(f"a u64 must be a decimal string in 0..2^64-1, got {text!r}")
+    if not isinstance(text, str) or not _U64_TEXT.match(text) or int(text) > _MAX_U64:
+        raise CodecError(f"a u64 must be a decimal string in 0..2^64-1, got {_brief(text)}")
     return int(text)
-
-
-def _expand(runs: object) -> list[Any]:
-    if not isinstance(runs, list):
-        raise CodecError(f"runs must be a list of [value, count] pairs, got {runs!r}")
-    out: list[Any] = []
-    for run in runs:
-        ok = isinstance(run, Sequence) and len(run) == 2
-        count = run[1] if ok else None
-        if not ok or isinstance(count, bool) or not isinstance(count, int) or count < 1:
-            raise CodecError(f"a run must be [value, count >= 1], got {run!r}")
-        out.extend([decode(run[0])] * count)
-    return out

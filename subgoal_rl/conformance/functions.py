@@ -169,12 +169,38 @@ def control(inp: Input) -> dict[str, Any]:
     return {"c": result.c, "d": result.d, "decisions": decisions}
 
 
+PLAIN_INT_LIMIT = 2**53
+"""The largest magnitude a plain JSON integer carries exactly (beyond it, the u64 tag)."""
+
+
+def seed_value(value: Any) -> int:
+    """A seed given as a plain JSON integer in 0 .. 2^53 or as ``{"u64": DECIMAL}``.
+
+    Args:
+        value: the decoded ``seed`` of a request.
+
+    Returns:
+        The seed as an int (0 .. 2^64 - 1).
+
+    Raises:
+        ParameterError: neither form, a negative integer, or a plain integer above 2^53.
+    """
+    if isinstance(value, U64):
+        return value.value
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= PLAIN_INT_LIMIT:
+        raise ParameterError(
+            "seed must be an integer in 0 .. 2^53 or {\"u64\": DECIMAL} (0 .. 2^64 - 1), "
+            f"got {value!r}"
+        )
+    return value
+
+
 def splitmix64(inp: Input) -> dict[str, Any]:
-    """``count`` outputs of splitmix64 from ``seed`` (u64), their uniforms and the final state."""
-    seed, count = inp["seed"], inp["count"]
-    if not isinstance(seed, U64) or isinstance(count, bool) or not isinstance(count, int):
-        raise ParameterError("splitmix64 needs a u64 seed and an integer count")
-    rng = SplitMix64(seed.value)
+    """``count`` outputs of splitmix64 from ``seed`` (u64 or int), their uniforms, the state."""
+    seed, count = seed_value(inp["seed"]), inp["count"]
+    if isinstance(count, bool) or not isinstance(count, int) or count < 0:
+        raise ParameterError(f"count must be an integer >= 0, got {count!r}")
+    rng = SplitMix64(seed)
     outputs = [rng.next_u64() for _ in range(count)]
     return {
         "outputs": [U64(z) for z in outputs],
@@ -226,12 +252,12 @@ def trial(inp: Input) -> dict[str, Any]:
     graph = _graph({"subgoals": inp["subgoals"], "edges": inp["edges"]})
     config = LearnConfig(
         episodes=inp["episodes"],
-        seed=inp["seed"],
+        seed=seed_value(inp["seed"]),
         alpha=inp["alpha"],
         gamma=inp["gamma"],
         temperature=inp["temperature"],
         beta=inp["beta"],
-        delta=tuple(inp["delta"]),
+        delta=inp["delta"],
         max_steps=inp["max_steps"],
         control=inp["control"],
         selector=inp["selector"],

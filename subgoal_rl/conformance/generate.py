@@ -20,9 +20,14 @@ FORMAT = "subgoal-rl-vectors/1"
 """The format identifier written into every vector file."""
 
 
+VECTORS_DIR = Path(__file__).resolve().parent / "vectors"
+"""Where the vector files live: inside the package (``subgoal_rl/conformance/vectors``), so
+that an installed wheel carries them; ``spec/vectors/README.md`` describes them."""
+
+
 def default_dir() -> Path:
-    """``spec/vectors`` of the source tree this package lives in."""
-    return Path(__file__).resolve().parent.parent.parent / "spec" / "vectors"
+    """The package's vector directory, :data:`VECTORS_DIR` (in a checkout or a wheel)."""
+    return VECTORS_DIR
 
 
 def vector(case: Case) -> dict[str, Any]:
@@ -98,6 +103,11 @@ def write(out: Path, files: dict[str, str]) -> list[Path]:
         path.write_text(text, encoding="utf-8")
         paths.append(path)
     return paths
+
+
+def missing(out: Path, files: dict[str, str]) -> list[str]:
+    """The names of the files of ``files`` that ``out`` does not hold."""
+    return [name for name in files if not (out / name).is_file()]
 
 
 def stale(out: Path, files: dict[str, str]) -> list[str]:

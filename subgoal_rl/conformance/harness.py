@@ -6,6 +6,12 @@ The program is started once. For each selected case the harness writes one reque
 it with the case: outputs exactly (float bits, so -0.0 != 0.0 and NaN == NaN) unless a
 relative tolerance is given; errors by their kind. Each failure is printed with the spec
 section and equations the case tests; the last line is ``N passed, N failed``.
+
+The harness is bounded against the program it tests: a response line that is too long, not
+UTF-8, not JSON, too deep or too large once decoded fails its case only; a program that exits
+is noticed even when a child of it holds its stdout; every wait ends at the timeout.
+Malformed vector files and commands are :class:`VectorError` / :class:`ProgramError` (one
+line, exit code 2 on the command line).
 """
 
 from __future__ import annotations
@@ -14,11 +20,14 @@ import contextlib
 import fnmatch
 import json
 import math
+import os
 import queue
 import shlex
+import signal
 import struct
 import subprocess
 import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,7 +71,7 @@ def load(
     """The vector records of the selected suites and cases, in file order.
 
     Args:
-        directory: the vector directory (``spec/vectors``).
+        directory: the vector directory (default ``subgoal_rl/conformance/vectors``).
         suites: suite names to keep (all if empty).
         cases: case names or glob patterns (``d_circ.*``) to keep (all if empty).
 
@@ -77,10 +86,7 @@ def load(
         raise VectorError(f"unknown suite(s) {unknown}; the suites are {list(SUITES)}")
     records: list[dict[str, Any]] = []
     for suite in suites or SUITES:
-        path = directory / f"{suite}.json"
-        if not path.is_file():
-            raise VectorError(f"{path}: no such vector file (run `subgoal-rl vectors generate`)")
-        records.extend(json.loads(path.read_text(encoding="utf-8"))["cases"])
+        records.extend(_read_suite(directory / f"{suite}.json"))
     if cases:
         records = [
             r
@@ -92,12 +98,64 @@ def load(
     return records
 
 
+def _read_suite(path: Path) -> list[dict[str, Any]]:
+    """The cases of one vector file, each checked to be a case (not decoded).
+
+    Raises:
+        VectorError: a missing or unreadable file, not JSON, no ``cases`` list, or a case
+            without ``manifest.case``, ``manifest.function``, ``manifest.suite``, ``input``
+            and one of ``output`` or ``error``.
+    """
+    if not path.is_file():
+        raise VectorError(
+            f"{path}: no such vector file (give the directory with --vectors, or write it "
+            "with `subgoal-rl vectors generate`)"
+        )
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise VectorError(f"{path}: not a vector file: {str(exc)[:_SHOW]}") from None
+    cases = data.get("cases") if isinstance(data, dict) else None
+    if not isinstance(cases, list):
+        raise VectorError(f"{path}: not a vector file: no 'cases' list")
+    for k, record in enumerate(cases):
+        problem = _record_problem(record)
+        if problem:
+            raise VectorError(f"{path}: case {k + 1} is malformed: {problem}")
+    return cases
+
+
+def _record_problem(record: object) -> str | None:
+    """What is wrong with a stored case, or None."""
+    if not isinstance(record, dict):
+        return "not an object"
+    manifest = record.get("manifest")
+    if not isinstance(manifest, dict):
+        return "no 'manifest' object"
+    for key in ("case", "function", "suite", "description"):
+        if not isinstance(manifest.get(key), str):
+            return f"no string 'manifest.{key}'"
+    for key in ("equations", "interpretations", "spec", "catches"):
+        if not isinstance(manifest.get(key), list):
+            return f"'manifest.{key}' is not a list"
+    if "input" not in record:
+        return f"{manifest['case']}: no 'input'"
+    if ("output" in record) == ("error" in record):
+        return f"{manifest['case']}: not exactly one of 'output' and 'error'"
+    if "error" in record and not isinstance(record["error"], str):
+        return f"{manifest['case']}: 'error' is not a string"
+    return None
+
+
 def _bits(x: float) -> bytes:
     return struct.pack("<d", x)
 
 
 def _show(value: Any) -> str:
-    text = json.dumps(codec.encode(value)) if _encodable(value) else repr(value)
+    try:
+        text = json.dumps(codec.encode(value)) if _encodable(value) else repr(value)
+    except (RecursionError, ValueError):
+        text = f"<a {type(value).__name__} too deep to show>"
     return text if len(text) <= _SHOW else text[:_SHOW] + f"... ({len(text)} chars)"
 
 
@@ -196,15 +254,20 @@ def judge(record: dict[str, Any], response_line: str, rel_tol: float = 0.0) -> O
         The outcome (problem None if the case passed).
     """
     name = record["manifest"]["case"]
+    if isinstance(response_line, Unreadable):
+        return Outcome(record, str(response_line))
     try:
         response = json.loads(response_line, parse_float=BareNumber)
-    except json.JSONDecodeError as exc:
-        return Outcome(record, f"the response is not JSON ({exc}): {response_line[:_SHOW]!r}")
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError, or an int of > 4300 digits
+        reason = str(exc)[:_SHOW] or type(exc).__name__
+        return Outcome(record, f"the response is not JSON ({reason}): {response_line[:_SHOW]!r}")
     if not isinstance(response, dict) or response.get("id") != name:
         return Outcome(
             record, f"the response is not {{'id': {name!r}, ...}}: {response_line[:_SHOW]}"
         )
     if "error" in response:
+        if not isinstance(response["error"], str):
+            return Outcome(record, f"the error must be a string, got {_show(response['error'])}")
         got_kind = error_kind(response["error"])
         if "error" in record and got_kind == record["error"]:
             return Outcome(record, None, response["error"])
@@ -295,77 +358,156 @@ def report(outcomes: Sequence[Outcome], out: TextIO, *, verbose: bool = False) -
     return failed
 
 
+MAX_LINE = 64 * 1024 * 1024
+"""The longest response line read (bytes); a longer one fails its case and is skipped."""
+
+GRACE = 1.0
+"""Seconds to wait for a last line once the program has exited (its output may be in flight)."""
+
+_POLL = 0.05
+
+
+class Unreadable(str):
+    """A response line that could not be read as text: not UTF-8, or longer than MAX_LINE.
+
+    The string is the reason; :func:`judge` fails the case with it.
+    """
+
+
 class Subprocess:
-    """A program started once, spoken to over its stdin and stdout (a :data:`Transport`)."""
+    """A program started once, spoken to over its stdin and stdout (a :data:`Transport`).
+
+    Bounded: one response line is at most :data:`MAX_LINE` bytes; bytes that are not UTF-8
+    fail their case; a program that exits is noticed within :data:`GRACE` seconds even if a
+    child of it still holds its stdout; every wait is bounded by the timeout. The program runs
+    in its own process group, which :meth:`close` ends.
+    """
 
     def __init__(self, command: str, timeout: float, cwd: Path | None = None) -> None:
         """Start ``command`` (split like a shell would, not run by one).
 
         Raises:
-            ProgramError: the command cannot be started.
+            ProgramError: the command is empty, cannot be split, or cannot be started.
         """
         self.command = command
         self.timeout = timeout
         try:
+            argv = shlex.split(command)
+        except ValueError as exc:
+            raise ProgramError(f"cannot split the program command {command!r}: {exc}") from None
+        if not argv:
+            raise ProgramError("the program command is empty; give --program CMD")
+        try:
             self._proc = subprocess.Popen(
-                shlex.split(command),
+                argv,
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
-                text=True,
-                encoding="utf-8",
-                bufsize=1,
                 cwd=cwd,
+                start_new_session=True,
             )
         except (OSError, ValueError) as exc:
             raise ProgramError(f"cannot start {command!r}: {exc}") from None
-        self._lines: queue.Queue[str | None] = queue.Queue()
+        self._lines: queue.Queue[bytes | Unreadable | None] = queue.Queue()
+        self._requests: queue.Queue[bytes | None] = queue.Queue()
         self._reader = threading.Thread(target=self._read, daemon=True)
+        self._writer = threading.Thread(target=self._write, daemon=True)
         self._reader.start()
+        self._writer.start()
 
     def _read(self) -> None:
-        assert self._proc.stdout is not None
-        for line in self._proc.stdout:
-            self._lines.put(line)
-        self._lines.put(None)
+        stdout = self._proc.stdout
+        assert stdout is not None
+        try:
+            while True:
+                line = stdout.readline(MAX_LINE + 1)
+                if not line:
+                    break
+                if len(line) > MAX_LINE:
+                    while line and not line.endswith(b"\n"):  # skip the rest of the line
+                        line = stdout.readline(1 << 20)
+                    self._lines.put(Unreadable(f"a response line longer than {MAX_LINE} bytes"))
+                    continue
+                self._lines.put(line)
+        except (OSError, ValueError):
+            pass
+        finally:
+            self._lines.put(None)
+
+    def _write(self) -> None:
+        stdin = self._proc.stdin
+        assert stdin is not None
+        while (data := self._requests.get()) is not None:
+            try:
+                stdin.write(data)
+                stdin.flush()
+            except (OSError, ValueError):
+                return
+
+    def _exited(self) -> str:
+        return f"the program exited (code {self._proc.poll()})"
 
     def __call__(self, line: str) -> str:
         """Send one request line and wait for the response line.
 
+        Returns:
+            The response line, or an :class:`Unreadable` reason.
+
         Raises:
             ProgramError: the program exited or did not answer within the timeout.
         """
-        assert self._proc.stdin is not None
-        try:
-            self._proc.stdin.write(line + "\n")
-            self._proc.stdin.flush()
-        except (BrokenPipeError, OSError):
-            raise ProgramError(f"the program exited (code {self._proc.wait()})") from None
-        try:
-            answer = self._lines.get(timeout=self.timeout)
-        except queue.Empty:
-            self._proc.kill()
-            raise ProgramError(
-                f"no answer within {self.timeout} s; the program was stopped"
-            ) from None
+        self._requests.put(line.encode("utf-8") + b"\n")
+        deadline = time.monotonic() + self.timeout
+        exited_at: float | None = None
+        while True:
+            try:
+                answer = self._lines.get(timeout=_POLL)
+                break
+            except queue.Empty:
+                pass
+            now = time.monotonic()
+            if exited_at is None and self._proc.poll() is not None:
+                exited_at = now
+            if exited_at is not None and now - exited_at > GRACE:
+                raise ProgramError(self._exited())
+            if now > deadline:
+                self._kill()
+                raise ProgramError(f"no answer within {self.timeout} s; the program was stopped")
         if answer is None:
-            raise ProgramError(f"the program exited (code {self._proc.wait()})")
-        return answer
+            self._proc.wait()
+            raise ProgramError(self._exited())
+        if isinstance(answer, Unreadable):
+            return answer
+        try:
+            return answer.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            return Unreadable(f"the response line is not UTF-8 ({exc.reason} at byte {exc.start})")
+
+    def _kill(self) -> None:
+        """End the program and everything in its process group."""
+        with contextlib.suppress(OSError):
+            os.killpg(self._proc.pid, signal.SIGKILL)
+        with contextlib.suppress(OSError):
+            self._proc.kill()
 
     def close(self) -> int:
-        """Close the program's stdin, wait for it to exit and release its pipes.
+        """Close the program's stdin, wait for it to exit, end its process group.
 
         Returns:
             The program's exit code (it is killed if it does not exit within the timeout).
         """
-        if self._proc.stdin is not None and not self._proc.stdin.closed:
+        self._requests.put(None)
+        self._writer.join(timeout=GRACE)
+        if self._proc.stdin is not None:
             with contextlib.suppress(OSError):
                 self._proc.stdin.close()
         try:
             code = self._proc.wait(timeout=self.timeout)
         except subprocess.TimeoutExpired:
-            self._proc.kill()
+            self._kill()
             code = self._proc.wait()
-        self._reader.join(timeout=self.timeout)
-        if self._proc.stdout is not None:
+        with contextlib.suppress(OSError):  # children left behind, holding the pipes
+            os.killpg(self._proc.pid, signal.SIGKILL)
+        self._reader.join(timeout=GRACE)
+        if not self._reader.is_alive() and self._proc.stdout is not None:
             self._proc.stdout.close()
         return code

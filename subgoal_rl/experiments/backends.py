@@ -11,8 +11,14 @@ summaries are identical wherever they ran. Dask is imported only when jobs run o
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import importlib
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
@@ -175,8 +181,63 @@ Backend = Callable[[Sequence[Job]], Iterator[tuple[int, Summary]]]
 """Where jobs run: given jobs, yields (position in the list, summary) as each one finishes."""
 
 
+PARENT_POLL_SECONDS = 1.0
+"""How often a worker's watchdog checks that its parent process is still alive."""
+
+_PR_SET_PDEATHSIG = 1
+"""The ``prctl`` option of Linux that signals a process when its parent dies."""
+
+
+def _die_with(parent: int) -> None:
+    """Make this worker process exit when process ``parent`` dies (kill -9 included).
+
+    On Linux the kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``);
+    everywhere, a daemon thread also checks every :data:`PARENT_POLL_SECONDS` that the parent
+    is still this process's parent and ends the process if not. Ctrl-C is left to the parent
+    (SIGINT ignored here), which stops the workers itself, so a worker never prints a traceback.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool at once: cancel what has not started, kill the workers, wait for them.
+
+    Killing the workers before the shutdown keeps the pool's manager thread from writing to
+    pipes that are closing (the "Bad file descriptor" traceback after Ctrl-C).
+    """
+    processes = list(getattr(pool, "_processes", {}).values())
+    for process in processes:
+        with contextlib.suppress(OSError, ValueError):
+            process.kill()
+    for process in processes:
+        with contextlib.suppress(OSError, ValueError, AssertionError):
+            process.join()
+    with contextlib.suppress(Exception):
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def local_backend(workers: int | None = None) -> Backend:
-    """Run jobs in ``workers`` local processes (default: all cores; 1: in this process)."""
+    """Run jobs in ``workers`` local processes (default: all cores; 1: in this process).
+
+    The worker processes end when this process dies, even by kill -9 (see :func:`_die_with`);
+    on any exception here (Ctrl-C, SIGTERM made one by the command line) they are killed.
+    """
 
     def run_local(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
         n = default_jobs() if workers is None else workers
@@ -184,10 +245,17 @@ def local_backend(workers: int | None = None) -> Backend:
             for k, job in enumerate(jobs):
                 yield k, run_job(job)
             return
-        with ProcessPoolExecutor(max_workers=min(n, len(jobs))) as pool:
+        pool = ProcessPoolExecutor(
+            max_workers=min(n, len(jobs)), initializer=_die_with, initargs=(os.getpid(),)
+        )
+        try:
             futures = {pool.submit(run_job, job): k for k, job in enumerate(jobs)}
             for future in as_completed(futures):
                 yield futures[future], future.result()
+        except BaseException:
+            _stop(pool)
+            raise
+        pool.shutdown(wait=True)
 
     return run_local
 
@@ -216,7 +284,8 @@ def dask_backend(
         distributed: Any = importlib.import_module("distributed")
     except ImportError:
         raise ParameterError(
-            "running on Dask needs the optional extra 'dask' (pip install 'subgoal_rl[dask]')"
+            "running on Dask needs the optional extra 'dask' "
+            "(in the checkout: pip install -e '.[dask]')"
         ) from None
 
     def run_on_cluster(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
@@ -228,7 +297,7 @@ def dask_backend(
             )
             own = distributed.Client(cluster)
         elif scheduler is not None:
-            own = distributed.Client(scheduler)
+            own = connect(distributed, scheduler)
         try:
             futures = own.map(run_job, list(jobs), pure=False)
             position = {future.key: k for k, future in enumerate(futures)}
@@ -241,6 +310,33 @@ def dask_backend(
                 cluster.close()
 
     return run_on_cluster
+
+
+SCHEDULER_TIMEOUT = "10s"
+"""How long to try to reach a Dask scheduler before giving up with a one-line error."""
+
+
+def connect(distributed: Any, scheduler: str) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``scheduler``.
+
+    Args:
+        distributed: the imported ``distributed`` module.
+        scheduler: the address, ``tcp://HOST:PORT`` (or another protocol Dask knows).
+
+    Returns:
+        The client.
+
+    Raises:
+        ParameterError: a malformed address, or no scheduler answers there in
+            :data:`SCHEDULER_TIMEOUT`.
+    """
+    try:
+        return distributed.Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        reason = " ".join(str(exc).split())[:160] or type(exc).__name__
+        raise ParameterError(
+            f"--scheduler {scheduler!r}: cannot connect to a Dask scheduler there ({reason})"
+        ) from None
 
 
 def run_jobs(
@@ -273,14 +369,22 @@ def run_jobs(
     if progress is not None and done:
         progress(done, len(jobs))
     if todo:
-        for position, summary in backend([jobs[k] for k in todo]):
-            k = todo[position]
-            results[k] = summary
-            if cache is not None:
-                cache.put(jobs[k], summary)
-            done += 1
-            if progress is not None:
-                progress(done, len(jobs))
+        finished = backend([jobs[k] for k in todo])
+        try:
+            for position, summary in finished:
+                k = todo[position]
+                results[k] = summary
+                if cache is not None:
+                    cache.put(jobs[k], summary)
+                done += 1
+                if progress is not None:
+                    progress(done, len(jobs))
+        finally:
+            # An error here (a cache file that cannot be written) stops the backend's workers
+            # now, not when the generator is collected.
+            close = getattr(finished, "close", None)
+            if close is not None:
+                close()
     return [r for r in results if r is not None]
 
 

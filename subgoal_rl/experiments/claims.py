@@ -27,6 +27,9 @@ class Claim:
 
 Results = Mapping[str, TableResult]
 
+FULL_SEEDS = 20
+"""The seeds a row of the full reproduction (docs/reproduction.md); fewer is a smoke run."""
+
 
 def _row(result: TableResult, subgoals: str) -> RowResult:
     return next(r for r in result.rows if r.row.subgoals == subgoals)
@@ -161,11 +164,7 @@ def _d_marks_harmful(results: Results) -> Claim | None:
             correct, wrong = row.stat("d:correct").median, row.stat("d:wrong").median
             ok = correct is not None and wrong is not None and wrong < correct
             holds &= ok
-            parts.append(
-                f"{name} {subgoals}: {wrong:.1e} < {correct:.1e}"
-                if ok
-                else f"{name} {subgoals}: not smaller"
-            )
+            parts.append(f"{name} {subgoals}: {_compare(wrong, correct)}")
     return Claim(
         "C6",
         "3.2-3.3 / Tables 2, 4",
@@ -174,6 +173,19 @@ def _d_marks_harmful(results: Results) -> Claim | None:
         "median d_wrong vs d_correct: " + "; ".join(parts),
         holds,
     )
+
+
+def _compare(wrong: float | None, correct: float | None) -> str:
+    """``wrong < correct`` with both numbers, or why the claim fails (``>=``, or missing)."""
+    if wrong is None or correct is None:
+        return f"{_sci(wrong)} vs {_sci(correct)} (a d is missing)"
+    sign = "<" if wrong < correct else ">="
+    flag = "" if wrong < correct else " (not smaller)"
+    return f"{wrong:.1e} {sign} {correct:.1e}{flag}"
+
+
+def _sci(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.1e}"
 
 
 def _wrong_not_harmful(results: Results) -> Claim | None:
@@ -293,9 +305,24 @@ def check_claims(results: Results) -> list[Claim]:
     return [c for c in (check(results) for check in CHECKS) if c is not None]
 
 
-def render_claims(claims: list[Claim]) -> str:
-    """The claims report as text."""
+def render_claims(claims: list[Claim], seeds: int | None = None) -> str:
+    """The claims report as text.
+
+    Args:
+        claims: the checked claims.
+        seeds: the seeds per row; below :data:`FULL_SEEDS` the report says that this is a
+            smoke run and how to run the full one.
+
+    Returns:
+        The text, one verdict line and the paper's and our evidence per claim.
+    """
     lines = ["Claims of Section 3"]
+    if seeds is not None and seeds < FULL_SEEDS:
+        lines.append(
+            f"({seeds} seeds a row: a smoke run, whose verdicts can change with more seeds; "
+            f"the full run is `subgoal-rl reproduce all --seeds {FULL_SEEDS}`, discussed in "
+            "docs/reproduction.md)"
+        )
     for c in claims:
         lines.append(f"[{'holds' if c.holds else 'DOES NOT HOLD'}] {c.id} ({c.section}): {c.claim}")
         lines.append(f"    paper: {c.paper}")

@@ -5,10 +5,21 @@ from __future__ import annotations
 import sys
 import time
 
+_open: list[bool] = [False]
+"""Whether a progress line is open on the terminal (written with ``\\r``, not yet ended)."""
+
+
+def end_line() -> None:
+    """End an open progress line, so that the next message (say, "interrupted") starts a line."""
+    if _open[0]:
+        print(file=sys.stderr, flush=True)
+        _open[0] = False
+
 
 class ProgressLine:
-    """Progress of a batch of trials: one status line on stderr, rewritten in place on a
-    terminal, else printed at every tenth of the batch. Call it with (done, total)."""
+    """Progress of a batch of trials: one status line on stderr, rewritten in place (``\\r``)
+    on a terminal; elsewhere (a log file, a pipe) plain lines, one at every tenth of the batch.
+    Call it with (done, total)."""
 
     def __init__(self, label: str) -> None:
         """Start the clock; ``label`` begins every line."""
@@ -22,7 +33,9 @@ class ProgressLine:
         elapsed = time.monotonic() - self.start
         line = f"{self.label}: {done}/{total} trials done, {elapsed:.0f} s"
         if self.tty:
-            print(f"\r{line}", end="\n" if done == total else "", file=sys.stderr, flush=True)
+            finished = done == total
+            print(f"\r{line}", end="\n" if finished else "", file=sys.stderr, flush=True)
+            _open[0] = not finished
         elif done * 10 // total != self.last_decile or done == total:
             self.last_decile = done * 10 // total
             print(line, file=sys.stderr, flush=True)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
+from subgoal_rl.experiments.claims import FULL_SEEDS
 from subgoal_rl.experiments.reproduce import RowResult, TableResult
 from subgoal_rl.experiments.stats import Stat
 
@@ -29,7 +32,10 @@ def render_table(result: TableResult) -> str:
     """The table as text: the paper's number beside our mean, median and 95% interval."""
     t = result.table
     n = len(result.rows[0].seeds) if result.rows else 0
-    lines = [f"{t.title}  [world {t.world}, control {t.control}, {n} seeds, horizon {t.horizon}]"]
+    lines = [
+        f"{t.title}  [world {t.world}, control {t.control}, {n} seeds, d read after episode "
+        f"{t.horizon}, runs go on to the optimal path]"
+    ]
     head = f"{'paper':>8} {'mean':>8} {'median':>7} {'95% CI of mean':>17} {'runs':>5}"
     lines.append(f"{'':<26} {'first arrival at the goal':^49}   {'finding an optimal path':^49}")
     lines.append(f"{'subgoals used':<26} {head}   {head}")
@@ -142,11 +148,12 @@ CSV_COLUMNS = (
 )
 
 
-def table_csv(result: TableResult, provenance: dict[str, Any]) -> str:
-    """One CSV line per (row, seed); provenance as ``#`` comment lines at the top."""
+def table_csv(result: TableResult) -> str:
+    """One CSV line per (row, seed), header first: ``pandas.read_csv`` loads it as it is.
+
+    The provenance (code version, parameters, ...) is in the table's JSON file beside it.
+    """
     out = io.StringIO()
-    for key in sorted(provenance):
-        out.write(f"# {key}: {provenance[key]}\n")
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
     a, b = result.table.role_names
@@ -173,20 +180,92 @@ def table_csv(result: TableResult, provenance: dict[str, Any]) -> str:
     return out.getvalue()
 
 
-def markdown(results: list[TableResult], texts: list[str], seeds: list[int]) -> str:
-    """A markdown report: each table's text block followed by its plots, then the claims."""
+LONG_COLUMNS = ("table", "row", "subgoals", "seed", "measure", "role", "subgoal", "value")
+"""The columns of the tidy long-format CSV (one line per table row x seed x measure)."""
+
+LONG_MEASURES = ("first_arrival", "first_optimal", "optimal_length", "episodes", "steps")
+"""The per-seed measures of every row; rows with subgoals add ``d`` once per role."""
+
+
+def table_long_csv(result: TableResult) -> str:
+    """The table in tidy long format: one line per (row, seed, measure).
+
+    ``measure`` is one of :data:`LONG_MEASURES` or ``d`` (d_i after the horizon, with its
+    ``role`` and ``subgoal``); an empty ``value`` means never reached within the bound.
+
+    Args:
+        result: the table as run.
+
+    Returns:
+        The CSV text, header first (it loads with a plain ``pandas.read_csv``).
+    """
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(LONG_COLUMNS)
+    t = result.table
+    for row in result.rows:
+        roles = dict(row.row.roles)
+        d_values = {role: row.d_of(role) for role in t.role_names if role in roles}
+        for k, (seed, s) in enumerate(zip(row.seeds, row.summaries, strict=True)):
+            head = [t.name, row.row.label, row.row.subgoals, seed]
+            for measure in LONG_MEASURES:
+                value = getattr(s, measure)
+                writer.writerow([*head, measure, "", "", "" if value is None else value])
+            for role, values in d_values.items():
+                value = values[k]
+                writer.writerow(
+                    [*head, "d", role, roles[role], "" if value is None else repr(value)]
+                )
+    return out.getvalue()
+
+
+def smoke_note(seeds: int) -> str:
+    """A warning that fewer than :data:`FULL_SEEDS` seeds is a smoke run ('' for a full run)."""
+    if seeds >= FULL_SEEDS:
+        return ""
+    return (
+        f"{seeds} seeds is a smoke run: the intervals are wide and a claim may not hold by "
+        f"chance; `subgoal-rl reproduce all --seeds {FULL_SEEDS}` is the run of "
+        "docs/reproduction.md."
+    )
+
+
+def markdown(
+    results: list[TableResult],
+    texts: list[str],
+    seeds: list[int],
+    figures: Mapping[str, Sequence[str]] | None = None,
+) -> str:
+    """A markdown report: each table's text block followed by its plots, then the claims.
+
+    Args:
+        results: the tables as run.
+        texts: each table's text, then the claims' text.
+        seeds: the seeds run.
+        figures: the PNG file names written per table name; a table not in it gets a line
+            saying that no figure was written (default: none written).
+
+    Returns:
+        The markdown text.
+    """
     lines = [
         "# Reproduction of Murata's Tables 1-5 and ablation",
         "",
         f"Seeds {seeds[0]}..{seeds[-1]} ({len(seeds)} runs a row); the paper averaged 5 runs.",
         "",
     ]
+    note = smoke_note(len(seeds))
+    if note:
+        lines += [note, ""]
+    figures = figures or {}
     for result, text in zip(results, texts, strict=False):
         name = result.table.name
         lines += [f"## {result.table.title}", "", "```", text, "```", ""]
-        lines += [
-            f"![{name} {kind}]({name}_{kind}.png)" for kind in ("curves", "coefficients", "paths")
-        ]
+        files = figures.get(name, ())
+        if files:
+            lines += [f"![{name} {Path(f).stem.split('_')[-1]}]({f})" for f in files]
+        else:
+            lines.append("(no figures written: --no-plots, or matplotlib not installed)")
         lines.append("")
     lines += ["## Claims", "", "```", texts[-1], "```", ""]
     return "\n".join(lines)

@@ -9,6 +9,7 @@ summaries are identical wherever they ran.
 from __future__ import annotations
 
 import csv
+import io
 import itertools
 import json
 import statistics
@@ -19,7 +20,8 @@ from typing import Any
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.backends import Job, Summary, run_jobs, run_on_dask
+from subgoal_rl.experiments import store
+from subgoal_rl.experiments.backends import Cache, Job, Summary, dask_backend, run_jobs
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.worlds import load_world
 
@@ -192,6 +194,7 @@ def run_sweep(
     workers: int | None = None,
     client: Any = None,
     progress: Progress | None = None,
+    cache: Cache | None = None,
 ) -> list[SweepRow]:
     """Run a sweep locally (``jobs`` worker processes) or on Dask.
 
@@ -203,18 +206,19 @@ def run_sweep(
             :func:`subgoal_rl.experiments.backends.dask_backend`).
         client: an existing ``distributed.Client``.
         progress: called with (finished, total) after each task.
+        cache: finished trials are looked up here first and kept here as each one finishes
+            (see :class:`subgoal_rl.experiments.store.ResultCache`), so that an interrupted
+            sweep resumes where it stopped.
 
     Returns:
         One row per (cell, seed), cell-major and seed-minor; identical wherever they ran.
     """
     tasks = sweep.checked().tasks()
     job_list = [job for _, _, job in tasks]
-    if scheduler is None and workers is None and client is None:
-        summaries = run_jobs(job_list, workers=jobs, progress=progress)
-    else:
-        summaries = run_on_dask(
-            job_list, scheduler=scheduler, workers=workers, client=client, progress=progress
-        )
+    backend = None
+    if scheduler is not None or workers is not None or client is not None:
+        backend = dask_backend(scheduler=scheduler, workers=workers, client=client)
+    summaries = run_jobs(job_list, workers=jobs, progress=progress, cache=cache, backend=backend)
     return [
         SweepRow(cell, seed, summary)
         for (cell, seed, _), summary in zip(tasks, summaries, strict=True)
@@ -224,10 +228,15 @@ def run_sweep(
 def write_results(sweep: Sweep, rows: Sequence[SweepRow], out: Path) -> list[Path]:
     """Write ``sweep.json`` (the sweep and every summary), ``sweep.csv`` and ``cells.csv``.
 
+    The three files are replaced together or not at all (written in full beside their
+    targets, then renamed): a failure, such as a full disk, keeps the files already there.
+
     Returns:
         The paths written.
+
+    Raises:
+        ParameterError: the files cannot be written (the old ones are kept).
     """
-    out.mkdir(parents=True, exist_ok=True)
     names = SubgoalGraph.parse(sweep.subgoals).subgoals
     data = {
         "sweep": sweep.describe(),
@@ -236,11 +245,18 @@ def write_results(sweep: Sweep, rows: Sequence[SweepRow], out: Path) -> list[Pat
         ],
     }
     paths = [out / "sweep.json", out / "sweep.csv", out / "cells.csv"]
-    paths[0].write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-    flat = [r.flat(names) for r in rows]
-    _write_csv(paths[1], flat)
     stats = aggregate(rows, sweep.cells())
-    _write_csv(paths[2], [_stats_row(s, names) for s in stats])
+    texts = [
+        json.dumps(data, indent=1) + "\n",
+        _csv_text([r.flat(names) for r in rows]),
+        _csv_text([_stats_row(s, names) for s in stats]),
+    ]
+    try:
+        store.atomic_write_many(
+            {path: text.encode("utf-8") for path, text in zip(paths, texts, strict=True)}
+        )
+    except OSError as exc:
+        raise store.cannot_write(out, exc) from None
     return paths
 
 
@@ -257,13 +273,15 @@ def _stats_row(s: CellStats, names: Sequence[str]) -> dict[str, Any]:
     return row
 
 
-def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        if not rows:
-            return
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+def _csv_text(rows: list[dict[str, Any]]) -> str:
+    """The rows as CSV text with a header (empty for no rows)."""
+    if not rows:
+        return ""
+    buffer = io.StringIO(newline="")
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    return buffer.getvalue()
 
 
 def format_table(sweep: Sweep, rows: Sequence[SweepRow]) -> str:

@@ -357,7 +357,6 @@ def learn(
     log = run_episodes(world, tables, n, graph, cfg, optimal_length, progress)
     return AdapterResult(
         **episodes_of(log, n),
-        optimal_length=optimal_length,
         returns=log.returns,
         q_states=list(tables.q.states),
         q=tables.q.trimmed(),

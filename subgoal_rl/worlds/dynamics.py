@@ -12,13 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 import numpy.typing as npt
 
 from subgoal_rl import validate
 from subgoal_rl.errors import MapError
-from subgoal_rl.worlds.maps import GridMap
+from subgoal_rl.worlds.maps import GridMap, display_name
 
 ACTIONS: tuple[tuple[int, int], ...] = ((0, -1), (1, 0), (0, 1), (-1, 0))
 """(dx, dy) of the actions north, east, south, west."""
@@ -96,8 +95,8 @@ def build_dynamics(grid: GridMap, max_states: int = DEFAULT_MAX_STATES) -> Dynam
     n_states = (1 << len(key_ids)) * n_cells
     if n_states > max_states:
         raise MapError(
-            f"{grid.name}: {len(key_ids)} keys on {grid.width}x{grid.height} cells make "
-            f"{n_states} states, more than max_states={max_states} (the tables grow as 2^K)"
+            f"{display_name(grid.name)}: {len(key_ids)} keys on {grid.width}x{grid.height} cells "
+            f"make {n_states} states, more than max_states={max_states} (the tables grow as 2^K)"
         )
     bit = {k: b for b, k in enumerate(key_ids)}
     key_at = {cell: k for k, cell in grid.keys.items()}
@@ -132,23 +131,31 @@ def build_dynamics(grid: GridMap, max_states: int = DEFAULT_MAX_STATES) -> Dynam
 def _shortest_path_length(
     grid: GridMap, nxt: npt.NDArray[np.int64], term: npt.NDArray[np.bool_], start: int
 ) -> int:
-    g = nx.DiGraph()
-    sink = -1
-    frontier, seen = [start], {start}
-    while frontier:
-        s = frontier.pop()
-        for a in range(nxt.shape[1]):
-            t = sink if term[s, a] else int(nxt[s, a])
-            g.add_edge(s, t)
-            if t != sink and t not in seen:
-                seen.add(t)
-                frontier.append(t)
-    if sink not in g:
-        raise MapError(
-            f"{grid.name}: the goal is unreachable from the start, even with every key: "
-            "open a path of floor, keys and doors from S to G"
-        )
-    return int(nx.shortest_path_length(g, start, sink))
+    """The number of steps of a shortest path from ``start`` to a transition into the goal.
+
+    A breadth-first search over the tables, one level of states at a time in numpy (a
+    transition into the goal ends the path; its next state is not followed); memory is two
+    boolean arrays and a frontier, instead of a graph object per state.
+
+    Raises:
+        MapError: no transition into the goal is reachable from ``start``.
+    """
+    seen = np.zeros(nxt.shape[0], dtype=np.bool_)
+    seen[start] = True
+    frontier = np.array([start], dtype=np.int64)
+    steps = 0
+    while frontier.size:
+        ends = term[frontier]
+        if ends.any():
+            return steps + 1
+        following = np.unique(nxt[frontier][~ends])
+        frontier = following[~seen[following]]
+        seen[frontier] = True
+        steps += 1
+    raise MapError(
+        f"{display_name(grid.name)}: the goal is unreachable from the start, even with every "
+        "key: open a path of floor, keys and doors from S to G"
+    )
 
 
 def load_world(source: str, max_states: int = DEFAULT_MAX_STATES) -> Dynamics:

@@ -14,7 +14,9 @@ to blame) and says what would be valid; the catalogue is ``docs/errors.md``.
 from __future__ import annotations
 
 import hashlib
+import os
 import re
+import stat
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -113,8 +115,8 @@ def split_lines(text: str) -> list[str]:
 
 
 def _tokens(line: str) -> list[tuple[int, str]]:
-    """The whitespace-separated tokens of a line with their 1-based columns."""
-    return [(m.start() + 1, m.group()) for m in re.finditer(r"\S+", line)]
+    """The tokens of a line, separated by ASCII spaces and tabs, with their 1-based columns."""
+    return [(m.start() + 1, m.group()) for m in re.finditer(r"[^ \t]+", line)]
 
 
 def _parse_door_line(
@@ -123,9 +125,16 @@ def _parse_door_line(
     """Parse one ``!door LETTER KEY [KEY ...]`` line into ``doors_spec`` (letter -> keys, line).
 
     Raises:
-        MapError: an unknown directive, missing fields, a letter that is not a door, a key id
-            that is not a digit 1-9, or a door given twice.
+        MapError: an unknown directive, missing fields, a separator other than ASCII spaces
+            and tabs, a letter that is not a door, a key id that is not a digit 1-9, a key id
+            given twice, or a door given twice.
     """
+    for col, ch in enumerate(line, start=1):
+        if ch.isspace() and ch not in " \t":
+            raise MapError(
+                f"{where}:{col}: {ch!r} (U+{ord(ch):04X}) is not a field separator; separate "
+                f"the fields of {_DIRECTIVE} with ASCII spaces"
+            )
     tokens = _tokens(line)
     col, word = tokens[0]
     if word != "!door":
@@ -144,6 +153,8 @@ def _parse_door_line(
     for col, token in tokens[2:]:
         if len(token) != 1 or token not in _KEY_DIGITS:
             raise MapError(f"{where}:{col}: key id {token!r} of door {letter} is not a digit 1-9")
+        if int(token) in keys:
+            raise MapError(f"{where}:{col}: key {token} of door {letter} is given twice")
         keys.add(int(token))
     if letter in doors_spec:
         first = doors_spec[letter][1]
@@ -277,6 +288,17 @@ def _decode(data: bytes, shown: str) -> str:
         ) from None
 
 
+def _file_kind(mode: int) -> str:
+    """What a file that is not a regular file is, in words (``FIFO``, ``device`` ...)."""
+    if stat.S_ISFIFO(mode):
+        return "FIFO"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "device"
+    if stat.S_ISSOCK(mode):
+        return "socket"
+    return "special file"
+
+
 def load_map(source: str | Path) -> GridMap:
     """Load a built-in world by name (``gw1`` ...) or a map file by path.
 
@@ -299,16 +321,30 @@ def load_map(source: str | Path) -> GridMap:
         raise MapError(f"{shown}: no map file or world name given (built-in: {', '.join(BUILTIN)})")
     path = Path(source)
     try:
-        if path.is_dir():
+        mode = path.stat().st_mode
+        if stat.S_ISDIR(mode):
             raise MapError(
                 f"{shown}: is a directory, not a map file (built-in: {', '.join(BUILTIN)})"
             )
-        if not path.is_file():
+        if not stat.S_ISREG(mode):
             raise MapError(
-                f"{shown}: no such map file, and not a built-in world "
-                f"(built-in: {', '.join(BUILTIN)})"
+                f"{shown}: is not a regular file (a {_file_kind(mode)}); give a map file "
+                f"or a built-in world (built-in: {', '.join(BUILTIN)})"
             )
         data = path.read_bytes()
+    except MapError:
+        raise
+    except FileNotFoundError:
+        if path.is_symlink():
+            raise MapError(
+                f"{shown}: a symbolic link to a file that does not exist "
+                f"({display_name(os.readlink(path))})"
+            ) from None
+        raise MapError(
+            f"{shown}: no such map file, and not a built-in world (built-in: {', '.join(BUILTIN)})"
+        ) from None
     except OSError as exc:
         raise MapError(f"{shown}: cannot read the map file: {exc.strerror}") from None
+    except ValueError:
+        raise MapError(f"{shown}: not a file name: it holds a NUL character") from None
     return parse_map(_decode(data, shown), str(path))

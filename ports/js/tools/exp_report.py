@@ -1,6 +1,6 @@
 """Measure how the port's exp and Math.exp compare with the C library's on the trial vectors.
 
-Runs every trial of spec/vectors/trials.json with the reference, recording each softmax
+Runs every trial of subgoal_rl/conformance/vectors/trials.json with the reference, recording each softmax
 draw's exp arguments and how far its threshold u * tot lies from the nearest cumulative
 boundary, then asks Node to recompute exp on those arguments. Usage, from the repository:
 
@@ -24,7 +24,7 @@ from subgoal_rl.conformance import codec, functions
 from subgoal_rl.rng import softmax_draw
 
 HERE = Path(__file__).resolve().parent
-TRIALS = HERE.parent.parent.parent / "spec" / "vectors" / "trials.json"
+TRIALS = HERE.parent.parent.parent / "subgoal_rl" / "conformance" / "vectors" / "trials.json"
 
 
 def _bits(x: float) -> str:

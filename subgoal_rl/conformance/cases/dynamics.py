@@ -12,7 +12,7 @@ from subgoal_rl.conformance.cases.maps import (
     builtin_lines,
 )
 from subgoal_rl.conformance.cases.model import Case
-from subgoal_rl.conformance.cases.table import MAP, Bad, Row, Table, build
+from subgoal_rl.conformance.cases.table import MAP, SPACE_ROW, Bad, Row, Table, build
 
 BIG = 1 << 22
 """A ``max_states`` no valid map of the suite reaches."""
@@ -31,6 +31,13 @@ def _maps() -> list[Row]:
             ("adjacent_keys", PICKUP, "keys side by side: each picked on entering its cell"),
             ("gw2", builtin_lines("gw2"), "the built-in world gw2"),
         )
+    ] + [
+        Row(
+            "blank_lines_of_spaces_and_tabs",
+            {"map": ["   ", "#####", "#S.G#", " \t ", "\t", "#####", "  "]},
+            "lines of only spaces and tabs are blank, even between grid rows (skipped)",
+            SPACE_ROW,
+        ),
     ]
 
 

@@ -6,7 +6,16 @@ import random
 from typing import Any
 
 from subgoal_rl.conformance.cases.model import Case
-from subgoal_rl.conformance.cases.table import GRAPH, UPSTREAM, Bad, Row, Table, build
+from subgoal_rl.conformance.cases.table import (
+    CR_SPLITS,
+    GOAL_CHAIN,
+    GRAPH,
+    UPSTREAM,
+    Bad,
+    Row,
+    Table,
+    build,
+)
 from subgoal_rl.graph import PRESETS, SubgoalGraph
 
 ONE: dict[str, Any] = {"subgoals": ["a"], "edges": [["a", "F"]]}
@@ -152,6 +161,17 @@ def _parse_graph_rows() -> list[Row]:
             "indices by first appearance: key3 0, key1 1, key2 2",
             UPSTREAM,
         ),
+        Row(
+            "goal_alone_chain",
+            {"text": "key1 -> F; F"},
+            "a chain that is only F adds nothing and is not an error",
+            GOAL_CHAIN,
+        ),
+        Row(
+            "crlf_line_ends",
+            {"text": "key1 -> F\r\nkey2 -> F\r\n"},
+            "\\r\\n ends a chain: the \\r is stripped as white space",
+        ),
     ]
 
 
@@ -163,6 +183,14 @@ PARSE_GRAPH_ERRORS: tuple[Bad, ...] = (
     Bad("out_of_goal", "text", "F -> key1 -> F", GRAPH, "an edge out of F"),
     Bad("cycle", "text", "a -> b -> F; b -> a", GRAPH, "a cycle"),
     Bad("bad_name", "text", "key-1 -> F", GRAPH, "an invalid name"),
+    Bad(
+        "lone_cr",
+        "text",
+        "key1 -> F\rkey2 -> F",
+        GRAPH,
+        "a lone \\r does not separate chains (only ';' and \\n do): 'F\\rkey2' is no name",
+        catches=CR_SPLITS,
+    ),
 )
 """Invalid graph texts."""
 

@@ -13,6 +13,15 @@ VARIANTS: tuple[str, ...] = (
     "preconditions-skipped",
     "reciprocal-d-circ",
     "upstream-first",
+    "greedy-cap-200",
+    "stop-while-optimal",
+    "flush-by-magnitude",
+    "space-line-is-row",
+    "goal-chain-refused",
+    "cr-splits-chains",
+    "draws-unchecked",
+    "seed-one-form",
+    "delta-null-refused",
 )
 """Known wrong readings; a case's ``catches`` lists the ones it is built to expose."""
 

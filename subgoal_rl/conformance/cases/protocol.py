@@ -6,7 +6,7 @@ from typing import Any
 
 from subgoal_rl.conformance.cases.maps import CORRIDOR, SERIES
 from subgoal_rl.conformance.cases.model import Case
-from subgoal_rl.conformance.cases.table import TIES, Row, Table, build
+from subgoal_rl.conformance.cases.table import CAP_200, TIES, Row, Table, build
 
 
 def q_table(n_states: int, prefer: dict[int, int]) -> list[list[float]]:
@@ -79,6 +79,25 @@ def _series() -> Table:
     return Table("greedy_rollout", composite, rows)
 
 
+LONG = ["#" * 207, "#S" + "." * 203 + "G#", "#" * 207]
+"""A corridor of 207 x 3 cells whose shortest path, east from x = 1 to x = 205, is 204 steps."""
+
+
+def _long() -> Table:
+    """The cap is the trial's ``max_steps``, not 200: a 204-step path (I-12)."""
+    east = q_table(3 * 207, {207 + x: 1 for x in range(1, 205)})
+    rows = (
+        Row(
+            "cap_is_max_steps",
+            {"max_steps": 250},
+            "a 204-step path with max_steps 250: length 204 (the cap is max_steps, not 200)",
+            CAP_200,
+        ),
+        Row("cap_below_path", {"max_steps": 203}, "max_steps 203 < 204: failed"),
+    )
+    return Table("greedy_rollout", {"map": LONG, "q": east, "q_sub": [], "c": [], "d": []}, rows)
+
+
 def protocol_cases() -> list[Case]:
     """The greedy rollout of the measurement protocol on hand-made tables."""
-    return build([_corridor(), _series()])
+    return build([_corridor(), _series(), _long()])

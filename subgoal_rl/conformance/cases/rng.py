@@ -5,7 +5,18 @@ from __future__ import annotations
 import math
 
 from subgoal_rl.conformance.cases.model import Case
-from subgoal_rl.conformance.cases.table import Row, Table, build
+from subgoal_rl.conformance.cases.table import (
+    ARRAY,
+    INF,
+    NAN,
+    PARAMETER,
+    SEED_FORM,
+    UNCHECKED,
+    Bad,
+    Row,
+    Table,
+    build,
+)
 from subgoal_rl.conformance.codec import U64
 
 
@@ -31,7 +42,51 @@ def _splitmix64() -> Table:
             ("count_zero", 3, 0, "no outputs: the state is the seed"),
         )
     ]
+    rows.append(
+        Row(
+            "seed_plain_int",
+            {"seed": 7, "count": 4},
+            "a seed below 2^53 may be a plain JSON integer: the same stream as {'u64': '7'}",
+            SEED_FORM,
+        )
+    )
     return Table("splitmix64", {}, rows)
+
+
+SPLITMIX64_ERRORS: tuple[Bad, ...] = (
+    Bad("negative_seed", "seed", -1, PARAMETER, "a negative plain seed"),
+    Bad("float_seed", "seed", 1.5, PARAMETER, "a float seed"),
+    Bad("string_seed", "seed", "7", PARAMETER, "a seed that is a string, not {'u64': ...}"),
+    Bad("negative_count", "count", -1, PARAMETER, "count < 0"),
+    Bad("bool_count", "count", True, PARAMETER, "a bool count"),
+)
+"""Invalid splitmix64 requests over seed 7, count 4."""
+
+
+SOFTMAX_ERRORS: tuple[Bad, ...] = (
+    Bad("temperature_zero", "temperature", 0.0, PARAMETER, "T = 0"),
+    Bad("temperature_negative", "temperature", -1.0, PARAMETER, "T < 0", catches=UNCHECKED),
+    Bad("temperature_inf", "temperature", INF, PARAMETER, "T = inf", catches=UNCHECKED),
+    Bad("u_one", "u", 1.0, PARAMETER, "u = 1 is not in [0, 1)", catches=UNCHECKED),
+    Bad("u_negative", "u", -0.25, PARAMETER, "u < 0", catches=UNCHECKED),
+    Bad("u_nan", "u", NAN, PARAMETER, "u = nan", catches=UNCHECKED),
+    Bad("values_empty", "values", [], ARRAY, "no action"),
+    Bad("values_nan", "values", [0.0, NAN, 0.0, 0.0], ARRAY, "a NaN value", catches=UNCHECKED),
+    Bad("values_inf", "values", [0.0, INF, 0.0, 0.0], ARRAY, "an infinite value"),
+)
+"""Invalid softmax draws over flat values, T = 0.1, u = 0.5 (N-7)."""
+
+
+EPSILON_ERRORS: tuple[Bad, ...] = (
+    Bad("epsilon_above_one", "epsilon", 1.5, PARAMETER, "epsilon = 1.5 > 1", catches=UNCHECKED),
+    Bad("epsilon_negative", "epsilon", -0.1, PARAMETER, "epsilon < 0", catches=UNCHECKED),
+    Bad("epsilon_nan", "epsilon", NAN, PARAMETER, "epsilon = nan", catches=UNCHECKED),
+    Bad("u_one", "u", 1.0, PARAMETER, "u = 1 is not in [0, 1)", catches=UNCHECKED),
+    Bad("u_negative", "u", -0.5, PARAMETER, "u < 0", catches=UNCHECKED),
+    Bad("values_empty", "values", [], ARRAY, "no action"),
+    Bad("values_nan", "values", [0.0, NAN], ARRAY, "a NaN value", catches=UNCHECKED),
+)
+"""Invalid epsilon-greedy draws over values [0.1, 0.4, 0.4, 0.2], epsilon 0.1, u 0.5 (N-7)."""
 
 
 def _softmax_draw() -> Table:
@@ -96,4 +151,21 @@ def _epsilon_greedy_draw() -> Table:
 
 def rng_cases() -> list[Case]:
     """splitmix64 outputs and uniforms, softmax draws, epsilon-greedy draws."""
-    return build([_splitmix64(), _softmax_draw(), _epsilon_greedy_draw()])
+    return build(
+        [
+            _splitmix64(),
+            Table("splitmix64", {"seed": 7, "count": 4}, SPLITMIX64_ERRORS),
+            _softmax_draw(),
+            Table(
+                "softmax_draw",
+                {"values": [0.0, 0.0, 0.0, 0.0], "temperature": 0.1, "u": 0.5},
+                SOFTMAX_ERRORS,
+            ),
+            _epsilon_greedy_draw(),
+            Table(
+                "epsilon_greedy_draw",
+                {"values": [0.1, 0.4, 0.4, 0.2], "epsilon": 0.1, "u": 0.5},
+                EPSILON_ERRORS,
+            ),
+        ]
+    )

@@ -29,6 +29,15 @@ TIES: tuple[str, ...] = ("highest-index-ties",)
 PRECONDITIONS: tuple[str, ...] = ("preconditions-skipped",)
 RECIPROCAL: tuple[str, ...] = ("reciprocal-d-circ",)
 UPSTREAM: tuple[str, ...] = ("upstream-first",)
+CAP_200: tuple[str, ...] = ("greedy-cap-200",)
+WHILE_OPTIMAL: tuple[str, ...] = ("stop-while-optimal",)
+FLUSH_MAGNITUDE: tuple[str, ...] = ("flush-by-magnitude",)
+SPACE_ROW: tuple[str, ...] = ("space-line-is-row",)
+GOAL_CHAIN: tuple[str, ...] = ("goal-chain-refused",)
+CR_SPLITS: tuple[str, ...] = ("cr-splits-chains",)
+UNCHECKED: tuple[str, ...] = ("draws-unchecked",)
+SEED_FORM: tuple[str, ...] = ("seed-one-form",)
+DELTA_NULL: tuple[str, ...] = ("delta-null-refused",)
 
 SN = eq.SMALLEST_NORMAL
 INF = math.inf
@@ -72,11 +81,12 @@ class Bad:
     kind: str
     what: str
     also: Input | None = None
+    catches: tuple[str, ...] = ()
 
     def case(self, function: str, base: Input) -> Case:
         """The case of ``function`` this row makes over ``base``."""
         inp = copy.deepcopy({**base, self.field: self.value, **(self.also or {})})
-        return Case(function, self.name, inp, f"{self.kind}: {self.what}")
+        return Case(function, self.name, inp, f"{self.kind}: {self.what}", catches=self.catches)
 
 
 @dataclass(frozen=True)

@@ -23,15 +23,20 @@ from subgoal_rl.conformance.cases.maps import (
 )
 from subgoal_rl.conformance.cases.model import Case
 from subgoal_rl.conformance.cases.table import (
+    CAP_200,
+    DELTA_NULL,
     GRAPH,
     MAP,
     PARAMETER,
+    SEED_FORM,
     UPSTREAM,
+    WHILE_OPTIMAL,
     Bad,
     Row,
     Table,
     build,
 )
+from subgoal_rl.conformance.codec import U64
 from subgoal_rl.graph import PRESETS, SubgoalGraph
 from subgoal_rl.worlds.maps import BUILTIN
 
@@ -110,12 +115,16 @@ GRAPH_ERRORS: tuple[Bad, ...] = (
 """Invalid subgoals of a 3-episode trial on SERIES with key1 -> F."""
 
 
+KEY_BELOW_GOAL = ["####", "#G.#", "#..#", "#..#", "#1S#", "####"]
+"""Key 1 west of the start, the goal three cells north of the key: a 4-step shortest path."""
+
+
 def trial_input(
     lines: Sequence[str],
     text: str,
     *,
     episodes: int,
-    seed: int = 0,
+    seed: int | U64 = 0,
     tables: bool = False,
     **params: Any,
 ) -> dict[str, Any]:
@@ -188,6 +197,33 @@ def _single_rows() -> list[Row]:
             "max_episodes",
             trial_input(gw2, "key1 -> F", episodes=5, max_episodes=400, seed=3),
             "learning goes on past episodes until the greedy path is optimal",
+        ),
+        Row(
+            "rollout_cap_is_max_steps",
+            trial_input(KEY_BELOW_GOAL, "key1 -> F", episodes=6, seed=0, max_steps=3),
+            "max_steps 3, shortest path 4: every greedy rollout fails (capped at max_steps); "
+            "capped at 200 the zero-valued ties lead north from key 1 into G in 4 steps",
+            CAP_200,
+        ),
+        Row(
+            "first_optimal_stops",
+            trial_input(NO_BORDER, "key1 -> F", episodes=5, max_episodes=60, seed=3),
+            "first optimal at episode 3, episode 5 not optimal: learning stops after 5 episodes "
+            "(once an optimal episode has been seen), not when the current one is optimal",
+            WHILE_OPTIMAL,
+        ),
+        Row(
+            "seed_u64_tag",
+            trial_input(SERIES, "key1 -> key2 -> F", episodes=8, seed=U64(2**64 - 1)),
+            "a seed given as {'u64': ...}: 2^64 - 1, beyond what a plain JSON integer carries",
+            SEED_FORM,
+        ),
+        Row(
+            "delta_null",
+            trial_input(SERIES, "key1 -> key2 -> F", episodes=8, seed=4, delta=None),
+            "delta null: the default delta of the graph (I-9)",
+            DELTA_NULL,
+            interpretations=("I-9",),
         ),
         Row(
             "seed_above_2_32",

@@ -23,6 +23,7 @@ from subgoal_rl.experiments.gym_baselines.baselines import (
     run_tasks,
 )
 from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
+from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import shortest_episode
 
@@ -238,6 +239,7 @@ def example_main(
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--plots", type=Path, help=f"write {plots} here")
     args = parser.parse_args()
+    print("demo on seed 0 ...", file=sys.stderr, flush=True)
     demo(0)
     todo = [
         Task(p, method, structure, seed)
@@ -249,7 +251,8 @@ def example_main(
         for structure in structures
         for seed in range(args.seeds)
     ]
-    records = run_tasks(todo, jobs=args.jobs)
+    print(f"{len(todo)} trials, {args.jobs} worker(s); progress below", file=sys.stderr)
+    records = run_tasks(todo, jobs=args.jobs, progress=ProgressLine(parser.prog))
     print(example_sections(records))
     if args.plots is not None:
         for path in write_plots(records, args.plots):

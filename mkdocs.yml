@@ -1,0 +1,77 @@
+# The API reference and the docs pages: `pip install -e ".[docs]"`, then `mkdocs serve` (or
+# `mkdocs build --strict`, as CI does). The reference is generated from the docstrings.
+site_name: subgoal_rl
+site_description: Reference implementation, specification and proofs of Murata's controlled use of subgoals in RL
+docs_dir: docs
+site_dir: build/site
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+
+validation:
+  # The pages link to the specification and the tests (../spec/..., ../proofs_tests/...),
+  # which are files of the checkout, not pages of the site: only an info line for those.
+  links:
+    not_found: info
+    absolute_links: info
+    unrecognized_links: info
+
+nav:
+  - Home: index.md
+  - The equations (math): method.md
+  - Equations to code and tests: equations.md
+  - Reproduction of the paper: reproduction.md
+  - Subgoal audit: audit.md
+  - Errors: errors.md
+  - Proofs: proofs.md
+  - Mutation testing: mutation.md
+  - Performance: performance.md
+  - Porting: porting.md
+  - Gymnasium and beyond: ecosystem.md
+  - API reference:
+      - api/index.md
+      - Top level (learn, audit): api/top-level.md
+      - Equations and control: api/equations.md
+      - Graph, config, worlds: api/model.md
+      - Engines and the loop: api/engines.md
+      - Experiments: api/experiments.md
+      - Audit: api/audit.md
+      - Gymnasium: api/gym.md
+
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            docstring_options:
+              # "engine, workers, cache, progress: ..." documents several parameters at once
+              warn_unknown_params: false
+              warn_missing_types: false
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            members_order: source
+            show_signature_annotations: true
+            separate_signature: true
+            filters: ["!^_"]
+            heading_level: 2
+
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js
