@@ -50,11 +50,13 @@ class LearnConfig:
         Raises:
             ParameterError: a parameter outside its domain, or delta of the wrong length.
         """
-        episodes = validate.positive_int("episodes", self.episodes)
+        episodes = validate.positive_int("episodes", self.episodes, at_most=validate.MAX_COUNT)
         max_episodes = (
             episodes
             if self.max_episodes is None
-            else validate.positive_int("max_episodes", self.max_episodes)
+            else validate.positive_int(
+                "max_episodes", self.max_episodes, at_most=validate.MAX_COUNT
+            )
         )
         if max_episodes < episodes:
             raise ParameterError(f"max_episodes ({max_episodes}) must be >= episodes ({episodes})")
@@ -76,7 +78,9 @@ class LearnConfig:
             temperature=validate.temperature(self.temperature),
             beta=validate.beta(self.beta),
             delta=validate.deltas(delta, graph.n),
-            max_steps=validate.positive_int("max_steps", self.max_steps),
+            max_steps=validate.positive_int(
+                "max_steps", self.max_steps, at_most=validate.MAX_COUNT
+            ),
             control=self.control,
             selector=self.selector,
             epsilon=validate.in_interval(

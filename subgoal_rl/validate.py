@@ -167,24 +167,28 @@ MAX_COUNT = (1 << 62) - 1
 compiled engine's 64-bit counters hold with room for the sums it forms."""
 
 SEED_LIMIT = 1 << 64
-"""Seeds are below 2**64: the generator's state is one 64-bit word (``spec/rng.md``)."""
+"""Seeds are below 2**64: the generator's state is one 64-bit word (``spec/randomness.md``)."""
 
 
-def positive_int(name: str, value: object) -> int:
+def positive_int(name: str, value: object, *, at_most: int | None = None) -> int:
     """A count (episodes, steps, states): an integer >= 1, numpy integers included, not a bool.
 
-    Counts named ``episodes``, ``max_episodes`` or ``max_steps`` are also at most
-    :data:`MAX_COUNT`.
+    Args:
+        name: the parameter's name, for the message.
+        value: the value to check.
+        at_most: the largest count accepted (:data:`MAX_COUNT` for the engines' counters).
 
     Raises:
-        ParameterError: not an integer >= 1, or a count above :data:`MAX_COUNT`.
+        ParameterError: not an integer >= 1, or above ``at_most``.
     """
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
         raise ParameterError(f"{name} must be an integer >= 1, got {_shown(value)}")
-    if name in ("episodes", "max_episodes", "max_steps") and value > MAX_COUNT:
+    if at_most is not None and value > at_most:
         raise ParameterError(
-            f"{name} must be at most 2**62 - 1 = {MAX_COUNT} (the engines' 64-bit counters), "
+            f"{name} must be at most 2**62 - 1 = {at_most} (the engines' 64-bit counters), "
             f"got {_shown(value)}"
+            if at_most == MAX_COUNT
+            else f"{name} must be at most {at_most}, got {_shown(value)}"
         )
     return int(value)
 
