@@ -144,7 +144,7 @@ def _move(dyn: Dynamics, s: int, a: int, picked: int) -> int:
 
 
 def test_a_door_is_entered_with_its_key_and_the_key_is_kept() -> None:
-    """I-16: a closed door blocks (-1.0); with the key the agent stands in the door cell."""
+    """I-16, I-18: a closed door is a bump (-1.0, stay); with the key the agent stands in it."""
     dyn = build_dynamics(parse_map("1SAG\n"))
     s = dyn.start
     assert (dyn.next_state[s, 1], dyn.reward[s, 1]) == (s, -1.0)

@@ -287,3 +287,41 @@ def test_reproduce_without_plots_names_no_png(
     assert ".png" not in (tmp_path / "report.md").read_text(encoding="utf-8")
     assert (tmp_path / "table2.csv").read_text(encoding="utf-8").startswith("table,row,")
     assert (tmp_path / "table2_long.csv").exists()
+
+
+def test_a_zero_d_leaves_its_ratio_out_and_the_tables_count_it() -> None:
+    """A seed with d_wrong = 0 has no ratio: the mean leaves it out, the text and JSON say so."""
+    fake = _fake_table2(0.5, 1e-3)
+    row = next(r for r in fake.rows if r.row.subgoals == "key1 -> F; key2 -> F")
+    zero = _fake_summary(50, (0.5, 0.0))
+    rows = tuple(
+        RowResult(r.row, r.seeds, (zero, *r.summaries[1:]), r.horizon) if r is row else r
+        for r in fake.rows
+    )
+    result = TableResult(TABLE2, rows)
+    changed = rows[-1]
+    assert changed.zero_d("wrong") == 1
+    stat = result.ratio_stat(changed)
+    assert (stat.reached, stat.n, stat.mean) == (2, 3, 500.0)
+    last = report.render_table(result).splitlines()[-1]
+    assert last.startswith("correct & wrong in parallel") and last.endswith(" 2/3")
+    data = report.table_json(result, {})
+    assert data["rows"][-1]["ours"]["ratio"]["left_out"] == 1
+
+
+def test_d_at_the_end_of_learning_is_read_after_the_last_episode() -> None:
+    """I-19: d_end is d after the last episode run; the report adds it where it differs."""
+    runs = (((1.0, 1), (0.5, 2)), ((1.0, 3),))
+    late = Summary(2, 3, 16, 100, 3, ((16, 3),), runs, runs, (0,))
+    rows = tuple(
+        RowResult(r.row, (0,), (late,), 1)
+        if r.row.subgoals == "key1 -> key2 -> F"
+        else RowResult(r.row, (0,), (r.summaries[0],), 1)
+        for r in _fake_table2(0.5, 1e-3).rows
+    )
+    result = TableResult(TABLE2, rows)
+    row = next(r for r in rows if r.row.subgoals == "key1 -> key2 -> F")
+    assert row.d_of("correct") == [1.0] and row.d_end_of("correct") == [0.5]
+    text = report.render_table(result)
+    assert "d after the last episode run (I-19)" in text
+    assert report.table_json(result, {})["rows"][3]["ours"]["seeds_whose_d_end_differs"] == 1

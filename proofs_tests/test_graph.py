@@ -56,7 +56,7 @@ def test_downstream_is_transitive_reachability(dag: strat.Dag) -> None:
 
 @given(strat.dags())
 def test_update_order_puts_downstream_first_and_is_the_lowest_index_rule(dag: strat.Dag) -> None:
-    """Eq. (16): the update order lists every j in R_i before i; it is the rule of I-6 exactly."""
+    """I-6: the update order lists every j in R_i before i; it is the lowest-index rule exactly."""
     g = dag.graph
     order = g.update_order()
     assert sorted(order) == list(range(g.n))
@@ -69,7 +69,7 @@ def test_update_order_puts_downstream_first_and_is_the_lowest_index_rule(dag: st
 
 @given(strat.dags(), st.randoms(use_true_random=False))
 def test_update_order_is_deterministic(dag: strat.Dag, rnd: object) -> None:
-    """Eq. (16): the same graph built from its edges in any order gives the same update order."""
+    """I-6: the same graph built from its edges in any order gives the same update order."""
     import random
 
     assert isinstance(rnd, random.Random)
@@ -121,7 +121,7 @@ def test_from_edges_and_from_indices_agree(dag: strat.Dag) -> None:
 
 
 def test_chain_text_gives_the_papers_series_order() -> None:
-    """Eq. (16): "key1 -> key2 -> F": R_1 = {2}, R_2 = {}; key2 (closest to F) is updated first."""
+    """I-6, I-8: "key1 -> key2 -> F": R_1 = {2}, R_2 = {}; key2 (closest to F) is updated first."""
     g = SubgoalGraph.parse("key1 -> key2 -> F")
     assert g.subgoals == ("key1", "key2")
     assert g.downstream(0) == frozenset({1})
@@ -208,6 +208,20 @@ def test_a_back_edge_on_a_random_dag_is_a_cycle(dag: strat.Dag, data: st.DataObj
     i, j = data.draw(st.sampled_from(pairs))
     with pytest.raises(GraphError, match=r"cycle|self-loop"):
         SubgoalGraph(dag.names, [*dag.edges, (dag.names[j], dag.names[i])])
+
+
+@given(strat.dags())
+def test_to_text_reads_back_and_is_a_fixed_point(dag: strat.Dag) -> None:
+    """I-8: the text of a graph numbered by first appearance parses back to the same graph
+    (names in the same order, the same edges), and writing that graph again gives the same
+    text. Graphs whose numbering is not first appearance keep their edges."""
+    g = dag.graph
+    once = SubgoalGraph.parse(g.to_text())
+    assert set(once.digraph.edges) == set(g.digraph.edges)
+    text = once.to_text()
+    again = SubgoalGraph.parse(text)
+    assert again == once and again.subgoals == once.subgoals
+    assert again.to_text() == text
 
 
 def test_to_text_writes_chains() -> None:

@@ -230,7 +230,7 @@ def test_protocol_fields_agree_with_the_greedy_lengths(gw2_modes: dict[str, Tria
 
 
 def test_default_delta_halves_per_subgoal_downstream_in_series() -> None:
-    """Eq. (16) (I-9): 0.01 single or parallel; 0.005 / 0.01 in series; 0.0025 for three."""
+    """I-9: delta 0.01 single or parallel; 0.005 / 0.01 in series; 0.0025 for three."""
     cases = {
         "key1 -> F": (0.01,),
         "key1 -> F; key2 -> F": (0.01, 0.01),

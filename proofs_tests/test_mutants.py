@@ -14,10 +14,11 @@ import numpy as np
 import pytest
 
 from subgoal_rl import equations as eq
+from subgoal_rl import rng
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import Decision, Verdict, control_step
 from subgoal_rl.errors import ArrayError, GraphError, MapError, ParameterError
-from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.graph import MAX_SUBGOALS, SubgoalGraph, _shown
 from subgoal_rl.learner import greedy_path, greedy_rollout, run_trial
 from subgoal_rl.rng import softmax_draw
 from subgoal_rl.validate import FloatArray
@@ -235,7 +236,7 @@ def _corridor_q(dyn: Dynamics, moves: dict[int, int]) -> FloatArray:
 
 def test_greedy_path_stops_at_the_first_repeated_state() -> None:
     """learner: the greedy path (I-12) fails at the first state visited twice, start or not."""
-    # learner.py greedy_path: the `if s in seen: return path, False` check and `seen.add(s)`.
+    # loop.greedy_walk: the `step.state in seen` check and `seen.add(state)`.
     dyn = build_dynamics(parse_map("S..G\n"))
     s0, s1, s2 = (dyn.state_index(x, 0) for x in range(3))
     none = np.zeros((0, dyn.n_states, 4))
@@ -257,7 +258,7 @@ def test_greedy_path_stops_at_the_first_repeated_state() -> None:
 
 def test_learn_config_defaults_are_the_papers_and_frozen() -> None:
     """learner: LearnConfig() holds the paper's parameters (Section 3.1) and is immutable."""
-    # learner.py:40 (frozen=True -> False), 49-59 (the default values).
+    # config.LearnConfig: frozen=True -> False, and the default values.
     cfg = LearnConfig()
     assert (cfg.episodes, cfg.seed, cfg.max_steps, cfg.max_episodes) == (1000, 0, 200, None)
     assert (cfg.alpha, cfg.gamma, cfg.temperature, cfg.beta) == (0.05, 0.9, 0.1, 0.99)
@@ -268,7 +269,7 @@ def test_learn_config_defaults_are_the_papers_and_frozen() -> None:
 
 def test_invalid_max_episodes_is_named_in_the_error() -> None:
     """learner: a max_episodes below 1 is a ParameterError that names max_episodes."""
-    # learner.py:72: _positive_int("max_episodes", ...) -> "XX".
+    # config.LearnConfig.checked: validate.positive_int("max_episodes", ...) -> "XX".
     graph = SubgoalGraph.parse("none")
     with pytest.raises(ParameterError, match=r"^max_episodes must be an integer >= 1, got 0$"):
         LearnConfig(max_episodes=0).checked(graph)
@@ -276,7 +277,7 @@ def test_invalid_max_episodes_is_named_in_the_error() -> None:
 
 def test_trial_result_repr_leaves_out_the_tables() -> None:
     """learner: repr(TrialResult) shows the protocol fields, not the Q and Q_i tables."""
-    # learner.py:164/165: field(repr=False) -> repr=True for q and q_sub.
+    # learner.TrialResult: field(repr=False) -> repr=True for q and q_sub.
     dyn = build_dynamics(parse_map("S.G\n"))
     result = run_trial(dyn, SubgoalGraph.parse("none"), LearnConfig(episodes=1, seed=0))
     text = repr(result)
@@ -286,7 +287,7 @@ def test_trial_result_repr_leaves_out_the_tables() -> None:
 
 def test_greedy_path_takes_the_tables_as_they_are() -> None:
     """learner: greedy_path does not validate: a -inf entry simply loses every argmax (Eq. (5))."""
-    # learner.py:193: eq.composite_q(..., check=False) -> check=True (refuses -inf).
+    # loop.greedy_walk: eq.composite_q(..., check=False) -> check=True (refuses -inf).
     dyn = build_dynamics(parse_map("S.G\n"))
     q = np.zeros((dyn.n_states, 4))
     q[:, 0] = -math.inf  # north masked: the lowest remaining argmax is east
@@ -296,7 +297,7 @@ def test_greedy_path_takes_the_tables_as_they_are() -> None:
 
 def test_progress_is_called_after_every_episode() -> None:
     """learner: run_trial's progress callback gets each 1-based episode number, in order."""
-    # learner.py:305/306: `if progress is not None: progress(episode)` deleted.
+    # loop.run_episodes: `if progress is not None: progress(episode)` deleted.
     dyn = build_dynamics(parse_map("S.G\n"))
     seen: list[int] = []
     graph = SubgoalGraph.parse("none")
@@ -312,3 +313,58 @@ def test_d_circ_keeps_the_first_of_two_tied_zero_ratios() -> None:
     d_circ = eq.d_circ(q_i, q_tilde_i, 1.0)
     assert d_circ == 0.0
     assert math.copysign(1.0, d_circ) == 1.0
+
+
+# Survivors of the mutation rerun on 66521f8 (the redesign and spec 0.3.0).
+
+
+def test_a_graph_may_have_exactly_max_subgoals() -> None:
+    """graph: MAX_SUBGOALS subgoals are accepted, one more is refused (the bound is inclusive)."""
+    names = [f"s{i}" for i in range(MAX_SUBGOALS + 1)]
+    at_max = SubgoalGraph(names[:-1], [(s, "F") for s in names[:-1]])
+    assert at_max.n == MAX_SUBGOALS
+    with pytest.raises(GraphError, match=r"^the subgoal graph has 1001 subgoals, more than"):
+        SubgoalGraph(names, [(s, "F") for s in names])
+
+
+def test_graph_constructors_refuse_malformed_names_and_edges() -> None:
+    """graph: a string of names (from_indices too) and an edge of three are GraphErrors."""
+    with pytest.raises(GraphError, match=r"^the subgoal names must be a sequence of strings"):
+        SubgoalGraph.from_indices("ab", [])
+    with pytest.raises(GraphError, match=r"^an edge must be a pair \(upstream, downstream\)"):
+        SubgoalGraph(["a"], [("a", "F", "x")])
+
+
+def test_graph_messages_cut_long_values_at_sixty_characters() -> None:
+    """graph: an offending value's repr is quoted whole up to 60 characters, else cut to 57 + ..."""
+    whole, cut = "x" * 58, "x" * 59
+    assert _shown(whole) == repr(whole)
+    assert _shown(cut) == repr(cut)[:57] + "..."
+    assert len(_shown(cut)) == 60
+
+
+def test_splitmix64_takes_every_64_bit_state() -> None:
+    """rng: the largest state, 2^64 - 1, is a valid splitmix64 state; 2^64 is not."""
+    assert rng.splitmix64_next(rng.MASK64)[0] == rng.splitmix64_next(
+        rng.MASK64, check=False
+    )[0]
+    with pytest.raises(ParameterError):
+        rng.splitmix64_next(rng.MASK64 + 1)
+
+
+def test_draw_errors_name_the_argument_they_blame() -> None:
+    """rng (N-7): each refused draw argument is named at the start of its message."""
+    with pytest.raises(ParameterError, match=r"^u must lie in \[0\.0, 1\.0\)"):
+        softmax_draw([0.0], 0.1, 1.0)
+    with pytest.raises(ArrayError, match=r"^values must hold at least one action"):
+        softmax_draw([], 0.1, 0.5)
+    with pytest.raises(ParameterError, match=r"^epsilon must lie in \[0\.0, 1\.0\]"):
+        rng.epsilon_greedy_draw([0.0], 1.5, 0.5)
+
+
+def test_an_unreachable_goal_is_a_map_error() -> None:
+    """dynamics: the breadth-first search ends, with MapError, when the goal cannot be reached."""
+    with pytest.raises(MapError, match=r"the goal is unreachable from the start"):
+        build_dynamics(parse_map("S#G\n"))
+    with pytest.raises(MapError, match=r"the goal is unreachable from the start"):
+        build_dynamics(parse_map("S..\n###\n..G\n"))

@@ -546,7 +546,7 @@ def summarize(mutants_by_module: dict[str, list[Mutant]], meta: dict[str, object
                     counts["equivalent"] += 1
                     survivors.append({**entry, "status": "equivalent",
                                       "reason": equivalent[m.key]})
-                elif status == "killed":
+                elif status in ("killed", "timeout"):  # a time-out counts as killed, as above
                     counts["killed_by_new_test"] += 1
                     survivors.append({**entry, "status": "killed-by-new-test",
                                       "test": rec.get("killed_by")})

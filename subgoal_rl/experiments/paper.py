@@ -163,6 +163,7 @@ TABLE5 = PaperTable(
     ),
     ("near", "far"),
 )
+"""Table 5's deltas are assumed (I-17): the paper gives none, so Table 2's are used row by row."""
 
 TABLES: dict[str, PaperTable] = {t.name: t for t in (TABLE1, TABLE2, TABLE3, TABLE4, TABLE5)}
 

@@ -62,7 +62,7 @@ def _coefficient_lines(result: TableResult) -> list[str]:
         f"{f'd {b}':^29}   {f'd {a} / d {b}':^20}",
         f"{'subgoals used':<26} "
         + "   ".join([f"{'paper':>9} {'mean':>9} {'median':>9}"] * 2)
-        + f"   {'paper':>9} {'mean':>10}",
+        + f"   {'paper':>9} {'mean':>10} {'ratios':>6}",
     ]
     for row in rows:
         paper_d = dict(row.row.paper_d)
@@ -75,7 +75,47 @@ def _coefficient_lines(result: TableResult) -> list[str]:
         ratio = result.ratio_stat(row)
         lines.append(
             f"{row.row.label:<26} {'   '.join(cells)}   {_sci(row.row.paper_ratio):>9} "
-            f"{_sci(ratio.mean):>10}"
+            f"{_sci(ratio.mean):>10} {_count(row, ratio):>6}".rstrip()
+        )
+    lines.extend(_end_lines(result, rows))
+    return lines
+
+
+def _count(row: RowResult, stat: Stat) -> str:
+    """``with a ratio/seeds`` for a row with both roles, '' for a row with one subgoal.
+
+    A seed has no ratio when its d of the second role is 0 (the mean leaves it out).
+    """
+    return f"{stat.reached}/{stat.n}" if len(row.row.roles) == 2 else ""
+
+
+def _differs(row: RowResult) -> int:
+    """How many seeds of a row have another d after the last episode than after the horizon."""
+    return sum(s.at("d", row.horizon) != s.at("d", s.episodes) for s in row.summaries)
+
+
+def _end_lines(result: TableResult, rows: Sequence[RowResult]) -> list[str]:
+    """d after the last episode run (I-19), for the rows where it differs from the horizon."""
+    a, b = result.table.role_names
+    changed = [r for r in rows if _differs(r)]
+    if not changed:
+        return []
+    lines = [
+        "",
+        f"{'':<26} d after the last episode run (I-19), rows where it differs from the horizon",
+        f"{'subgoals used':<26} {'seeds':>6}   "
+        + "   ".join([f"{f'd {role} mean':>14} {'median':>9}" for role in (a, b)])
+        + f"   {'ratio mean':>10} {'ratios':>6}",
+    ]
+    for row in changed:
+        cells = []
+        for role in (a, b):
+            stat = row.stat(f"d_end:{role}")
+            cells.append(f"{_sci(stat.mean):>14} {_sci(stat.median):>9}")
+        ratio = result.ratio_stat(row, end=True)
+        lines.append(
+            f"{row.row.label:<26} {f'{_differs(row)}/{len(row.summaries)}':>6}   "
+            f"{'   '.join(cells)}   {_sci(ratio.mean):>10} {_count(row, ratio):>6}".rstrip()
         )
     return lines
 
@@ -87,6 +127,7 @@ def _stat_json(stat: Stat) -> dict[str, Any]:
         "mean": stat.mean,
         "median": stat.median,
         "ci95": [stat.low, stat.high],
+        "left_out": stat.left_out,
     }
 
 
@@ -109,6 +150,9 @@ def _row_json(result: TableResult, row: RowResult) -> dict[str, Any]:
             "first_optimal": _stat_json(row.stat("optimal")),
             "d": {role: _stat_json(row.stat(f"d:{role}")) for role in (a, b)},
             "ratio": _stat_json(result.ratio_stat(row)),
+            "d_end": {role: _stat_json(row.stat(f"d_end:{role}")) for role in (a, b)},
+            "ratio_end": _stat_json(result.ratio_stat(row, end=True)),
+            "seeds_whose_d_end_differs": _differs(row),
         },
         "seeds": [
             {"seed": seed, **summary.to_json()}

@@ -2,7 +2,8 @@
 
 Protocol (``spec/protocol.md``): seeds 0..N-1 for the N runs of every row, the paper's
 parameters, ``horizon`` episodes and then on until the greedy path is optimal (at most
-200000 episodes); d_i "after learning" is d_i after episode ``horizon``.
+200000 episodes); d_i "after learning" is d_i after episode ``horizon`` (I-19), and d_i at the
+end of learning is d_i after the last episode run.
 """
 
 from __future__ import annotations
@@ -45,21 +46,44 @@ class RowResult:
         i = SubgoalGraph.parse(self.row.subgoals).index(roles[role])
         return [s.at("d", self.horizon)[i] for s in self.summaries]
 
-    def ratios(self, a: str, b: str) -> list[float | None]:
-        """d_a / d_b per seed (None where either is missing or d_b is 0)."""
+    def d_end_of(self, role: str) -> list[float | None]:
+        """d_i of the subgoal playing ``role`` after the last episode run, per seed (I-19)."""
+        roles = dict(self.row.roles)
+        if role not in roles:
+            return [None] * len(self.summaries)
+        i = SubgoalGraph.parse(self.row.subgoals).index(roles[role])
+        return [s.at("d", s.episodes)[i] for s in self.summaries]
+
+    def ratios(self, a: str, b: str, *, end: bool = False) -> list[float | None]:
+        """d_a / d_b per seed (None where either is missing or d_b is 0).
+
+        Args:
+            a, b: the roles.
+            end: read d after the last episode run instead of after the horizon.
+
+        Returns:
+            One ratio per seed.
+        """
+        d_of = self.d_end_of if end else self.d_of
         return [
             x / y if x is not None and y is not None and y > 0.0 else None
-            for x, y in zip(self.d_of(a), self.d_of(b), strict=True)
+            for x, y in zip(d_of(a), d_of(b), strict=True)
         ]
 
+    def zero_d(self, role: str) -> int:
+        """How many seeds end the horizon with d = 0 for ``role`` (their ratio is left out)."""
+        return sum(x == 0.0 for x in self.d_of(role))
+
     def stat(self, quantity: str) -> Stat:
-        """Statistics of "arrival", "optimal", "d:<role>" or "ratio" over the seeds."""
+        """Statistics of "arrival", "optimal", "d:<role>" or "d_end:<role>" over the seeds."""
         if quantity == "arrival":
             return describe(self.first_arrivals())
         if quantity == "optimal":
             return describe(self.first_optimals())
         if quantity.startswith("d:"):
             return describe(self.d_of(quantity[2:]))
+        if quantity.startswith("d_end:"):
+            return describe(self.d_end_of(quantity[6:]))
         raise ValueError(f"unknown quantity {quantity!r}")
 
 
@@ -70,9 +94,13 @@ class TableResult:
     table: PaperTable
     rows: tuple[RowResult, ...]
 
-    def ratio_stat(self, row: RowResult) -> Stat:
-        """Statistics of d_{role 0} / d_{role 1} of a row (the paper's last column)."""
-        return describe(row.ratios(*self.table.role_names))
+    def ratio_stat(self, row: RowResult, *, end: bool = False) -> Stat:
+        """Statistics of d_{role 0} / d_{role 1} of a row (the paper's last column).
+
+        ``reached`` counts the seeds with a ratio; a seed whose d_{role 1} is 0 has none.
+        ``end`` reads d after the last episode run instead of after the horizon (I-19).
+        """
+        return describe(row.ratios(*self.table.role_names, end=end))
 
 
 def selected_tables(target: str, horizon: int | None = None) -> tuple[PaperTable, ...]:

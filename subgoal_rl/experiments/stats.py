@@ -17,7 +17,9 @@ class Stat:
 
     Attributes:
         n: the number of seeds.
-        reached: how many had a value (e.g. reached the goal within the episode bound).
+        reached: how many had a value (e.g. reached the goal within the episode bound); the
+            other ``n - reached`` (:attr:`left_out`) are not in the statistics, and the tables
+            and JSON files show the count.
         mean, median: over the values that exist (None if none exist).
         low, high: the 95% percentile bootstrap interval of the mean (None if none exist).
     """
@@ -28,6 +30,11 @@ class Stat:
     median: float | None
     low: float | None
     high: float | None
+
+    @property
+    def left_out(self) -> int:
+        """How many seeds had no value and are left out of mean, median and interval."""
+        return self.n - self.reached
 
 
 def describe(values: Sequence[float | None]) -> Stat:
