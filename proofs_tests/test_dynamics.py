@@ -257,3 +257,129 @@ def test_tabulating_a_world_takes_the_documented_memory() -> None:
         tracemalloc.stop()
     assert dynamics.n_states == side * side
     assert peak <= 150 * dynamics.n_states
+
+
+# The readings of I-10 (spec/worlds.md, "Readings of I-10"): hand-checked on a corridor.
+
+CORRIDOR = "S1A2BG\n"
+"""Key 1 at x=1, door A (key 1) at x=2, key 2 at x=3, door B (key 2) at x=4, goal at x=5."""
+
+EAST, WEST = 1, 3
+
+
+def _walk(
+    dyn: Dynamics, moves: list[int]
+) -> tuple[list[int], list[tuple[int, int, frozenset[int]]]]:
+    """The keys picked and the (x, y, keys held) reached along ``moves`` from the start."""
+    s, picks, states = dyn.start, [], []
+    for a in moves:
+        picks.append(int(dyn.picked[s, a]))
+        s = int(dyn.next_state[s, a])
+        states.append(dyn.decode(s))
+    return picks, states
+
+
+def test_the_default_reading_is_accumulate_and_its_tables_are_unchanged() -> None:
+    """``reading="accumulate"`` and ``NAME@accumulate`` give the default's tables exactly."""
+    for name in BUILTIN:
+        default, named = load_world(name), load_world(f"{name}@accumulate")
+        for dyn in (build_dynamics(default.grid, reading="accumulate"), named):
+            assert dyn.reading == default.reading == "accumulate"
+            assert dyn.held == default.held == ()
+            for table in ("next_state", "reward", "terminal", "picked"):
+                assert getattr(dyn, table).tobytes() == getattr(default, table).tobytes()
+            assert (dyn.start, dyn.optimal_length) == (default.start, default.optimal_length)
+
+
+def test_accumulate_on_the_corridor() -> None:
+    """4 key sets x 6 cells; each key is picked once an episode, going back picks nothing."""
+    dyn = build_dynamics(parse_map(CORRIDOR))
+    assert (dyn.n_states, dyn.optimal_length) == (24, 5)
+    picks, states = _walk(dyn, [EAST, EAST, EAST, EAST, WEST, WEST, WEST, EAST, EAST])
+    assert picks == [1, 0, 2, 0, 0, 0, 0, 0, 0]
+    assert states[3] == (4, 0, frozenset({1, 2}))
+    assert states[-1] == (3, 0, frozenset({1, 2}))
+
+
+def test_keys_stay_on_the_corridor() -> None:
+    """Same states as accumulate; every step onto a key's cell picks the key again."""
+    dyn = load_world_text(CORRIDOR, "keys-stay")
+    assert (dyn.n_states, dyn.optimal_length, dyn.reading) == (24, 5, "keys-stay")
+    picks, states = _walk(dyn, [EAST, WEST, EAST, EAST, EAST, WEST, EAST])
+    assert picks == [1, 0, 1, 0, 2, 0, 2]
+    assert states[0] == states[2] == (1, 0, frozenset({1}))
+    assert states[-1] == (3, 0, frozenset({1, 2}))
+    stay = dyn.picked
+    accumulate = build_dynamics(parse_map(CORRIDOR)).picked
+    assert int((stay > 0).sum()) == 2 * int((accumulate > 0).sum())  # held or not, 4 sets
+
+
+def test_one_key_on_the_corridor() -> None:
+    """5 map configurations x 6 cells; the held key is left on the new key's cell.
+
+    Configurations (held, key on cell 1, key on cell 3), breadth first: (0, 1, 2),
+    (1, 0, 2), (2, 1, 0), (2, 0, 1), (1, 2, 0). Going back onto key 2's cell holding key 2
+    is impossible here (door B needs key 2, and stepping back from B takes key 1 in exchange).
+    """
+    dyn = load_world_text(CORRIDOR, "one-key")
+    assert (dyn.n_states, dyn.optimal_length, dyn.reading) == (30, 5, "one-key")
+    one, two, none = frozenset({1}), frozenset({2}), frozenset()
+    assert dyn.held == (none, one, two, two, one)
+    picks, states = _walk(dyn, [EAST, EAST, EAST, WEST, EAST, WEST, EAST, EAST])
+    #  key 1 | door A | key 2 for key 1 | A shut (holding 2) | B | back: key 1 for key 2 |
+    #  B shut (holding 1) | ...
+    assert picks == [1, 0, 2, 0, 0, 1, 0, 0]
+    assert [x for x, _, _ in states] == [1, 2, 3, 3, 4, 3, 3, 3]
+    assert [held for _, _, held in states] == [one, one, two, two, two, one, one, one]
+    s = dyn.start
+    for a in [EAST, EAST, EAST]:
+        s = int(dyn.next_state[s, a])
+    assert s == (3 * 1 + 0) * 6 + 3  # configuration 3: holding 2, key 1 left on cell 3
+    assert dyn.reward[s, WEST] == -1.0 and dyn.next_state[s, WEST] == s  # door A, key 2
+
+
+def test_one_key_can_re_achieve_a_subgoal() -> None:
+    """Two keys side by side and no doors: stepping back and forth exchanges them each time."""
+    dyn = load_world_text("S12.G\n", "one-key")
+    assert dyn.n_states == 5 * 5
+    picks, _ = _walk(dyn, [EAST, EAST, WEST, EAST, WEST, EAST])
+    assert picks == [1, 2, 0, 1, 0, 2]
+
+
+def test_world_names_carry_the_reading() -> None:
+    """``NAME@READING`` loads the reading; another ``@`` suffix stays part of the path."""
+    from subgoal_rl.config import LearnConfig
+    from subgoal_rl.errors import ParameterError
+    from subgoal_rl.experiments import store
+    from subgoal_rl.experiments.backends import Job
+    from subgoal_rl.experiments.reproduce import selected_tables
+    from subgoal_rl.worlds.dynamics import READINGS, split_reading, with_reading
+
+    assert READINGS == ("accumulate", "one-key", "keys-stay")
+    assert split_reading("gw2@one-key") == ("gw2", "one-key")
+    assert split_reading("maps/a@b.txt") == ("maps/a@b.txt", "accumulate")
+    assert with_reading("gw2", "accumulate") == "gw2"
+    assert with_reading("gw2", "keys-stay") == "gw2@keys-stay"
+    with pytest.raises(ParameterError):
+        with_reading("gw2", "one key")
+    with pytest.raises(ParameterError):
+        build_dynamics(load_world("gw2").grid, reading="set")
+    assert load_world("gw2@one-key").n_states == 5 * 15 * 11
+    assert load_world("gw2@keys-stay").n_states == load_world("gw2").n_states
+    assert store.world_sha256("gw2@one-key") == store.world_sha256("gw2")
+    keys = {
+        store.job_key(Job(with_reading("gw2", r), "key1 -> F", LearnConfig(seed=0), "reference"))
+        for r in READINGS
+    }
+    assert len(keys) == 3
+    assert [t.name for t in selected_tables("tables")] == [f"table{i}" for i in range(1, 6)]
+    for reading in READINGS:
+        tables = selected_tables("all", reading=reading)
+        assert {t.world for t in tables} == {
+            with_reading(t.world, reading) for t in selected_tables("all")
+        }
+
+
+def load_world_text(text: str, reading: str) -> Dynamics:
+    """The tables of a map text under ``reading``."""
+    return build_dynamics(parse_map(text), reading=reading)

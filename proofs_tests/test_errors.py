@@ -1486,7 +1486,7 @@ REPRODUCE_CASES = [
         "cli-reproduce-unknown-table",
         ("reproduce", "table9", *QUICK),
         "subgoal-rl reproduce: error: argument target: invalid choice: 'table9' (choose from "
-        "'table1', 'table2', 'table3', 'table4', 'table5', 'ablation', 'all')",
+        "'table1', 'table2', 'table3', 'table4', 'table5', 'tables', 'ablation', 'all')",
         usage=True,
     ),
     CliCase(

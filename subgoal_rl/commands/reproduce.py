@@ -23,6 +23,7 @@ from subgoal_rl.experiments.claims import check_claims, render_claims
 from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
+from subgoal_rl.worlds.dynamics import DEFAULT_READING, READINGS
 
 DEFAULT_TARGET = "all"
 DEFAULT_SEEDS = 3
@@ -44,6 +45,12 @@ def register(sub: SubParsers) -> None:
         "--horizon", type=int, help="episodes before d_i is read, for every table (quick runs)"
     )
     p.add_argument(
+        "--reading",
+        default=DEFAULT_READING,
+        choices=READINGS,
+        help=f"reading of I-10 for every table's world (default {DEFAULT_READING}; spec/worlds.md)",
+    )
+    p.add_argument(
         "--max-episodes",
         type=int,
         default=MAX_EPISODES,
@@ -60,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     check_counts(args, "horizon", "max_episodes")
     seeds = list(check_seeds(args.seeds))
     out = store.ensure_writable(args.out)
-    tables = selected_tables(args.target, args.horizon)
+    tables = selected_tables(args.target, args.horizon, args.reading)
     cache = store.ResultCache(out / "cache", read=not args.fresh)
     backend = None
     if args.scheduler is not None or args.dask_workers is not None:

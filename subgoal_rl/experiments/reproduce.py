@@ -17,8 +17,9 @@ from subgoal_rl.experiments.backends import Backend, Cache, Job, Summary, run_jo
 from subgoal_rl.experiments.paper import MAX_EPISODES, TABLES, PaperRow, PaperTable, ablation_tables
 from subgoal_rl.experiments.stats import Stat, describe
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.worlds.dynamics import DEFAULT_READING, with_reading
 
-TARGETS = (*TABLES, "ablation", "all")
+TARGETS = (*TABLES, "tables", "ablation", "all")
 
 
 @dataclass(frozen=True)
@@ -103,24 +104,35 @@ class TableResult:
         return describe(row.ratios(*self.table.role_names, end=end))
 
 
-def selected_tables(target: str, horizon: int | None = None) -> tuple[PaperTable, ...]:
-    """The tables a ``reproduce`` target names (``table1`` .. ``table5``, ``ablation``, ``all``).
+def selected_tables(
+    target: str, horizon: int | None = None, reading: str = DEFAULT_READING
+) -> tuple[PaperTable, ...]:
+    """The tables a ``reproduce`` target names.
+
+    ``table1`` .. ``table5``, ``tables`` (Tables 1-5), ``ablation`` (the Section 3.2 ablation)
+    or ``all`` (both).
 
     Args:
         target: the target name.
         horizon: if given, replaces every table's horizon (for quick runs).
+        reading: the reading of I-10 every table's world is run under (``spec/worlds.md``);
+            the default leaves the tables as they are.
 
     Raises:
-        ParameterError: an unknown target.
+        ParameterError: an unknown target or reading.
     """
     if target == "all":
         tables: tuple[PaperTable, ...] = (*TABLES.values(), *ablation_tables())
+    elif target == "tables":
+        tables = tuple(TABLES.values())
     elif target == "ablation":
         tables = ablation_tables()
     elif target in TABLES:
         tables = (TABLES[target],)
     else:
         raise ParameterError(f"unknown table {target!r}; choose one of {', '.join(TARGETS)}")
+    if reading != DEFAULT_READING:
+        tables = tuple(replace(t, world=with_reading(t.world, reading)) for t in tables)
     if horizon is None:
         return tables
     return tuple(replace(t, horizon=horizon) for t in tables)

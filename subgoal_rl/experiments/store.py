@@ -26,6 +26,7 @@ from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments.backends import Job, Summary
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.worlds import load_map
+from subgoal_rl.worlds.dynamics import split_reading
 
 
 def _umask() -> int:
@@ -158,8 +159,12 @@ def ensure_writable(folder: Path | str) -> Path:
 
 @cache
 def world_sha256(world: str) -> str:
-    """The SHA-256 of a world's map text (built-in name or path)."""
-    return load_map(world).sha256
+    """The SHA-256 of a world's map text (built-in name or path, with or without ``@READING``).
+
+    The reading of I-10 is not in the map text: it is in the world name (``NAME@READING``),
+    which the job key and the provenance's ``world_sha256`` mapping carry beside this hash.
+    """
+    return load_map(split_reading(world)[0]).sha256
 
 
 def job_key(job: Job) -> str:
