@@ -16,6 +16,7 @@ again). A world name ``NAME@READING`` selects one (:func:`split_reading`).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -162,29 +163,15 @@ def build_dynamics(
         )
     bit = {k: b for b, k in enumerate(key_ids)}
     key_at = {cell: k for k, cell in grid.keys.items()}
-    nxt = np.empty((n_states, 4), dtype=np.int64)
-    rew = np.zeros((n_states, 4), dtype=np.float64)
-    term = np.zeros((n_states, 4), dtype=np.bool_)
-    picked = np.zeros((n_states, 4), dtype=np.int64)
-    for mask in range(1 << len(key_ids)):
-        held = {k for k in key_ids if mask >> bit[k] & 1}
-        for y in range(grid.height):
-            for x in range(grid.width):
-                s = (mask * grid.height + y) * grid.width + x
-                for a, (dx, dy) in enumerate(ACTIONS):
-                    tx, ty = x + dx, y + dy
-                    openers = grid.doors.get((tx, ty))
-                    if grid.is_wall(tx, ty) or (openers is not None and not openers & held):
-                        nxt[s, a], rew[s, a] = s, WALL_REWARD
-                        continue
-                    new_mask = mask
-                    k = key_at.get((tx, ty))
-                    if k is not None and (stay or k not in held):
-                        new_mask |= 1 << bit[k]
-                        picked[s, a] = k
-                    nxt[s, a] = (new_mask * grid.height + ty) * grid.width + tx
-                    if (tx, ty) == grid.goal:
-                        rew[s, a], term[s, a] = GOAL_REWARD, True
+    helds = [{k for k in key_ids if mask >> bit[k] & 1} for mask in range(1 << len(key_ids))]
+
+    def enter(mask: int, cell: tuple[int, int]) -> tuple[int, int]:
+        k = key_at[cell]
+        if stay or k not in helds[mask]:
+            return mask | 1 << bit[k], k
+        return mask, 0
+
+    nxt, rew, term, picked = _tables(grid, helds, enter)
     start = grid.start[1] * grid.width + grid.start[0]
     length = _shortest_path_length(grid, nxt, term, start)
     if stay:
@@ -231,33 +218,54 @@ def _build_one_key(grid: GridMap, max_states: int) -> Dynamics:
             f"make {n_states} states in the reading one-key, more than max_states={max_states}"
         )
     slot = {cell: j for j, cell in enumerate(cells)}
+
+    def enter(c: int, cell: tuple[int, int]) -> tuple[int, int]:
+        config_after, key = _exchange(configs[c], slot[cell])
+        return index[config_after], key
+
+    nxt, rew, term, picked = _tables(grid, [{h} - {0} for h, _ in configs], enter)
+    start = grid.start[1] * grid.width + grid.start[0]
+    length = _shortest_path_length(grid, nxt, term, start)
+    held_sets = tuple(frozenset({h} - {0}) for h, _ in configs)
+    return Dynamics(grid, nxt, rew, term, picked, start, length, "one-key", held_sets)
+
+
+def _tables(
+    grid: GridMap,
+    helds: Sequence[set[int]],
+    enter: Callable[[int, tuple[int, int]], tuple[int, int]],
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.int64]
+]:
+    """next_state, reward, terminal and picked for one layer of cells per key state.
+
+    Layer j holds the keys ``helds[j]`` (they open doors); ``enter(j, cell)`` gives the layer
+    after stepping onto a key cell and the key picked there (0: none). A wall or a closed door
+    is a bump: stay, WALL_REWARD.
+    """
+    key_cells = set(grid.keys.values())
+    n_states = len(helds) * grid.width * grid.height
     nxt = np.empty((n_states, 4), dtype=np.int64)
     rew = np.zeros((n_states, 4), dtype=np.float64)
     term = np.zeros((n_states, 4), dtype=np.bool_)
     picked = np.zeros((n_states, 4), dtype=np.int64)
-    for c, config in enumerate(configs):
-        held = {config[0]} - {0}
+    for layer, held in enumerate(helds):
         for y in range(grid.height):
             for x in range(grid.width):
-                s = (c * grid.height + y) * grid.width + x
+                s = (layer * grid.height + y) * grid.width + x
                 for a, (dx, dy) in enumerate(ACTIONS):
                     tx, ty = x + dx, y + dy
                     openers = grid.doors.get((tx, ty))
                     if grid.is_wall(tx, ty) or (openers is not None and not openers & held):
                         nxt[s, a], rew[s, a] = s, WALL_REWARD
                         continue
-                    after = c
-                    on_key = slot.get((tx, ty))
-                    if on_key is not None:
-                        config_after, picked[s, a] = _exchange(config, on_key)
-                        after = index[config_after]
+                    after = layer
+                    if (tx, ty) in key_cells:
+                        after, picked[s, a] = enter(layer, (tx, ty))
                     nxt[s, a] = (after * grid.height + ty) * grid.width + tx
                     if (tx, ty) == grid.goal:
                         rew[s, a], term[s, a] = GOAL_REWARD, True
-    start = grid.start[1] * grid.width + grid.start[0]
-    length = _shortest_path_length(grid, nxt, term, start)
-    held_sets = tuple(frozenset({h} - {0}) for h, _ in configs)
-    return Dynamics(grid, nxt, rew, term, picked, start, length, "one-key", held_sets)
+    return nxt, rew, term, picked
 
 
 def _shortest_path_length(
