@@ -9,6 +9,8 @@ contradicted by its own tables: C11, C15, C16, C17).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from subgoal_rl.experiments import claim_texts, claims
 from subgoal_rl.experiments.backends import Summary
 from subgoal_rl.experiments.paper import TABLES, PaperTable, ablation_tables
@@ -24,6 +26,7 @@ PINNED_THRESHOLDS = {
     "D_LARGE": 1e-2,
     "D_ZERO": 1e-3,
     "DECAY_LEVEL": 0.5,
+    "SIMILAR_SEEDS": (4, 5),
 }
 
 PINNED_OPERATIONALISATIONS = {
@@ -46,9 +49,12 @@ PINNED_OPERATIONALISATIONS = {
     "C8": "every c_i of every run of Tables 2-5 is below 1e-02 after the last episode run",
     "C9": "with c = d = 1, in each of the four rows with the wrong key the optimal path is not "
     "found within 200000 episodes in at least 4 of every 5 runs",
-    "C10": "with only c or only d controlled, every run of the four wrong-key rows finds the "
-    "optimal path and their mean first optimal episode is at least that with both controlled "
-    '("similar" is not tested)',
+    "C10": "with only c or only d controlled: every run of the five rows that finds the optimal "
+    "path with both controlled finds it too, and in each row with both keys the coefficient "
+    "still controlled (d with d only, c with c only), after the last episode run, is smaller for "
+    "the same key as with both controlled (by the row's means) in at least 4 of every 5 seeds "
+    "(similar: the same outcome and the same separation of the keys); and the mean first "
+    "optimal episode of the four wrong-key rows is at least that with both controlled (delayed)",
     "C11": "after the last episode run, the mean d_i is at least 1e-02 for every subgoal the "
     "paper calls not harmful (the correct keys of Tables 1-4, the wrong key of Table 3) and at "
     "most 1e-03 for every harmful one (the wrong keys of Tables 2 and 4), row by row",
@@ -101,9 +107,45 @@ def _fake(table: PaperTable) -> TableResult:
     return TableResult(table, tuple(rows))
 
 
-def _all_claims() -> list[claims.Claim]:
+def _all_results() -> dict[str, TableResult]:
     tables = (*TABLES.values(), *ablation_tables())
-    return claims.check_claims({t.name: _fake(t) for t in tables})
+    return {t.name: _fake(t) for t in tables}
+
+
+def _all_claims() -> list[claims.Claim]:
+    return claims.check_claims(_all_results())
+
+
+def _with_seed(
+    results: dict[str, TableResult],
+    table: str,
+    subgoals: str,
+    seed: int,
+    *,
+    c: tuple[float, ...] | None = None,
+    d: tuple[float, ...] | None = None,
+    first_optimal: int | None = 60,
+) -> dict[str, TableResult]:
+    """``results`` with one seed of one row given other final c or d, or first optimal."""
+    result = results[table]
+    rows = []
+    for row in result.rows:
+        if row.row.subgoals == subgoals:
+            summaries = list(row.summaries)
+            old = summaries[seed]
+            summaries[seed] = replace(
+                old,
+                first_optimal=first_optimal,
+                c=old.c if c is None else tuple(((v, 1),) for v in c),
+                d=old.d if d is None else tuple(((v, 1),) for v in d),
+            )
+            row = replace(row, summaries=tuple(summaries))
+        rows.append(row)
+    return {**results, table: replace(result, rows=tuple(rows))}
+
+
+def _c10(results: dict[str, TableResult]) -> claims.Claim:
+    return next(c for c in claims.check_claims(results) if c.id == "C10")
 
 
 def test_thresholds_are_the_pinned_ones() -> None:
@@ -155,3 +197,44 @@ def test_render_quotes_each_claim_with_its_test() -> None:
     for c in found:
         assert f'"{c.quote}"' in text and c.operationalisation in text
     assert "does not hold on the paper's numbers" in text
+
+
+def test_c10_similar_is_the_same_outcome_and_the_same_separation() -> None:
+    """C10's "similar": the runs that find the optimal path with both controlled find it with
+    one coefficient only, and the coefficient still controlled is smaller for the same key as
+    with both (in 4 of every 5 seeds); "delayed": the wrong-key rows' mean is not smaller."""
+    base = _all_results()
+    assert _c10(base).holds  # the fake: identical tables, so similar and not faster
+    # In "key1 -> key2 -> F" key 1 is correct: with both controlled its c and d (0.5) exceed
+    # key 2's (0.25), so the wrong key's coefficient is the smaller one.
+    series = "key1 -> key2 -> F"
+    flipped = (0.25, 0.5)
+    # The coefficient still controlled ordering the keys the other way in one of 2 seeds fails.
+    assert not _c10(_with_seed(base, "ablation-d-only", series, 0, d=flipped)).holds
+    assert not _c10(_with_seed(base, "ablation-c-only", series, 1, c=flipped)).holds
+    # The coefficient that is fixed is not read.
+    assert _c10(_with_seed(base, "ablation-d-only", series, 0, c=flipped)).holds
+    assert _c10(_with_seed(base, "ablation-c-only", series, 0, d=flipped)).holds
+    # A tie is no separation: equal coefficients in one seed fail.
+    assert not _c10(_with_seed(base, "ablation-d-only", series, 0, d=(0.5, 0.5))).holds
+    # The same outcome covers the correct row too: one run not finding the optimal path fails.
+    assert not _c10(_with_seed(base, "ablation-c-only", "key1 -> F", 0, first_optimal=None)).holds
+    # ... unless it does not find it with both controlled either.
+    both_miss = _with_seed(base, "ablation-on", "key1 -> F", 0, first_optimal=None)
+    assert _c10(_with_seed(both_miss, "ablation-c-only", "key1 -> F", 0, first_optimal=None)).holds
+    # Delayed: a wrong-key row faster than with both controlled fails.
+    faster = _with_seed(base, "ablation-d-only", "key2 -> F", 0, first_optimal=10)
+    assert not _c10(faster).holds
+    # Read after the last episode run, not after the horizon (episode 1 of the fake): a seed
+    # ordering the keys the other way at the horizon and as with both at its end passes.
+    late = _with_seed(base, "ablation-d-only", series, 0)
+    row = next(r for r in late["ablation-d-only"].rows if r.row.subgoals == series)
+    two = replace(row.summaries[0], episodes=2, d=(((0.25, 1), (0.5, 1)), ((0.5, 1), (0.25, 1))))
+    late_rows = tuple(
+        replace(r, summaries=(two, *r.summaries[1:])) if r is row else r
+        for r in late["ablation-d-only"].rows
+    )
+    late = {**late, "ablation-d-only": replace(late["ablation-d-only"], rows=late_rows)}
+    assert row.horizon == 1 and _c10(late).holds
+    text = _c10(base).ours
+    assert "c-only (similar: yes, delayed: yes)" in text and "d smaller for the same key" in text

@@ -34,6 +34,10 @@ D_ZERO = 1e-3
 DECAY_LEVEL = 0.5
 """C12: a subgoal has decayed once c_i d_i is at most this (half its initial 1.0)."""
 
+SIMILAR_SEEDS = (4, 5)
+"""C10, "similar results": in each row with both keys, the coefficient still controlled must
+order the two keys as with both controlled in at least 4 of every 5 seeds."""
+
 
 @dataclass(frozen=True)
 class ClaimText:
@@ -135,9 +139,13 @@ CLAIM_TEXTS: tuple[ClaimText, ...] = (
         "When either c_i or d_i is fixed to 1.0 and the other is updated in the course of "
         "learning, similar results to those derived by updating both coefficients are obtained, "
         "but the learning is delayed when wrong subgoal information is provided.",
-        "with only c or only d controlled, every run of the four wrong-key rows finds the "
-        "optimal path and their mean first optimal episode is at least that with both "
-        'controlled ("similar" is not tested)',
+        "with only c or only d controlled: every run of the five rows that finds the optimal "
+        "path with both controlled finds it too, and in each row with both keys the "
+        "coefficient still controlled (d with d only, c with c only), after the last episode "
+        "run, is smaller for the same key as with both controlled (by the row's means) in at "
+        f"least {SIMILAR_SEEDS[0]} of every {SIMILAR_SEEDS[1]} seeds (similar: the same outcome "
+        "and the same separation of the keys); and the mean first optimal episode of the four "
+        "wrong-key rows is at least that with both controlled (delayed)",
     ),
     ClaimText(
         "C11",

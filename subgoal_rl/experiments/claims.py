@@ -20,6 +20,7 @@ from subgoal_rl.experiments.claim_texts import (
     DECAY_LEVEL,
     IMPRACTICAL_FACTOR,
     RATIO_BOUND,
+    SIMILAR_SEEDS,
     SPEEDUP,
     TEXTS,
 )
@@ -348,24 +349,83 @@ def _ablation_off(results: Results) -> Claim | None:
     )
 
 
+_CONTROLLED = {"c-only": "c", "d-only": "d"}
+"""The coefficient each single-coefficient ablation still controls."""
+
+
+def _coefficient_end(row: RowResult, kind: str, role: str) -> list[float]:
+    """Per seed, coefficient ``kind`` ("c" or "d") of ``role`` after the last episode run."""
+    i = SubgoalGraph.parse(row.row.subgoals).index(dict(row.row.roles)[role])
+    return [s.at(kind, s.episodes)[i] for s in row.summaries]
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def _smaller_key(row: RowResult, kind: str) -> str | None:
+    """The role whose mean coefficient ``kind`` after the last episode is smaller (None: a tie)."""
+    wrong = float(np.mean(_coefficient_end(row, kind, "wrong")))
+    correct = float(np.mean(_coefficient_end(row, kind, "correct")))
+    if wrong == correct:
+        return None
+    return "wrong" if wrong < correct else "correct"
+
+
+def _same_separation(on: RowResult, row: RowResult, kind: str) -> tuple[int, str | None]:
+    """Seeds of ``row`` whose coefficient ``kind`` is smaller for the key that has the smaller
+    mean in ``on`` (both controlled), and that key (None: no separation with both)."""
+    key = _smaller_key(on, kind)
+    if key is None:
+        return 0, None
+    other = "correct" if key == "wrong" else "wrong"
+    pairs = zip(_coefficient_end(row, kind, key), _coefficient_end(row, kind, other), strict=True)
+    return sum(a < b for a, b in pairs), key
+
+
 def _ablation_single(results: Results) -> Claim | None:
     modes = [m for m in ("c-only", "d-only") if f"ablation-{m}" in results]
     if not modes or "ablation-on" not in results:
         return None
+    on = results["ablation-on"]
 
     def wrong_mean(name: str) -> float | None:
         values = [x for s in _WRONG_ROWS for x in _row(results[name], s).first_optimals()]
         return _mean(values)
 
     both = wrong_mean("ablation-on")
+    need, of = SIMILAR_SEEDS
     parts, holds = [], True
     for mode in modes:
-        name = f"ablation-{mode}"
-        optimals = [x for s in _WRONG_ROWS for x in _row(results[name], s).first_optimals()]
-        found = sum(x is not None for x in optimals)
+        name, kind = f"ablation-{mode}", _CONTROLLED[mode]
+        same = total = found_on = 0
+        for row in results[name].rows:
+            with_both = _row(on, row.row.subgoals).first_optimals()
+            for x, y in zip(with_both, row.first_optimals(), strict=True):
+                if x is not None:
+                    found_on += 1
+                    same += y is not None
+            total += len(row.seeds)
+        separation, separated = [], True
+        for subgoals in _BOTH_ROWS:
+            row = _row(results[name], subgoals)
+            seeds, key = _same_separation(_row(on, subgoals), row, kind)
+            separated &= key is not None and seeds * of >= need * len(row.seeds)
+            separation.append(
+                f"{row.row.label} {seeds} of {len(row.seeds)}"
+                + (" (no separation with both)" if key is None else f" (smaller {kind}_{key})")
+            )
         m = wrong_mean(name)
-        holds &= found == len(optimals) and m is not None and both is not None and m >= both
-        parts.append(f"{mode}: mean {_fmt(m)}, found in {found} of {len(optimals)} runs")
+        delayed = m is not None and both is not None and m >= both
+        similar = same == found_on and separated
+        holds &= similar and delayed
+        parts.append(
+            f"{mode} (similar: {_yes(similar)}, delayed: {_yes(delayed)}): optimal path found "
+            f"in {same} of the {found_on} runs that find it with both "
+            f"controlled ({total} runs); {kind} smaller for the same key as with both: "
+            + ", ".join(separation)
+            + f"; wrong-key rows' mean {_fmt(m)}"
+        )
     return _claim(
         "C10",
         "prose only",
