@@ -32,6 +32,7 @@ nav:
   - Performance: performance.md
   - Porting: porting.md
   - Gymnasium and beyond: ecosystem.md
+  - Beyond the paper (extensions): extensions.md
   - API reference:
       - api/index.md
       - Top level (learn, audit): api/top-level.md

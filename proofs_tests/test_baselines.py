@@ -67,6 +67,7 @@ def test_world_methods_are_the_reference_engine_runs() -> None:
         "none": run(dyn, SubgoalGraph.parse("none"), LearnConfig(EPISODES, seed=3)),
         "naive": run(dyn, graph, LearnConfig(EPISODES, seed=3, control="off")),
         "controlled": run(dyn, graph, LearnConfig(EPISODES, seed=3)),
+        "controlled-e1": run(dyn, graph, LearnConfig(EPISODES, seed=3, extensions=("E-1",))),
     }
     for method, ref in expected.items():
         structure = "-" if method == "none" else "wrong-correct"
@@ -76,7 +77,7 @@ def test_world_methods_are_the_reference_engine_runs() -> None:
         assert rec.steps == ref.steps and rec.optimal_length == 16
         names = () if method == "none" else ("key2", "key1")
         assert rec.d == {n: float(ref.d[-1, i]) for i, n in enumerate(names)}
-        assert bool(rec.history) == (method == "controlled")
+        assert bool(rec.history) == (method in ("controlled", "controlled-e1"))
     assert expected["naive"].d.tolist() == [[1.0, 1.0]] * EPISODES
 
 
@@ -106,7 +107,7 @@ def test_taxi_runs_with_the_seed_as_layout_and_record_round_trips() -> None:
 
 def test_task_list_and_aggregate() -> None:
     todo = tasks(["gw2", "gw1"], [0, 1])
-    assert len(todo) == 2 * (1 + 3 * 3) + 2 * (1 + 3 * 1)
+    assert len(todo) == 2 * (1 + 4 * 3) + 2 * (1 + 4 * 1)
     assert {t.method for t in todo} == set(METHODS)
     assert all((t.structure == "-") == (t.method == "none") for t in todo)
     recs = [

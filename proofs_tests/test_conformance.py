@@ -1,12 +1,14 @@
 """The conformance harness, the reference program, the JavaScript port and broken variants.
 
 Checks: the reference conformance program and the Node port pass every vector of every suite;
-thirteen deliberately wrong readings of the spec (highest-index argmax ties, the preconditions
+eighteen deliberately wrong readings of the spec (highest-index argmax ties, the preconditions
 (9) skipped, d° = (1/c_i) m instead of m / c_i, the update order upstream first, a greedy
 rollout capped at 200 steps, learning that stops only while the current episode is optimal, a
 flush by magnitude keeping the sign, a line of spaces taken as a grid row, a chain ``F``
 refused, a lone ``\r`` splitting graph chains, unchecked draws, a seed in one encoding only,
-``delta: null`` refused) each fail every case built to catch them, for the rule and not by
+``delta: null`` refused; and of extension E-1: only (9) moved to Q~^F_i, d° left on Q~_i, the
+test != 0 of (E-1.4) applied to Q_i too, r_F given on a truncation, Q_F not bootstrapped on a
+truncation) each fail every case built to catch them, for the rule and not by
 crashing; the harness compares exactly
 (float bits, types), reports each failure with its spec section and equations, ends with
 ``N passed, N failed`` and exits 1 on a failure; a program that dies or hangs fails its cases.
@@ -33,8 +35,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from subgoal_rl import cli, loop, rng
+from subgoal_rl import cli, control, loop, rng
 from subgoal_rl import equations as eq
+from subgoal_rl import extensions as ext
 from subgoal_rl.conformance import codec, functions, fuzz, harness, reference
 from subgoal_rl.conformance.cases import VARIANTS
 from subgoal_rl.errors import GraphError, MapError, ParameterError
@@ -215,6 +218,91 @@ def _delta_null_refused(mp: pytest.MonkeyPatch) -> None:
     _wrap(mp, "trial", _refuse(ParameterError, "delta", lambda inp: inp["delta"] is None))
 
 
+def _control_step_as(mp: pytest.MonkeyPatch, wrong: Callable[..., Any]) -> None:
+    """Replace the control step where the harness and the learner call it."""
+    mp.setattr(functions, "control_step", wrong)
+    mp.setattr(loop, "control_step", wrong)
+
+
+def _goal_precondition_only(mp: pytest.MonkeyPatch) -> None:
+    # E-1 read as moving (9) only: the judgement "goal" computed as the candidate (E-1.3).
+    honest = control.control_step
+
+    def step(*args: Any, judgement: str = "paper", **kwargs: Any) -> Any:
+        return honest(*args, judgement="informed" if judgement == "goal" else judgement, **kwargs)
+
+    _control_step_as(mp, step)
+
+
+def _goal_d_circ_on_q(mp: pytest.MonkeyPatch) -> None:
+    # E-1 with (9) and the verdicts on Q~^F_i, but d° of (15) still on Q~_i (Q, not Q_F).
+    honest = control.control_step
+
+    def step(q_s: Any, *args: Any, judgement: str = "paper", **kwargs: Any) -> Any:
+        if judgement != "goal":
+            return honest(q_s, *args, judgement=judgement, **kwargs)
+        q = np.asarray(q_s, dtype=np.float64)
+
+        class Eq:
+            """The equations, with d° computed on Q~_i from the arguments of the last Q~."""
+
+            def __getattr__(self, name: str) -> Any:
+                return getattr(eq, name)
+
+            def q_tilde(self, basis: Any, *rest: Any, check: bool = True) -> Any:
+                self.rest = rest
+                return eq.q_tilde(basis, *rest, check=check)
+
+            def d_circ(self, q_i: Any, _qt: Any, c_i: float, *, check: bool = True) -> float:
+                return eq.d_circ(q_i, eq.q_tilde(q, *self.rest, check=False), c_i, check=check)
+
+        patched = Eq()
+
+        class Ext:
+            """The extensions, with Q~^F_i recorded as the Q~ that d° above replaces."""
+
+            def __getattr__(self, name: str) -> Any:
+                return getattr(ext, name)
+
+            def goal_q_tilde(self, basis: Any, *rest: Any, check: bool = True) -> Any:
+                return patched.q_tilde(basis, *rest, check=check)
+
+        with pytest.MonkeyPatch.context() as inner:
+            inner.setattr(control, "eq", patched)
+            inner.setattr(control, "ext", Ext())
+            return honest(q_s, *args, judgement=judgement, **kwargs)
+
+    _control_step_as(mp, step)
+
+
+def _moved_q_i_nonzero(mp: pytest.MonkeyPatch) -> None:
+    # (E-1.4) read as "relative to 0" for Q_i too: a non-zero Q_i entry suffices.
+    honest = ext.moved_preconditions_hold
+
+    def moved(q_i: Any, q_tilde_i: Any, *, check: bool = True) -> bool:
+        honest(q_i, q_tilde_i, check=check)  # the same input checks
+        return bool(np.any(np.asarray(q_i) != 0.0) and np.any(np.asarray(q_tilde_i) != 0.0))
+
+    mp.setattr(ext, "moved_preconditions_hold", moved)
+
+
+def _goal_on_truncation(*, reward: bool, terminal: bool) -> Callable[[pytest.MonkeyPatch], None]:
+    """Q_F given r_F = 1 on a truncation (``reward``), or not bootstrapped there (``terminal``)."""
+
+    def update(
+        self: loop.GoalTable, rows: Any, rows_next: Any, action: int, terminated: bool, cfg: Any
+    ) -> None:
+        k = self.__dict__.get("_steps", 0) + 1  # the steps of this episode so far
+        truncated = not terminated and k == cfg.max_steps
+        self.__dict__["_steps"] = 0 if terminated or truncated else k
+        nxt = None if terminated or (terminal and truncated) else self.row(rows_next[0])
+        row = self.row(rows[0])
+        r_f = ext.goal_reward(terminated or (reward and truncated))
+        row[action] = eq.q_learning_update(row[action], r_f, nxt, cfg.alpha, cfg.gamma)
+
+    return lambda mp: mp.setattr(loop.GoalTable, "update", update)
+
+
 BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "highest-index-ties": _highest_index_ties,
     "preconditions-skipped": _preconditions_skipped,
@@ -229,6 +317,11 @@ BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "draws-unchecked": _draws_unchecked,
     "seed-one-form": _seed_one_form,
     "delta-null-refused": _delta_null_refused,
+    "goal-precondition-only": _goal_precondition_only,
+    "goal-d-circ-on-q": _goal_d_circ_on_q,
+    "moved-q-i-nonzero": _moved_q_i_nonzero,
+    "goal-reward-on-truncation": _goal_on_truncation(reward=True, terminal=False),
+    "goal-truncation-terminal": _goal_on_truncation(reward=False, terminal=True),
 }
 
 
@@ -443,7 +536,12 @@ def test_random_mode_is_deterministic_and_covers_every_function() -> None:
     assert first == fuzz.random_records(3, 5)
     assert first != fuzz.random_records(3, 6)
     assert {r["manifest"]["function"] for r in first} == set(functions.HANDLERS)
-    assert len(first) == 3 * len(functions.HANDLERS)
+    assert len(first) == 3 * (len(functions.HANDLERS) + len(fuzz.EXTENDED))
+    e1 = [r for r in first if r["manifest"]["case"].split(".")[1].startswith("random_e1_")]
+    assert {r["manifest"]["suite"] for r in e1} == {"extensions"} and len(e1) == 6
+    assert fuzz.random_records(3, 5, ["control_step", "trial"]) == [
+        r for r in first if r["manifest"]["function"] in ("control_step", "trial") and r not in e1
+    ]  # without a function of the extensions suite, the paper's random cases only
 
 
 def test_random_mode_passes_the_reference_and_catches_a_variant(

@@ -1,6 +1,7 @@
 """The spec, the code, the property tests and ``docs/equations.md`` agree with each other.
 
-Fails when an equation (3)-(16) has no section in ``spec/`` or names no function, or a
+Fails when an equation (3)-(16), or an equation (E-n.m) of an extension, has no section in
+``spec/`` or names no function, or a
 function that does not exist; when a function's docstring does not cite its equation
 ("Eq. (N)"); when an equation has no property test (a test whose docstring starts with
 "Eq. (N)" or "Eqs. (N)(M)"); when a public function or class of ``subgoal_rl`` has no
@@ -26,15 +27,25 @@ SPEC = REPO / "spec"
 DOC = REPO / "docs" / "equations.md"
 TESTS = Path(__file__).resolve().parent
 PACKAGE = REPO / "subgoal_rl"
-EQUATIONS = tuple(range(3, 17))
+EQUATIONS: tuple[str, ...] = (
+    *(str(n) for n in range(3, 17)),
+    "E-1.1",
+    "E-1.2",
+    "E-1.3",
+    "E-1.4",
+    "E-2.1",
+    "E-2.2",
+)
+"""The paper's Eqs. (3)-(16), then the equations of the extensions (``spec/extensions.md``)."""
+_ID = r"(?:E-\d+\.)?\d+"
 BEGIN = "<!-- BEGIN GENERATED MAP: python -m proofs_tests.test_docs_sync --write -->"
 END = "<!-- END GENERATED MAP -->"
 
-_HEADING = re.compile(r"^### Eq\. \((\d+)\)\s*$")
+_HEADING = re.compile(rf"^### Eq\. \(({_ID})\)\s*$")
 _FUNCTION = re.compile(r"^Function: (.+)$")
 _NAME = re.compile(r"`([A-Za-z_][\w.]*)`")
-_CITATION = re.compile(r"Eqs?\.\s*((?:\(\d+\)\s*)+)")
-_TAG = re.compile(r"^Eqs?\.\s*((?:\(\d+\))+)")
+_CITATION = re.compile(rf"Eqs?\.\s*((?:\({_ID}\)\s*)+)")
+_TAG = re.compile(rf"^Eqs?\.\s*((?:\({_ID}\))+)")
 _INTERPRETATION = re.compile(r"\bI-(\d+)\b")
 _RULE = re.compile(r"\(N-(\d+)|rule N-(\d+)|N-(\d+)\)")
 """A cited numeric rule: "(N-3)", "rule N-4", "N-8)" (not the "N-1" of "0, ..., N-1")."""
@@ -45,7 +56,7 @@ _QUESTION = re.compile(r"\bOQ-(\d+)\b")
 class Section:
     """One ``### Eq. (N)`` section of the spec: its file and the functions it names."""
 
-    number: int
+    number: str
     file: str
     functions: tuple[str, ...]
 
@@ -62,13 +73,13 @@ def spec_sections() -> list[Section]:
             rest = [x for x in lines[k + 1 :] if x.strip()]
             function = _FUNCTION.match(rest[0]) if rest else None
             names = tuple(_NAME.findall(function.group(1))) if function else ()
-            sections.append(Section(int(heading.group(1)), path.name, names))
+            sections.append(Section(heading.group(1), path.name, names))
     return sections
 
 
-def cited(text: str) -> set[int]:
-    """The equation numbers a docstring cites as "Eq. (N)" or "Eqs. (N)(M)"."""
-    return {int(n) for m in _CITATION.finditer(text) for n in re.findall(r"\((\d+)\)", m[1])}
+def cited(text: str) -> set[str]:
+    """The equation ids a docstring cites as "Eq. (N)", "Eqs. (N)(M)" or "Eq. (E-1.2)"."""
+    return {n for m in _CITATION.finditer(text) for n in re.findall(rf"\(({_ID})\)", m[1])}
 
 
 def resolve(dotted: str) -> object:
@@ -84,7 +95,7 @@ class PropertyTest:
     file: str
     name: str
     line: int
-    equations: tuple[int, ...]
+    equations: tuple[str, ...]
 
     @property
     def ref(self) -> str:
@@ -102,7 +113,7 @@ def property_tests() -> list[PropertyTest]:
                 continue
             tag = _TAG.match(ast.get_docstring(node) or "")
             if tag:
-                numbers = tuple(int(n) for n in re.findall(r"\((\d+)\)", tag[1]))
+                numbers = tuple(re.findall(rf"\(({_ID})\)", tag[1]))
                 found.append(PropertyTest(path.name, node.name, node.lineno, numbers))
     return found
 
@@ -136,7 +147,9 @@ def test_every_equation_has_one_spec_section_naming_functions() -> None:
     """Each of Eqs. (3)-(16) has exactly one ``### Eq. (N)`` section with a Function line."""
     sections = spec_sections()
     numbers = [s.number for s in sections]
-    assert sorted(numbers) == list(EQUATIONS), f"equation sections in spec/: {numbers}"
+    assert sorted(numbers, key=EQUATIONS.index) == list(EQUATIONS), (
+        f"equation sections in spec/: {numbers}"
+    )
     for s in sections:
         assert s.functions, f"Eq. ({s.number}) in spec/{s.file} has no 'Function: `...`' line"
 

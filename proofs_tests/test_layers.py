@@ -3,7 +3,8 @@
 The layers, from the bottom (README, "Layout"):
 
 0. core: the equations and everything they stand on (``errors``, ``validate``, ``equations``,
-   ``graph``, ``rng``, ``control``, ``config``, ``loop``, ``records``, ``worlds/``);
+   ``graph``, ``rng``, ``extensions``, ``control``, ``config``, ``loop``, ``records``,
+   ``worlds/``);
 1. engines: ``learner`` (the reference engine), ``fast`` (numba), ``engine`` (the choice);
 2. integrations: ``gym/`` (Gymnasium), ``conformance/`` (the porting kit);
 3. studies: ``experiments/``, ``audit/``, ``benchmark/``;
@@ -30,6 +31,7 @@ LAYERS: dict[str, int] = {
             "equations",
             "graph",
             "rng",
+            "extensions",
             "control",
             "config",
             "loop",

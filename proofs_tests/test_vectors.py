@@ -31,7 +31,7 @@ from .conftest import REPO, budget
 VECTORS = REPO / "subgoal_rl" / "conformance" / "vectors"
 SPEC_FILES = {
     "notation", "learning", "composite", "judgement", "coefficients", "order", "numerics",
-    "randomness", "worlds", "learner", "protocol", "interpretations",
+    "randomness", "worlds", "learner", "protocol", "interpretations", "extensions",
 }  # fmt: skip
 ERROR_KINDS = {"ParameterError", "ArrayError", "GraphError", "MapError"}
 
@@ -88,7 +88,35 @@ def test_every_function_has_outputs_and_every_validating_one_errors(
 
 def test_every_interpretation_is_exercised(records: list[dict[str, Any]]) -> None:
     used = {i for r in records for i in r["manifest"]["interpretations"]}
-    assert used == {f"I-{k}" for k in range(1, 17)}
+    assert used == {f"I-{k}" for k in range(1, 17)} | {"E-I1", "E-I2"}
+    paper = {i for r in records if r["manifest"]["suite"] != "extensions"
+             for i in r["manifest"]["interpretations"]}  # fmt: skip
+    assert paper == {f"I-{k}" for k in range(1, 17)}
+
+
+def test_the_extensions_suite_holds_e1(records: list[dict[str, Any]]) -> None:
+    """E-1's cases: the three functions of (E-1.2)-(E-1.4), control steps under every
+    judgement, trials under every extension with Q_F in the tables, and none elsewhere."""
+    ext = [r for r in records if r["manifest"]["suite"] == "extensions"]
+    assert {r["manifest"]["function"] for r in ext} == {
+        "goal_q_tilde", "informed_preconditions_hold", "moved_preconditions_hold",
+        "control_step", "trial",
+    }  # fmt: skip
+    steps = [codec.decode(r["input"]) for r in ext if r["manifest"]["function"] == "control_step"]
+    assert {s["judgement"] for s in steps} >= {"paper", "goal", "informed", "moved"}
+    assert all({"judgement", "q_f_s"} <= set(s) for s in steps)
+    trials = {r["manifest"]["case"]: r for r in ext if r["manifest"]["function"] == "trial"}
+    named = {tuple(codec.decode(r["input"])["extensions"]) for r in trials.values()}
+    assert {("E-1",), ("E-1-informed",), ("E-1-moved",)} <= named
+    assert "q_f" in trials["trial.e1_bumps"]["output"]
+    assert "q_f" not in trials["trial.moved_bumps"]["output"]
+    others = [r for r in records if r["manifest"]["suite"] != "extensions"]
+    assert not [r for r in others if {"judgement", "q_f_s", "extensions"} & set(r["input"])]
+    paper_of = codec.decode(trials["trial.e1_bumps"]["input"])
+    paper = codec.decode(generate.vector(cases.Case("trial", "x", {**paper_of, "extensions": []},
+                                                    "the paper"))["output"])  # fmt: skip
+    e1 = codec.decode(trials["trial.e1_bumps"]["output"])
+    assert paper["d"] != e1["d"]  # E-1's verdicts differ from the paper's on this trial
 
 
 def test_every_variant_has_catching_cases(records: list[dict[str, Any]]) -> None:

@@ -8,17 +8,29 @@ checked type, and the control mode is decoded in one place (its properties).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 from subgoal_rl import validate
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.worlds.slip import slip_probability
 
 Control = Literal["on", "off", "c-only", "d-only"]
 Selector = Literal["softmax", "epsilon-greedy"]
 CONTROLS: tuple[Control, ...] = ("on", "off", "c-only", "d-only")
 SELECTORS: tuple[Selector, ...] = ("softmax", "epsilon-greedy")
+Judgement = Literal["paper", "goal", "informed", "moved"]
+JUDGEMENTS: tuple[Judgement, ...] = ("paper", "goal", "informed", "moved")
+EXTENSIONS: dict[str, Judgement] = {"E-1": "goal", "E-1-informed": "informed", "E-1-moved": "moved"}
+"""The learner extensions (``spec/extensions.md``) and the judgement of the control each selects.
+
+"E-1" judges against the goal table Q_F (the precondition, the verdicts and d° on Q~^F_i);
+"E-1-informed" and "E-1-moved" are the rejected candidates, kept to be run beside it: (9) on
+Q~^F_i with the verdicts on Q~_i, and (9) relative to the initial value.
+"""
+OMIT_WHEN_DEFAULT = {"omit_when_default": True}
+"""Field metadata: leave the field out of JSON when it has its default (see ``records``)."""
 
 
 @dataclass(frozen=True)
@@ -28,7 +40,9 @@ class LearnConfig:
     ``episodes`` episodes are run; if ``max_episodes`` is larger, learning goes on past
     ``episodes`` until the greedy path is optimal or ``max_episodes`` is reached.
     ``delta=None`` takes :func:`default_delta` of the graph; ``max_episodes=None`` means
-    ``episodes``.
+    ``episodes``. ``extensions`` and ``slip`` go beyond the paper (``spec/extensions.md``): the
+    learner extensions by name (E-1), and the slip probability of extension E-2 (0: the
+    paper's deterministic moves).
     """
 
     episodes: int = 1000
@@ -43,6 +57,8 @@ class LearnConfig:
     selector: Selector = "softmax"
     epsilon: float = 0.1
     max_episodes: int | None = None
+    extensions: tuple[str, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
+    slip: float = field(default=0.0, metadata=OMIT_WHEN_DEFAULT)
 
     def checked(self, graph: SubgoalGraph) -> TrialConfig:
         """Validate every parameter for ``graph`` and fill in delta and max_episodes.
@@ -87,6 +103,8 @@ class LearnConfig:
                 "epsilon", self.epsilon, 0.0, 1.0, low_open=False, high_open=False
             ),
             max_episodes=max_episodes,
+            extensions=checked_extensions(self.extensions),
+            slip=slip_probability(self.slip, "slip"),
         )
 
 
@@ -110,6 +128,8 @@ class TrialConfig:
     selector: Selector
     epsilon: float
     max_episodes: int
+    extensions: tuple[str, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
+    slip: float = field(default=0.0, metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def update_c(self) -> bool:
@@ -126,6 +146,16 @@ class TrialConfig:
         """Whether the control runs at all: it updates c or d (control is not "off")."""
         return self.update_c or self.update_d
 
+    @property
+    def judgement(self) -> Judgement:
+        """How the control judges a subgoal: "paper" (Eqs. (9)-(15)) unless E-1 is on."""
+        return EXTENSIONS[self.extensions[0]] if self.extensions else "paper"
+
+    @property
+    def learns_goal(self) -> bool:
+        """Whether the trial learns Q_F, the goal table of extension E-1."""
+        return self.judgement in ("goal", "informed")
+
     def checked(self, graph: SubgoalGraph) -> TrialConfig:
         """This config, after checking that it was made for a graph of ``graph.n`` subgoals.
 
@@ -134,6 +164,28 @@ class TrialConfig:
         """
         validate.deltas(self.delta, graph.n)
         return self
+
+
+def checked_extensions(extensions: object) -> tuple[str, ...]:
+    """The extensions of a config, checked: known names, at most one of them, as a tuple.
+
+    Raises:
+        ParameterError: not a tuple or list of names of :data:`EXTENSIONS`, or two of them.
+    """
+    if isinstance(extensions, str) or not isinstance(extensions, tuple | list):
+        raise ParameterError(
+            f"extensions must be a tuple of names, got {validate.shown(extensions)}"
+        )
+    for name in extensions:
+        if not isinstance(name, str) or name not in EXTENSIONS:
+            raise ParameterError(
+                f"extensions must be among {tuple(EXTENSIONS)}, got {validate.shown(name)}"
+            )
+    if len(extensions) > 1:
+        raise ParameterError(
+            f"extensions can hold one E-1 variant only, got {validate.shown(tuple(extensions))}"
+        )
+    return tuple(extensions)
 
 
 def default_delta(graph: SubgoalGraph) -> tuple[float, ...]:

@@ -15,7 +15,7 @@ import importlib
 import shutil
 import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 from subgoal_rl.config import LearnConfig, TrialConfig
@@ -26,6 +26,8 @@ from subgoal_rl.worlds.dynamics import Dynamics
 
 EngineName = Literal["reference", "fast", "auto"]
 ENGINES: tuple[str, ...] = ("reference", "fast", "auto")
+FAST_EXTENSIONS: tuple[str, ...] = ("E-1",)
+"""The extensions the compiled engine runs (the others: the reference engine only)."""
 
 Runner = Callable[..., TrialResult]
 
@@ -87,22 +89,34 @@ def _notice_reference() -> None:
     )
 
 
-def resolve(engine: str) -> str:
+def resolve(engine: str, extensions: Sequence[str] = ()) -> str:
     """The concrete engine for a name: ``auto`` is ``fast`` when numba imports, else ``reference``.
+
+    Extension E-1 runs on both engines; its rejected candidates (``E-1-informed``,
+    ``E-1-moved``, ``spec/extensions.md``) on the reference engine only, and with one of them
+    ``auto`` is ``reference``.
 
     Args:
         engine: ``reference``, ``fast`` or ``auto``.
+        extensions: the config's extensions.
 
     Returns:
         ``reference`` or ``fast``.
 
     Raises:
-        ParameterError: an unknown engine name, or ``fast`` without numba.
+        ParameterError: an unknown engine name, ``fast`` without numba, or ``fast`` with an
+            extension it does not run.
     """
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if engine == "reference":
-        return engine
+    reference_only = [e for e in extensions if e not in FAST_EXTENSIONS]
+    if engine == "fast" and reference_only:
+        raise ParameterError(
+            f"the extension {', '.join(reference_only)} runs on the reference engine only: "
+            "use --engine reference (or auto)"
+        )
+    if engine == "reference" or reference_only:
+        return "reference"
     if fast_available():
         return "fast"
     if engine == "fast":
@@ -138,6 +152,7 @@ def run(
         ParameterError: an unknown or unavailable engine, or invalid parameters.
         GraphError: a subgoal that is not a key on the map.
     """
-    runner = _fast_runner() if resolve(engine) == "fast" else run_trial
+    extensions = config.extensions if isinstance(config, LearnConfig | TrialConfig) else ()
+    runner = _fast_runner() if resolve(engine, extensions) == "fast" else run_trial
     assert runner is not None
     return runner(dynamics, graph, config, progress=progress)

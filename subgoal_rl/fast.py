@@ -43,7 +43,7 @@ import numpy.typing as npt
 
 from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.equations import SMALLEST_NORMAL
-from subgoal_rl.errors import GraphError
+from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import TrialResult, subgoal_keys
 from subgoal_rl.rng import GOLDEN_GAMMA, MASK64, MIX1, MIX2, TWO_POW_MINUS_53
@@ -161,7 +161,7 @@ def _epsilon_greedy_draw(v: FloatArray, epsilon: float, u: float) -> int:
 @_jit_inline
 def _control(
     s: int,
-    q: FloatArray,
+    basis: FloatArray,
     q_sub: FloatArray,
     c: FloatArray,
     d: FloatArray,
@@ -178,7 +178,8 @@ def _control(
     """One control step at s (Fig. 3, :func:`subgoal_rl.control.control_step`), in place.
 
     Eqs. (6)-(16) with I-3, I-4, I-5 and I-6; ``w`` (c_i d_i) is kept equal to c * d.
-    R_i is ``ds_idx[ds_ptr[i]:ds_ptr[i + 1]]``, ascending.
+    R_i is ``ds_idx[ds_ptr[i]:ds_ptr[i + 1]]``, ascending. ``basis`` is Q, or Q_F under
+    extension E-1 (Q~^F_i of (E-1.2) in place of Q~_i).
     """
     n_actions = qt.shape[0]
     for k in range(order.shape[0]):
@@ -186,7 +187,7 @@ def _control(
         if not _sub_row_max(q_sub, i, s) > 0.0:  # (9), first half: Q~_i is not needed
             continue
         for a in range(n_actions):  # (6): Q~_i = Q + sum_{j in R_i} c_j d_j Q_j, j ascending
-            qt[a] = q[s, a]
+            qt[a] = basis[s, a]
         for p in range(ds_ptr[i], ds_ptr[i + 1]):
             j = ds_idx[p]
             wj = w[j]
@@ -266,6 +267,7 @@ def _run_episodes(
     iparams: IntArray,
     q: FloatArray,
     q_sub: FloatArray,
+    q_f: FloatArray,
     c: FloatArray,
     d: FloatArray,
     rng: npt.NDArray[np.uint64],
@@ -281,18 +283,21 @@ def _run_episodes(
     """Run episodes of the trial until it ends or ``c_hist`` is full; return how many ran.
 
     The loop of :func:`subgoal_rl.learner.run_trial`. ``fparams`` = (alpha, gamma, temperature,
-    beta, epsilon); ``iparams`` = (start, optimal_length, max_steps, episodes, max_episodes,
-    softmax, update_c, update_d, controlled). The state carried from call to call: the tables,
-    c, d, ``rng`` (the splitmix64 state) and ``counters`` = (episodes done, steps,
-    first arrival, first optimal; -1 for None). Row k of ``c_hist``, ``d_hist`` and ``lengths``
-    receives the k-th episode of this call (length -1: the rollout failed).
+    beta, epsilon, slip); ``iparams`` = (start, optimal_length, max_steps, episodes, max_episodes,
+    softmax, update_c, update_d, controlled, goal). With ``goal`` (extension E-1) ``q_f`` is
+    Q_F, learnt after the Q_i and judged against; otherwise it is not read. The state carried
+    from call to call: the tables, c, d, ``rng`` (the splitmix64 state) and ``counters`` =
+    (episodes done, steps, first arrival, first optimal; -1 for None). Row k of ``c_hist``,
+    ``d_hist`` and ``lengths`` receives the k-th episode of this call (length -1: the rollout
+    failed).
     """
-    alpha, gamma, temperature, beta, epsilon = (
+    alpha, gamma, temperature, beta, epsilon, slip = (
         fparams[0],
         fparams[1],
         fparams[2],
         fparams[3],
         fparams[4],
+        fparams[5],
     )
     start, optimal_length, max_steps, episodes, max_episodes = (
         iparams[0],
@@ -301,12 +306,14 @@ def _run_episodes(
         iparams[3],
         iparams[4],
     )
-    softmax, update_c, update_d, controlled = (
+    softmax, update_c, update_d, controlled, goal = (
         iparams[5] != 0,
         iparams[6] != 0,
         iparams[7] != 0,
         iparams[8] != 0,
+        iparams[9] != 0,
     )
+    basis = q_f if goal else q
     n = c.shape[0]
     n_actions = q.shape[1]
     for i in range(n):
@@ -341,19 +348,40 @@ def _run_episodes(
                         break
             else:
                 a = _epsilon_greedy_draw(v, epsilon, u)
-            s2 = nxt[s, a]
-            done = term[s, a]
-            key = picked[s, a]
-            target = rew[s, a] if done else rew[s, a] + gamma * _row_max(q, s2)  # (3)
+            x = a  # the executed action: a, or its slip (extension E-2)
+            if slip > 0.0:
+                state, us = _splitmix64(state)
+                if not us < 1.0 - slip:
+                    x = (a + 1) % 4 if us < 1.0 - 0.5 * slip else (a + 3) % 4
+            s2 = nxt[s, x]
+            done = term[s, x]
+            key = picked[s, x]
+            target = rew[s, x] if done else rew[s, x] + gamma * _row_max(q, s2)  # (3)
             q[s, a] = q[s, a] + alpha * (target - q[s, a])
             for i in range(n):  # (4), i ascending, virtual reward I-2
                 r = 1.0 if key == keys[i] else 0.0
                 target = r if done else r + gamma * _sub_row_max(q_sub, i, s2)
                 q_sub[i, s, a] = q_sub[i, s, a] + alpha * (target - q_sub[i, s, a])
+            if goal:  # Q_F by (4) with r_F of (E-1.1)
+                r = 1.0 if done else 0.0
+                target = r if done else r + gamma * _row_max(q_f, s2)
+                q_f[s, a] = q_f[s, a] + alpha * (target - q_f[s, a])
             if controlled:  # I-7
                 _control(
-                    s, q, q_sub, c, d, w, order, ds_ptr, ds_idx, beta, delta, update_c,
-                    update_d, scratch,
+                    s,
+                    basis,
+                    q_sub,
+                    c,
+                    d,
+                    w,
+                    order,
+                    ds_ptr,
+                    ds_idx,
+                    beta,
+                    delta,
+                    update_c,
+                    update_d,
+                    scratch,
                 )
             steps += 1
             s = s2
@@ -413,7 +441,7 @@ def run_trial(
         The trial's results, identical to :func:`subgoal_rl.learner.run_trial`'s.
 
     Raises:
-        ParameterError: invalid parameters.
+        ParameterError: invalid parameters, or a rejected candidate of E-1 (reference only).
         GraphError: a subgoal that is not a key on this map.
     """
     cfg = config.checked(graph)
@@ -453,11 +481,19 @@ def _run(
     keys: Sequence[int],
     progress: Callable[[int], None] | None,
 ) -> TrialResult:
-    """The trial on the kernel, ``cfg`` already checked, ``keys`` the key id of each subgoal."""
+    """The trial on the kernel, ``cfg`` already checked, ``keys`` the key id of each subgoal.
+
+    Raises:
+        ParameterError: ``cfg`` has a rejected candidate of E-1 (reference engine only).
+    """
+    if cfg.judgement not in ("paper", "goal"):
+        raise ParameterError(
+            f"the extension {', '.join(cfg.extensions)} runs on the reference engine only"
+        )
     key_ids = np.array(keys, dtype=np.int64)
     n, n_states, n_actions = graph.n, dynamics.n_states, dynamics.n_actions
     ds_ptr, ds_idx = downstream_arrays(graph)
-    fparams = np.array([cfg.alpha, cfg.gamma, cfg.temperature, cfg.beta, cfg.epsilon])
+    fparams = np.array([cfg.alpha, cfg.gamma, cfg.temperature, cfg.beta, cfg.epsilon, cfg.slip])
     iparams = np.array(
         [
             dynamics.start,
@@ -469,11 +505,13 @@ def _run(
             cfg.update_c,
             cfg.update_d,
             n > 0 and cfg.controlled,
+            cfg.learns_goal,
         ],
         dtype=np.int64,
     )
     q = np.zeros((n_states, n_actions))
     q_sub = np.zeros((n, n_states, n_actions))
+    q_f = np.zeros((n_states if cfg.learns_goal else 1, n_actions))
     c = np.ones(n)
     d = np.ones(n)
     rng = np.array([cfg.seed & MASK64], dtype=np.uint64)
@@ -501,8 +539,28 @@ def _run(
         lengths = np.empty(size, dtype=np.int64)
         done_before = int(counters[0])
         ran = _run_episodes(
-            *tables, key_ids, order, ds_ptr, ds_idx, delta, fparams, iparams,
-            q, q_sub, c, d, rng, counters, seen, c_hist, d_hist, lengths, v, scratch, w,
+            *tables,
+            key_ids,
+            order,
+            ds_ptr,
+            ds_idx,
+            delta,
+            fparams,
+            iparams,
+            q,
+            q_sub,
+            q_f,
+            c,
+            d,
+            rng,
+            counters,
+            seen,
+            c_hist,
+            d_hist,
+            lengths,
+            v,
+            scratch,
+            w,
         )
         c_parts.append(c_hist[:ran])
         d_parts.append(d_hist[:ran])
@@ -521,6 +579,7 @@ def _run(
         greedy_lengths=[None if k < 0 else int(k) for k in all_lengths],
         c=np.concatenate(c_parts).reshape(episodes, n),
         d=np.concatenate(d_parts).reshape(episodes, n),
+        q_f=q_f if cfg.learns_goal else None,
         steps=int(counters[1]),
         q=q,
         q_sub=q_sub,

@@ -122,11 +122,13 @@ class TrialResult(Episodes):
         optimal_length: the shortest path length of the world.
         q: the final Q table, shape (n_states, 4).
         q_sub: the final Q_i tables, shape (n, n_states, 4).
+        q_f: the final goal table Q_F of extension E-1, shape (n_states, 4); None without it.
     """
 
     optimal_length: int
     q: FloatArray = field(repr=False)
     q_sub: FloatArray = field(repr=False)
+    q_f: FloatArray | None = field(default=None, repr=False)
 
 
 def greedy_path(
@@ -189,4 +191,5 @@ def run_trial(
         np.zeros((n, dynamics.n_states, dynamics.n_actions)),
     )
     log = run_episodes(world, tables, n, graph, cfg, dynamics.optimal_length, progress)
-    return TrialResult(**episodes_of(log, n), q=tables.q, q_sub=tables.q_sub)
+    q_f = None if log.goal is None else log.goal.values.copy()
+    return TrialResult(**episodes_of(log, n), q=tables.q, q_sub=tables.q_sub, q_f=q_f)

@@ -9,6 +9,12 @@ One learning step at s_t, in this order (``spec/learner.md``, interpretation I-7
    transition that achieves subgoal i, else 0.0 (no bootstrap on entering the goal);
 5. the coefficient control at s_t (Fig. 3, :func:`subgoal_rl.control.control_step`).
 
+With extension E-1 (``spec/extensions.md``) step 4 is followed by the update of Q_F(s_t, a_t)
+by (4) with r_F of (E-1.1), and step 5 judges on Q~^F_i (E-1.2) in place of Q~_i. With
+extension E-2 (slip p > 0) step 2 first draws a second uniform and steps the world with the
+executed action of :func:`subgoal_rl.worlds.slip.slipped_action`; the updates of steps 3-4 are
+at (s_t, a_t), the action chosen.
+
 After every episode a greedy walk on Q_A measures the learnt path (``spec/protocol.md``,
 I-12). What differs between the engines is only where the states come from (a
 :class:`World`) and how the tables are indexed (:class:`Tables`): the reference engine
@@ -26,11 +32,14 @@ from typing import Any, Generic, NamedTuple, Protocol, TypeVar
 import numpy as np
 
 from subgoal_rl import equations as eq
+from subgoal_rl import extensions as ext
 from subgoal_rl.config import TrialConfig
 from subgoal_rl.control import control_step
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw, softmax_draw
 from subgoal_rl.validate import FloatArray
+from subgoal_rl.worlds.slip import N_ACTIONS, slipped_action
 
 Rows = tuple[int, Sequence[int]]
 """Where a state's values are: its row in Q and its row in each Q_i."""
@@ -132,6 +141,32 @@ def update_values(
         )
 
 
+class GoalTable:
+    """Q_F of extension E-1: one row per row of Q, added (zero) as Q's rows are (E-1.1)."""
+
+    def __init__(self, rows: int, n_actions: int) -> None:
+        """A zero table of ``rows`` rows (as many as Q has now) and ``n_actions`` columns."""
+        self.values = np.zeros((max(rows, 1), n_actions))
+
+    def row(self, r: int) -> FloatArray:
+        """Q_F's row r, a view (zero while never updated; the capacity doubles as needed)."""
+        while r >= self.values.shape[0]:
+            self.values = np.concatenate([self.values, np.zeros_like(self.values)])
+        row: FloatArray = self.values[r]
+        return row
+
+    def update(
+        self, rows: Rows, rows_next: Rows, action: int, terminated: bool, cfg: TrialConfig
+    ) -> None:
+        """Q_F(s, a) by Eq. (4) with r_F = :func:`~subgoal_rl.extensions.goal_reward`."""
+        s, s2 = rows[0], rows_next[0]
+        nxt = None if terminated else self.row(s2)
+        row = self.row(s)  # after row(s2): a growth here must not leave ``row`` in the old array
+        row[action] = eq.q_learning_update(
+            row[action], ext.goal_reward(terminated), nxt, cfg.alpha, cfg.gamma, check=False
+        )
+
+
 def control(
     tables: Tables[State],
     rows: Rows,
@@ -139,8 +174,12 @@ def control(
     d: FloatArray,
     graph: SubgoalGraph,
     cfg: TrialConfig,
+    goal: GoalTable | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """Step 5: the control at s_t (Fig. 3) in the config's mode; c and d are not modified."""
+    """Step 5: the control at s_t (Fig. 3) in the config's mode; c and d are not modified.
+
+    ``goal`` is Q_F when the config's judgement needs it (extension E-1).
+    """
     q_s, q_sub_s = tables.values(rows)
     result = control_step(
         q_s,
@@ -152,6 +191,8 @@ def control(
         cfg.delta,
         update_c=cfg.update_c,
         update_d=cfg.update_d,
+        judgement=cfg.judgement,
+        q_f_s=None if goal is None else goal.row(rows[0]),
         check=False,
     )
     return result.c, result.d
@@ -202,6 +243,7 @@ class EpisodeLog:
         first_arrival: the first episode (1-based) whose greedy walk terminated, or None.
         first_optimal: the first episode whose greedy walk had the optimal length, or None
             (always None when the optimum is unknown).
+        goal: the goal table Q_F of extension E-1 (None without it).
     """
 
     def __init__(self, cfg: TrialConfig, optimal_length: int | None) -> None:
@@ -216,6 +258,7 @@ class EpisodeLog:
         self.steps = 0
         self.first_arrival: int | None = None
         self.first_optimal: int | None = None
+        self.goal: GoalTable | None = None
 
     def running(self) -> bool:
         """Whether to run another episode: ``episodes`` in all, then on until optimal or cap."""
@@ -314,19 +357,30 @@ def run_episodes(
     rng = SplitMix64(cfg.seed)
     select = selector(cfg)
     controlled = n > 0 and cfg.controlled
+    q_table = tables.arrays()[0]
+    if cfg.slip and q_table.shape[1] != N_ACTIONS:
+        raise ParameterError(
+            f"slip (extension E-2) needs the {N_ACTIONS} grid actions, not {q_table.shape[1]}"
+        )
+    goal = GoalTable(*q_table.shape) if cfg.learns_goal else None
     log = EpisodeLog(cfg, optimal_length)
+    log.goal = goal
     while log.running():
         rows = tables.rows(world.reset())
         total = 0.0
         for _ in range(cfg.max_steps):
             q_s, q_sub_s = tables.values(rows)
             a = select(eq.composite_q(q_s, q_sub_s, c, d, check=False).tolist(), rng.uniform())
-            step = world.step(a)
+            step = world.step(
+                slipped_action(a, cfg.slip, rng.uniform(), check=False) if cfg.slip else a
+            )
             rows_next = tables.rows(step.state)
             total += step.real
             update_values(tables, rows, rows_next, a, step, cfg)
+            if goal is not None:
+                goal.update(rows, rows_next, a, step.terminated, cfg)
             if controlled:
-                c, d = control(tables, rows, c, d, graph, cfg)
+                c, d = control(tables, rows, c, d, graph, cfg, goal)
             log.steps += 1
             rows = rows_next
             if step.terminated or step.truncated:

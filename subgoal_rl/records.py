@@ -3,7 +3,8 @@
 :func:`to_json` turns a dataclass into JSON-able values (field order kept, tuples as lists,
 nested dataclasses as dicts); :func:`from_json` rebuilds it from the field types (lists back
 to tuples, dicts back to nested dataclasses), ignoring keys that are not fields (values a
-writer added for readers). Floats round-trip exactly through :mod:`json`.
+writer added for readers). A field whose metadata says ``omit_when_default`` is left out while
+it has its default. Floats round-trip exactly through :mod:`json`.
 """
 
 from __future__ import annotations
@@ -27,7 +28,11 @@ def to_json(value: Any) -> Any:
         The same data with dicts, lists and scalars only.
     """
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: to_json(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        return {
+            f.name: to_json(getattr(value, f.name))
+            for f in dataclasses.fields(value)
+            if not _omitted(f, getattr(value, f.name))
+        }
     if isinstance(value, Mapping):
         return {k: to_json(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
@@ -55,6 +60,15 @@ def from_json(cls: type[T], data: Mapping[str, Any]) -> T:
         if f.init and (f.name in data or _required(f))
     }
     return cls(**kwargs)
+
+
+def _omitted(f: dataclasses.Field[Any], value: Any) -> bool:
+    """Whether a field marked ``omit_when_default`` has its default (it is left out of JSON).
+
+    So a field added with an "off" default (an extension) leaves every earlier record, cache
+    key and provenance byte-identical.
+    """
+    return bool(f.metadata.get("omit_when_default")) and value == f.default
 
 
 def _hints(cls: type) -> dict[str, Any]:

@@ -90,9 +90,9 @@ export function checkRows(q, qSub, c, d) {
   coefficients("d", d, qSub.length);
 }
 
-function checkPair(qi, qt) {
+export function checkPair(qi, qt, name = "q_tilde_i") {
   vector("q_i", qi);
-  vector("q_tilde_i", qt);
+  vector(name, qt);
   sameLength(qi, qt);
 }
 

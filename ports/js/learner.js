@@ -1,6 +1,7 @@
 // One learning trial (spec/learner.md) and the greedy rollout of the protocol (spec/protocol.md).
 import * as eq from "./equations.js";
 import { controlStep } from "./control.js";
+import * as ext from "./extensions.js";
 import { SplitMix64, epsilonGreedyDraw, softmaxDraw } from "./rng.js";
 
 const CONTROLS = ["on", "off", "c-only", "d-only"];
@@ -70,6 +71,7 @@ export function checkConfig(p, graph) {
     control: p.control,
     selector: p.selector,
     epsilon: eq.interval("epsilon", p.epsilon, 0, 1, false, false),
+    judgement: ext.judgementOf(p.extensions ?? []),
   };
 }
 
@@ -100,6 +102,8 @@ export function runTrial(dyn, graph, params) {
       : (v, u) => epsilonGreedyDraw(v, cfg.epsilon, u, false);
   const controlled = n > 0 && cfg.control !== "off";
   const options = { updateC: cfg.control !== "d-only", updateD: cfg.control !== "c-only", check: false };
+  options.judgement = cfg.judgement;
+  const qF = ext.usesGoal(cfg.judgement) ? new Table(dyn.nStates) : null; // E-1's goal table
   const history = { c: [], d: [], lengths: [] };
   let steps = 0;
   let firstArrival = null;
@@ -119,6 +123,12 @@ export function runTrial(dyn, graph, params) {
         const next = done ? null : table.row(s2);
         r[a] = eq.qLearningUpdate(r[a], key === keys[i] ? 1.0 : 0.0, next, cfg.alpha, cfg.gamma, false);
       });
+      if (qF !== null) {
+        // step 4b (E-1.1): Q_F by (4) with r_F, after the Q_i; bootstrapped unless terminal
+        const rf = qF.row(s);
+        rf[a] = eq.qLearningUpdate(rf[a], ext.goalReward(done), done ? null : qF.row(s2), cfg.alpha, cfg.gamma, false);
+        options.qF = rf;
+      }
       if (controlled) ({ c, d } = controlStep(row, qRows, c, d, graph, cfg.beta, cfg.delta, options));
       steps += 1;
       s = s2;
@@ -132,7 +142,7 @@ export function runTrial(dyn, graph, params) {
     if (length !== null && firstArrival === null) firstArrival = episode;
     if (length === dyn.optimalLength && firstOptimal === null) firstOptimal = episode;
   }
-  return { firstArrival, firstOptimal, steps, history, q, qSub, optimalLength: dyn.optimalLength };
+  return { firstArrival, firstOptimal, steps, history, q, qSub, qF, optimalLength: dyn.optimalLength };
 }
 
 export { Table };

@@ -3,6 +3,7 @@
 import { createInterface } from "node:readline";
 import * as eq from "./equations.js";
 import { controlStep } from "./control.js";
+import * as ext from "./extensions.js";
 import { SubgoalGraph } from "./graph.js";
 import { SplitMix64, epsilonGreedyDraw, softmaxDraw, toUniform } from "./rng.js";
 import { buildDynamics, parseMap } from "./worlds.js";
@@ -80,7 +81,7 @@ const HANDLERS = {
   parse_graph: (i) => graphOutput(SubgoalGraph.parse(i.text)),
   control_step: (i) => {
     const g = graphOf(i.graph);
-    const opts = { updateC: i.update_c, updateD: i.update_d };
+    const opts = { updateC: i.update_c, updateD: i.update_d, judgement: i.judgement ?? "paper", qF: i.q_f_s ?? null };
     const r = controlStep(i.q_s, i.q_sub_s, i.c, i.d, g, i.beta, i.delta, opts);
     const decisions = r.decisions.map((x) => ({ ...x, d_circ: x.d_circ === null ? null : f(x.d_circ) }));
     return { c: floats(r.c), d: floats(r.d), decisions };
@@ -129,9 +130,13 @@ const HANDLERS = {
     if (i.tables) {
       out.q = r.q.rows().map(floats);
       out.q_sub = r.qSub.map((t) => t.rows().map(floats));
+      if (r.qF !== null) out.q_f = r.qF.rows().map(floats);
     }
     return out;
   },
+  goal_q_tilde: (i) => floats(ext.goalQTilde(i.q_f_s, i.q_sub_s, i.c, i.d, i.downstream)),
+  informed_preconditions_hold: (i) => ext.informedPreconditionsHold(i.q_i, i.q_f_tilde_i),
+  moved_preconditions_hold: (i) => ext.movedPreconditionsHold(i.q_i, i.q_tilde_i),
 };
 
 function respond(line) {

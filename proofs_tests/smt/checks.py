@@ -910,3 +910,28 @@ def draws_return_valid_actions(timeout: float) -> Outcome:
         outcomes.append(prove(claim, domain, {"U": u, "epsilon": epsilon}, timeout,
                               logic="QF_FPBV"))
     return all_of(outcomes)
+
+
+# Extension E-1 on the paper's worlds (extensions.md) -------------------------------------
+
+PAPER_ALPHA = 0.05
+
+
+def update_is_monotone(timeout: float) -> Outcome:
+    """Eqs. (3)(4), the step lemma that an induction for P-58 would need: for 0 < alpha <= 1,
+    0 <= gamma < 1 and finite q <= q', r <= r', max <= max', the binary64 update is
+    non-decreasing, upd(q, r, max) <= upd(q', r', max'), and so is the terminal update
+    (target = r). False.
+
+    Decided on a sub-domain, so that a counterexample is one of the lemma on every wider
+    domain: the paper's alpha = 0.05, the terminal step into the goal (target r = r' = 1, the
+    same for Q and Q_F) and q < q' in [0, 1]. q appears twice with opposite
+    signs in fl(q + fl(alpha fl(t - q))): the rounding of fl(t - q) can drop more than the
+    (1 - alpha) (q' - q) that the exact combination gains.
+    """
+    q, q2 = fp.var("q"), fp.var("q_prime")
+    alpha = fp.const(PAPER_ALPHA)
+    new, new2 = (fp.q_learning_update(x, ONE, None, alpha, ZERO) for x in (q, q2))
+    unit = [z3.And(z3.fpGEQ(x, ZERO), z3.fpLEQ(x, ONE)) for x in (q, q2)]
+    return prove(z3.fpLEQ(new, new2), [*unit, z3.fpLT(q, q2)],
+                 {"q": q, "q_prime": q2, "result": new, "result_prime": new2}, timeout)

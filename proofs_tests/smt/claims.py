@@ -308,6 +308,31 @@ CLAIMS: tuple[Claim, ...] = (
           "in U (correct rounding is monotone), but bitwuzla did not decide that lemma for "
           "symbolic U and tot in 5 minutes", "hypothesis",
           tests=("test_rng.py::test_softmax_draw_is_monotone_in_u",)),
+    # extensions.md: E-1
+    Claim("P-58", "extensions.md", "on every map of worlds.md (r <= r_F on every transition) "
+          "Q <= Q_F elementwise throughout a trial with E-1", "checked",
+          "learning runs on random worlds, graphs and parameters; the induction over the reals "
+          "does not carry over: its step lemma, a non-decreasing binary64 update, is refuted "
+          "(P-60), and bitwuzla did not decide in 300 s even that fl(q + y) is non-decreasing "
+          "in y", "hypothesis",
+          tests=("test_extensions.py::test_q_at_most_q_f_on_the_paper_worlds",)),
+    Claim("P-59", "extensions.md", "with Q <= Q_F elementwise, (9) on Q~_i implies (9) on "
+          "Q~^F_i", "checked", "random rows with Q_F = Q + a non-negative term; it follows "
+          "from the monotonicity of each rounded sum of (6), fl(v + T) <= fl(w + T) for "
+          "v <= w, which bitwuzla did not decide in 300 s", "hypothesis",
+          tests=("test_extensions.py::test_paper_precondition_implies_e1s_below_q_f",)),
+    Claim("P-60", "extensions.md", "the binary64 update of (3)(4) is non-decreasing: finite "
+          "q <= q', r <= r', max Q(s', .) <= max' give upd(q, r, max) <= upd(q', r', max'), and "
+          "so does the terminal update (target r), for 0 < alpha <= 1, 0 <= gamma < 1",
+          "refuted", "refuted on a sub-domain: the paper's alpha = 0.05, the terminal step into "
+          "the goal (target r = r' = 1) and q < q' in [0, 1]", "QF_FP", ch.update_is_monotone,
+          tests=("test_refuted_extensions.py::test_p60_the_update_is_not_monotone_in_q",)),
+    Claim("P-61", "extensions.md", "on every map of worlds.md Q(s, a) = Q_F(s, a) bit for bit "
+          "at every (s, a) that is not a bump, after every trial with E-1", "checked",
+          "learning runs on random worlds, graphs and parameters; an induction over the steps "
+          "would need the rounded update's properties that P-60 refutes or leaves open",
+          "hypothesis",
+          tests=("test_extensions.py::test_q_equals_q_f_off_the_bumps_on_the_paper_worlds",)),
 )
 
 BY_ID = {claim.id: claim for claim in CLAIMS}

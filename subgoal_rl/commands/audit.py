@@ -17,13 +17,16 @@ from subgoal_rl.audit import core, render, validation
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
+    add_extension,
     add_jobs,
     add_results,
     check_at_least,
     check_counts,
     check_seeds,
+    extensions_of,
     plots_wanted,
 )
+from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
 from subgoal_rl.experiments.progress import ProgressLine
@@ -42,7 +45,13 @@ def register(sub: SubParsers) -> None:
         ),
     )
     p.add_argument("mode", nargs="?", default="run", choices=MODES)
-    p.add_argument("--world", help="built-in world name or map file (mode run)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--world", help="built-in world name or map file (mode run)")
+    where.add_argument(
+        "--problem",
+        help="a Gymnasium problem of the baseline study instead of a world, e.g. taxi "
+        "(mode run; needs the gym extra; see docs/ecosystem.md)",
+    )
     p.add_argument("--subgoals", help='subgoal graph, e.g. "key1 -> key2 -> F" (mode run)')
     p.add_argument(
         "--seeds", type=int, default=core.DEFAULT_SEEDS, help="seeds 0..N-1 (default 10)"
@@ -53,6 +62,7 @@ def register(sub: SubParsers) -> None:
     p.add_argument("--out", default="audit", help="output folder (audit)")
     add_jobs(p)
     add_engine(p)
+    add_extension(p)
     p.add_argument("--bootstrap-seed", type=int, default=0, help="seed of the bootstrap (0)")
     add_results(p)
     p.set_defaults(func=run)
@@ -64,9 +74,10 @@ def _check_args(args: argparse.Namespace) -> None:
     check_counts(args, "episodes")
     check_at_least(args, 0, "bootstrap_seed")
     if args.mode == "run":
-        for name in ("world", "subgoals"):
-            if getattr(args, name) is None:
-                raise ParameterError(f"audit needs --{name} (or the mode validate)")
+        if args.world is None and args.problem is None:
+            raise ParameterError("audit needs --world or --problem (or the mode validate)")
+        if args.subgoals is None:
+            raise ParameterError("audit needs --subgoals (or the mode validate)")
 
 
 def _slug(text: str) -> str:
@@ -90,11 +101,19 @@ def run(args: argparse.Namespace) -> int:
 def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> None:
     from subgoal_rl.audit.plots import write_plots
 
+    config = LearnConfig(**extensions_of(args))
+    trials = None
+    if args.problem is not None:
+        from subgoal_rl.experiments.gym_baselines.audit import problem_trials
+
+        trials = problem_trials(args.problem, args.jobs)
     report = core.audit(
-        args.world,
+        args.world or args.problem,
         args.subgoals,
         args.seeds,
         args.episodes,
+        config=config,
+        trials=trials,
         engine=args.engine,
         workers=args.jobs,
         cache=cache,

@@ -12,9 +12,11 @@ from subgoal_rl.audit.core import DEFAULT_HORIZON, default_horizon
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
+    add_extension,
     add_learning,
     add_world,
     check_at_least,
+    extensions_of,
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
@@ -68,6 +70,7 @@ def register(sub: SubParsers) -> None:
         "this many episodes (default %(default)s; set it to --episodes to stop at the horizon)",
     )
     add_learning(p)
+    add_extension(p)
     p.add_argument(
         "--temperature",
         type=float,
@@ -116,6 +119,7 @@ def run(args: argparse.Namespace) -> int:
         beta=args.beta,
         delta=None if args.delta is None else parse_floats("--delta", args.delta),
         control=args.control,
+        **extensions_of(args),
     )
     result = engine.run(dynamics, graph, config, engine=args.engine)
     if args.json:

@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import TypeAlias
+from typing import Any, TypeAlias
 
 from subgoal_rl import validate
-from subgoal_rl.config import CONTROLS, LearnConfig
+from subgoal_rl.config import CONTROLS, EXTENSIONS, LearnConfig
 from subgoal_rl.engine import ENGINES
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments.plots import plots_available
@@ -162,6 +162,35 @@ def add_learning(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--gamma", type=float, default=defaults.gamma, help="discount factor (default %(default)s)"
     )
+
+
+def add_extension(parser: argparse.ArgumentParser) -> None:
+    """Add ``--extension NAME`` (:data:`subgoal_rl.config.EXTENSIONS`) and ``--slip P`` (E-2).
+
+    Both are off by default: the paper's method.
+    """
+    parser.add_argument(
+        "--extension",
+        action="append",
+        default=[],
+        choices=tuple(EXTENSIONS),
+        help="a learner extension beyond the paper (spec/extensions.md): E-1 judges the "
+        "subgoals against the goal table Q_F, for rewards of any sign and scale; "
+        "E-1-informed and E-1-moved are its rejected candidates (default: none, the paper)",
+    )
+
+    parser.add_argument(
+        "--slip",
+        type=float,
+        default=0.0,
+        help="extension E-2: the probability that a move goes to a perpendicular direction "
+        "instead (spec/extensions.md; default 0, the paper's deterministic moves)",
+    )
+
+
+def extensions_of(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``--extension`` and ``--slip`` values as the fields of a :class:`LearnConfig`."""
+    return {"extensions": tuple(args.extension), "slip": args.slip}
 
 
 def add_jobs(where: Group) -> None:

@@ -10,11 +10,13 @@ from subgoal_rl.commands.options import (
     SubParsers,
     add_dask,
     add_engine,
+    add_extension,
     add_jobs,
     add_results,
     check_at_least,
     check_counts,
     check_seeds,
+    extensions_of,
     plots_wanted,
 )
 from subgoal_rl.experiments import plots, report, store
@@ -56,6 +58,7 @@ def register(sub: SubParsers) -> None:
         default=MAX_EPISODES,
         help=f"bound on episodes while the optimal path is not found (default {MAX_EPISODES})",
     )
+    add_extension(p)
     add_dask(p)
     add_results(p)
     p.set_defaults(func=run)
@@ -82,12 +85,15 @@ def run(args: argparse.Namespace) -> int:
         cache=cache,
         progress=progress,
         backend=backend,
+        **extensions_of(args),
     )
     by_name = {r.table.name: r for r in results}
     texts = []
     files: dict[Path, bytes] = {}
     for result in results:
-        prov = store.provenance(table_jobs([result.table], seeds, args.engine, args.max_episodes))
+        prov = store.provenance(
+            table_jobs([result.table], seeds, args.engine, args.max_episodes, **extensions_of(args))
+        )
         files[out / f"{result.table.name}.json"] = store.json_bytes(report.table_json(result, prov))
         files[out / f"{result.table.name}.csv"] = report.table_csv(result).encode("utf-8")
         files[out / f"{result.table.name}_long.csv"] = report.table_long_csv(result).encode()

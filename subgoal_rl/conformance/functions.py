@@ -14,6 +14,7 @@ from typing import Any, cast
 import numpy as np
 
 from subgoal_rl import equations as eq
+from subgoal_rl import extensions as ext
 from subgoal_rl.config import LearnConfig, default_delta
 from subgoal_rl.conformance.codec import U64, Runs
 from subgoal_rl.control import control_step
@@ -150,7 +151,13 @@ def parse_graph(inp: Input) -> dict[str, Any]:
 
 
 def control(inp: Input) -> dict[str, Any]:
-    """One step of Fig. 3: ``{q_s, q_sub_s, c, d, graph, beta, delta, update_c, update_d}``."""
+    """One step of Fig. 3: ``{q_s, q_sub_s, c, d, graph, beta, delta, update_c, update_d}``.
+
+    The cases of the extensions suite add ``judgement`` (``"paper"``, ``"goal"``,
+    ``"informed"``, ``"moved"``) and ``q_f_s`` (the row Q_F(s, .), or null); without them the
+    judgement is the paper's.
+    """
+    q_f_s = inp.get("q_f_s")
     result = control_step(
         _arr(inp["q_s"]),
         _rows(inp, "q_sub_s", "q_s"),
@@ -161,6 +168,8 @@ def control(inp: Input) -> dict[str, Any]:
         inp["delta"],
         update_c=inp["update_c"],
         update_d=inp["update_d"],
+        judgement=inp.get("judgement", "paper"),
+        q_f_s=None if q_f_s is None else _arr(q_f_s),
     )
     decisions = [
         {"subgoal": dec.subgoal, "verdict": dec.verdict.value, "d_circ": dec.d_circ}
@@ -189,7 +198,7 @@ def seed_value(value: Any) -> int:
         return value.value
     if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= PLAIN_INT_LIMIT:
         raise ParameterError(
-            "seed must be an integer in 0 .. 2^53 or {\"u64\": DECIMAL} (0 .. 2^64 - 1), "
+            'seed must be an integer in 0 .. 2^53 or {"u64": DECIMAL} (0 .. 2^64 - 1), '
             f"got {value!r}"
         )
     return value
@@ -263,6 +272,7 @@ def trial(inp: Input) -> dict[str, Any]:
         selector=inp["selector"],
         epsilon=inp["epsilon"],
         max_episodes=inp["max_episodes"],
+        extensions=inp.get("extensions", ()),
     )
     result = run_trial(dyn, graph, config)
     out: dict[str, Any] = {
@@ -277,7 +287,30 @@ def trial(inp: Input) -> dict[str, Any]:
     if inp["tables"]:
         out["q"] = result.q
         out["q_sub"] = result.q_sub
+        if result.q_f is not None:
+            out["q_f"] = result.q_f
     return out
+
+
+def goal_q_tilde(inp: Input) -> FloatArray:
+    """Eq. (E-1.2): ``{q_f_s, q_sub_s, c, d, downstream}``."""
+    return ext.goal_q_tilde(
+        _arr(inp["q_f_s"]),
+        _rows(inp, "q_sub_s", "q_f_s"),
+        _arr(inp["c"]),
+        _arr(inp["d"]),
+        inp["downstream"],
+    )
+
+
+def informed_preconditions_hold(inp: Input) -> bool:
+    """Eq. (E-1.3): ``{q_i, q_f_tilde_i}``."""
+    return ext.informed_preconditions_hold(_arr(inp["q_i"]), _arr(inp["q_f_tilde_i"]))
+
+
+def moved_preconditions_hold(inp: Input) -> bool:
+    """Eq. (E-1.4): ``{q_i, q_tilde_i}``."""
+    return ext.moved_preconditions_hold(_arr(inp["q_i"]), _arr(inp["q_tilde_i"]))
 
 
 HANDLERS: dict[str, Handler] = {
@@ -303,5 +336,8 @@ HANDLERS: dict[str, Handler] = {
     "dynamics": dynamics,
     "greedy_rollout": rollout,
     "trial": trial,
+    "goal_q_tilde": goal_q_tilde,
+    "informed_preconditions_hold": informed_preconditions_hold,
+    "moved_preconditions_hold": moved_preconditions_hold,
 }
 """The function name of a request -> its handler."""

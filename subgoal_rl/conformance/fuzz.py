@@ -3,7 +3,8 @@
 ``subgoal-rl conformance --program CMD --random N --seed S`` runs what :func:`random_records`
 builds: for every function of the vectors, N inputs drawn from a generator seeded with S
 (random rows with ties, zeros and -0.0, random DAGs and graph texts, random maps, short
-trials), each with the reference's answer computed in this process. The records have the
+trials; in the extensions suite control steps and trials under the judgements of E-1 too),
+each with the reference's answer computed in this process. The records have the
 layout of the stored vectors, so the harness sends and judges them in the same way.
 
 Every input lies in its function's domain, or has exactly one fault (an unreachable goal, a
@@ -250,6 +251,50 @@ def _trial(rnd: Rnd) -> Input:
     }
 
 
+def _goal_q_tilde(rnd: Rnd) -> Input:
+    inp = _q_tilde(rnd)
+    return {
+        "q_f_s": inp["q"],
+        "q_sub_s": inp["q_sub"],
+        "c": inp["c"],
+        "d": inp["d"],
+        "downstream": inp["downstream"],
+    }
+
+
+def _with_judgement(rnd: Rnd, inp: Input) -> Input:
+    """A ``control_step`` input under a judgement of E-1 (or the paper's, with or without keys).
+
+    One in twenty has the single fault of a missing or a stray ``q_f_s``.
+    """
+    judgement = rnd.choice(["goal", "goal", "goal", "informed", "moved", "paper"])
+    uses_goal = judgement in ("goal", "informed")
+    if rnd.random() < 0.05:
+        uses_goal = not uses_goal
+    q_f_s = row(rnd, len(inp["q_s"])) if uses_goal else None
+    return {**inp, "judgement": judgement, "q_f_s": q_f_s}
+
+
+def _with_extension(rnd: Rnd, inp: Input) -> Input:
+    """A ``trial`` input with an extension of E-1; one in thirty has a bad list instead."""
+    extensions = [rnd.choice(["E-1", "E-1", "E-1-informed", "E-1-moved"])]
+    if rnd.random() < 0.03:
+        extensions = rnd.choice([["E-2"], ["E-1", "E-1-moved"]])
+    return {**inp, "extensions": extensions}
+
+
+EXTENDED: dict[str, Callable[[Rnd, Input], Input]] = {
+    "control_step": _with_judgement,
+    "trial": _with_extension,
+}
+"""The random cases of the extensions suite: inputs of these functions with those of E-1.
+
+They are cases of their own (``FUNCTION.random_e1_S_K``, suite ``extensions``), drawn from
+generators of their own, and made whenever a function of the extensions suite is selected:
+the paper's random cases are those drawn before E-1 existed, and a port of the paper alone
+passes ``--suite`` any of the paper's suites.
+"""
+
 GENERATORS: dict[str, Callable[[Rnd], Input]] = {
     "q_learning_update": _q_learning_update,
     "composite_q": _composite_q,
@@ -279,6 +324,12 @@ GENERATORS: dict[str, Callable[[Rnd], Input]] = {
     "dynamics": _dynamics,
     "greedy_rollout": _greedy_rollout,
     "trial": _trial,
+    "goal_q_tilde": _goal_q_tilde,
+    "informed_preconditions_hold": lambda rnd: {
+        "q_i": (pair := _pair(rnd))["q_i"],
+        "q_f_tilde_i": pair["q_tilde_i"],
+    },
+    "moved_preconditions_hold": _pair,
 }
 """One input generator per function of the vectors."""
 
@@ -289,13 +340,15 @@ def random_cases(count: int, seed: int, functions: list[str] | None = None) -> l
     Args:
         count: inputs per function (>= 1).
         seed: the seed of the generator (any int).
-        functions: the functions to draw for (default: all, in the order of the suites).
+        functions: the functions to draw for (default: all, in the order of the suites); with
+            one of the extensions suite, also the cases of :data:`EXTENDED`.
 
     Returns:
-        The cases, named ``FUNCTION.random_S_K``.
+        The cases, named ``FUNCTION.random_S_K`` (and ``FUNCTION.random_e1_S_K``).
     """
     cases: list[Case] = []
-    for name in functions or list(FUNCTIONS):
+    names = functions or list(FUNCTIONS)
+    for name in names:
         rnd = random.Random(f"{seed}/{name}")
         for k in range(count):
             cases.append(
@@ -306,6 +359,19 @@ def random_cases(count: int, seed: int, functions: list[str] | None = None) -> l
                     f"random input {k} of {name} (--random {count} --seed {seed})",
                 )
             )
+    if any(FUNCTIONS[name].suite == "extensions" for name in names):
+        for name, extend in EXTENDED.items():
+            rnd = random.Random(f"{seed}/{name}/E-1")
+            for k in range(count):
+                cases.append(
+                    Case(
+                        name,
+                        f"random_e1_{seed}_{k}",
+                        extend(rnd, GENERATORS[name](rnd)),
+                        f"random input {k} of {name} under E-1 (--random {count} --seed {seed})",
+                        in_suite="extensions",
+                    )
+                )
     return cases
 
 

@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -49,8 +49,8 @@ class Job:
         return {
             "world": self.world,
             "subgoals": self.subgoals,
-            "engine": engine.resolve(self.engine),
-            "config": asdict(self.config),
+            "engine": engine.resolve(self.engine, self.config.extensions),
+            "config": records.to_json(self.config),
         }
 
 

@@ -144,8 +144,10 @@ def row_jobs(
     seeds: Sequence[int],
     engine: str,
     max_episodes: int = MAX_EPISODES,
+    extensions: tuple[str, ...] = (),
+    slip: float = 0.0,
 ) -> list[Job]:
-    """The jobs of one row: one per seed, with the paper's parameters."""
+    """The jobs of one row: one per seed, with the paper's parameters (and the extensions)."""
     return [
         Job(
             table.world,
@@ -156,6 +158,8 @@ def row_jobs(
                 delta=row.delta,
                 control=table.control,
                 max_episodes=max(max_episodes, table.horizon),
+                extensions=extensions,
+                slip=slip,
             ),
             engine,
         )
@@ -168,12 +172,14 @@ def table_jobs(
     seeds: Sequence[int],
     engine: str,
     max_episodes: int = MAX_EPISODES,
+    extensions: tuple[str, ...] = (),
+    slip: float = 0.0,
 ) -> list[Job]:
     """Every job of the tables, in table, row, seed order."""
     jobs: list[Job] = []
     for table in tables:
         for row in table.rows:
-            jobs.extend(row_jobs(table, row, seeds, engine, max_episodes))
+            jobs.extend(row_jobs(table, row, seeds, engine, max_episodes, extensions, slip))
     return jobs
 
 
@@ -187,13 +193,16 @@ def run_tables(
     cache: Cache | None = None,
     progress: Callable[[int, int], None] | None = None,
     backend: Backend | None = None,
+    extensions: tuple[str, ...] = (),
+    slip: float = 0.0,
 ) -> list[TableResult]:
     """Run every row of every table for every seed (in parallel) and collect the results.
 
     Jobs shared by several tables (the same world, graph and parameters) run once.
     ``backend`` says where they run (default: local worker processes, see ``run_jobs``).
+    ``extensions`` and ``slip`` are those of every trial (``spec/extensions.md``).
     """
-    jobs = table_jobs(tables, seeds, engine, max_episodes)
+    jobs = table_jobs(tables, seeds, engine, max_episodes, extensions, slip)
     unique = list(dict.fromkeys(jobs))
     summaries = dict(
         zip(
@@ -207,7 +216,7 @@ def run_tables(
         rows = []
         for row in table.rows:
             row_summaries = tuple(
-                summaries[j] for j in row_jobs(table, row, seeds, engine, max_episodes)
+                summaries[j] for j in row_jobs(table, row, seeds, engine, max_episodes, extensions)
             )
             rows.append(RowResult(row, tuple(seeds), row_summaries, table.horizon))
         results.append(TableResult(table, tuple(rows)))

@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from subgoal_rl import records
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
@@ -115,7 +116,7 @@ class Sweep:
             "deltas": [None if d is None else list(d) for d in self.deltas],
             "temperatures": list(self.temperatures),
             "seeds": list(self.seeds),
-            "base": asdict(self.base),
+            "base": records.to_json(self.base),
             "engine": self.engine,
         }
 

@@ -9,8 +9,9 @@ deterministic search finds them (:mod:`.search`). Expected outputs are not here:
 
 Each suite is a module of tables, one table of rows per function under test (:mod:`.table`),
 after consensus-specs' test generators: :mod:`.equations`, :mod:`.graph`, :mod:`.control`,
-:mod:`.rng`, :mod:`.dynamics`, :mod:`.protocol` and :mod:`.trials`. :mod:`.model` defines
-:class:`Case` and the functions' spec sections; :mod:`.maps` the small maps.
+:mod:`.rng`, :mod:`.dynamics`, :mod:`.protocol`, :mod:`.trials` and :mod:`.extensions`
+(extension E-1). :mod:`.model` defines :class:`Case` and the functions' spec sections;
+:mod:`.maps` the small maps.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from __future__ import annotations
 from subgoal_rl.conformance.cases.control import control_cases
 from subgoal_rl.conformance.cases.dynamics import dynamics_cases
 from subgoal_rl.conformance.cases.equations import equation_cases
+from subgoal_rl.conformance.cases.extensions import extension_cases
 from subgoal_rl.conformance.cases.graph import graph_cases
 from subgoal_rl.conformance.cases.maps import (
     CORRIDOR,
@@ -57,6 +59,7 @@ __all__ = [
     "control_cases",
     "dynamics_cases",
     "equation_cases",
+    "extension_cases",
     "graph_cases",
     "protocol_cases",
     "rng_cases",
@@ -74,6 +77,7 @@ def all_cases() -> list[Case]:
         + dynamics_cases()
         + protocol_cases()
         + list(trial_cases())
+        + extension_cases()
     )
     order = {suite: k for k, suite in enumerate(SUITES)}
     return sorted(cases, key=lambda case: order[case.suite])

@@ -409,10 +409,18 @@ def _flush_to_zero() -> list[Table]:
         Row("above_smallest_normal", {"x": math.nextafter(SN, 1.0)}, "just above 2^-1022 is kept"),
         Row("zero", {"x": 0.0}, "0 stays 0"),
         Row("one", {"x": 1.0}, "1 stays 1"),
-        Row("negative", {"x": -1.0}, "x < 2^-1022 flushes every negative value: -1 gives +0.0",
-            FLUSH_MAGNITUDE),
-        Row("negative_zero", {"x": -0.0}, "-0.0 < 2^-1022: -0.0 gives +0.0, not -0.0",
-            FLUSH_MAGNITUDE),
+        Row(
+            "negative",
+            {"x": -1.0},
+            "x < 2^-1022 flushes every negative value: -1 gives +0.0",
+            FLUSH_MAGNITUDE,
+        ),
+        Row(
+            "negative_zero",
+            {"x": -0.0},
+            "-0.0 < 2^-1022: -0.0 gives +0.0, not -0.0",
+            FLUSH_MAGNITUDE,
+        ),
         Row("negative_subnormal", {"x": -5e-324}, "-5e-324 gives +0.0", FLUSH_MAGNITUDE),
         Row("negative_infinity", {"x": -INF}, "-inf gives +0.0", FLUSH_MAGNITUDE),
     )

@@ -5,8 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-SUITES: tuple[str, ...] = ("equations", "graph", "control", "rng", "dynamics", "protocol", "trials")
-"""The suites in the order a port implements them."""
+SUITES: tuple[str, ...] = (
+    "equations",
+    "graph",
+    "control",
+    "rng",
+    "dynamics",
+    "protocol",
+    "trials",
+    "extensions",
+)
+"""The suites in the order a port implements them (``extensions``: the opt-in E-1, last)."""
 
 VARIANTS: tuple[str, ...] = (
     "highest-index-ties",
@@ -22,6 +31,11 @@ VARIANTS: tuple[str, ...] = (
     "draws-unchecked",
     "seed-one-form",
     "delta-null-refused",
+    "goal-precondition-only",
+    "goal-d-circ-on-q",
+    "moved-q-i-nonzero",
+    "goal-reward-on-truncation",
+    "goal-truncation-terminal",
 )
 """Known wrong readings; a case's ``catches`` lists the ones it is built to expose."""
 
@@ -80,6 +94,15 @@ FUNCTIONS: dict[str, Info] = {
         ("learner#one-learning-step-at-s_t-fig-3", "protocol#the-measures", "randomness"),
         ("I-1", "I-2", "I-6", "I-7", "I-10", "I-11", "I-12", "I-13", "I-14", "I-16"),
     ),
+    "goal_q_tilde": Info(
+        "extensions", ("(E-1.2)",), ("extensions#eq-e-12", "numerics"), ("I-8", "I-14")
+    ),
+    "informed_preconditions_hold": Info(
+        "extensions", ("(E-1.3)",), ("extensions#eq-e-13", "judgement#eq-9"), ("I-3",)
+    ),
+    "moved_preconditions_hold": Info(
+        "extensions", ("(E-1.4)",), ("extensions#eq-e-14", "judgement#eq-9"), ("I-3",)
+    ),
 }
 """Every function a vector names, with where the spec states it."""
 
@@ -95,6 +118,8 @@ class Case:
     interpretations: tuple[str, ...] = ()
     catches: tuple[str, ...] = ()
     equations: tuple[str, ...] = ()
+    in_suite: str = ""
+    spec: tuple[str, ...] = ()
 
     @property
     def info(self) -> Info:
@@ -103,8 +128,12 @@ class Case:
 
     @property
     def suite(self) -> str:
-        """The suite the case belongs to."""
-        return self.info.suite
+        """The suite the case belongs to: its function's, unless the case names another.
+
+        The extensions suite holds ``control_step`` and ``trial`` cases of its own (with the
+        inputs ``judgement``, ``q_f_s`` and ``extensions``), apart from the paper's suites.
+        """
+        return self.in_suite or self.info.suite
 
     @property
     def full_name(self) -> str:
@@ -114,8 +143,7 @@ class Case:
     def manifest(self, spec_version: str) -> dict[str, Any]:
         """The case's manifest (every list sorted or in the spec's order)."""
         interps = sorted(
-            set(self.info.interpretations) | set(self.interpretations),
-            key=lambda s: int(s.split("-")[1]),
+            set(self.info.interpretations) | set(self.interpretations), key=interpretation_order
         )
         return {
             "case": self.full_name,
@@ -123,11 +151,18 @@ class Case:
             "function": self.function,
             "equations": list(self.equations or self.info.equations),
             "interpretations": interps,
-            "spec": [spec_link(name) for name in self.info.spec],
+            "spec": [spec_link(name) for name in self.spec or self.info.spec],
             "spec_version": spec_version,
             "catches": list(self.catches),
             "description": self.description,
         }
+
+
+def interpretation_order(name: str) -> tuple[int, int]:
+    """Sort key of an interpretation id: I-1 .. I-18, then E-I1, E-I2, ... of the extensions."""
+    if name.startswith("E-I"):
+        return (1, int(name[3:]))
+    return (0, int(name.split("-")[1]))
 
 
 def spec_link(name: str) -> str:

@@ -7,7 +7,9 @@ Methods (:data:`METHODS`):
 - ``shaping``: potential-based shaping on plain Q-learning, F = gamma Phi(s') - Phi(s), Phi the
   number of given subgoals achieved so far, Phi = 0 at the terminal state
   (:func:`subgoal_rl.gym.adapter.shaping_bonus`);
-- ``controlled``: the paper's method.
+- ``controlled``: the paper's method;
+- ``controlled-e1``: the paper's method with extension E-1, the judgement against the goal
+  table Q_F (``spec/extensions.md``).
 
 On the built-in worlds every method but ``shaping`` runs on the reference engine API
 (:func:`subgoal_rl.engine.run`, the fast engine when there is one), which the adapter matches
@@ -34,7 +36,9 @@ from subgoal_rl.gym.adapter import learn, shortest_episode
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import load_world
 
-METHODS = ("none", "naive", "shaping", "controlled")
+METHODS = ("none", "naive", "shaping", "controlled", "controlled-e1")
+CONTROLLED = ("controlled", "controlled-e1")
+"""The methods that run the coefficient control (their records keep the c and d history)."""
 HISTORY_POINTS = 200
 """The c and d histories kept in a record are sampled at about this many episodes."""
 
@@ -124,6 +128,7 @@ def run_task(task: Task, episodes: int | None = None, max_episodes: int | None =
         max_episodes=max(horizon, problem.max_episodes if max_episodes is None else max_episodes),
         seed=task.seed,
         control="off" if task.method == "naive" else "on",
+        extensions=("E-1",) if task.method == "controlled-e1" else (),
     )
     if problem.world is not None and task.method != "shaping":
         dyn = load_world(problem.world)
@@ -160,7 +165,7 @@ def run_task(task: Task, episodes: int | None = None, max_episodes: int | None =
         c={n: float(c[horizon - 1, i]) for i, n in enumerate(names)},
         d={n: float(d[horizon - 1, i]) for i, n in enumerate(names)},
         lengths=list(result.greedy_lengths),
-        history=_history(names, c, d) if task.method == "controlled" else {},
+        history=_history(names, c, d) if task.method in CONTROLLED else {},
     )
 
 

@@ -14,6 +14,8 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
   destination while the passenger waits".
 - ``taxi-paper``: the same, its rewards mapped to the paper's convention (+1 the delivery,
   -1 an illegal action, 0 otherwise: the goal is the only positive reward).
+- ``gw2-cost``, ``gw2x-cost``, ``gw3-cost``: those worlds with a step cost of 0.01 taken from
+  every reward (run on the adapter), for extension E-1 (``spec/extensions.md``).
 - ``doorkey5``, ``doorkey6``: Minigrid ``MiniGrid-DoorKey-5x5-v0`` / ``6x6``, tabular state
   (x, y, direction, carrying, door state) from the unwrapped env, actions left, right,
   forward, pickup, toggle. Subgoals ``key`` "the key is picked up", ``door`` "the door is
@@ -27,9 +29,9 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Hashable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium
 
@@ -204,6 +206,35 @@ def _world_problem(world: str) -> Problem:
     )
 
 
+STEP_COST = 0.01
+"""The step cost of the ``-cost`` variants of the built-in worlds (subtracted from every reward)."""
+
+
+def make_costly_world(world: str) -> Env:
+    """A built-in world's :class:`GridWorldEnv` with :data:`STEP_COST` taken from every reward.
+
+    Moves then give -0.01, bumps -1.01 and entering the goal 0.99: the optimal path is the
+    paper's, but Q is negative wherever it learnt only costs (``spec/extensions.md``, E-1).
+    """
+    env: Env = gymnasium.wrappers.TransformReward(GridWorldEnv(world), _minus_step_cost)
+    return env
+
+
+def _minus_step_cost(reward: SupportsFloat) -> float:
+    return float(reward) - STEP_COST
+
+
+def _costly_problem(world: str) -> Problem:
+    plain = _world_problem(world)
+    return replace(
+        plain,
+        name=f"{world}-cost",
+        title=f"{plain.title}, {STEP_COST} a step",
+        make_env=partial(make_costly_world, world),
+        world=None,
+    )
+
+
 def _taxi_problem(paper_rewards: bool) -> Problem:
     return Problem(
         name="taxi-paper" if paper_rewards else "taxi",
@@ -243,5 +274,6 @@ PROBLEMS: dict[str, Callable[[], Problem]] = {
     "taxi-paper": partial(_taxi_problem, True),
     "doorkey5": partial(_doorkey_problem, 5),
     "doorkey6": partial(_doorkey_problem, 6),
+    **{f"{world}-cost": partial(_costly_problem, world) for world in ("gw2", "gw2x", "gw3")},
 }
 """Every problem by name (made on demand: Minigrid is imported only for DoorKey)."""

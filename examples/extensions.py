@@ -1,0 +1,166 @@
+"""The subgoal audit with and without extension E-1 on tasks with a step cost (docs/extensions.md).
+
+For every problem and judgement (the paper's, E-1 and E-1's rejected candidates), audits the
+problem's correct and wrong subgoal structures over seeds 0..N-1 with the audit's rule
+(docs/audit.md) and prints, per subgoal, how many seeds call it harmful, how many have a
+decayed d (the rule's first test) and the median d at the horizon:
+
+    python examples/extensions.py --seeds 10 --out docs/extensions/audits.json.gz
+
+Needs the extra ``gym``. The trials run on the Gymnasium adapter (``problem_trials``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from subgoal_rl.audit import audit
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.experiments.gym_baselines.audit import problem_trials
+from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
+
+JUDGEMENTS: dict[str, tuple[str, ...]] = {
+    "paper": (),
+    "E-1": ("E-1",),
+    "E-1-informed": ("E-1-informed",),
+    "E-1-moved": ("E-1-moved",),
+}
+PLAN: dict[str, tuple[str, ...]] = {
+    "taxi": tuple(JUDGEMENTS),
+    "gw2-cost": ("paper", "E-1"),
+}
+"""The judgements run on each problem (the rejected candidates on Taxi only, for time: a run
+that never finds the optimum goes on to 3000 episodes on the adapter)."""
+STRUCTURES = ("correct", "wrong", "wrong-correct")
+
+
+def run(seeds: int, jobs: int) -> list[dict[str, Any]]:
+    """Every (problem, judgement, structure) audit, as rows of per-subgoal counts."""
+    rows: list[dict[str, Any]] = []
+    for problem, judgements in PLAN.items():
+        spec = PROBLEMS[problem]()
+        trials = problem_trials(problem, jobs)
+        for judgement in judgements:
+            config = LearnConfig(extensions=JUDGEMENTS[judgement])
+            for structure in STRUCTURES:
+                if structure not in spec.structures:
+                    continue
+                graph = spec.structures[structure]
+                start = time.perf_counter()
+                report = audit(problem, graph, seeds, config=config, trials=trials)
+                for name, verdict in report.verdicts().items():
+                    sub = report.subgoal(name)
+                    rows.append(
+                        {
+                            "problem": problem,
+                            "judgement": judgement,
+                            "structure": structure,
+                            "subgoals": graph,
+                            "subgoal": name,
+                            "wrong": name in spec.wrong,
+                            "verdict": verdict,
+                            "labels": list(sub.labels),
+                            "decayed": list(sub.decayed),
+                            "d": list(sub.d_final),
+                            "effect": list(sub.effect),
+                            "seconds": round(time.perf_counter() - start, 1),
+                        }
+                    )
+                print(f"{problem} {judgement} {graph}: {report.verdicts()}", file=sys.stderr)
+    return rows
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    """One line per audited subgoal: seeds harmful, seeds with d decayed, median d, verdict."""
+    lines = [
+        "| problem | judgement | subgoals | subgoal | seeds harmful | d decayed | median d "
+        "| median effect | verdict |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        n = len(r["labels"])
+        harmful = sum(label == "harmful" for label in r["labels"])
+        name = f"{r['subgoal']} (wrong)" if r["wrong"] else r["subgoal"]
+        lines.append(
+            f"| {r['problem']} | {r['judgement']} | `{r['subgoals']}` | {name} "
+            f"| {harmful}/{n} | {sum(r['decayed'])}/{n} | {statistics.median(r['d']):.2g} "
+            f"| {statistics.median(r['effect']):+g} | {r['verdict']} |"
+        )
+    return "\n".join(lines)
+
+
+def plot(rows: list[dict[str, Any]], out: Path) -> list[Path]:
+    """Per problem and structure: d at the horizon of each seed, per judgement, log scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for problem in dict.fromkeys(r["problem"] for r in rows):
+        mine = [r for r in rows if r["problem"] == problem and r["structure"] != "wrong-correct"]
+        judgements = list(dict.fromkeys(r["judgement"] for r in mine))
+        fig, ax = plt.subplots(figsize=(1.6 + 1.3 * len(judgements), 3.2))
+        for r in mine:
+            x = judgements.index(r["judgement"]) + (0.12 if r["wrong"] else -0.12)
+            d = [max(v, 1e-12) for v in r["d"]]
+            ax.scatter(
+                [x] * len(d), d, s=14, alpha=0.7,
+                color="tab:red" if r["wrong"] else "tab:blue",
+                label=f"{r['subgoal']} ({'wrong' if r['wrong'] else 'correct'}) alone",
+            )  # fmt: skip
+        ax.set_yscale("log")
+        ax.axhline(1e-3, color="grey", lw=0.8, ls="--")
+        ax.set_xticks(range(len(judgements)), judgements)
+        ax.set_ylabel("d at the horizon (per seed)")
+        ax.set_title(f"{problem}: the wrong and the correct subgoal, each alone", fontsize=9)
+        handles, labels = ax.get_legend_handles_labels()
+        unique = dict(zip(labels, handles, strict=True))
+        ax.legend(unique.values(), unique.keys(), fontsize=7, loc="lower left")
+        fig.tight_layout()
+        path = out / f"d-{problem}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def main() -> int:
+    """Run the audits (or, with --report, print the table of a records file)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 (default 10)")
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--out", type=Path, help="write the rows here (gzip-compressed JSON)")
+    parser.add_argument("--report", type=Path, help="print the table of this file and stop")
+    parser.add_argument("--plots", type=Path, help="with --report: write d-<problem>.png here")
+    args = parser.parse_args()
+    if args.report is not None:
+        rows = json.loads(gzip.decompress(args.report.read_bytes()))["rows"]
+        print(markdown(rows))
+        for path in plot(rows, args.plots) if args.plots is not None else []:
+            print(f"wrote {path}", file=sys.stderr)
+        return 0
+    start = time.perf_counter()
+    rows = run(args.seeds, args.jobs)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        payload = {
+            "command": "python examples/extensions.py " + " ".join(sys.argv[1:]),
+            "seconds": round(time.perf_counter() - start, 1),
+            "rows": rows,
+        }
+        args.out.write_bytes(gzip.compress((json.dumps(payload) + "\n").encode(), mtime=0))
+    print(markdown(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

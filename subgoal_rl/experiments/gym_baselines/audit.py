@@ -1,0 +1,74 @@
+"""The subgoal audit on a Gymnasium problem: its trials run by the adapter, one process each.
+
+:func:`problem_trials` is a :data:`subgoal_rl.audit.core.Trials` function, the contract the
+audit takes in place of its grid-world runner: each request becomes one
+:func:`subgoal_rl.gym.adapter.learn` run on a fresh environment of the problem, reset with the
+request's seed, with the optimum found by :func:`~subgoal_rl.gym.adapter.shortest_episode`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
+
+from subgoal_rl.audit.core import ArrayOutcome, TrialOutcome, TrialRequest, Trials
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym.adapter import learn, shortest_episode
+
+
+def run_request(problem: str, request: TrialRequest) -> ArrayOutcome:
+    """One audit trial on a fresh environment of ``problem`` (seed = the request's seed).
+
+    Raises:
+        ParameterError: an unknown problem, or invalid parameters.
+        GraphError: a subgoal the problem has no detector for.
+    """
+    spec = PROBLEMS[problem]()
+    graph = SubgoalGraph.parse(request.subgoals)
+    env = spec.make_env()
+    try:
+        seed = request.config.seed
+        optimal = shortest_episode(env, seed, state_key=spec.state_key, actions=spec.actions)
+        result = learn(
+            env,
+            graph,
+            {name: spec.detectors[name] for name in graph.subgoals if name in spec.detectors},
+            request.config,
+            state_key=spec.state_key,
+            actions=spec.actions,
+            optimal_length=optimal,
+        )
+    finally:
+        env.close()
+    return ArrayOutcome(result.first_arrival, result.first_optimal, result.d)
+
+
+def problem_trials(problem: str, workers: int | None = None) -> Trials:
+    """The audit's trials function of a Gymnasium problem of the baseline study.
+
+    Args:
+        problem: a name of :data:`~subgoal_rl.experiments.gym_baselines.problems.PROBLEMS`.
+        workers: worker processes (default: all cores; 1 runs in this process).
+
+    Returns:
+        The function running a batch of requests, outcomes in request order.
+
+    Raises:
+        ParameterError: an unknown problem, or fewer than one worker.
+    """
+    if problem not in PROBLEMS:
+        raise ParameterError(f"problem must be one of {sorted(PROBLEMS)}, got {problem!r}")
+    if workers is not None and workers < 1:
+        raise ParameterError(f"workers must be at least 1, got {workers}")
+
+    def run(requests: Sequence[TrialRequest]) -> Sequence[TrialOutcome]:
+        one = partial(run_request, problem)
+        if workers == 1:
+            return [one(r) for r in requests]
+        with ProcessPoolExecutor(workers) as pool:
+            return list(pool.map(one, requests))
+
+    return run
