@@ -1,15 +1,18 @@
 """The conformance harness, the reference program, the JavaScript port and broken variants.
 
 Checks: the reference conformance program and the Node port pass every vector of every suite;
-eighteen deliberately wrong readings of the spec (highest-index argmax ties, the preconditions
+twenty-five deliberately wrong readings of the spec (highest-index argmax ties, the preconditions
 (9) skipped, d° = (1/c_i) m instead of m / c_i, the update order upstream first, a greedy
 rollout capped at 200 steps, learning that stops only while the current episode is optimal, a
 flush by magnitude keeping the sign, a line of spaces taken as a grid row, a chain ``F``
 refused, a lone ``\r`` splitting graph chains, unchecked draws, a seed in one encoding only,
 ``delta: null`` refused; and of extension E-1: only (9) moved to Q~^F_i, d° left on Q~_i, the
 test != 0 of (E-1.4) applied to Q_i too, r_F given on a truncation, Q_F not bootstrapped on a
-truncation) each fail every case built to catch them, for the rule and not by
-crashing; the harness compares exactly
+truncation; and of extension E-2: the slip's uniform U' drawn before the action's U, a U'
+drawn when p = 0 too, the two perpendicular actions swapped, the tables updated at the executed
+action, the thresholds inclusive (u <= t), the second threshold as fl(fl(1 - p) + fl(0.5 p)),
+the slips on the low end of [0, 1) (u < p)) each fail every case built to catch them, for the
+rule and not by crashing; the harness compares exactly
 (float bits, types), reports each failure with its spec section and equations, ends with
 ``N passed, N failed`` and exits 1 on a failure; a program that dies or hangs fails its cases.
 """
@@ -35,13 +38,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from subgoal_rl import cli, control, loop, rng
+from subgoal_rl import cli, control, learner, loop, rng
 from subgoal_rl import equations as eq
 from subgoal_rl import extensions as ext
 from subgoal_rl.conformance import codec, functions, fuzz, harness, reference
 from subgoal_rl.conformance.cases import VARIANTS
 from subgoal_rl.errors import GraphError, MapError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.worlds import slip
 
 from .conftest import REPO
 
@@ -303,6 +307,120 @@ def _goal_on_truncation(*, reward: bool, terminal: bool) -> Callable[[pytest.Mon
     return lambda mp: mp.setattr(loop.GoalTable, "update", update)
 
 
+def _slip_as(mp: pytest.MonkeyPatch, wrong: Callable[..., int]) -> None:
+    """Replace the slipped action (E-2.1) where the harness and the learner call it."""
+    mp.setattr(slip, "slipped_action", wrong)
+    mp.setattr(loop, "slipped_action", wrong)
+
+
+class _Reordered(rng.SplitMix64):
+    """The trial's generator with its uniforms in another order (see ``_uniforms_as``)."""
+
+    swap = False  # U' before U: each step's pair of uniforms swapped
+    skip = False  # one uniform more a step, unused (drawn for p = 0 too)
+
+    def uniform(self) -> float:
+        if self.skip:
+            u = super().uniform()
+            super().uniform()
+            return u
+        pending: list[float] = self.__dict__.setdefault("pending", [])
+        if pending:
+            return pending.pop()
+        first = super().uniform()
+        pending.append(first)
+        return super().uniform()
+
+
+def _uniforms_as(mp: pytest.MonkeyPatch, *, swap: bool, when: Callable[[float], bool]) -> None:
+    """Trials whose slip satisfies ``when`` run on a reordered generator."""
+    honest = learner.run_episodes
+    kind = type("Reordered", (_Reordered,), {"swap": swap, "skip": not swap})
+
+    def run(world: Any, tables: Any, n: int, graph: Any, cfg: Any, *rest: Any) -> Any:
+        with pytest.MonkeyPatch.context() as inner:
+            if when(cfg.slip):
+                inner.setattr(loop, "SplitMix64", kind)
+            return honest(world, tables, n, graph, cfg, *rest)
+
+    mp.setattr(learner, "run_episodes", run)
+
+
+def _slip_drawn_first(mp: pytest.MonkeyPatch) -> None:
+    # U' drawn before the action's U: each step's two uniforms in the other order.
+    _uniforms_as(mp, swap=True, when=lambda p: p > 0.0)
+
+
+def _slip_drawn_at_zero(mp: pytest.MonkeyPatch) -> None:
+    # U' drawn (and unused) when p = 0 too: every step takes two uniforms.
+    _uniforms_as(mp, swap=False, when=lambda p: p == 0.0)
+
+
+def _slip_perpendiculars_swapped(mp: pytest.MonkeyPatch) -> None:
+    # (a + 3) % 4 on the first slip interval, (a + 1) % 4 on the second.
+    honest = slip.slipped_action
+
+    def wrong(action: int, p: float, u: float, *, check: bool = True) -> int:
+        x = honest(action, p, u, check=check)
+        return {(action + 1) % 4: (action + 3) % 4, (action + 3) % 4: (action + 1) % 4}.get(x, x)
+
+    _slip_as(mp, wrong)
+
+
+def _slip_updates_executed(mp: pytest.MonkeyPatch) -> None:
+    # Q, the Q_i and Q_F updated at the executed action x_t instead of the chosen a_t.
+    honest_slip, honest_update, honest_goal = (
+        slip.slipped_action, loop.update_values, loop.GoalTable.update,
+    )  # fmt: skip
+    executed: list[int] = []
+    used: list[int] = [0]
+
+    def slipped(action: int, p: float, u: float, *, check: bool = True) -> int:
+        x = honest_slip(action, p, u, check=check)
+        executed[:] = [x]
+        return x
+
+    def update(tables: Any, rows: Any, rows_next: Any, action: int, *rest: Any) -> None:
+        used[0] = executed.pop() if executed else action
+        honest_update(tables, rows, rows_next, used[0], *rest)
+
+    def goal(self: loop.GoalTable, rows: Any, rows_next: Any, _: int, *rest: Any) -> None:
+        honest_goal(self, rows, rows_next, used[0], *rest)
+
+    mp.setattr(loop, "slipped_action", slipped)
+    mp.setattr(loop, "update_values", update)
+    mp.setattr(loop.GoalTable, "update", goal)
+
+
+def _slip_with(rule: Callable[[int, float, float, float, float], int]) -> Callable[..., int]:
+    """A slipped action by ``rule(action, p, u, t1, t2)``, with the honest argument checks."""
+    honest = slip.slipped_action
+
+    def wrong(action: int, p: float, u: float, *, check: bool = True) -> int:
+        honest(action, p, u, check=check)  # the same checks
+        t1, t2 = slip.thresholds(p)
+        return rule(int(action), float(p), float(u), t1, t2) % 4
+
+    return wrong
+
+
+def _slip_thresholds_inclusive(mp: pytest.MonkeyPatch) -> None:
+    # u <= t instead of u < t.
+    _slip_as(mp, _slip_with(lambda a, p, u, t1, t2: a if u <= t1 else a + 1 if u <= t2 else a + 3))
+
+
+def _slip_threshold_sum(mp: pytest.MonkeyPatch) -> None:
+    # The second threshold as fl(fl(1 - p) + fl(0.5 p)) (1 - p/2 in another rounding order).
+    _slip_as(mp, _slip_with(lambda a, p, u, t1, t2: a if u < t1 else a + 1
+                            if u < (1.0 - p) + 0.5 * p else a + 3))  # fmt: skip
+
+
+def _slip_interval_low(mp: pytest.MonkeyPatch) -> None:
+    # The slips on the low end of [0, 1): u < p/2 clockwise, u < p counter-clockwise.
+    _slip_as(mp, _slip_with(lambda a, p, u, t1, t2: a + 1 if u < 0.5 * p else a + 3
+                            if u < p else a))  # fmt: skip
+
+
 BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "highest-index-ties": _highest_index_ties,
     "preconditions-skipped": _preconditions_skipped,
@@ -322,6 +440,13 @@ BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "moved-q-i-nonzero": _moved_q_i_nonzero,
     "goal-reward-on-truncation": _goal_on_truncation(reward=True, terminal=False),
     "goal-truncation-terminal": _goal_on_truncation(reward=False, terminal=True),
+    "slip-drawn-first": _slip_drawn_first,
+    "slip-drawn-at-zero": _slip_drawn_at_zero,
+    "slip-perpendiculars-swapped": _slip_perpendiculars_swapped,
+    "slip-updates-executed": _slip_updates_executed,
+    "slip-thresholds-inclusive": _slip_thresholds_inclusive,
+    "slip-threshold-sum": _slip_threshold_sum,
+    "slip-interval-low": _slip_interval_low,
 }
 
 

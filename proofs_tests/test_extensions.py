@@ -17,6 +17,7 @@ Checks, each named by the equation or claim:
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -30,7 +31,7 @@ from subgoal_rl.config import EXTENSIONS, Judgement, LearnConfig
 from subgoal_rl.control import ControlResult, Verdict, control_step
 from subgoal_rl.engine import resolve
 from subgoal_rl.engine import run as engine_run
-from subgoal_rl.errors import ParameterError
+from subgoal_rl.errors import ArrayError, ParameterError
 from subgoal_rl.experiments.backends import Job
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import run_trial
@@ -311,3 +312,21 @@ def test_slip_needs_the_four_grid_actions() -> None:
     cfg = LearnConfig(episodes=1, seed=0, slip=0.1)
     with pytest.raises(ParameterError, match="needs the 4 grid actions, not 6"):
         run_request("taxi", TrialRequest("pickup -> F", cfg, False))
+
+
+@pytest.mark.parametrize(
+    ("function", "second"),
+    [
+        (ext.moved_preconditions_hold, "q_tilde_i"),
+        (ext.informed_preconditions_hold, "q_tilde_i"),
+    ],
+)
+def test_candidate_preconditions_name_the_bad_row(function: Any, second: str) -> None:
+    # The errors name the row at fault (the argument checks of (E-1.3) and (E-1.4)).
+    good, bad = np.array([0.5, 0.1]), np.array([0.5, float("nan")])
+    with pytest.raises(ArrayError, match=r"^q_i "):
+        function(bad, good)
+    with pytest.raises(ArrayError, match=rf"^{second} "):
+        function(good, bad)
+    with pytest.raises(ArrayError, match=rf"^q_i has 2 actions but {second} has 1"):
+        function(good, np.array([0.5]))

@@ -96,27 +96,59 @@ def test_every_interpretation_is_exercised(records: list[dict[str, Any]]) -> Non
 
 def test_the_extensions_suite_holds_e1(records: list[dict[str, Any]]) -> None:
     """E-1's cases: the three functions of (E-1.2)-(E-1.4), control steps under every
-    judgement, trials under every extension with Q_F in the tables, and none elsewhere."""
+    judgement, trials under every extension with Q_F in the tables, and none elsewhere
+    (E-2's ``slipped_action`` and slip trials are in this suite too)."""
     ext = [r for r in records if r["manifest"]["suite"] == "extensions"]
     assert {r["manifest"]["function"] for r in ext} == {
         "goal_q_tilde", "informed_preconditions_hold", "moved_preconditions_hold",
-        "control_step", "trial",
+        "control_step", "trial", "slipped_action",
     }  # fmt: skip
     steps = [codec.decode(r["input"]) for r in ext if r["manifest"]["function"] == "control_step"]
     assert {s["judgement"] for s in steps} >= {"paper", "goal", "informed", "moved"}
     assert all({"judgement", "q_f_s"} <= set(s) for s in steps)
     trials = {r["manifest"]["case"]: r for r in ext if r["manifest"]["function"] == "trial"}
-    named = {tuple(codec.decode(r["input"])["extensions"]) for r in trials.values()}
+    named = {tuple(codec.decode(r["input"]).get("extensions", ())) for r in trials.values()}
     assert {("E-1",), ("E-1-informed",), ("E-1-moved",)} <= named
     assert "q_f" in trials["trial.e1_bumps"]["output"]
     assert "q_f" not in trials["trial.moved_bumps"]["output"]
     others = [r for r in records if r["manifest"]["suite"] != "extensions"]
-    assert not [r for r in others if {"judgement", "q_f_s", "extensions"} & set(r["input"])]
+    assert not [r for r in others if {"judgement", "q_f_s", "extensions", "slip"} & set(r["input"])]
     paper_of = codec.decode(trials["trial.e1_bumps"]["input"])
     paper = codec.decode(generate.vector(cases.Case("trial", "x", {**paper_of, "extensions": []},
                                                     "the paper"))["output"])  # fmt: skip
     e1 = codec.decode(trials["trial.e1_bumps"]["output"])
     assert paper["d"] != e1["d"]  # E-1's verdicts differ from the paper's on this trial
+
+
+def test_the_extensions_suite_holds_e2(records: list[dict[str, Any]]) -> None:
+    """E-2's cases: (E-2.1) for every action on both sides of both thresholds, the tiny and
+    the large p, every invalid argument; slip trials with their tables, of which slip 0
+    (and -0.0) are the paper's trial bit for bit and a tiny positive slip is not (it draws)."""
+    by_name = {r["manifest"]["case"]: r for r in records}
+    slipped = [r for r in records if r["manifest"]["function"] == "slipped_action"]
+    inputs = [codec.decode(r["input"]) for r in slipped if "output" in r]
+    assert {i["action"] for i in inputs} == {0, 1, 2, 3}
+    outputs = {r["output"] for r in slipped if "output" in r}
+    assert outputs == {0, 1, 2, 3}
+    for r in slipped:
+        if "output" in r:
+            i = codec.decode(r["input"])
+            assert r["output"] != (i["action"] + 2) % 4  # never the opposite action
+    assert {"ParameterError"} == {r["error"] for r in slipped if "error" in r}
+    assert {"p", "action", "u"} <= {
+        r["manifest"]["case"].split(".")[1].split("_")[0] for r in slipped if "error" in r
+    }
+    paper = by_name["trial.series"]
+    for name in ("trial.slip_zero_is_the_paper", "trial.slip_negative_zero"):
+        assert by_name[name]["output"] == paper["output"], name
+        assert {**codec.decode(by_name[name]["input"]), "slip": 0.0} == {
+            **codec.decode(paper["input"]),
+            "slip": 0.0,
+        }
+    assert by_name["trial.slip_tiny_draws"]["output"] != paper["output"]
+    assert by_name["trial.slip_series"]["output"] != paper["output"]
+    assert "q_f" in by_name["trial.slip_e1"]["output"]
+    assert by_name["slipped_action.tiny_p_above_2_54"]["output"] != 2  # p < 2^-53 slips here
 
 
 def test_every_variant_has_catching_cases(records: list[dict[str, Any]]) -> None:

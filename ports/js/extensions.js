@@ -1,5 +1,6 @@
-// Extension E-1 (spec/extensions.md): the judgement against a goal table Q_F, and the two
-// rejected candidates kept beside it. Off unless a trial names it in `extensions`.
+// Extensions (spec/extensions.md). E-1: the judgement against a goal table Q_F, and the two
+// rejected candidates kept beside it; off unless a trial names it in `extensions`. E-2: the
+// slip of a move (the trial's `slip` p, 0 by default: no slip, no draw).
 import * as eq from "./equations.js";
 
 /** The extensions a trial may name, and the judgement of the control each selects. */
@@ -51,4 +52,24 @@ export function checkJudgement(judgement, qF, qS) {
   if (qF === null) throw new eq.ParameterError(`the judgement ${judgement} needs q_f_s`);
   eq.vector("q_f_s", qF);
   if (qF.length !== qS.length) throw new eq.ArrayError("q_f_s and q_s differ in length");
+}
+
+/** E-2: a slip probability p, 0 <= p < 1 (a finite number; a bool or a string refused). */
+export const checkSlip = (p, name = "p") => eq.interval(name, p, 0, 1, false, true);
+
+/**
+ * Eq. (E-2.1): the action executed for the intended action a under slip p with the uniform u:
+ * a if u < fl(1 - p), else (a + 1) % 4 if u < fl(1 - fl(0.5 p)), else (a + 3) % 4.
+ */
+export function slippedAction(action, p, u, check = true) {
+  if (check) {
+    if (!Number.isInteger(action) || action < 0 || action > 3) {
+      throw new eq.ParameterError(`action must be an integer in 0..3, got ${action}`);
+    }
+    checkSlip(p);
+    eq.interval("u", u, 0, 1, false, true);
+  }
+  if (u < 1.0 - p) return action;
+  if (u < 1.0 - 0.5 * p) return (action + 1) % 4;
+  return (action + 3) % 4;
 }

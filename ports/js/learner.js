@@ -72,6 +72,7 @@ export function checkConfig(p, graph) {
     selector: p.selector,
     epsilon: eq.interval("epsilon", p.epsilon, 0, 1, false, false),
     judgement: ext.judgementOf(p.extensions ?? []),
+    slip: ext.checkSlip(p.slip ?? 0, "slip"), // E-2 (0: the paper's deterministic moves)
   };
 }
 
@@ -114,7 +115,10 @@ export function runTrial(dyn, graph, params) {
     for (let t = 0; t < cfg.maxSteps; t++) {
       const qRows = qSub.map((table) => table.row(s));
       const a = select(eq.compositeQ(q.row(s), qRows, c, d, false), rng.uniform());
-      const k = s * 4 + a;
+      // step 2 under E-2 (E-2.1): U' after U, only when p > 0; the world steps with x_t,
+      // every table is updated at the chosen a_t with the executed action's outcome
+      const x = cfg.slip > 0 ? ext.slippedAction(a, cfg.slip, rng.uniform(), false) : a;
+      const k = s * 4 + x;
       const [s2, done, key] = [dyn.next[k], dyn.terminal[k] === 1, dyn.picked[k]];
       const row = q.row(s);
       row[a] = eq.qLearningUpdate(row[a], dyn.reward[k], done ? null : q.row(s2), cfg.alpha, cfg.gamma, false);

@@ -137,6 +137,7 @@ const HANDLERS = {
   goal_q_tilde: (i) => floats(ext.goalQTilde(i.q_f_s, i.q_sub_s, i.c, i.d, i.downstream)),
   informed_preconditions_hold: (i) => ext.informedPreconditionsHold(i.q_i, i.q_f_tilde_i),
   moved_preconditions_hold: (i) => ext.movedPreconditionsHold(i.q_i, i.q_tilde_i),
+  slipped_action: (i) => ext.slippedAction(i.action, i.p, i.u),
 };
 
 function respond(line) {

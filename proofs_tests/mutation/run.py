@@ -67,10 +67,13 @@ MODULES: dict[str, str] = {
     "learner": "subgoal_rl/learner.py",
     "loop": "subgoal_rl/loop.py",
     "config": "subgoal_rl/config.py",
+    "extensions": "subgoal_rl/extensions.py",
+    "slip": "subgoal_rl/worlds/slip.py",
 }
 
 _GOLDEN = "proofs_tests/test_golden.py::test_golden_trial_bit_for_bit"
 _MUTANTS = "proofs_tests/test_mutants.py"
+_EXTENSIONS = "proofs_tests/test_extensions.py"
 _TRIAL = [
     "proofs_tests/test_learner.py",
     f"{_GOLDEN}[gw2_none_seed0_200-reference]",
@@ -95,6 +98,7 @@ SELECTION: dict[str, list[str]] = {
         "proofs_tests/test_control.py",
         "proofs_tests/test_errors.py",
         _MUTANTS,
+        _EXTENSIONS,
     ],
     "graph": [
         "proofs_tests/test_graph.py",
@@ -112,8 +116,10 @@ SELECTION: dict[str, list[str]] = {
         _MUTANTS,
     ],
     "learner": _TRIAL,
-    "loop": _TRIAL,
-    "config": _TRIAL,
+    "loop": [*_TRIAL, _EXTENSIONS],
+    "config": [*_TRIAL, _EXTENSIONS],
+    "extensions": [_EXTENSIONS, "proofs_tests/test_conformance.py"],
+    "slip": ["proofs_tests/test_slip.py", _EXTENSIONS],
 }
 
 PROFILE = {"max_examples": 100, "derandomize": True, "database": None, "deadline": None,

@@ -23,6 +23,7 @@ from subgoal_rl.graph import GOAL, SubgoalGraph
 from subgoal_rl.learner import greedy_rollout, run_trial
 from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw, softmax_draw, to_uniform
 from subgoal_rl.validate import FloatArray
+from subgoal_rl.worlds import slip
 from subgoal_rl.worlds.dynamics import DEFAULT_MAX_STATES, Dynamics, build_dynamics
 from subgoal_rl.worlds.maps import parse_map
 
@@ -256,7 +257,11 @@ def rollout(inp: Input) -> int | None:
 
 
 def trial(inp: Input) -> dict[str, Any]:
-    """A whole learning trial (see ``spec/vectors/README.md`` for the fields)."""
+    """A whole learning trial (see ``spec/vectors/README.md`` for the fields).
+
+    The cases of the extensions suite may add ``extensions`` (E-1) and ``slip`` (E-2, the
+    slip probability p); without them the trial is the paper's.
+    """
     dyn = _world(inp["map"])
     graph = _graph({"subgoals": inp["subgoals"], "edges": inp["edges"]})
     config = LearnConfig(
@@ -273,6 +278,7 @@ def trial(inp: Input) -> dict[str, Any]:
         epsilon=inp["epsilon"],
         max_episodes=inp["max_episodes"],
         extensions=inp.get("extensions", ()),
+        slip=inp.get("slip", 0.0),
     )
     result = run_trial(dyn, graph, config)
     out: dict[str, Any] = {
@@ -313,6 +319,11 @@ def moved_preconditions_hold(inp: Input) -> bool:
     return ext.moved_preconditions_hold(_arr(inp["q_i"]), _arr(inp["q_tilde_i"]))
 
 
+def slipped_action(inp: Input) -> int:
+    """Eq. (E-2.1): ``{action, p, u}``, the action executed under slip probability p."""
+    return slip.slipped_action(inp["action"], inp["p"], inp["u"])
+
+
 HANDLERS: dict[str, Handler] = {
     "q_learning_update": q_learning_update,
     "composite_q": composite_q,
@@ -339,5 +350,6 @@ HANDLERS: dict[str, Handler] = {
     "goal_q_tilde": goal_q_tilde,
     "informed_preconditions_hold": informed_preconditions_hold,
     "moved_preconditions_hold": moved_preconditions_hold,
+    "slipped_action": slipped_action,
 }
 """The function name of a request -> its handler."""

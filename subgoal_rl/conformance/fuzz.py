@@ -3,7 +3,8 @@
 ``subgoal-rl conformance --program CMD --random N --seed S`` runs what :func:`random_records`
 builds: for every function of the vectors, N inputs drawn from a generator seeded with S
 (random rows with ties, zeros and -0.0, random DAGs and graph texts, random maps, short
-trials; in the extensions suite control steps and trials under the judgements of E-1 too),
+trials; in the extensions suite slipped actions of E-2, and control steps and trials under
+the judgements of E-1 and the slip of E-2 too),
 each with the reference's answer computed in this process. The records have the
 layout of the stored vectors, so the harness sends and judges them in the same way.
 
@@ -13,6 +14,7 @@ map over ``max_states``), so the order in which a port checks its inputs never m
 
 from __future__ import annotations
 
+import math
 import random
 from collections.abc import Callable
 from typing import Any
@@ -276,18 +278,48 @@ def _with_judgement(rnd: Rnd, inp: Input) -> Input:
 
 
 def _with_extension(rnd: Rnd, inp: Input) -> Input:
-    """A ``trial`` input with an extension of E-1; one in thirty has a bad list instead."""
+    """A ``trial`` input with an extension of E-1; one in thirty has a bad list instead.
+
+    Three in five also have a slip (E-2), which can be the one fault of an input with a good
+    list: one in thirty of them lies outside [0, 1).
+    """
     extensions = [rnd.choice(["E-1", "E-1", "E-1-informed", "E-1-moved"])]
-    if rnd.random() < 0.03:
+    bad_list = rnd.random() < 0.03
+    if bad_list:
         extensions = rnd.choice([["E-2"], ["E-1", "E-1-moved"]])
-    return {**inp, "extensions": extensions}
+    if rnd.random() < 0.4:
+        return {**inp, "extensions": extensions}
+    p = _slip(rnd)
+    if not bad_list and rnd.random() < 1 / 30:
+        p = rnd.choice([1.0, -0.1, 1.5])
+    if rnd.random() < 0.2:
+        extensions = []
+    return {**inp, "extensions": extensions, "slip": p}
+
+
+def _slip(rnd: Rnd) -> float:
+    """A slip probability in [0, 1): 0 (and -0.0), tiny, the usual, near 1, or uniform."""
+    return rnd.choice(
+        [0.0, -0.0, 0.1, 0.2, 0.5, 2.0**-55, 2.0**-53, 1.0 - 2.0**-53, rnd.random(), rnd.random()]
+    )
+
+
+def _slipped_action(rnd: Rnd) -> Input:
+    """Eq. (E-2.1): u often at a threshold or one ulp below it."""
+    p = _slip(rnd)
+    t1, t2 = 1.0 - p, 1.0 - 0.5 * p
+    u = rnd.choice([uniform(rnd), uniform(rnd), t1, t2, 1.0 - 2.0**-53, 0.0])
+    if (rnd.random() < 0.3 and u > 0.0) or u >= 1.0:
+        u = math.nextafter(u, 0.0)
+    return {"action": rnd.randint(0, 3), "p": p, "u": u}
 
 
 EXTENDED: dict[str, Callable[[Rnd, Input], Input]] = {
     "control_step": _with_judgement,
     "trial": _with_extension,
 }
-"""The random cases of the extensions suite: inputs of these functions with those of E-1.
+"""The random cases of the extensions suite: inputs of these functions with those of E-1
+(and, for ``trial``, often a ``slip`` of E-2).
 
 They are cases of their own (``FUNCTION.random_e1_S_K``, suite ``extensions``), drawn from
 generators of their own, and made whenever a function of the extensions suite is selected:
@@ -330,6 +362,7 @@ GENERATORS: dict[str, Callable[[Rnd], Input]] = {
         "q_f_tilde_i": pair["q_tilde_i"],
     },
     "moved_preconditions_hold": _pair,
+    "slipped_action": _slipped_action,
 }
 """One input generator per function of the vectors."""
 

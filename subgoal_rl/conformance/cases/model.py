@@ -15,7 +15,7 @@ SUITES: tuple[str, ...] = (
     "trials",
     "extensions",
 )
-"""The suites in the order a port implements them (``extensions``: the opt-in E-1, last)."""
+"""The suites in the order a port implements them (``extensions``: the opt-in E-1, E-2, last)."""
 
 VARIANTS: tuple[str, ...] = (
     "highest-index-ties",
@@ -36,6 +36,13 @@ VARIANTS: tuple[str, ...] = (
     "moved-q-i-nonzero",
     "goal-reward-on-truncation",
     "goal-truncation-terminal",
+    "slip-drawn-first",
+    "slip-drawn-at-zero",
+    "slip-perpendiculars-swapped",
+    "slip-updates-executed",
+    "slip-thresholds-inclusive",
+    "slip-threshold-sum",
+    "slip-interval-low",
 )
 """Known wrong readings; a case's ``catches`` lists the ones it is built to expose."""
 
@@ -102,6 +109,9 @@ FUNCTIONS: dict[str, Info] = {
     ),
     "moved_preconditions_hold": Info(
         "extensions", ("(E-1.4)",), ("extensions#eq-e-14", "judgement#eq-9"), ("I-3",)
+    ),
+    "slipped_action": Info(
+        "extensions", ("(E-2.1)",), ("extensions#eq-e-21", "randomness#the-uniform")
     ),
 }
 """Every function a vector names, with where the spec states it."""
