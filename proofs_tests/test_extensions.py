@@ -330,3 +330,27 @@ def test_candidate_preconditions_name_the_bad_row(function: Any, second: str) ->
         function(good, bad)
     with pytest.raises(ArrayError, match=rf"^q_i has 2 actions but {second} has 1"):
         function(good, np.array([0.5]))
+
+
+@given(goal_cases())
+def test_moved_candidate_judges_where_its_precondition_holds(data: GoalCase) -> None:
+    """Eq. (E-1.4): under "moved" a subgoal is judged iff (E-1.4) holds on its Q~_i (I-6)."""
+    case, _, _ = data
+    q_s, q_sub, _, _, graph, _, _ = case
+    result = _step(case, "moved", q_s, None)
+    c, d = case[2].copy(), case[3].copy()
+    for decision in result.decisions:
+        i = decision.subgoal
+        qt = eq.q_tilde(q_s, q_sub, c, d, graph.downstream(i))
+        judged = decision.verdict is not Verdict.PRECONDITIONS_FAILED
+        assert judged == ext.moved_preconditions_hold(q_sub[i], qt)
+        c[i], d[i] = result.c[i], result.d[i]  # the coefficients as updated in this step (I-6)
+
+
+def test_control_step_names_a_bad_goal_row() -> None:
+    q, graph = np.array([0.3, 0.1]), SubgoalGraph.parse("key1 -> F")
+    args = (q, np.array([[0.1, 0.5]]), np.ones(1), np.ones(1), graph, 0.99, [0.01])
+    with pytest.raises(ArrayError, match=r"^q_f_s must hold finite values"):
+        control_step(*args, judgement="goal", q_f_s=np.array([0.2, float("nan")]))
+    with pytest.raises(ArrayError, match=r"^q_s has 2 actions but q_f_s has 3"):
+        control_step(*args, judgement="goal", q_f_s=np.zeros(3))

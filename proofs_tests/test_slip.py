@@ -455,3 +455,54 @@ def test_bad_policies_and_gammas_are_refused() -> None:
         solve_optimal(dyn, 0.1, 0.9, warm_sweeps=-1)
     with pytest.raises(ArrayError):
         greedy_policy(np.array([[0.0, math.nan]]))
+
+
+def test_slipped_actions_refuses_bad_arrays() -> None:
+    """Eq. (E-2.1), the array form: shapes, actions and draws are checked, each by name."""
+    a, u = np.array([0, 1, 2, 3]), np.array([0.1, 0.2, 0.3, 0.4])
+    with pytest.raises(ArrayError, match=r"^actions has shape \(4,\) but u has shape \(3,\)"):
+        slipped_actions(a, 0.1, u[:3])
+    for bad in (np.array([0, 1, 2, 4]), np.array([-1, 1, 2, 3])):
+        with pytest.raises(ArrayError, match=r"^actions must lie in 0\.\.3"):
+            slipped_actions(bad, 0.1, u)
+    for draw in (1.0, -0.1, float("nan"), 2.0):
+        with pytest.raises(ArrayError, match=r"^u must lie in \[0\.0, 1\.0\)"):
+            slipped_actions(a, 0.1, np.array([0.1, 0.2, 0.3, draw]))
+    with pytest.raises(ParameterError, match=r"^u must"):
+        slipped_action(0, 0.1, 1.0)
+
+
+def test_slipped_actions_switch_exactly_at_the_thresholds() -> None:
+    """Eq. (E-2.1), the array form: u = t1 slips clockwise and u = t2 counter-clockwise."""
+    t1, t2 = thresholds(0.1)
+    u = np.array([np.nextafter(t1, 0.0), t1, np.nextafter(t2, 0.0), t2])
+    assert slipped_actions(np.zeros(4, dtype=np.int64), 0.1, u).tolist() == [0, 1, 1, 3]
+
+
+def test_expected_reward_weighs_each_outcome_by_its_probability() -> None:
+    """Eq. (E-2.2)'s r_pi: r(s, a) = (1-p) r(s, a) + p/2 r(s, a+1) + p/2 r(s, a+3)."""
+    dyn = load_world("gw3")
+    tables = outcome_distribution(dyn, 0.3)
+    r = dyn.reward
+    want = 0.7 * r + 0.15 * np.roll(r, -1, axis=1) + 0.15 * np.roll(r, -3, axis=1)
+    assert np.allclose(tables.expected_reward(), want, rtol=0, atol=1e-15)
+    assert not np.allclose(np.roll(r, -1, axis=1), np.roll(r, -3, axis=1))
+
+
+def test_slip_tables_are_frozen_and_need_four_actions() -> None:
+    """Eq. (E-2.1): the tables are immutable, and a world without 4 actions is refused."""
+    import dataclasses
+
+    dyn = load_world("gw2")
+    tables = outcome_distribution(dyn, 0.1)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        tables.p = 0.2  # type: ignore[misc]
+    three = dataclasses.replace(
+        dyn,
+        next_state=dyn.next_state[:, :3],
+        reward=dyn.reward[:, :3],
+        terminal=dyn.terminal[:, :3],
+        picked=dyn.picked[:, :3],
+    )
+    with pytest.raises(ArrayError, match=r"^the slip needs 4 actions .* got 3"):
+        outcome_distribution(three, 0.1)
