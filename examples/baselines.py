@@ -19,13 +19,11 @@ Needs the extras ``gym`` (Gymnasium, Minigrid) and, for the plots, ``plot`` (mat
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
+from subgoal_rl.experiments import store
 from subgoal_rl.experiments.gym_baselines.baselines import Record, run_tasks, tasks
 from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 from subgoal_rl.experiments.gym_baselines.report import (
@@ -33,19 +31,6 @@ from subgoal_rl.experiments.gym_baselines.report import (
     example_sections,
     write_plots,
 )
-
-
-def read(path: Path) -> dict[str, Any]:
-    """Load a records file (gzip-compressed if its name ends in .gz)."""
-    raw = path.read_bytes()
-    data: dict[str, Any] = json.loads(gzip.decompress(raw) if path.suffix == ".gz" else raw)
-    return data
-
-
-def write(path: Path, payload: dict[str, Any]) -> None:
-    """Write a records file (gzip-compressed, reproducibly, if its name ends in .gz)."""
-    raw = (json.dumps(payload) + "\n").encode("utf-8")
-    path.write_bytes(gzip.compress(raw, mtime=0) if path.suffix == ".gz" else raw)
 
 
 def main() -> int:
@@ -59,7 +44,9 @@ def main() -> int:
     parser.add_argument("--plots", type=Path, help="with --report: write the PNG plots here")
     args = parser.parse_args()
     if args.report is not None:
-        records = [Record.from_json(r) for path in args.report for r in read(path)["records"]]
+        records = [
+            Record.from_json(r) for path in args.report for r in store.read_records(path)["records"]
+        ]
         print(baseline_tables(records))
         print(example_sections(records))
         if args.plots is not None:
@@ -76,13 +63,12 @@ def main() -> int:
     records = run_tasks(todo, jobs=args.jobs, progress=progress)
     print(file=sys.stderr)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
         payload = {
             "command": "python examples/baselines.py " + " ".join(sys.argv[1:]),
             "seconds": round(time.perf_counter() - start, 1),
             "records": [r.to_json() for r in records],
         }
-        write(args.out, payload)
+        store.write_records(args.out, payload)
         print(f"wrote {args.out}", file=sys.stderr)
     print(baseline_tables(records))
     return 0

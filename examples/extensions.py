@@ -13,8 +13,6 @@ Needs the extra ``gym``. The trials run on the Gymnasium adapter (``problem_tria
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 import statistics
 import sys
 import time
@@ -23,6 +21,7 @@ from typing import Any
 
 from subgoal_rl.audit import audit
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.experiments import store
 from subgoal_rl.experiments.gym_baselines.audit import problem_trials
 from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 
@@ -143,7 +142,7 @@ def main() -> int:
     parser.add_argument("--plots", type=Path, help="with --report: write d-<problem>.png here")
     args = parser.parse_args()
     if args.report is not None:
-        rows = json.loads(gzip.decompress(args.report.read_bytes()))["rows"]
+        rows = store.read_records(args.report)["rows"]
         print(markdown(rows))
         for path in plot(rows, args.plots) if args.plots is not None else []:
             print(f"wrote {path}", file=sys.stderr)
@@ -151,13 +150,12 @@ def main() -> int:
     start = time.perf_counter()
     rows = run(args.seeds, args.jobs)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
         payload = {
             "command": "python examples/extensions.py " + " ".join(sys.argv[1:]),
             "seconds": round(time.perf_counter() - start, 1),
             "rows": rows,
         }
-        args.out.write_bytes(gzip.compress((json.dumps(payload) + "\n").encode(), mtime=0))
+        store.write_records(args.out, payload)
     print(markdown(rows))
     return 0
 

@@ -18,8 +18,6 @@ measure of a policy under slip, so first arrival and first optimal are not repor
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 import statistics
 import sys
 import time
@@ -31,6 +29,7 @@ import numpy as np
 from subgoal_rl import engine
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.equations import composite_q
+from subgoal_rl.experiments import store
 from subgoal_rl.experiments.paper import TABLES
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import TrialResult
@@ -120,18 +119,17 @@ def main() -> int:
     parser.add_argument("--report", type=Path, help="print the table of this file and stop")
     args = parser.parse_args()
     if args.report is not None:
-        print(markdown(json.loads(gzip.decompress(args.report.read_bytes()))["rows"]))
+        print(markdown(store.read_records(args.report)["rows"]))
         return 0
     start = time.perf_counter()
     rows = run(args.slip, args.seeds)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
         payload = {
             "command": "python examples/slip.py " + " ".join(sys.argv[1:]),
             "seconds": round(time.perf_counter() - start, 1),
             "rows": rows,
         }
-        args.out.write_bytes(gzip.compress((json.dumps(payload) + "\n").encode(), mtime=0))
+        store.write_records(args.out, payload)
     print(markdown(rows))
     return 0
 

@@ -9,6 +9,7 @@ finished and produces the same results.
 
 from __future__ import annotations
 
+import gzip
 import hashlib
 import json
 import os
@@ -130,6 +131,22 @@ def write_json(path: Path, data: Any) -> None:
         ParameterError: the file cannot be written (``path`` is unchanged).
     """
     atomic_write_bytes(path, json_bytes(data))
+
+
+def write_records(path: Path, payload: Any) -> None:
+    """Write a study's records file: JSON, gzip-compressed reproducibly if the name ends in .gz.
+
+    The example scripts (``examples/``) keep their runs in such files; the parent folder is made.
+    """
+    raw = (json.dumps(payload) + "\n").encode("utf-8")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(gzip.compress(raw, mtime=0) if path.suffix == ".gz" else raw)
+
+
+def read_records(path: Path) -> Any:
+    """Load a records file of :func:`write_records` (gzip-compressed if the name ends in .gz)."""
+    raw = path.read_bytes()
+    return json.loads(gzip.decompress(raw) if path.suffix == ".gz" else raw)
 
 
 def ensure_writable(folder: Path | str) -> Path:
