@@ -6,8 +6,9 @@ runs the trial with slip p (the compiled engine when numba imports) and reports,
 tables after episodes 100, 300 and the horizon (runs of the same seed cut there; a trial cut
 at k episodes has the tables of the full trial after k episodes): the expected discounted
 return of the greedy policy on Q_A under slip p, computed exactly
-(``subgoal_rl.worlds.evaluation``), as a fraction of the optimal one; and d of the correct and
-the wrong key after the horizon.
+(``subgoal_rl.worlds.evaluation``), as a fraction of the optimal one; d of the correct and the
+wrong key after the horizon; and their verdict counts over the trial with the harm share of
+E-3 (``spec/extensions.md``).
 
     python examples/slip.py --slip 0.1 --seeds 20 --out docs/extensions/slip.json.gz
 
@@ -73,10 +74,15 @@ def run(p: float, seeds: int) -> list[dict[str, Any]]:
                         returns.append(greedy_return(dyn, result, p) / best)
                     final = result.d[-1]
                     d = {role: float(final[graph.subgoals.index(k)]) for role, k in roles.items()}
+                    counts = {
+                        role: result.verdicts[graph.subgoals.index(k)].tolist()
+                        for role, k in roles.items()
+                    }
                     rows.append(
                         {
                             "table": name, "row": row.label, "judgement": judgement,
                             "seed": seed, "returns": returns, "d": d, "optimal": best,
+                            "verdicts": counts,
                         }
                     )  # fmt: skip
         print(f"{name} done", file=sys.stderr, flush=True)
@@ -91,8 +97,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| table | row | judgement | return / optimal after 100 / 300 / horizon (median) "
         "| seeds within 1% of the optimum at the horizon | d correct (median) "
-        "| d wrong (median) |",
-        "|---|---|---|---|---|---|---|",
+        "| d wrong (median) | harm share correct / wrong (median; seeds judged) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for (table, row, judgement), rs in groups.items():
         med = " / ".join(f"{statistics.median(r['returns'][k] for r in rs):.3f}" for k in range(3))
@@ -102,12 +108,23 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             values = [r["d"][role] for r in rs if role in r["d"]]
             return f"{statistics.median(values):.2g}" if values else "-"
 
-        correct = d_of("correct") if "correct" in rs[0]["d"] else d_of("near")
-        wrong = d_of("wrong") if "wrong" in rs[0]["d"] else d_of("far")
+        good = "correct" if "correct" in rs[0]["d"] else "near"
+        bad = "wrong" if "wrong" in rs[0]["d"] else "far"
+        shares = f"{share_of(rs, good)} / {share_of(rs, bad)}"
         lines.append(
-            f"| {table} | {row} | {judgement} | {med} | {near}/{len(rs)} | {correct} | {wrong} |"
+            f"| {table} | {row} | {judgement} | {med} | {near}/{len(rs)} | {d_of(good)} "
+            f"| {d_of(bad)} | {shares} |"
         )
     return "\n".join(lines)
+
+
+def share_of(rows: list[dict[str, Any]], role: str) -> str:
+    """The median harm share of ``role`` over the seeds that judged it, and how many did."""
+    counts = [x["verdicts"][role] for x in rows if role in x.get("verdicts", {})]
+    if not counts:
+        return "-"
+    known = [h / (r + h) for r, h in counts if r + h]
+    return f"{statistics.median(known):.2f} ({len(known)})" if known else "- (0)"
 
 
 def main() -> int:

@@ -695,12 +695,15 @@ def test_a_gymnasium_adapter_trials_function_plugs_in_and_agrees_with_the_grid()
                 r.config,
                 optimal_length=dynamics.optimal_length,
             )
-            out.append(ArrayOutcome(result.first_arrival, result.first_optimal, result.d))
+            out.append(
+                ArrayOutcome(result.first_arrival, result.first_optimal, result.d, result.verdicts)
+            )
         return out
 
     via_gym = audit("gw2", "key1 -> key2 -> F", 2, 40, trials=trials)
     via_grid = audit("gw2", "key1 -> key2 -> F", 2, 40, engine="reference", workers=1)
     assert via_gym == via_grid
+    assert all(len(s.harm_share) == 2 for s in via_grid.subgoal_audits)
 
 
 def test_the_gymnasium_snippet_of_docs_audit_runs_as_written() -> None:

@@ -421,6 +421,33 @@ def _slip_interval_low(mp: pytest.MonkeyPatch) -> None:
                             if u < p else a))  # fmt: skip
 
 
+def _share_unjudged_zero(mp: pytest.MonkeyPatch) -> None:
+    # (E-3.1) with 0.0 for a subgoal never judged, in place of null.
+    honest = ext.harm_share
+
+    def share(redundant: Any, harmful: Any) -> float:
+        h = honest(redundant, harmful)
+        return 0.0 if h is None else h
+
+    mp.setattr(ext, "harm_share", share)
+
+
+def _verdicts_count_unjudged(mp: pytest.MonkeyPatch) -> None:
+    # E-3's counts with a failed precondition (9) counted as a redundant verdict.
+    honest = loop.control_step
+
+    def counted(*args: Any, **kwargs: Any) -> control.ControlResult:
+        result = honest(*args, **kwargs)
+        failed = control.Verdict.PRECONDITIONS_FAILED
+        decisions = tuple(
+            control.Decision(x.subgoal, control.Verdict.REDUNDANT) if x.verdict is failed else x
+            for x in result.decisions
+        )
+        return control.ControlResult(result.c, result.d, decisions)
+
+    mp.setattr(loop, "control_step", counted)
+
+
 BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "highest-index-ties": _highest_index_ties,
     "preconditions-skipped": _preconditions_skipped,
@@ -447,6 +474,8 @@ BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "slip-thresholds-inclusive": _slip_thresholds_inclusive,
     "slip-threshold-sum": _slip_threshold_sum,
     "slip-interval-low": _slip_interval_low,
+    "share-unjudged-zero": _share_unjudged_zero,
+    "verdicts-count-unjudged": _verdicts_count_unjudged,
 }
 
 

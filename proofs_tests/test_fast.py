@@ -39,7 +39,8 @@ def bits(a: np.ndarray) -> bytes:
 
 
 def assert_identical(ref: TrialResult, got: TrialResult) -> None:
-    """Every field of two trial results is equal, floats bit for bit."""
+    """Every field of two trial results is equal, floats bit for bit (the verdict counts of
+    spec/extensions.md, E-3, included)."""
     assert got.steps == ref.steps
     assert got.greedy_lengths == ref.greedy_lengths
     assert got.first_arrival == ref.first_arrival
@@ -51,6 +52,8 @@ def assert_identical(ref: TrialResult, got: TrialResult) -> None:
     assert got.q.shape == ref.q.shape and got.q_sub.shape == ref.q_sub.shape
     assert bits(got.q) == bits(ref.q), "Q differs"
     assert bits(got.q_sub) == bits(ref.q_sub), "some Q_i differs"
+    assert got.verdicts.dtype == ref.verdicts.dtype == np.int64
+    assert got.verdicts.tolist() == ref.verdicts.tolist(), "the verdict counts (E-3) differ"
 
 
 # --- random worlds, built so that the goal is reachable (strategies.trial_cases) ---------------

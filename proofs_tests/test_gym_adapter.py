@@ -43,6 +43,7 @@ def assert_same_trial(ref: TrialResult, got: AdapterResult) -> None:
     assert got.steps == ref.steps
     assert got.c.tolist() == ref.c.tolist()
     assert got.d.tolist() == ref.d.tolist()
+    assert got.verdicts.tolist() == ref.verdicts.tolist()
     rows = [x if isinstance(x, int) else x[0] for x in got.q_states]
     assert len(set(rows)) == len(rows)
     assert got.q.tolist() == ref.q[rows].tolist()

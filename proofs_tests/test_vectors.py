@@ -97,11 +97,12 @@ def test_every_interpretation_is_exercised(records: list[dict[str, Any]]) -> Non
 def test_the_extensions_suite_holds_e1(records: list[dict[str, Any]]) -> None:
     """E-1's cases: the three functions of (E-1.2)-(E-1.4), control steps under every
     judgement, trials under every extension with Q_F in the tables, and none elsewhere
-    (E-2's ``slipped_action`` and slip trials are in this suite too)."""
+    (E-2's ``slipped_action`` and slip trials, and E-3's ``harm_share``, are in this suite
+    too)."""
     ext = [r for r in records if r["manifest"]["suite"] == "extensions"]
     assert {r["manifest"]["function"] for r in ext} == {
         "goal_q_tilde", "informed_preconditions_hold", "moved_preconditions_hold",
-        "control_step", "trial", "slipped_action",
+        "control_step", "trial", "slipped_action", "harm_share",
     }  # fmt: skip
     steps = [codec.decode(r["input"]) for r in ext if r["manifest"]["function"] == "control_step"]
     assert {s["judgement"] for s in steps} >= {"paper", "goal", "informed", "moved"}
@@ -112,12 +113,34 @@ def test_the_extensions_suite_holds_e1(records: list[dict[str, Any]]) -> None:
     assert "q_f" in trials["trial.e1_bumps"]["output"]
     assert "q_f" not in trials["trial.moved_bumps"]["output"]
     others = [r for r in records if r["manifest"]["suite"] != "extensions"]
-    assert not [r for r in others if {"judgement", "q_f_s", "extensions", "slip"} & set(r["input"])]
+    extra = {"judgement", "q_f_s", "extensions", "slip", "verdicts"}
+    assert not [r for r in others if extra & set(r["input"])]
     paper_of = codec.decode(trials["trial.e1_bumps"]["input"])
     paper = codec.decode(generate.vector(cases.Case("trial", "x", {**paper_of, "extensions": []},
                                                     "the paper"))["output"])  # fmt: skip
     e1 = codec.decode(trials["trial.e1_bumps"]["output"])
     assert paper["d"] != e1["d"]  # E-1's verdicts differ from the paper's on this trial
+
+
+def test_the_extensions_suite_holds_e3(records: list[dict[str, Any]]) -> None:
+    """E-3's cases: (E-3.1) with null for a subgoal never judged, and trials with
+    ``verdicts`` whose counts are those of the reference's TrialResult, zero without control."""
+    by_name = {r["manifest"]["case"]: r for r in records}
+    never = by_name["harm_share.never_judged"]
+    assert never["manifest"]["suite"] == "extensions" and never["output"] is None
+    assert codec.decode(by_name["harm_share.quarter"]["output"]) == 0.25
+    counted = [
+        r for r in records if r["manifest"]["function"] == "trial" and "verdicts" in r["input"]
+    ]
+    assert len(counted) >= 5 and all("verdicts" in r["output"] for r in counted)
+    off = codec.decode(by_name["trial.verdicts_control_off"]["output"])["verdicts"]
+    assert off == [[0, 0], [0, 0]]
+    (r2, h2), (r1, h1) = codec.decode(by_name["trial.verdicts_gw2_wrong_first"]["output"])[
+        "verdicts"
+    ]
+    assert r2 > 0 and h2 > 0 and r1 + h1 > 0  # key2 judged both ways, key1 judged
+    d_only = codec.decode(by_name["trial.verdicts_d_only"]["output"])["verdicts"]
+    assert all(r > 0 for r, _ in d_only)  # redundant verdicts counted, c never updated
 
 
 def test_the_extensions_suite_holds_e2(records: list[dict[str, Any]]) -> None:

@@ -114,3 +114,26 @@ def moved_preconditions_hold(q_i: FloatArray, q_tilde_i: FloatArray, *, check: b
         q_tilde_i = validate.values("q_tilde_i", q_tilde_i, 1)
         validate.same_length("q_i", q_i, "q_tilde_i", q_tilde_i)
     return bool(q_i.max() > 0.0) and bool(np.any(q_tilde_i != 0.0))
+
+
+def harm_share(redundant: int, harmful: int) -> float | None:
+    """The share of a subgoal's judgements that found it harmful, Eq. (E-3.1).
+
+    h_i = H_i / (R_i + H_i), where R_i and H_i count the verdicts redundant (10) and harmful
+    (12) of subgoal I_i over a trial's control steps (a failed precondition (9) counts in
+    neither); None when I_i was never judged (R_i + H_i = 0). H_i and R_i + H_i are taken to
+    binary64 (exact up to 2^53) and divided once.
+
+    Args:
+        redundant: R_i, an int >= 0.
+        harmful: H_i, an int >= 0.
+
+    Returns:
+        fl(H_i / (R_i + H_i)) in [0, 1], or None.
+
+    Raises:
+        ParameterError: a count that is not an int >= 0.
+    """
+    r = validate.count("redundant", redundant)
+    h = validate.count("harmful", harmful)
+    return None if r + h == 0 else float(h) / float(r + h)

@@ -47,12 +47,11 @@ from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import TrialResult, subgoal_keys
 from subgoal_rl.rng import GOLDEN_GAMMA, MASK64, MIX1, MIX2, TWO_POW_MINUS_53
+from subgoal_rl.validate import FloatArray, IntArray
 from subgoal_rl.worlds.dynamics import Dynamics
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
-IntArray = npt.NDArray[np.int64]
-FloatArray = npt.NDArray[np.float64]
 
 CHUNK_EPISODES = 1 << 14
 """Episodes per kernel call (bounds the history buffers; the result does not depend on it)."""
@@ -174,10 +173,12 @@ def _control(
     update_c: bool,
     update_d: bool,
     qt: FloatArray,
+    tally: IntArray,
 ) -> None:
     """One control step at s (Fig. 3, :func:`subgoal_rl.control.control_step`), in place.
 
-    Eqs. (6)-(16) with I-3, I-4, I-5 and I-6; ``w`` (c_i d_i) is kept equal to c * d.
+    Eqs. (6)-(16) with I-3, I-4, I-5 and I-6; ``w`` (c_i d_i) is kept equal to c * d;
+    ``tally[i, 0]`` / ``tally[i, 1]`` count the redundant / harmful verdicts (E-3).
     R_i is ``ds_idx[ds_ptr[i]:ds_ptr[i + 1]]``, ascending. ``basis`` is Q, or Q_F under
     extension E-1 (Q~^F_i of (E-1.2) in place of Q~_i).
     """
@@ -206,6 +207,7 @@ def _control(
                 ratio = (qt[star] - qt[a]) / (q_sub[i, s, a] - qi_star)
                 if ratio < m:
                     m = ratio
+        tally[i, 1 if harmful else 0] += 1
         if not harmful:  # redundant: (11)
             if update_c:
                 ci = beta * c[i]
@@ -279,6 +281,7 @@ def _run_episodes(
     v: FloatArray,
     scratch: FloatArray,
     w: FloatArray,
+    tally: IntArray,
 ) -> int:
     """Run episodes of the trial until it ends or ``c_hist`` is full; return how many ran.
 
@@ -287,7 +290,8 @@ def _run_episodes(
     softmax, update_c, update_d, controlled, goal). With ``goal`` (extension E-1) ``q_f`` is
     Q_F, learnt after the Q_i and judged against; otherwise it is not read. The state carried
     from call to call: the tables, c, d, ``rng`` (the splitmix64 state) and ``counters`` =
-    (episodes done, steps, first arrival, first optimal; -1 for None). Row k of ``c_hist``,
+    (episodes done, steps, first arrival, first optimal; -1 for None) and ``tally`` (the
+    verdicts per subgoal, E-3). Row k of ``c_hist``,
     ``d_hist`` and ``lengths`` receives the k-th episode of this call (length -1: the rollout
     failed).
     """
@@ -382,6 +386,7 @@ def _run_episodes(
                     update_c,
                     update_d,
                     scratch,
+                    tally,
                 )
             steps += 1
             s = s2
@@ -518,6 +523,7 @@ def _run(
     counters = np.array([0, 0, -1, -1], dtype=np.int64)
     seen = np.zeros(n_states, dtype=np.int64)
     v, scratch, w = np.empty(n_actions), np.empty(n_actions), np.empty(n)
+    tally = np.zeros((n, 2), dtype=np.int64)
     chunk = CHUNK_EPISODES if progress is None else PROGRESS_CHUNK_EPISODES
     c_parts: list[FloatArray] = []
     d_parts: list[FloatArray] = []
@@ -561,6 +567,7 @@ def _run(
             v,
             scratch,
             w,
+            tally,
         )
         c_parts.append(c_hist[:ran])
         d_parts.append(d_hist[:ran])
@@ -581,6 +588,7 @@ def _run(
         d=np.concatenate(d_parts).reshape(episodes, n),
         q_f=q_f if cfg.learns_goal else None,
         steps=int(counters[1]),
+        verdicts=tally,
         q=q,
         q_sub=q_sub,
     )

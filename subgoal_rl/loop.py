@@ -26,7 +26,7 @@ I-12). What differs between the engines is only where the states come from (a
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Generic, NamedTuple, Protocol, TypeVar
 
 import numpy as np
@@ -34,11 +34,11 @@ import numpy as np
 from subgoal_rl import equations as eq
 from subgoal_rl import extensions as ext
 from subgoal_rl.config import TrialConfig
-from subgoal_rl.control import control_step
+from subgoal_rl.control import Verdict, control_step
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw, softmax_draw
-from subgoal_rl.validate import FloatArray
+from subgoal_rl.validate import FloatArray, IntArray
 from subgoal_rl.worlds.slip import N_ACTIONS, slipped_action
 
 Rows = tuple[int, Sequence[int]]
@@ -175,10 +175,13 @@ def control(
     graph: SubgoalGraph,
     cfg: TrialConfig,
     goal: GoalTable | None = None,
+    tally: IntArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Step 5: the control at s_t (Fig. 3) in the config's mode; c and d are not modified.
 
-    ``goal`` is Q_F when the config's judgement needs it (extension E-1).
+    ``goal`` is Q_F when the config's judgement needs it (extension E-1). ``tally``, shape
+    (n, 2), counts each subgoal's verdicts in place: column 0 redundant (10), column 1
+    harmful (12); a failed precondition (9) counts in neither.
     """
     q_s, q_sub_s = tables.values(rows)
     result = control_step(
@@ -195,6 +198,10 @@ def control(
         q_f_s=None if goal is None else goal.row(rows[0]),
         check=False,
     )
+    if tally is not None:
+        for decision in result.decisions:
+            if decision.verdict is not Verdict.PRECONDITIONS_FAILED:
+                tally[decision.subgoal, int(decision.verdict is Verdict.HARMFUL)] += 1
     return result.c, result.d
 
 
@@ -244,9 +251,11 @@ class EpisodeLog:
         first_optimal: the first episode whose greedy walk had the optimal length, or None
             (always None when the optimum is unknown).
         goal: the goal table Q_F of extension E-1 (None without it).
+        verdicts: the control's verdicts per subgoal over the whole trial, shape (n, 2):
+            column 0 redundant (10), column 1 harmful (12).
     """
 
-    def __init__(self, cfg: TrialConfig, optimal_length: int | None) -> None:
+    def __init__(self, cfg: TrialConfig, optimal_length: int | None, n: int = 0) -> None:
         """An empty log for a trial of ``cfg``; ``optimal_length`` None when unknown."""
         self._episodes = cfg.episodes
         self._max_episodes = cfg.max_episodes
@@ -259,6 +268,7 @@ class EpisodeLog:
         self.first_arrival: int | None = None
         self.first_optimal: int | None = None
         self.goal: GoalTable | None = None
+        self.verdicts: IntArray = np.zeros((n, 2), dtype=np.int64)
 
     def running(self) -> bool:
         """Whether to run another episode: ``episodes`` in all, then on until optimal or cap."""
@@ -300,6 +310,9 @@ class Episodes:
         c: c after each episode, shape (episodes, n).
         d: d after each episode, shape (episodes, n).
         steps: learning steps in all.
+        verdicts: the control's verdicts per subgoal over the whole trial, int64, shape
+            (n, 2): column 0 the redundant verdicts (10), column 1 the harmful ones (12)
+            (``spec/extensions.md``, E-3).
     """
 
     first_arrival: int | None
@@ -309,6 +322,7 @@ class Episodes:
     c: FloatArray
     d: FloatArray
     steps: int
+    verdicts: IntArray = field(repr=False)
 
     @property
     def episodes(self) -> int:
@@ -327,6 +341,7 @@ def episodes_of(log: EpisodeLog, n: int) -> dict[str, Any]:
         "c": c,
         "d": d,
         "steps": log.steps,
+        "verdicts": log.verdicts.copy(),
     }
 
 
@@ -363,7 +378,7 @@ def run_episodes(
             f"slip (extension E-2) needs the {N_ACTIONS} grid actions, not {q_table.shape[1]}"
         )
     goal = GoalTable(*q_table.shape) if cfg.learns_goal else None
-    log = EpisodeLog(cfg, optimal_length)
+    log = EpisodeLog(cfg, optimal_length, n)
     log.goal = goal
     while log.running():
         rows = tables.rows(world.reset())
@@ -380,7 +395,7 @@ def run_episodes(
             if goal is not None:
                 goal.update(rows, rows_next, a, step.terminated, cfg)
             if controlled:
-                c, d = control(tables, rows, c, d, graph, cfg, goal)
+                c, d = control(tables, rows, c, d, graph, cfg, goal, log.verdicts)
             log.steps += 1
             rows = rows_next
             if step.terminated or step.truncated:

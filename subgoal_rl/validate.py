@@ -16,6 +16,7 @@ import numpy.typing as npt
 from subgoal_rl.errors import ArrayError, GraphError, ParameterError
 
 FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
 
 _SHAPES = {1: "(A,)", 2: "(n, A)"}
 """The layout of action-value arrays by dimension: one state's row, or one row per subgoal."""
@@ -190,6 +191,17 @@ def positive_int(name: str, value: object, *, at_most: int | None = None) -> int
             if at_most == MAX_COUNT
             else f"{name} must be at most {at_most}, got {_shown(value)}"
         )
+    return int(value)
+
+
+def count(name: str, value: object) -> int:
+    """A tally: an integer >= 0, numpy integers included, not a bool.
+
+    Raises:
+        ParameterError: not an integer >= 0.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise ParameterError(f"{name} must be an integer >= 0, got {_shown(value)}")
     return int(value)
 
 

@@ -1,6 +1,7 @@
 // Extensions (spec/extensions.md). E-1: the judgement against a goal table Q_F, and the two
 // rejected candidates kept beside it; off unless a trial names it in `extensions`. E-2: the
-// slip of a move (the trial's `slip` p, 0 by default: no slip, no draw).
+// slip of a move (the trial's `slip` p, 0 by default: no slip, no draw). E-3: the share of a
+// subgoal's verdicts that found it harmful.
 import * as eq from "./equations.js";
 
 /** The extensions a trial may name, and the judgement of the control each selects. */
@@ -72,4 +73,16 @@ export function slippedAction(action, p, u, check = true) {
   if (u < 1.0 - p) return action;
   if (u < 1.0 - 0.5 * p) return (action + 1) % 4;
   return (action + 3) % 4;
+}
+
+/** A verdict count: an integer >= 0 (a bool, a string or a negative number refused). */
+function count(name, x) {
+  if (!Number.isInteger(x) || x < 0) throw new eq.ParameterError(`${name} must be an integer >= 0`);
+  return x;
+}
+
+/** Eq. (E-3.1): H / (R + H), one binary64 division; null when never judged (R + H = 0). */
+export function harmShare(redundant, harmful) {
+  const [r, h] = [count("redundant", redundant), count("harmful", harmful)];
+  return r + h === 0 ? null : h / (r + h);
 }

@@ -106,6 +106,7 @@ export function runTrial(dyn, graph, params) {
   options.judgement = cfg.judgement;
   const qF = ext.usesGoal(cfg.judgement) ? new Table(dyn.nStates) : null; // E-1's goal table
   const history = { c: [], d: [], lengths: [] };
+  const verdicts = graph.subgoals.map(() => [0, 0]); // E-3: [R_i, H_i] per subgoal
   let steps = 0;
   let firstArrival = null;
   let firstOptimal = null;
@@ -133,7 +134,14 @@ export function runTrial(dyn, graph, params) {
         rf[a] = eq.qLearningUpdate(rf[a], ext.goalReward(done), done ? null : qF.row(s2), cfg.alpha, cfg.gamma, false);
         options.qF = rf;
       }
-      if (controlled) ({ c, d } = controlStep(row, qRows, c, d, graph, cfg.beta, cfg.delta, options));
+      if (controlled) {
+        const step = controlStep(row, qRows, c, d, graph, cfg.beta, cfg.delta, options);
+        ({ c, d } = step);
+        for (const { subgoal, verdict } of step.decisions) {
+          // E-3: R_i and H_i; a failed precondition counts in neither
+          if (verdict !== "preconditions_failed") verdicts[subgoal][verdict === "harmful" ? 1 : 0] += 1;
+        }
+      }
       steps += 1;
       s = s2;
       if (done) break;
@@ -146,7 +154,7 @@ export function runTrial(dyn, graph, params) {
     if (length !== null && firstArrival === null) firstArrival = episode;
     if (length === dyn.optimalLength && firstOptimal === null) firstOptimal = episode;
   }
-  return { firstArrival, firstOptimal, steps, history, q, qSub, qF, optimalLength: dyn.optimalLength };
+  return { firstArrival, firstOptimal, steps, history, q, qSub, qF, verdicts, optimalLength: dyn.optimalLength };
 }
 
 export { Table };

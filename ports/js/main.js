@@ -132,12 +132,17 @@ const HANDLERS = {
       out.q_sub = r.qSub.map((t) => t.rows().map(floats));
       if (r.qF !== null) out.q_f = r.qF.rows().map(floats);
     }
+    if (i.verdicts) out.verdicts = r.verdicts;
     return out;
   },
   goal_q_tilde: (i) => floats(ext.goalQTilde(i.q_f_s, i.q_sub_s, i.c, i.d, i.downstream)),
   informed_preconditions_hold: (i) => ext.informedPreconditionsHold(i.q_i, i.q_f_tilde_i),
   moved_preconditions_hold: (i) => ext.movedPreconditionsHold(i.q_i, i.q_tilde_i),
   slipped_action: (i) => ext.slippedAction(i.action, i.p, i.u),
+  harm_share: (i) => {
+    const h = ext.harmShare(i.redundant, i.harmful);
+    return h === null ? null : f(h);
+  },
 };
 
 function respond(line) {

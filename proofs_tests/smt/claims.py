@@ -333,6 +333,15 @@ CLAIMS: tuple[Claim, ...] = (
           "would need the rounded update's properties that P-60 refutes or leaves open",
           "hypothesis",
           tests=("test_extensions.py::test_q_equals_q_f_off_the_bumps_on_the_paper_worlds",)),
+    # extensions.md: E-3
+    Claim("P-62", "extensions.md", "a trial's verdict counts R_i and H_i are the control "
+          "steps' redundant and harmful decisions of subgoal i, and R_i + H_i is at most the "
+          "trial's learning steps", "checked", "learning runs on random worlds, graphs and "
+          "parameters, recounted by a wrapped control step", "hypothesis",
+          tests=("test_harm_share.py::test_the_counts_are_the_control_steps_decisions",)),
+    Claim("P-63", "extensions.md", "the harm share lies in [0, 1], is 0 iff H_i = 0 and 1 iff "
+          "R_i = 0", "checked", "random counts up to 2^40 each", "hypothesis",
+          tests=("test_harm_share.py::test_harm_share_is_the_fraction_of_harmful_verdicts",)),
 )
 
 BY_ID = {claim.id: claim for claim in CLAIMS}

@@ -36,14 +36,15 @@ from subgoal_rl.audit.rule import (
     log10_d,
     seed_verdict,
 )
-from subgoal_rl.config import LearnConfig
+from subgoal_rl.config import OMIT_WHEN_DEFAULT, LearnConfig
 from subgoal_rl.engine import resolve
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
 from subgoal_rl.experiments.backends import Cache, Job, Runs, decode_runs, encode_runs, run_jobs
+from subgoal_rl.extensions import harm_share
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import subgoal_keys
-from subgoal_rl.validate import FloatArray
+from subgoal_rl.validate import FloatArray, IntArray
 from subgoal_rl.worlds import load_world
 
 DEFAULT_HORIZON = 1000
@@ -77,7 +78,12 @@ class TrialRequest:
 
 
 class TrialOutcome(Protocol):
-    """What the audit reads of a trial (:class:`subgoal_rl.experiments.backends.Summary` is one)."""
+    """What the audit reads of a trial (:class:`subgoal_rl.experiments.backends.Summary` is one).
+
+    A full-graph outcome may also have ``verdicts``: the (redundant, harmful) verdict counts
+    per subgoal, shape (n, 2) (``TrialResult.verdicts``); the rule's ``evidence="share"``
+    needs them, and the report carries the harm shares when every full trial has them.
+    """
 
     @property
     def first_arrival(self) -> int | None:
@@ -103,11 +109,14 @@ class ArrayOutcome:
         first_arrival: the first episode reaching the goal, or None.
         first_optimal: the first episode on an optimal path, or None.
         d: d after each episode, shape (episodes, n).
+        verdicts: the (redundant, harmful) verdict counts per subgoal, shape (n, 2), or None
+            (needed by the rule's ``evidence="share"``).
     """
 
     first_arrival: int | None
     first_optimal: int | None
     d: FloatArray = field(repr=False, compare=False)
+    verdicts: IntArray | None = field(default=None, repr=False, compare=False)
 
     def history(self, kind: str) -> FloatArray:
         """The d history (``kind`` must be ``"d"``).
@@ -339,6 +348,10 @@ class SubgoalAudit:
         effect_median, effect_low, effect_high: its median and 95% bootstrap interval.
         labels: the verdict of each seed.
         agreement: the verdict over seeds and its confidence.
+        judged: per seed, the control's verdicts on this subgoal in the full-graph trial
+            (redundant + harmful; empty when the trials keep no counts).
+        harm_share: per seed, the harm share of (E-3.1) (None: never judged; empty as
+            ``judged``).
     """
 
     name: str
@@ -362,6 +375,8 @@ class SubgoalAudit:
     effect_high: float
     labels: tuple[AuditVerdict, ...]
     agreement: Agreement
+    judged: tuple[int, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
+    harm_share: tuple[float | None, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def verdict(self) -> AuditVerdict:
@@ -459,6 +474,23 @@ def _d_at(outcome: TrialOutcome, horizon: int, n: int) -> FloatArray:
     return hist[:horizon]
 
 
+def _verdict_counts(outcome: TrialOutcome, n: int) -> IntArray | None:
+    """The (redundant, harmful) counts of a full trial, shape (n, 2), or None if it kept none.
+
+    Raises:
+        ParameterError: counts of another shape, or negative.
+    """
+    raw = getattr(outcome, "verdicts", None)
+    counts = None if raw is None else np.asarray(raw)
+    if counts is None or counts.size == 0:
+        return None
+    if counts.shape != (n, 2) or counts.dtype.kind not in "iu" or (counts < 0).any():
+        raise ParameterError(
+            f"a full trial's verdicts must be {n} pairs of counts >= 0, got {validate.shown(raw)}"
+        )
+    return counts.astype(np.int64)
+
+
 def _subgoal_audit(
     name: str,
     requests: Sequence[TrialRequest],
@@ -470,14 +502,21 @@ def _subgoal_audit(
     horizon: int,
     rule: Thresholds,
     bootstrap: Mapping[str, int],
+    counts: Sequence[IntArray] | None,
 ) -> SubgoalAudit:
     """The rule applied to subgoal i: its final d_i per seed (column i of ``finals``), the
-    trials without it, and its d history per seed."""
+    trials without it, its d history per seed and the full trials' verdict counts."""
     n = finals.shape[1]
     others = [[float(x) for k, x in enumerate(row) if k != i] for row in finals]
+    shares = () if counts is None else tuple(harm_share(int(c[i, 0]), int(c[i, 1])) for c in counts)
     evidence = [
         SeedEvidence(
-            float(finals[s, i]), tuple(others[s]), optimal_with[s], w.first_optimal, horizon
+            float(finals[s, i]),
+            tuple(others[s]),
+            optimal_with[s],
+            w.first_optimal,
+            horizon,
+            shares[s] if shares else None,
         )
         for s, w in enumerate(without)
     ]
@@ -520,6 +559,8 @@ def _subgoal_audit(
         effect_high=eff_high,
         labels=labels,
         agreement=agreement(labels, seed=seed, resamples=resamples),
+        judged=() if counts is None else tuple(int(c[i].sum()) for c in counts),
+        harm_share=shares,
     )
 
 
@@ -555,6 +596,13 @@ def assemble(
     finals = np.array([hist[-1] for hist in d_hist]).reshape(len(full), n)
     optimal_with = tuple(o.first_optimal for o in full)
     bootstrap = {"seed": bootstrap_seed, "resamples": resamples}
+    tallies = [_verdict_counts(o, n) for o in full]
+    counts = None if any(t is None for t in tallies) else [t for t in tallies if t is not None]
+    if rule.evidence == "share" and counts is None:
+        raise ParameterError(
+            "the rule's evidence 'share' needs the verdict counts of every full-graph trial "
+            "(an outcome's verdicts, shape (n, 2)); these trials kept none"
+        )
     audits = [
         _subgoal_audit(
             name,
@@ -567,6 +615,7 @@ def assemble(
             h,
             rule,
             bootstrap,
+            counts,
         )
         for i, name in enumerate(plan.graph.subgoals)
     ]

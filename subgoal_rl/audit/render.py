@@ -86,15 +86,41 @@ def render(report: AuditReport) -> str:
                 f"{a.stability:.2f}" + ("" if a.confident else "  (verdict not confident)"),
             ]
         )
+    if t.evidence == "share":
+        table[0].insert(3, "share: median")
+        for row, s in zip(table[1:], report.subgoal_audits, strict=True):
+            row.insert(3, _median_share(s.harm_share))
     lines += align(table, right=(False, False, True, True))
+    lines += ["", _rule_line(report)]
     lines += [
-        "",
-        f"rule (docs/audit.md): decayed = d <= {t.decayed:g}, or d <= {t.soft:g} and {t.gap:g}x "
-        "below another subgoal's d; helpful = without it the optimal path comes later "
-        "(effect > 0); harmful = decayed and not helpful; else redundant-but-harmless; per seed, "
-        "then harmful if most seeds say so, else helpful or redundant by count.",
         "effect = episodes to the optimal path without the subgoal minus with it (median, "
         f"never = {h + 1}); agree = seeds giving the same answer, with a 95% bootstrap "
         "interval; stable = fraction of bootstrap resamples giving the same verdict.",
     ]
     return "\n".join(lines)
+
+
+def _median_share(shares: Sequence[float | None]) -> str:
+    """The median harm share over the seeds that judged the subgoal, or "never judged"."""
+    known = [x for x in shares if x is not None]
+    return f"{statistics.median(known):.3f} ({len(known)})" if known else "never judged"
+
+
+def _rule_line(report: AuditReport) -> str:
+    """The rule of the report's evidence in one line."""
+    t = report.thresholds
+    tail = (
+        "else redundant-but-harmless; per seed, then harmful if most seeds say so, else "
+        "helpful or redundant by count."
+    )
+    if t.evidence == "share":
+        return (
+            f"rule (docs/audit.md, evidence share): harmful = harm share >= {t.share:.4g} "
+            "(harmful verdicts / verdicts, E-3), whatever d; else helpful = without it the "
+            f"optimal path comes later (effect > 0); {tail}"
+        )
+    return (
+        f"rule (docs/audit.md): decayed = d <= {t.decayed:g}, or d <= {t.soft:g} and {t.gap:g}x "
+        "below another subgoal's d; helpful = without it the optimal path comes later "
+        f"(effect > 0); harmful = decayed and not helpful; {tail}"
+    )

@@ -10,8 +10,12 @@ Per seed, a subgoal I_i is judged from two measurements (``docs/audit.md``):
   with it (episodes to the optimal path, a path never found counting as horizon + 1).
 
 The seed's verdict: ``helpful`` if it helps; else ``harmful`` if d_i decayed; else
-``redundant-but-harmless``. Over seeds (:func:`combine`): ``harmful`` if more than half of the
-seeds say so; else ``helpful`` if more seeds say helpful than redundant-but-harmless; else
+``redundant-but-harmless``. With ``evidence="share"`` the harm test reads the harm share of
+(E-3.1) instead of d_i, and comes first: ``harmful`` if the share reaches the threshold; else
+``helpful`` if it helps; else ``redundant-but-harmless``.
+
+Over seeds (:func:`combine`): ``harmful`` if more than half of the seeds say so; else
+``helpful`` if more seeds say helpful than redundant-but-harmless; else
 ``redundant-but-harmless``. The confidence: the fraction of seeds that agree (with the verdict,
 and with the answer to "harmful or not"), each with a bootstrap interval over the seeds.
 """
@@ -20,12 +24,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 
 from subgoal_rl import validate
+from subgoal_rl.config import OMIT_WHEN_DEFAULT
 from subgoal_rl.equations import SMALLEST_NORMAL
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.validate import FloatArray
@@ -34,29 +39,39 @@ AuditVerdict = Literal["harmful", "redundant-but-harmless", "helpful"]
 VERDICTS: tuple[AuditVerdict, ...] = ("harmful", "redundant-but-harmless", "helpful")
 """The verdicts."""
 
+Evidence = Literal["d", "share"]
+EVIDENCE: tuple[Evidence, ...] = ("d", "share")
+"""What the harm test reads: d_i at the horizon (the paper's signal) or the harm share (E-3)."""
+
 BOOTSTRAP_RESAMPLES = 2000
 CONFIDENCE_LEVEL = 0.95
 
 
 @dataclass(frozen=True)
 class Thresholds:
-    """The thresholds of the rule on d_i at the horizon.
+    """The parameters of the rule: what its harm test reads, and the thresholds.
 
     Attributes:
         decayed: d_i at or below this has decayed, whatever the other subgoals.
         soft: d_i at or below this has decayed if it is also ``gap`` times below every other.
         gap: the factor between d_i and the largest d_j of the other subgoals (soft case).
+        evidence: ``"d"`` (default: the tests above) or ``"share"``: the harm share of
+            (E-3.1) against ``share`` (``docs/audit.md``, "The harm share").
+        share: a harm share at or above this is harmful (``evidence="share"`` only).
     """
 
     decayed: float = 1e-3
     soft: float = 1e-2
     gap: float = 1e2
+    evidence: Evidence = field(default="d", metadata=OMIT_WHEN_DEFAULT)
+    share: float = field(default=1 / 3, metadata=OMIT_WHEN_DEFAULT)
 
     def checked(self) -> Thresholds:
-        """Return self after checking 0 < decayed <= soft <= 1 and gap >= 1.
+        """Return self after checking 0 < decayed <= soft <= 1, gap >= 1, the evidence, and
+        0 < share <= 1.
 
         Raises:
-            ParameterError: a threshold outside its domain.
+            ParameterError: a parameter outside its domain.
         """
         decayed = validate.in_interval(
             "decayed", self.decayed, 0.0, 1.0, low_open=True, high_open=False
@@ -65,7 +80,13 @@ class Thresholds:
             "soft", self.soft, decayed, 1.0, low_open=False, high_open=False
         )
         gap = validate.in_interval("gap", self.gap, 1.0, math.inf, low_open=False, high_open=True)
-        return Thresholds(decayed, soft, gap)
+        if self.evidence not in EVIDENCE:
+            raise ParameterError(
+                f"evidence must be one of {', '.join(EVIDENCE)}, "
+                f"got {validate.shown(self.evidence)}"
+            )
+        share = validate.in_interval("share", self.share, 0.0, 1.0, low_open=True, high_open=False)
+        return Thresholds(decayed, soft, gap, self.evidence, share)
 
 
 def log10_d(d: float) -> float:
@@ -101,6 +122,19 @@ def decayed(d: float, d_others: Sequence[float], thresholds: Thresholds) -> bool
     return bool(d_others) and d <= thresholds.soft and d * thresholds.gap <= max(d_others)
 
 
+def shared_harm(share: float | None, thresholds: Thresholds) -> bool:
+    """Whether the harm share of (E-3.1) says that the control judged subgoal I_i harmful.
+
+    Args:
+        share: H_i / (R_i + H_i) over the trial, None when I_i was never judged.
+        thresholds: the thresholds of the rule.
+
+    Returns:
+        ``share >= thresholds.share``; False for None.
+    """
+    return share is not None and share >= thresholds.share
+
+
 def helps(with_optimal: int | None, without_optimal: int | None, horizon: int) -> bool:
     """Whether removing the subgoal delays the first optimal greedy path (leave-one-out).
 
@@ -125,6 +159,8 @@ class SeedEvidence:
         with_optimal: the first optimal episode with the full graph, or None.
         without_optimal: the first optimal episode without this subgoal, or None.
         horizon: the number of episodes of the trials.
+        harm_share: the harm share of (E-3.1) in the full-graph trial (None: never judged,
+            or the trial kept no verdict counts).
     """
 
     d: float
@@ -132,10 +168,23 @@ class SeedEvidence:
     with_optimal: int | None
     without_optimal: int | None
     horizon: int
+    harm_share: float | None = None
+
+
+def judged_harmful(evidence: SeedEvidence, thresholds: Thresholds) -> bool:
+    """The rule's harm test: :func:`decayed` (``evidence="d"``) or :func:`shared_harm`."""
+    if thresholds.evidence == "share":
+        return shared_harm(evidence.harm_share, thresholds)
+    return decayed(evidence.d, evidence.d_others, thresholds)
 
 
 def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict:
-    """The verdict of one seed: helpful if it helps, else harmful if d decayed, else redundant.
+    """The verdict of one seed.
+
+    With ``evidence="d"``: helpful if it helps, else harmful if d decayed, else redundant.
+    With ``evidence="share"``: harmful if the harm share reaches ``share``, else helpful if it
+    helps, else redundant (the leave-one-out test does not override the share:
+    ``docs/audit.md``, "The harm share").
 
     Args:
         evidence: the seed's measurements for the subgoal.
@@ -144,9 +193,11 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict
     Returns:
         One of :data:`VERDICTS`.
     """
+    if thresholds.evidence == "share" and judged_harmful(evidence, thresholds):
+        return "harmful"
     if helps(evidence.with_optimal, evidence.without_optimal, evidence.horizon):
         return "helpful"
-    if decayed(evidence.d, evidence.d_others, thresholds):
+    if judged_harmful(evidence, thresholds):
         return "harmful"
     return "redundant-but-harmless"
 

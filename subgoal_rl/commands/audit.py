@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from subgoal_rl.audit import core, render, validation
+from subgoal_rl.audit import core, render, rule, validation
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
@@ -63,6 +63,13 @@ def register(sub: SubParsers) -> None:
     add_jobs(p)
     add_engine(p)
     add_extension(p)
+    p.add_argument(
+        "--evidence",
+        choices=rule.EVIDENCE,
+        default="d",
+        help="what the harm test reads: d at the horizon (default, the paper's) or the harm "
+        "share of the control's verdicts (E-3; docs/audit.md)",
+    )
     p.add_argument("--bootstrap-seed", type=int, default=0, help="seed of the bootstrap (0)")
     add_results(p)
     p.set_defaults(func=run)
@@ -118,6 +125,7 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
         workers=args.jobs,
         cache=cache,
         progress=ProgressLine("audit"),
+        thresholds=rule.Thresholds(evidence=args.evidence),
         bootstrap_seed=args.bootstrap_seed,
     )
     store.write_json(out / "audit.json", report.to_json())
@@ -143,6 +151,7 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
         workers=args.jobs,
         cache=cache,
         progress=progress,
+        thresholds=rule.Thresholds(evidence=args.evidence),
         bootstrap_seed=args.bootstrap_seed,
     )
     want_plots = plots_wanted(args)
@@ -156,6 +165,8 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
     command = f"subgoal-rl audit validate --seeds {args.seeds}"
     if args.episodes is not None:
         command += f" --episodes {args.episodes}"
+    if args.evidence != "d":
+        command += f" --evidence {args.evidence}"
     store.atomic_write_text(out / "validation.md", validation.markdown(report, command) + "\n")
     text = validation.render(report)
     store.atomic_write_text(out / "validation.txt", text + "\n")

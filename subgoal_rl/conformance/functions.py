@@ -260,7 +260,8 @@ def trial(inp: Input) -> dict[str, Any]:
     """A whole learning trial (see ``spec/vectors/README.md`` for the fields).
 
     The cases of the extensions suite may add ``extensions`` (E-1) and ``slip`` (E-2, the
-    slip probability p); without them the trial is the paper's.
+    slip probability p); without them the trial is the paper's. With ``verdicts`` true the
+    output has the verdict counts of E-3: one ``[R_i, H_i]`` per subgoal.
     """
     dyn = _world(inp["map"])
     graph = _graph({"subgoals": inp["subgoals"], "edges": inp["edges"]})
@@ -295,6 +296,8 @@ def trial(inp: Input) -> dict[str, Any]:
         out["q_sub"] = result.q_sub
         if result.q_f is not None:
             out["q_f"] = result.q_f
+    if inp.get("verdicts", False):
+        out["verdicts"] = result.verdicts.tolist()
     return out
 
 
@@ -324,6 +327,11 @@ def slipped_action(inp: Input) -> int:
     return slip.slipped_action(inp["action"], inp["p"], inp["u"])
 
 
+def harm_share(inp: Input) -> float | None:
+    """Eq. (E-3.1): ``{redundant, harmful}``, the share of harmful verdicts (null: none)."""
+    return ext.harm_share(inp["redundant"], inp["harmful"])
+
+
 HANDLERS: dict[str, Handler] = {
     "q_learning_update": q_learning_update,
     "composite_q": composite_q,
@@ -351,5 +359,6 @@ HANDLERS: dict[str, Handler] = {
     "informed_preconditions_hold": informed_preconditions_hold,
     "moved_preconditions_hold": moved_preconditions_hold,
     "slipped_action": slipped_action,
+    "harm_share": harm_share,
 }
 """The function name of a request -> its handler."""

@@ -281,20 +281,36 @@ def _with_extension(rnd: Rnd, inp: Input) -> Input:
     """A ``trial`` input with an extension of E-1; one in thirty has a bad list instead.
 
     Three in five also have a slip (E-2), which can be the one fault of an input with a good
-    list: one in thirty of them lies outside [0, 1).
+    list: one in thirty of them lies outside [0, 1). One in three asks for the verdict counts
+    of E-3 (``verdicts``).
     """
     extensions = [rnd.choice(["E-1", "E-1", "E-1-informed", "E-1-moved"])]
     bad_list = rnd.random() < 0.03
     if bad_list:
         extensions = rnd.choice([["E-2"], ["E-1", "E-1-moved"]])
-    if rnd.random() < 0.4:
-        return {**inp, "extensions": extensions}
-    p = _slip(rnd)
-    if not bad_list and rnd.random() < 1 / 30:
-        p = rnd.choice([1.0, -0.1, 1.5])
-    if rnd.random() < 0.2:
-        extensions = []
-    return {**inp, "extensions": extensions, "slip": p}
+    out = {**inp, "extensions": extensions}
+    if rnd.random() >= 0.4:
+        p = _slip(rnd)
+        if not bad_list and rnd.random() < 1 / 30:
+            p = rnd.choice([1.0, -0.1, 1.5])
+        if rnd.random() < 0.2:
+            out["extensions"] = []
+        out["slip"] = p
+    if rnd.random() < 1 / 3:
+        out["verdicts"] = True
+    return out
+
+
+def _harm_share(rnd: Rnd) -> Input:
+    """Eq. (E-3.1): counts 0, small, large (up to 2^52 each), one in twenty negative."""
+
+    def count() -> int:
+        return rnd.choice([0, 0, 1, rnd.randint(0, 100), rnd.randint(0, 2**52)])
+
+    inp = {"redundant": count(), "harmful": count()}
+    if rnd.random() < 0.05:
+        inp[rnd.choice(["redundant", "harmful"])] = -rnd.randint(1, 10)
+    return inp
 
 
 def _slip(rnd: Rnd) -> float:
@@ -363,6 +379,7 @@ GENERATORS: dict[str, Callable[[Rnd], Input]] = {
     },
     "moved_preconditions_hold": _pair,
     "slipped_action": _slipped_action,
+    "harm_share": _harm_share,
 }
 """One input generator per function of the vectors."""
 

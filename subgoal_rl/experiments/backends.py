@@ -88,6 +88,8 @@ class Summary:
         lengths: greedy rollout length after each episode (None: failed), encoded.
         c, d: one encoded history per subgoal (the value after each episode).
         path: the states of the final greedy path from the start.
+        verdicts: per subgoal, the control's (redundant, harmful) verdicts over the trial
+            (``TrialResult.verdicts``, E-3).
     """
 
     first_arrival: int | None
@@ -99,6 +101,7 @@ class Summary:
     c: tuple[Runs, ...]
     d: tuple[Runs, ...]
     path: tuple[int, ...]
+    verdicts: tuple[tuple[int, int], ...] = ()
 
     @classmethod
     def of(cls, result: TrialResult, path: Sequence[int] = ()) -> Summary:
@@ -113,6 +116,7 @@ class Summary:
             c=tuple(encode_runs(col) for col in result.c.T.tolist()),
             d=tuple(encode_runs(col) for col in result.d.T.tolist()),
             path=tuple(path),
+            verdicts=tuple((int(r), int(h)) for r, h in result.verdicts.tolist()),
         )
 
     def greedy_lengths(self) -> list[int | None]:

@@ -184,6 +184,11 @@ def world_sha256(world: str) -> str:
     return load_map(split_reading(world)[0]).sha256
 
 
+SUMMARY_FORMAT = 2
+"""The layout of a cached :class:`Summary`; 2 added ``verdicts``. Part of the cache key, so
+that a cache written before a layout change is recomputed, not read as damaged."""
+
+
 def job_key(job: Job) -> str:
     """The cache key of a job: a hash of everything that determines its result."""
     payload = {
@@ -191,6 +196,7 @@ def job_key(job: Job) -> str:
         "world_sha256": world_sha256(job.world),
         "spec_version": SPEC_VERSION,
         "package_version": __version__,
+        "summary_format": SUMMARY_FORMAT,
     }
     text = json.dumps(payload, sort_keys=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
@@ -271,6 +277,13 @@ def check_summary(data: Any, n: int) -> Summary:
     path = data.get("path")
     if not (isinstance(path, list) and all(_is_int(s) for s in path)):
         raise ValueError("path is not a list of state indices")
+    tally = data.get("verdicts")
+    if not (
+        isinstance(tally, list)
+        and len(tally) == n
+        and all(isinstance(p, list) and len(p) == 2 and all(_is_int(k) for k in p) for p in tally)
+    ):
+        raise ValueError(f"verdicts does not hold one pair of counts per subgoal ({n})")
     return Summary.from_json(data)
 
 

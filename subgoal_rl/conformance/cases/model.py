@@ -43,6 +43,8 @@ VARIANTS: tuple[str, ...] = (
     "slip-thresholds-inclusive",
     "slip-threshold-sum",
     "slip-interval-low",
+    "share-unjudged-zero",
+    "verdicts-count-unjudged",
 )
 """Known wrong readings; a case's ``catches`` lists the ones it is built to expose."""
 
@@ -113,6 +115,7 @@ FUNCTIONS: dict[str, Info] = {
     "slipped_action": Info(
         "extensions", ("(E-2.1)",), ("extensions#eq-e-21", "randomness#the-uniform")
     ),
+    "harm_share": Info("extensions", ("(E-3.1)",), ("extensions#eq-e-31",)),
 }
 """Every function a vector names, with where the spec states it."""
 

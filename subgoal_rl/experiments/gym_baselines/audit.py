@@ -43,7 +43,7 @@ def run_request(problem: str, request: TrialRequest) -> ArrayOutcome:
         )
     finally:
         env.close()
-    return ArrayOutcome(result.first_arrival, result.first_optimal, result.d)
+    return ArrayOutcome(result.first_arrival, result.first_optimal, result.d, result.verdicts)
 
 
 def problem_trials(problem: str, workers: int | None = None) -> Trials:
