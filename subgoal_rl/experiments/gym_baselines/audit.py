@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from functools import partial
 
 from subgoal_rl.audit.core import ArrayOutcome, TrialOutcome, TrialRequest, Trials
@@ -29,14 +30,19 @@ def run_request(problem: str, request: TrialRequest) -> ArrayOutcome:
     spec = PROBLEMS[problem]()
     graph = SubgoalGraph.parse(request.subgoals)
     env = spec.make_env()
+    config = request.config
     try:
-        seed = request.config.seed
-        optimal = shortest_episode(env, seed, state_key=spec.state_key, actions=spec.actions)
+        seed = config.seed
+        optimal = None
+        if spec.stochastic:  # no optimum: every trial runs to the horizon
+            config = replace(config, episodes=config.checked(graph).max_episodes)
+        else:
+            optimal = shortest_episode(env, seed, state_key=spec.state_key, actions=spec.actions)
         result = learn(
             env,
             graph,
             {name: spec.detectors[name] for name in graph.subgoals if name in spec.detectors},
-            request.config,
+            config,
             state_key=spec.state_key,
             actions=spec.actions,
             optimal_length=optimal,

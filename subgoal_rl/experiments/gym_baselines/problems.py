@@ -16,13 +16,20 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
   -1 an illegal action, 0 otherwise: the goal is the only positive reward).
 - ``gw2-cost``, ``gw2x-cost``, ``gw3-cost``: those worlds with a step cost of 0.01 taken from
   every reward (run on the adapter), for extension E-1 (``spec/extensions.md``).
+- ``frozenlake8``: Gymnasium's ``FrozenLake-v1`` 8x8, slippery (each move goes the intended
+  way or to either side, 1/3 each), with two wrappers (:func:`make_frozenlake`): a hole ends
+  the episode as a truncation, and only the first reset takes the seed. Subgoal ``east``
+  "the agent enters cell (3, 7)", on the east edge, where the optimal policy passes in about
+  87 % of its episodes; wrong subgoal ``southwest`` "the agent enters cell (7, 0)", the
+  bottom-left corner, which the optimal policy never visits. Stochastic: no optimal episode
+  length; measured by the exact return of the greedy policy (:mod:`subgoal_rl.gym.evaluation`).
 - ``doorkey5``, ``doorkey6``: Minigrid ``MiniGrid-DoorKey-5x5-v0`` / ``6x6``, tabular state
   (x, y, direction, carrying, door state) from the unwrapped env, actions left, right,
   forward, pickup, toggle. Subgoals ``key`` "the key is picked up", ``door`` "the door is
   opened"; wrong subgoal ``corner`` "the agent walks into the bottom-left cell (1, size-2)".
 
 Every reset uses the run's seed, so each seed is one fixed layout (start, passenger and
-destination; wall, door and key).
+destination; wall, door and key); FrozenLake's layout is fixed, and its seed is given once.
 """
 
 from __future__ import annotations
@@ -60,6 +67,8 @@ class Problem:
         max_episodes: learning goes on past ``episodes`` until optimal, up to this many.
         world: the built-in world name, if it is one (then the reference engine runs every
             method but shaping; the adapter is proven identical to it there).
+        stochastic: the environment's moves are random: no optimal episode length, every
+            trial runs its ``episodes``.
     """
 
     name: str
@@ -73,6 +82,7 @@ class Problem:
     episodes: int = 300
     max_episodes: int = 3000
     world: str | None = field(default=None)
+    stochastic: bool = False
 
 
 TAXI_DEPOTS = ((0, 0), (0, 4), (4, 0), (4, 3))
@@ -268,6 +278,82 @@ def _doorkey_problem(size: int) -> Problem:
     )
 
 
+class HolesTruncate(gymnasium.Wrapper[Any, Any, Any, Any]):
+    """A termination without reward (a hole of FrozenLake) is reported as a truncation.
+
+    The adapter reads a termination as reaching the goal (the greedy rollout's success, r_F of
+    E-1). Learning is unchanged: no step starts in a hole, so its rows stay zero, and the
+    bootstrap of a truncation, r + gamma max_a Q(hole, a) = r + 0.0, is the terminal target r.
+    """
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """``env.step``; terminated with reward 0 becomes truncated."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated and float(reward) == 0.0:
+            return obs, reward, False, True, info
+        return obs, reward, terminated, truncated, info
+
+
+class SeedOnce(gymnasium.Wrapper[Any, Any, Any, Any]):
+    """Only the first reset takes its seed: the environment's random stream then runs on.
+
+    The adapter resets every episode with the run's seed (one fixed layout per run); for an
+    environment with random moves that would replay the same random numbers every episode.
+    """
+
+    def __init__(self, env: Env) -> None:
+        """Wrap ``env``."""
+        super().__init__(env)
+        self._seeded = False
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        """``env.reset`` with ``seed`` the first time, without it afterwards."""
+        first, self._seeded = not self._seeded, True
+        return self.env.reset(seed=seed if first else None, options=options)
+
+
+FROZENLAKE_EAST = 3 * 8 + 7
+"""Cell (row 3, column 7) of FrozenLake 8x8: subgoal ``east``."""
+FROZENLAKE_SOUTHWEST = 7 * 8 + 0
+"""Cell (row 7, column 0) of FrozenLake 8x8: the wrong subgoal ``southwest``."""
+
+
+def cell_detector(cell: int) -> Detector:
+    """A subgoal "the agent enters ``cell``" of a toy-text environment with integer states."""
+
+    def detect(x: Any, action: int, x_next: Any, info: dict[str, Any]) -> bool:
+        return int(x_next) == cell and int(x) != cell
+
+    return detect
+
+
+def make_frozenlake() -> Env:
+    """FrozenLake-v1 8x8, slippery, with :class:`HolesTruncate` and :class:`SeedOnce`."""
+    env: Env = gymnasium.make("FrozenLake-v1", map_name="8x8", is_slippery=True)
+    return SeedOnce(HolesTruncate(env))
+
+
+def _frozenlake_problem() -> Problem:
+    return Problem(
+        name="frozenlake8",
+        title="FrozenLake-v1 8x8, slippery",
+        make_env=make_frozenlake,
+        detectors={
+            "east": cell_detector(FROZENLAKE_EAST),
+            "southwest": cell_detector(FROZENLAKE_SOUTHWEST),
+        },
+        structures={
+            "correct": "east -> F",
+            "wrong": "southwest -> F",
+            "wrong-correct": "southwest -> east -> F",
+        },
+        wrong=("southwest",),
+        episodes=3000,
+        max_episodes=3000,
+        stochastic=True,
+    )
+
+
 PROBLEMS: dict[str, Callable[[], Problem]] = {
     **{world: partial(_world_problem, world) for world in BUILTIN},
     "taxi": partial(_taxi_problem, False),
@@ -275,5 +361,6 @@ PROBLEMS: dict[str, Callable[[], Problem]] = {
     "doorkey5": partial(_doorkey_problem, 5),
     "doorkey6": partial(_doorkey_problem, 6),
     **{f"{world}-cost": partial(_costly_problem, world) for world in ("gw2", "gw2x", "gw3")},
+    "frozenlake8": _frozenlake_problem,
 }
 """Every problem by name (made on demand: Minigrid is imported only for DoorKey)."""

@@ -1,0 +1,126 @@
+"""The exact expected return of an adapter trial's greedy policy on a known transition table.
+
+For environments whose transitions are known, as Gymnasium's toy-text environments give them
+in ``env.unwrapped.P`` (``P[x][a]`` = a list of ``(probability, x_next, reward, terminated)``),
+the greedy policy of a trial can be valued exactly instead of by one sampled rollout: the
+measure of extension E-2 (``spec/extensions.md``, Eq. (E-2.2)) for the adapter. The policy acts
+on the adapter's states (x, mask): pi(x, mask) = argmax_a Q_A, ties to the lowest index, with
+Q_A of Eq. (5) from the trial's final tables and its final c and d (a row never learnt is
+zero), and the mask grows by the subgoal detectors as in learning. One dense linear solve on
+the (x, mask) reachable from the start under pi.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Hashable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from subgoal_rl import equations as eq
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.gym.adapter import AdapterResult, Detector, EnvState, achieved
+
+Outcomes = Sequence[tuple[float, Any, float, bool]]
+"""``P[x][a]``: the outcomes (probability, x_next, reward, terminated) of action a in x."""
+TransitionTable = Mapping[Any, Mapping[int, Outcomes]]
+
+
+def greedy_action(result: AdapterResult, state: EnvState, *, shaping: bool = False) -> int:
+    """The column of the greedy action of a trial's final Q_A at adapter state (x, mask).
+
+    ``shaping``: the trial is the shaping baseline, whose Q is keyed by (x, mask).
+    """
+    x, mask = state
+    rows = {s: i for i, s in enumerate(result.q_states)}
+    zero = np.zeros(result.q.shape[1])
+    key = state if shaping else x
+    q_s = result.q[rows[key]] if key in rows else zero
+    q_sub_s = np.zeros((len(result.q_sub), zero.size))
+    for i, (states, table) in enumerate(zip(result.q_sub_states, result.q_sub, strict=True)):
+        key = (x, mask >> i & 1)
+        if key in states:
+            q_sub_s[i] = table[states.index(key)]
+    c, d = result.c[-1], result.d[-1]
+    return int(np.argmax(eq.composite_q(q_s, q_sub_s, c, d, check=False)))
+
+
+def greedy_return(
+    table: TransitionTable,
+    start: Hashable,
+    result: AdapterResult,
+    detectors: Sequence[Detector],
+    actions: Sequence[int],
+    gamma: float,
+    *,
+    shaping: bool = False,
+) -> float:
+    """The exact expected discounted return from ``start`` of the trial's greedy policy.
+
+    Args:
+        table: the transition table ``P`` of the environment (keys: the tabular observations).
+        start: the start observation.
+        result: an adapter trial.
+        detectors: the subgoal detectors in subgoal index order (called with an empty info).
+        actions: the environment action of each table column.
+        gamma: the discount factor, 0 <= gamma < 1.
+        shaping: ``result`` is the shaping baseline (Q keyed by (x, mask), no Q_i); its
+            return is the environment's, without the shaping bonus.
+
+    Returns:
+        v(start, 0) with v = r_pi + gamma P_pi v on the reachable (x, mask).
+
+    Raises:
+        ParameterError: gamma outside [0, 1).
+    """
+    if not 0.0 <= gamma < 1.0:
+        raise ParameterError(f"gamma must lie in [0, 1), got {gamma!r}")
+    index: dict[EnvState, int] = {(start, 0): 0}
+    order: list[EnvState] = [(start, 0)]
+    edges: list[tuple[int, int, float]] = []
+    rewards: list[float] = []
+    queue = deque([(start, 0)])
+    while queue:
+        x, mask = state = queue.popleft()
+        act = actions[greedy_action(result, state, shaping=shaping)]
+        expected = 0.0
+        for prob, x2, reward, terminated in table[x][act]:
+            expected += prob * reward
+            if terminated:
+                continue
+            nxt = (x2, mask | achieved(detectors, mask, x, act, x2, {}))
+            if nxt not in index:
+                index[nxt] = len(order)
+                order.append(nxt)
+                queue.append(nxt)
+            edges.append((index[state], index[nxt], prob))
+        rewards.append(expected)
+    m = len(order)
+    chain = np.zeros((m, m))
+    for i, j, prob in edges:
+        chain[i, j] += prob
+    values = np.linalg.solve(np.eye(m) - gamma * chain, np.array(rewards))
+    return float(values[0])
+
+
+def optimal_return(table: TransitionTable, start: Hashable, gamma: float) -> float:
+    """The optimal expected discounted return from ``start`` (value iteration to a fixed point).
+
+    Raises:
+        ParameterError: gamma outside [0, 1).
+    """
+    if not 0.0 <= gamma < 1.0:
+        raise ParameterError(f"gamma must lie in [0, 1), got {gamma!r}")
+    values = dict.fromkeys(table, 0.0)
+    while True:
+        new = {
+            x: max(
+                sum(p * (r + (0.0 if done else gamma * values[x2])) for p, x2, r, done in outs)
+                for outs in table[x].values()
+            )
+            for x in table
+        }
+        if max(abs(new[x] - values[x]) for x in table) <= 1e-15:
+            return new[start]
+        values = new
