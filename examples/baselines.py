@@ -62,13 +62,11 @@ def main() -> int:
 
     records = run_tasks(todo, jobs=args.jobs, progress=progress)
     print(file=sys.stderr)
+    seconds = time.perf_counter() - start
+    store.write_study(
+        args.out, "examples/baselines.py", seconds, [r.to_json() for r in records], "records"
+    )
     if args.out is not None:
-        payload = {
-            "command": "python examples/baselines.py " + " ".join(sys.argv[1:]),
-            "seconds": round(time.perf_counter() - start, 1),
-            "records": [r.to_json() for r in records],
-        }
-        store.write_records(args.out, payload)
         print(f"wrote {args.out}", file=sys.stderr)
     print(baseline_tables(records))
     return 0

@@ -202,13 +202,7 @@ def main() -> int:
     if args.problems is not None:
         plan = {p: tuple(args.judgements or ("paper", "E-1")) for p in args.problems}
     rows = run(args.seeds, args.jobs, plan)
-    if args.out is not None:
-        payload = {
-            "command": "python examples/extensions.py " + " ".join(sys.argv[1:]),
-            "seconds": round(time.perf_counter() - start, 1),
-            "rows": rows,
-        }
-        store.write_records(args.out, payload)
+    store.write_study(args.out, "examples/extensions.py", time.perf_counter() - start, rows)
     print(markdown(rows))
     return 0
 

@@ -132,13 +132,7 @@ def main() -> int:
     start = time.perf_counter()
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(one, jobs(args.seeds)))
-    if args.out is not None:
-        payload = {
-            "command": "python examples/frozenlake.py " + " ".join(sys.argv[1:]),
-            "seconds": round(time.perf_counter() - start, 1),
-            "rows": rows,
-        }
-        store.write_records(args.out, payload)
+    store.write_study(args.out, "examples/frozenlake.py", time.perf_counter() - start, rows)
     print(markdown(rows))
     return 0
 

@@ -140,13 +140,7 @@ def main() -> int:
         return 0
     start = time.perf_counter()
     rows = run(args.slip, args.seeds)
-    if args.out is not None:
-        payload = {
-            "command": "python examples/slip.py " + " ".join(sys.argv[1:]),
-            "seconds": round(time.perf_counter() - start, 1),
-            "rows": rows,
-        }
-        store.write_records(args.out, payload)
+    store.write_study(args.out, "examples/slip.py", time.perf_counter() - start, rows)
     print(markdown(rows))
     return 0
 

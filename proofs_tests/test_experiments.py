@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -325,3 +326,22 @@ def test_d_at_the_end_of_learning_is_read_after_the_last_episode() -> None:
     text = report.render_table(result)
     assert "d after the last episode run (I-19)" in text
     assert report.table_json(result, {})["rows"][3]["ours"]["seeds_whose_d_end_differs"] == 1
+
+
+def test_a_study_is_kept_with_its_command_and_reads_back(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """store.write_study: the records file of an example script (docs/extensions.md)."""
+    from subgoal_rl.experiments import store
+
+    monkeypatch.setattr(sys, "argv", ["examples/x.py", "--seeds", "2"])
+    rows = [{"seed": 0, "d": [0.5, 1e-300]}, {"seed": 1, "d": []}]
+    for name in ("rows.json.gz", "rows.json"):
+        store.write_study(tmp_path / name, "examples/x.py", 1.26, rows)
+        assert store.read_records(tmp_path / name) == {
+            "command": "python examples/x.py --seeds 2", "seconds": 1.3, "rows": rows,
+        }  # fmt: skip
+    first = (tmp_path / "rows.json.gz").read_bytes()
+    store.write_study(tmp_path / "rows.json.gz", "examples/x.py", 1.26, rows)
+    assert (tmp_path / "rows.json.gz").read_bytes() == first  # reproducible gzip (mtime 0)
+    store.write_study(None, "examples/x.py", 1.0, rows)  # keeps nothing

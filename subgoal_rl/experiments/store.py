@@ -143,6 +143,24 @@ def write_records(path: Path, payload: Any) -> None:
     path.write_bytes(gzip.compress(raw, mtime=0) if path.suffix == ".gz" else raw)
 
 
+def write_study(
+    path: Path | None, script: str, seconds: float, rows: Any, key: str = "rows"
+) -> None:
+    """Keep a study's rows in a records file with the command that made them and its time.
+
+    Args:
+        path: the records file (:func:`write_records`); None keeps nothing.
+        script: the script as run, e.g. ``examples/slip.py``; the command line is
+            ``python SCRIPT`` and this process's arguments.
+        seconds: the study's wall time.
+        rows: the rows (JSON-able), stored under ``key``.
+    """
+    if path is None:
+        return
+    command = f"python {script} " + " ".join(sys.argv[1:])
+    write_records(path, {"command": command, "seconds": round(seconds, 1), key: rows})
+
+
 def read_records(path: Path) -> Any:
     """Load a records file of :func:`write_records` (gzip-compressed if the name ends in .gz)."""
     raw = path.read_bytes()
