@@ -279,3 +279,20 @@ def test_the_cache_key_holds_the_summary_layout(monkeypatch: pytest.MonkeyPatch)
     key = store.job_key(job)
     monkeypatch.setattr(store, "SUMMARY_FORMAT", store.SUMMARY_FORMAT - 1)
     assert store.job_key(job) != key
+
+
+def test_learn_prints_the_counts(capsys: pytest.CaptureFixture[str]) -> None:
+    """`subgoal-rl learn`: the JSON has the counts of the trial, the summary their shares."""
+    from subgoal_rl.cli import main
+
+    args = ["learn", "--world", "gw2", "--subgoals", "key2 -> key1 -> F", "--episodes", "40"]
+    assert main([*args, "--max-episodes", "40", "--engine", "reference", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    expected = run_trial(
+        load_world("gw2"), SubgoalGraph.parse("key2 -> key1 -> F"), LearnConfig(episodes=40)
+    )
+    assert out["verdicts"] == expected.verdicts.tolist()
+    assert main([*args, "--max-episodes", "40", "--engine", "reference"]) == 0
+    text = capsys.readouterr().out
+    (r2, h2), _ = expected.verdicts.tolist()
+    assert f"key2: {r2} redundant, {h2} harmful (harm share {h2 / (r2 + h2):.3f})" in text

@@ -74,6 +74,7 @@ MODULES: dict[str, str] = {
 _GOLDEN = "proofs_tests/test_golden.py::test_golden_trial_bit_for_bit"
 _MUTANTS = "proofs_tests/test_mutants.py"
 _EXTENSIONS = "proofs_tests/test_extensions.py"
+_HARM_SHARE = "proofs_tests/test_harm_share.py"
 _TRIAL = [
     "proofs_tests/test_learner.py",
     f"{_GOLDEN}[gw2_none_seed0_200-reference]",
@@ -116,9 +117,9 @@ SELECTION: dict[str, list[str]] = {
         _MUTANTS,
     ],
     "learner": _TRIAL,
-    "loop": [*_TRIAL, _EXTENSIONS],
+    "loop": [*_TRIAL, _EXTENSIONS, _HARM_SHARE],
     "config": [*_TRIAL, _EXTENSIONS],
-    "extensions": [_EXTENSIONS, "proofs_tests/test_conformance.py"],
+    "extensions": [_EXTENSIONS, _HARM_SHARE, "proofs_tests/test_conformance.py"],
     "slip": ["proofs_tests/test_slip.py", _EXTENSIONS],
 }
 

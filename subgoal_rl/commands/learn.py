@@ -21,6 +21,7 @@ from subgoal_rl.commands.options import (
 )
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.experiments.paper import MAX_EPISODES
+from subgoal_rl.extensions import harm_share
 from subgoal_rl.graph import PRESETS, SubgoalGraph
 from subgoal_rl.learner import TrialResult
 from subgoal_rl.worlds import load_world
@@ -100,6 +101,7 @@ def result_json(result: TrialResult) -> dict[str, Any]:
         "c": result.c.tolist(),
         "d": result.d.tolist(),
         "steps": result.steps,
+        "verdicts": result.verdicts.tolist(),
     }
 
 
@@ -137,4 +139,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"after episode {read} (the horizon, where the tables read d):")
     for i, name in enumerate(graph.subgoals):
         print(f"  {name}: c = {result.c[read - 1, i]:.3e}, d = {result.d[read - 1, i]:.3e}")
+    if graph.n and result.verdicts.any():
+        print(f"the control's verdicts over the {result.episodes} episodes (E-3):")
+    for i, name in enumerate(graph.subgoals):
+        redundant, harmful = (int(k) for k in result.verdicts[i])
+        share = harm_share(redundant, harmful)
+        if share is not None:
+            print(f"  {name}: {redundant} redundant, {harmful} harmful (harm share {share:.3f})")
     return 0
