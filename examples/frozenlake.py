@@ -95,9 +95,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     ]
     for (method, structure), rs in groups.items():
         med = " / ".join(f"{statistics.median(r['returns'][k] for r in rs):.3f}" for k in range(2))
-        half = (
-            "-" if method == "shaping" else f"{sum(r['returns'][1] >= 0.5 for r in rs)}/{len(rs)}"
-        )
+        half = f"{sum(r['returns'][1] >= 0.5 for r in rs)}/{len(rs)}"
         text = "none" if structure == "none" else spec.structures[structure]
         names = list(rs[0]["d"]) or ["-"]
         for name in names:
@@ -108,12 +106,11 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             known = [x for x in shares if x is not None]
             harmful = sum(shared_harm(x, rule) for x in shares)
             role = f"{name} (wrong)" if name in spec.wrong else name
+            share = f"{statistics.median(known):.3f}" if known else "-"
             lines.append(
                 f"| {method} | `{text}` | {med} | {half} | {role} "
-                f"| {statistics.median(r['d'][name] for r in rs):.2g} "
-                f"| {statistics.median(known):.3f} | {harmful}/{len(rs)} |"
-                if known
-                else f"| {method} | `{text}` | {med} | {half} | {role} | - | - | 0/{len(rs)} |"
+                f"| {statistics.median(r['d'][name] for r in rs):.2g} | {share} "
+                f"| {harmful}/{len(rs)} |"
             )
     return "\n".join(lines)
 

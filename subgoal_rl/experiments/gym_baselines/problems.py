@@ -21,8 +21,9 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
   the episode as a truncation, and only the first reset takes the seed. Subgoal ``east``
   "the agent enters cell (3, 7)", on the east edge, where the optimal policy passes in about
   87 % of its episodes; wrong subgoal ``southwest`` "the agent enters cell (7, 0)", the
-  bottom-left corner, which the optimal policy never visits. Stochastic: no optimal episode
-  length; measured by the exact return of the greedy policy (:mod:`subgoal_rl.gym.evaluation`).
+  bottom-left corner, which the optimal policy visits in 0.3 % of its episodes (both for
+  the policy optimal at gamma 0.9). Stochastic: no optimal episode length; measured by the
+  exact return of the greedy policy (:mod:`subgoal_rl.gym.evaluation`).
 - ``doorkey5``, ``doorkey6``: Minigrid ``MiniGrid-DoorKey-5x5-v0`` / ``6x6``, tabular state
   (x, y, direction, carrying, door state) from the unwrapped env, actions left, right,
   forward, pickup, toggle. Subgoals ``key`` "the key is picked up", ``door`` "the door is
