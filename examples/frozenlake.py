@@ -45,7 +45,7 @@ def one(job: tuple[str, str, int]) -> dict[str, Any]:
     text = "none" if structure == "none" else spec.structures[structure]
     graph = SubgoalGraph.parse(text)
     detectors = {name: spec.detectors[name] for name in graph.subgoals}
-    returns, result = [], None
+    returns, result, best = [], None, 0.0
     for episodes in CHECKPOINTS:
         env = spec.make_env()
         config = LearnConfig(
@@ -63,7 +63,8 @@ def one(job: tuple[str, str, int]) -> dict[str, Any]:
             GAMMA,
             shaping=shaped,
         )
-        returns.append(value / optimal_return(table, 0, GAMMA))
+        best = best or optimal_return(table, 0, GAMMA)
+        returns.append(value / best)
         env.close()
     assert result is not None
     names = graph.subgoals if method != "shaping" else ()

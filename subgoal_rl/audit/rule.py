@@ -193,13 +193,12 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict
     Returns:
         One of :data:`VERDICTS`.
     """
-    if thresholds.evidence == "share" and judged_harmful(evidence, thresholds):
+    harmful = judged_harmful(evidence, thresholds)
+    if harmful and thresholds.evidence == "share":
         return "harmful"
     if helps(evidence.with_optimal, evidence.without_optimal, evidence.horizon):
         return "helpful"
-    if judged_harmful(evidence, thresholds):
-        return "harmful"
-    return "redundant-but-harmless"
+    return "harmful" if harmful else "redundant-but-harmless"
 
 
 def combine(labels: Sequence[AuditVerdict]) -> AuditVerdict:

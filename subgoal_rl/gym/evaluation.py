@@ -13,7 +13,7 @@ the (x, mask) reachable from the start under pi.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,23 +27,29 @@ Outcomes = Sequence[tuple[float, Any, float, bool]]
 TransitionTable = Mapping[Any, Mapping[int, Outcomes]]
 
 
-def greedy_action(result: AdapterResult, state: EnvState, *, shaping: bool = False) -> int:
-    """The column of the greedy action of a trial's final Q_A at adapter state (x, mask).
+def greedy_policy(result: AdapterResult, *, shaping: bool = False) -> Callable[[EnvState], int]:
+    """The greedy policy of a trial's final Q_A: adapter state (x, mask) -> action column.
 
-    ``shaping``: the trial is the shaping baseline, whose Q is keyed by (x, mask).
+    The row lookups are built once. ``shaping``: the trial is the shaping baseline, whose Q is
+    keyed by (x, mask).
     """
-    x, mask = state
-    rows = {s: i for i, s in enumerate(result.q_states)}
+    q_rows = {key: r for r, key in enumerate(result.q_states)}
+    sub_rows = [{key: r for r, key in enumerate(states)} for states in result.q_sub_states]
     zero = np.zeros(result.q.shape[1])
-    key = state if shaping else x
-    q_s = result.q[rows[key]] if key in rows else zero
-    q_sub_s = np.zeros((len(result.q_sub), zero.size))
-    for i, (states, table) in enumerate(zip(result.q_sub_states, result.q_sub, strict=True)):
-        key = (x, mask >> i & 1)
-        if key in states:
-            q_sub_s[i] = table[states.index(key)]
     c, d = result.c[-1], result.d[-1]
-    return int(np.argmax(eq.composite_q(q_s, q_sub_s, c, d, check=False)))
+
+    def act(state: EnvState) -> int:
+        x, mask = state
+        r = q_rows.get(state if shaping else x)
+        q_s = zero if r is None else result.q[r]
+        q_sub_s = np.zeros((len(sub_rows), zero.size))
+        for i, rows in enumerate(sub_rows):
+            k = rows.get((x, mask >> i & 1))
+            if k is not None:
+                q_sub_s[i] = result.q_sub[i][k]
+        return int(np.argmax(eq.composite_q(q_s, q_sub_s, c, d, check=False)))
+
+    return act
 
 
 def greedy_return(
@@ -81,9 +87,10 @@ def greedy_return(
     edges: list[tuple[int, int, float]] = []
     rewards: list[float] = []
     queue = deque([(start, 0)])
+    policy = greedy_policy(result, shaping=shaping)
     while queue:
         x, mask = state = queue.popleft()
-        act = actions[greedy_action(result, state, shaping=shaping)]
+        act = actions[policy(state)]
         expected = 0.0
         for prob, x2, reward, terminated in table[x][act]:
             expected += prob * reward
