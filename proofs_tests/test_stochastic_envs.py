@@ -6,7 +6,9 @@ Checks, each named by the claim:
 - ``SeedOnce`` seeds the first reset only, so the environment's random stream runs on;
 - E-1 is the paper's method on FrozenLake bit for bit (the only reward is the goal's);
 - ``greedy_return`` is gamma^(L-1) for a deterministic greedy path of L steps into the goal,
-  never above ``optimal_return``, and the audit runs on the stochastic problem.
+  never above ``optimal_return``, and the audit runs on the stochastic problem;
+- ``masked_dynamics`` values a policy that ignores the mask as the world does, and an adapter
+  trial under slip on a built-in world has, on it, the exact value of the reference trial.
 """
 
 from __future__ import annotations
@@ -15,11 +17,15 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 gymnasium = pytest.importorskip("gymnasium")
 
+from subgoal_rl import engine  # noqa: E402
 from subgoal_rl.audit import Thresholds, audit  # noqa: E402
 from subgoal_rl.config import LearnConfig  # noqa: E402
+from subgoal_rl.equations import composite_q  # noqa: E402
 from subgoal_rl.experiments.gym_baselines.audit import problem_trials  # noqa: E402
 from subgoal_rl.experiments.gym_baselines.problems import (  # noqa: E402
     FROZENLAKE_EAST,
@@ -30,7 +36,23 @@ from subgoal_rl.experiments.gym_baselines.problems import (  # noqa: E402
 )
 from subgoal_rl.graph import SubgoalGraph  # noqa: E402
 from subgoal_rl.gym.adapter import AdapterResult, action_list, learn  # noqa: E402
-from subgoal_rl.gym.evaluation import greedy_return, optimal_return  # noqa: E402
+from subgoal_rl.gym.envs import GridWorldEnv, key_detectors  # noqa: E402
+from subgoal_rl.gym.evaluation import (  # noqa: E402
+    greedy_return,
+    masked_dynamics,
+    masked_policy,
+    optimal_return,
+)
+from subgoal_rl.learner import subgoal_keys  # noqa: E402
+from subgoal_rl.worlds import build_dynamics, load_world, parse_map  # noqa: E402
+from subgoal_rl.worlds.evaluation import (  # noqa: E402
+    greedy_policy,
+    policy_goal_probability,
+    policy_return,
+)
+
+from .conftest import budget  # noqa: E402
+from .strategies import World, worlds  # noqa: E402
 
 GRAPH = SubgoalGraph.parse("east -> F")
 DETECTORS = {"east": cell_detector(FROZENLAKE_EAST)}
@@ -137,3 +159,65 @@ def test_the_audit_runs_on_the_stochastic_problem() -> None:
     assert all(label != "helpful" for s in report.subgoal_audits for label in s.labels)
     assert all(len(s.harm_share) == 2 for s in report.subgoal_audits)
     assert np.all(np.isfinite([x for s in report.subgoal_audits for x in s.d_final]))
+
+
+# --- the adapter's states (s, mask) on a built-in world ---------------------------------------
+
+
+@budget(0.2)
+@given(worlds(), st.sampled_from([0.0, 0.1, 0.3]), st.integers(0, 2**32 - 1), st.data())
+def test_the_masked_world_values_a_mask_blind_policy_as_the_world(
+    world: World, p: float, seed: int, data: st.DataObject
+) -> None:
+    dyn = build_dynamics(parse_map(world.text, "random"))
+    keys = data.draw(st.permutations(world.key_ids)).copy()[: data.draw(st.integers(0, 3))]
+    masked = masked_dynamics(dyn, keys)
+    policy = np.random.default_rng(seed).integers(0, 4, dyn.n_states)
+    tiled = np.tile(policy, 1 << len(keys))
+    assert masked.n_states == dyn.n_states << len(keys) and masked.start == dyn.start
+    assert policy_return(masked, tiled, p, 0.9) == pytest.approx(
+        policy_return(dyn, policy, p, 0.9), rel=1e-9, abs=1e-12
+    )
+    assert policy_goal_probability(masked, tiled, p) == pytest.approx(
+        policy_goal_probability(dyn, policy, p), abs=1e-9
+    )
+
+
+@budget(0.2)
+@given(worlds(), st.integers(0, 2**32 - 1), st.data())
+def test_the_masked_world_keeps_the_keys_picked_so_far_in_its_mask(
+    world: World, seed: int, data: st.DataObject
+) -> None:
+    """Along any walk, state (s, mask) of the masked world has s of the world and bit i set
+    iff key ``keys[i]`` was picked up on the way."""
+    dyn = build_dynamics(parse_map(world.text, "random"))
+    keys = data.draw(st.permutations(world.key_ids)).copy()[: data.draw(st.integers(0, 3))]
+    masked = masked_dynamics(dyn, keys)
+    s, picked, x = dyn.start, set(), masked.start
+    for a in np.random.default_rng(seed).integers(0, 4, 60):
+        assert x == sum(1 << i for i, k in enumerate(keys) if k in picked) * dyn.n_states + s
+        if dyn.terminal[s, a]:
+            break
+        picked.add(int(dyn.picked[s, a]))
+        s, x = int(dyn.next_state[s, a]), int(masked.next_state[x, a])
+
+
+@pytest.mark.parametrize(
+    ("world", "text"),
+    [("gw2", "key2 -> key1 -> F"), ("gw2two", "key1 -> F; key2 -> F"), ("gw3", "key1 -> F")],
+)
+def test_an_adapter_trial_under_slip_has_the_reference_trials_exact_value(
+    world: str, text: str
+) -> None:
+    dyn, graph = load_world(world), SubgoalGraph.parse(text)
+    config = LearnConfig(episodes=150, seed=3, slip=0.1)
+    native = engine.run(dyn, graph, config)
+    adapter = learn(GridWorldEnv(world), graph, key_detectors(graph, dyn), config)
+    assert native.d.tobytes() == adapter.d.tobytes()
+    c, d = native.c[-1], native.d[-1]
+    q_a = np.array([composite_q(q, native.q_sub[:, s], c, d) for s, q in enumerate(native.q)])
+    masked = masked_dynamics(dyn, subgoal_keys(graph, dyn))
+    policy = masked_policy(adapter, dyn.n_states, graph.n)
+    value = policy_return(masked, policy, 0.1, 0.9)
+    assert value == pytest.approx(policy_return(dyn, greedy_policy(q_a), 0.1, 0.9), rel=1e-12)
+    assert value != policy_return(masked, np.zeros_like(policy), 0.1, 0.9)

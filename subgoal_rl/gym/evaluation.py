@@ -8,19 +8,27 @@ on the adapter's states (x, mask): pi(x, mask) = argmax_a Q_A, ties to the lowes
 Q_A of Eq. (5) from the trial's final tables and its final c and d (a row never learnt is
 zero), and the mask grows by the subgoal detectors as in learning. One dense linear solve on
 the (x, mask) reachable from the start under pi.
+
+On a built-in world the adapter's states are (s, mask) with s the world's state index, and
+:func:`masked_dynamics` gives the world on those states, so that an adapter trial's greedy
+policy (:func:`masked_policy`) is valued by the functions of
+:mod:`subgoal_rl.worlds.evaluation`, under slip too, as the reference engine's trials are.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Hashable, Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from subgoal_rl import equations as eq
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.gym.adapter import AdapterResult, Detector, EnvState, achieved
+from subgoal_rl.worlds.dynamics import Dynamics
 
 Outcomes = Sequence[tuple[float, Any, float, bool]]
 """``P[x][a]``: the outcomes (probability, x_next, reward, terminated) of action a in x."""
@@ -131,3 +139,57 @@ def optimal_return(table: TransitionTable, start: Hashable, gamma: float) -> flo
         if max(abs(new[x] - values[x]) for x in table) <= 1e-15:
             return new[start]
         values = new
+
+
+def masked_dynamics(dynamics: Dynamics, keys: Sequence[int]) -> Dynamics:
+    """A world on the adapter's states (s, mask): bit i of mask says key ``keys[i]`` was picked up.
+
+    State (s, mask) has index mask * n_states + s; a transition of s goes to the same
+    transition's next state with mask | the bits of the keys it picks up (every key whose
+    subgoal it achieves, as the adapter's mask grows); rewards, terminals and picks are the
+    world's. A policy that does not depend on the mask has the same values as on the world.
+
+    Args:
+        dynamics: the tables of a built-in world.
+        keys: the key id of each subgoal, in subgoal index order
+            (:func:`subgoal_rl.learner.subgoal_keys`).
+
+    Returns:
+        The tables on 2**len(keys) * n_states states, start (start, 0).
+    """
+    n, masks = dynamics.n_states, 1 << len(keys)
+    bits = np.zeros_like(dynamics.picked)
+    for i, k in enumerate(keys):
+        bits |= np.where(dynamics.picked == k, 1 << i, 0)
+    mask = np.arange(masks, dtype=np.int64)[:, None, None]
+    nxt = (mask | bits[None]) * n + dynamics.next_state[None]
+    return replace(
+        dynamics,
+        next_state=nxt.reshape(masks * n, -1),
+        reward=np.tile(dynamics.reward, (masks, 1)),
+        terminal=np.tile(dynamics.terminal, (masks, 1)),
+        picked=np.tile(dynamics.picked, (masks, 1)),
+    )
+
+
+def masked_policy(
+    result: AdapterResult, n_states: int, n_subgoals: int, *, shaping: bool = False
+) -> npt.NDArray[np.int64]:
+    """The greedy policy of an adapter trial on a built-in world, on :func:`masked_dynamics`.
+
+    pi(mask * n_states + s) = :func:`greedy_policy` at (s, mask), for every mask of the
+    subgoals.
+
+    Args:
+        result: an adapter trial on a built-in world (its observations are state indices).
+        n_states: the world's number of states.
+        n_subgoals: the number of subgoals whose mask the trial kept (the graph's, for the
+            shaping baseline too, which has no Q_i).
+        shaping: ``result`` is the shaping baseline.
+
+    Returns:
+        One action column per state of the masked world, int64.
+    """
+    act = greedy_policy(result, shaping=shaping)
+    masks = range(1 << n_subgoals)
+    return np.array([act((s, m)) for m in masks for s in range(n_states)], dtype=np.int64)

@@ -14,8 +14,8 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
   destination while the passenger waits".
 - ``taxi-paper``: the same, its rewards mapped to the paper's convention (+1 the delivery,
   -1 an illegal action, 0 otherwise: the goal is the only positive reward).
-- ``gw2-cost``, ``gw2x-cost``, ``gw3-cost``: those worlds with a step cost of 0.01 taken from
-  every reward (run on the adapter), for extension E-1 (``spec/extensions.md``).
+- ``gw1-cost`` ... ``gw2two-cost``: those worlds with a step cost of 0.01 taken from every
+  reward (run on the adapter), for extension E-1 (``spec/extensions.md``).
 - ``frozenlake8``: Gymnasium's ``FrozenLake-v1`` 8x8, slippery (each move goes the intended
   way or to either side, 1/3 each), with two wrappers (:func:`make_frozenlake`): a hole ends
   the episode as a truncation, and only the first reset takes the seed. Subgoal ``east``
@@ -361,7 +361,7 @@ PROBLEMS: dict[str, Callable[[], Problem]] = {
     "taxi-paper": partial(_taxi_problem, True),
     "doorkey5": partial(_doorkey_problem, 5),
     "doorkey6": partial(_doorkey_problem, 6),
-    **{f"{world}-cost": partial(_costly_problem, world) for world in ("gw2", "gw2x", "gw3")},
+    **{f"{world}-cost": partial(_costly_problem, world) for world in BUILTIN},
     "frozenlake8": _frozenlake_problem,
 }
 """Every problem by name (made on demand: Minigrid is imported only for DoorKey)."""
