@@ -13,6 +13,9 @@ the plots of ``docs/ecosystem.md``.
         --out docs/ecosystem/doorkey.json.gz
     python examples/baselines.py --report docs/ecosystem/*.json.gz --plots docs/ecosystem
 
+``--first-seed K`` runs seeds K..K+N-1, so that a study can be extended by new seeds and
+reported together with the old file (``--report`` reads several).
+
 Needs the extras ``gym`` (Gymnasium, Minigrid) and, for the plots, ``plot`` (matplotlib).
 """
 
@@ -37,7 +40,8 @@ def main() -> int:
     """Run or report, as the arguments say."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
-    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    parser.add_argument("--seeds", type=int, default=5, help="N seeds (default 5)")
+    parser.add_argument("--first-seed", type=int, default=0, help="the first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out", type=Path, help="write the records here (JSON)")
     parser.add_argument("--report", type=Path, nargs="+", help="read records from these JSONs")
@@ -53,7 +57,7 @@ def main() -> int:
             for path in write_plots(records, args.plots):
                 print(f"wrote {path}", file=sys.stderr)
         return 0
-    todo = tasks(args.problems, range(args.seeds))
+    todo = tasks(args.problems, range(args.first_seed, args.first_seed + args.seeds))
     start = time.perf_counter()
 
     def progress(done: int, total: int) -> None:
