@@ -67,9 +67,9 @@ def test_harm_share_is_the_fraction_of_harmful_verdicts(r: int, h: int) -> None:
 
 @pytest.mark.parametrize("bad", [-1, 1.0, True, "3", None])
 def test_harm_share_refuses_what_is_not_a_count(bad: Any) -> None:
-    with pytest.raises(ParameterError, match="^redundant must be an integer >= 0"):
+    with pytest.raises(ParameterError, match=r"^redundant must be an integer >= 0"):
         ext.harm_share(bad, 1)
-    with pytest.raises(ParameterError, match="^harmful must be an integer >= 0"):
+    with pytest.raises(ParameterError, match=r"^harmful must be an integer >= 0"):
         ext.harm_share(1, bad)
 
 

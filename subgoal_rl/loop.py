@@ -255,8 +255,11 @@ class EpisodeLog:
             column 0 redundant (10), column 1 harmful (12).
     """
 
-    def __init__(self, cfg: TrialConfig, optimal_length: int | None, n: int = 0) -> None:
-        """An empty log for a trial of ``cfg``; ``optimal_length`` None when unknown."""
+    def __init__(
+        self, cfg: TrialConfig, optimal_length: int | None, n: int, goal: GoalTable | None
+    ) -> None:
+        """An empty log for a trial of ``cfg`` with ``n`` subgoals and the goal table ``goal``
+        (None without E-1); ``optimal_length`` None when unknown."""
         self._episodes = cfg.episodes
         self._max_episodes = cfg.max_episodes
         self.optimal_length = optimal_length
@@ -267,7 +270,7 @@ class EpisodeLog:
         self.steps = 0
         self.first_arrival: int | None = None
         self.first_optimal: int | None = None
-        self.goal: GoalTable | None = None
+        self.goal = goal
         self.verdicts: IntArray = np.zeros((n, 2), dtype=np.int64)
 
     def running(self) -> bool:
@@ -378,8 +381,7 @@ def run_episodes(
             f"slip (extension E-2) needs the {N_ACTIONS} grid actions, not {q_table.shape[1]}"
         )
     goal = GoalTable(*q_table.shape) if cfg.learns_goal else None
-    log = EpisodeLog(cfg, optimal_length, n)
-    log.goal = goal
+    log = EpisodeLog(cfg, optimal_length, n, goal)
     while log.running():
         rows = tables.rows(world.reset())
         total = 0.0
