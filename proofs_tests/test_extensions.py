@@ -16,6 +16,7 @@ Checks, each named by the equation or claim:
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from typing import Any
 
@@ -37,7 +38,7 @@ from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import run_trial
 from subgoal_rl.worlds import load_world
 
-from .conftest import budget
+from .conftest import REPO, budget
 from .strategies import (
     ControlCase,
     TrialCase,
@@ -197,6 +198,8 @@ def test_paper_config_json_has_no_extensions_key() -> None:
     [
         (("E-2",), "^extensions must be among"),
         ("E-1", "^extensions must be a tuple"),
+        (None, "^extensions must be a tuple"),
+        ({"E-1"}, "^extensions must be a tuple"),
         (("E-1", "E-1-moved"), "^extensions can hold one E-1 variant only"),
         ((1,), "^extensions must be among"),
     ],
@@ -205,6 +208,19 @@ def test_bad_extensions_are_refused(extensions: object, message: str) -> None:
     graph = SubgoalGraph.parse("key1 -> F")
     with pytest.raises(ParameterError, match=message):
         LearnConfig(extensions=extensions).checked(graph)  # type: ignore[arg-type]
+
+
+def test_the_spec_names_each_extension_and_its_judgement() -> None:
+    """spec/extensions.md's names of the E-1 variants, as a user types them, select the
+    judgement the spec gives each, and the code knows no other name."""
+    text = (REPO / "spec" / "extensions.md").read_text(encoding="utf-8")
+    named = dict(re.findall(r"`(goal|informed|moved)`\s+\(`?(E-1[a-z-]*)`?\)", text))
+    by_name = {name: judgement for judgement, name in named.items()}
+    assert len(by_name) == 3
+    assert set(EXTENSIONS) == set(by_name)
+    graph = SubgoalGraph.parse("key1 -> F")
+    for name, judgement in by_name.items():
+        assert LearnConfig(extensions=(name,)).checked(graph).judgement == judgement
 
 
 def test_engines_of_the_extensions() -> None:

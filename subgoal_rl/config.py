@@ -128,8 +128,8 @@ class TrialConfig:
     selector: Selector
     epsilon: float
     max_episodes: int
-    extensions: tuple[str, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
-    slip: float = field(default=0.0, metadata=OMIT_WHEN_DEFAULT)
+    extensions: tuple[str, ...]
+    slip: float
 
     @property
     def update_c(self) -> bool:
