@@ -13,8 +13,10 @@ from collections import deque
 import pytest
 from hypothesis import given
 
+from subgoal_rl.errors import MapError
 from subgoal_rl.worlds import BUILTIN, Dynamics, build_dynamics, load_world, parse_map
-from subgoal_rl.worlds.maps import GridMap
+from subgoal_rl.worlds.dynamics import READINGS
+from subgoal_rl.worlds.maps import GridMap, load_map
 
 from .conftest import budget
 from .strategies import l_path_map_texts
@@ -108,6 +110,27 @@ def test_state_index_formula() -> None:
                 s = (mask * h + y) * w + x
                 assert dyn.state_index(x, y, keys) == s
                 assert dyn.decode(s) == (x, y, keys)
+
+
+THREE_KEYS = "S.1\n2.3\n..G\n"
+"""A map with three keys: under "one-key" its configurations are no longer the key masks."""
+
+
+@pytest.mark.parametrize("reading", READINGS)
+@pytest.mark.parametrize("world", [*BUILTIN, THREE_KEYS])
+def test_state_index_inverts_decode_in_every_reading(world: str, reading: str) -> None:
+    """I-10, every state of every built-in world and of a three-key map in each reading: decode
+    gives integer cells, and state_index of what decode gives is a state that decodes the same
+    (for "one-key", the first configuration holding those keys)."""
+    grid = parse_map(world, "three keys") if world == THREE_KEYS else load_map(world)
+    dyn = build_dynamics(grid, reading=reading)
+    assert dyn.decode(dyn.start) == (*grid.start, frozenset())
+    for s in range(dyn.n_states):
+        x, y, keys = dyn.decode(s)
+        assert type(x) is int and type(y) is int
+        back = dyn.state_index(x, y, keys)
+        assert type(back) is int and 0 <= back <= s
+        assert dyn.decode(back) == (x, y, keys)
 
 
 def test_the_boundary_is_a_wall() -> None:
@@ -336,6 +359,17 @@ def test_one_key_on_the_corridor() -> None:
         s = int(dyn.next_state[s, a])
     assert s == (3 * 1 + 0) * 6 + 3  # configuration 3: holding 2, key 1 left on cell 3
     assert dyn.reward[s, WEST] == -1.0 and dyn.next_state[s, WEST] == s  # door A, key 2
+
+
+def test_one_key_refuses_more_states_than_max_states() -> None:
+    """The reading one-key counts its states (configurations x cells) against max_states:
+    exactly max_states is built, one more is a MapError that gives the count."""
+    grid = parse_map(THREE_KEYS, "three keys")
+    n = build_dynamics(grid, reading="one-key").n_states
+    assert n > grid.width * grid.height
+    assert build_dynamics(grid, max_states=n, reading="one-key").n_states == n
+    with pytest.raises(MapError, match=f"make {n} states in the reading one-key"):
+        build_dynamics(grid, max_states=n - 1, reading="one-key")
 
 
 def test_one_key_can_re_achieve_a_subgoal() -> None:

@@ -283,6 +283,9 @@ def test_trial_result_repr_leaves_out_the_tables() -> None:
     text = repr(result)
     assert text.startswith("TrialResult(first_arrival=") and "steps=" in text
     assert "q=" not in text and "q_sub=" not in text
+    # ... and q_f, the goal table of E-1, once there is one.
+    e1 = run_trial(dyn, SubgoalGraph.parse("none"), LearnConfig(episodes=1, extensions=("E-1",)))
+    assert e1.q_f is not None and "q_f=" not in repr(e1)
 
 
 def test_greedy_path_takes_the_tables_as_they_are() -> None:
