@@ -55,7 +55,9 @@ from subgoal_rl.graph import SubgoalGraph
 from .conftest import budget
 from .strategies import Dag, dags
 
-RULE = Thresholds()
+RULE = Thresholds(evidence="d")
+"""The paper's rule (d), whose properties the tests below check; the combined rule has its
+own in test_audit_rule.py."""
 verdicts = st.sampled_from(VERDICTS)
 
 
@@ -695,9 +697,7 @@ def test_a_gymnasium_adapter_trials_function_plugs_in_and_agrees_with_the_grid()
                 r.config,
                 optimal_length=dynamics.optimal_length,
             )
-            out.append(
-                ArrayOutcome(result.first_arrival, result.first_optimal, result.d, result.verdicts)
-            )
+            out.append(ArrayOutcome.of(result))
         return out
 
     via_gym = audit("gw2", "key1 -> key2 -> F", 2, 40, trials=trials)

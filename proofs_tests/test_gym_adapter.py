@@ -189,7 +189,9 @@ def test_returns_are_the_real_rewards_of_each_learning_episode(shaping: bool) ->
     result = learn(
         env, graph, key_detectors(graph, dyn), LearnConfig(episodes=12, seed=4), shaping=shaping
     )
-    assert result.returns == env.sums[0::2]
+    # After learning, the walk through each subgoal is one more reset each (not shaping).
+    assert result.returns == env.sums[0 : 2 * len(result.returns) : 2]
+    assert len(env.sums) == 2 * len(result.returns) + len(result.walks)
     assert len(result.returns) == 12 and any(r != 0.0 for r in result.returns)
 
 

@@ -161,15 +161,15 @@ def test_the_share_threshold_is_inclusive(threshold: float, share: float) -> Non
 
 @given(share_evidence())
 def test_the_d_rule_ignores_the_share(evidence: SeedEvidence) -> None:
-    """The default evidence is d, as before E-3: the share changes no verdict."""
-    rule = Thresholds()
+    """With the evidence d (the paper's rule) the share changes no verdict."""
+    rule = Thresholds(evidence="d")
     assert seed_verdict(evidence, rule) == seed_verdict(replace(evidence, harm_share=None), rule)
 
 
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"evidence": "shares"}, "evidence must be one of d, share"),
+        ({"evidence": "shares"}, "evidence must be one of combined, d, share"),
         ({"evidence": "share", "share": 0.0}, "share"),
         ({"evidence": "share", "share": 1.5}, "share"),
     ],
@@ -226,10 +226,19 @@ def test_audit_with_the_share_evidence_on_constructed_counts() -> None:
     assert h.judged == (100,) * SEEDS
     back = AuditReport.from_json(json.loads(json.dumps(report.to_json(), allow_nan=False)))
     assert back == report
-    default = run_audit(
+    paper = run_audit(
+        "constructed",
+        "h -> F; g -> F; r -> F",
+        SEEDS,
+        HORIZON,
+        trials=_constructed(True),
+        thresholds=Thresholds(evidence="d"),
+    )
+    assert paper.verdicts()["h"] == "redundant-but-harmless"  # d = 0.5 has not decayed
+    combined = run_audit(
         "constructed", "h -> F; g -> F; r -> F", SEEDS, HORIZON, trials=_constructed(True)
     )
-    assert default.verdicts()["h"] == "redundant-but-harmless"  # d = 0.5 has not decayed
+    assert combined.verdicts()["h"] == "harmful"  # no walks to tell: the share decides
 
 
 def test_audit_without_counts_keeps_no_shares_and_refuses_the_share_evidence() -> None:

@@ -24,6 +24,7 @@ from subgoal_rl.loop import (
     episodes_of,
     greedy_walk,
     run_episodes,
+    subgoal_walk,
 )
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds.dynamics import Dynamics
@@ -159,6 +160,22 @@ def greedy_rollout(
     """The length of the greedy path on Q_A (steps to the goal), or None if it fails (I-12)."""
     path, reached = greedy_path(dynamics, q, q_sub, c, d, max_steps)
     return len(path) if reached else None
+
+
+def subgoal_walks(
+    dynamics: Dynamics,
+    graph: SubgoalGraph,
+    q: FloatArray,
+    q_sub: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    max_steps: int,
+) -> tuple[int | None, ...]:
+    """The steps of the walk through each subgoal (:func:`~subgoal_rl.loop.subgoal_walk`):
+    greedy on Q_i to key i, then greedy on Q_A; None where a walk fails."""
+    world = GridWorld(dynamics, subgoal_keys(graph, dynamics))
+    tables = DenseTables(q, q_sub)
+    return tuple(subgoal_walk(world, tables, c, d, i, max_steps) for i in range(graph.n))
 
 
 def run_trial(

@@ -238,6 +238,52 @@ def greedy_length(
     return len(path) if reached else None
 
 
+def subgoal_walk(
+    world: World[State],
+    tables: Tables[State],
+    c: FloatArray,
+    d: FloatArray,
+    i: int,
+    max_steps: int,
+) -> int | None:
+    """The steps of the walk through subgoal i: greedy on Q_i until I_i is achieved, then
+    greedy on Q_A (5) until the episode ends.
+
+    Lowest index on ties; at most ``max_steps`` steps in all; no learning, no random draws.
+    It fails (None) on truncation, at the cap, when a state comes back within a leg, or when
+    the episode ends before I_i is achieved. Beside :func:`greedy_length`, it measures what
+    following the subgoal costs: the audit's learnt detour (``docs/audit.md``).
+
+    Args:
+        world: the world (reset here).
+        tables: the learnt tables.
+        c, d: the coefficients of Q_A for the second leg.
+        i: the subgoal's index.
+        max_steps: the most steps of the whole walk.
+
+    Returns:
+        The number of steps to termination, or None if the walk fails.
+    """
+    state = world.reset()
+    seen = {state}
+    reached = False
+    for steps in range(1, max_steps + 1):
+        q_s, q_sub_s = tables.peek(state)
+        values = q_sub_s[i] if not reached else eq.composite_q(q_s, q_sub_s, c, d, check=False)
+        step = world.step(int(np.argmax(values)))
+        if step.terminated:
+            return steps if reached or step.hits >> i & 1 else None
+        if step.truncated:
+            return None
+        if not reached and step.hits >> i & 1:
+            reached, seen = True, set()
+        if step.state in seen:
+            return None
+        state = step.state
+        seen.add(state)
+    return None
+
+
 class EpisodeLog:
     """The record of a trial's episodes and the rule of how many to run (``spec/protocol.md``).
 

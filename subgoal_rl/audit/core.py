@@ -29,12 +29,15 @@ from subgoal_rl.audit.rule import (
     AuditVerdict,
     SeedEvidence,
     Thresholds,
+    Votes,
     agreement,
     bootstrap_median,
     censored,
+    combined_verdict,
     decayed,
     log10_d,
     seed_verdict,
+    votes,
 )
 from subgoal_rl.config import OMIT_WHEN_DEFAULT, LearnConfig
 from subgoal_rl.engine import resolve
@@ -44,6 +47,7 @@ from subgoal_rl.experiments.backends import Cache, Job, Runs, decode_runs, encod
 from subgoal_rl.extensions import harm_share
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import subgoal_keys
+from subgoal_rl.loop import Episodes
 from subgoal_rl.validate import FloatArray, IntArray
 from subgoal_rl.worlds import load_world
 
@@ -111,12 +115,33 @@ class ArrayOutcome:
         d: d after each episode, shape (episodes, n).
         verdicts: the (redundant, harmful) verdict counts per subgoal, shape (n, 2), or None
             (needed by the rule's ``evidence="share"``).
+        walks: the steps of the walk through each subgoal after the trial
+            (:func:`~subgoal_rl.loop.subgoal_walk`; None: failed), or None if not measured.
+        final_length: the steps of the greedy walk on Q_A after the trial (None: failed).
     """
 
     first_arrival: int | None
     first_optimal: int | None
     d: FloatArray = field(repr=False, compare=False)
     verdicts: IntArray | None = field(default=None, repr=False, compare=False)
+    walks: tuple[int | None, ...] | None = field(default=None, repr=False, compare=False)
+    final_length: int | None = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def of(cls, result: Episodes) -> ArrayOutcome:
+        """The outcome of a trial result with the fields of
+        :class:`~subgoal_rl.loop.Episodes` (the Gymnasium adapter's :class:`AdapterResult`):
+        its walks, if it has them, and the last greedy length."""
+        walks = getattr(result, "walks", None)
+        lengths = result.greedy_lengths
+        return cls(
+            result.first_arrival,
+            result.first_optimal,
+            result.d,
+            result.verdicts,
+            None if walks is None else tuple(walks),
+            lengths[-1] if lengths else None,
+        )
 
     def history(self, kind: str) -> FloatArray:
         """The d history (``kind`` must be ``"d"``).
@@ -287,14 +312,60 @@ def _full_key(request: TrialRequest) -> tuple[SubgoalGraph, LearnConfig]:
     return graph, cfg
 
 
-def execute(
-    requests: Sequence[TrialRequest], trials: Trials
-) -> Callable[[TrialRequest], TrialOutcome]:
-    """Run each distinct trial once and return the lookup of a request's outcome.
+@dataclass(frozen=True)
+class Distinct:
+    """The distinct trials of some requests, and which of them answers each request.
 
     An ``until_optimal`` request is answered by the full-length trial of the same graph and
     parameters when one is requested too (its first arrival and first optimal episodes are
     the same: learning is deterministic given the seed).
+
+    Attributes:
+        todo: the trials to run, each once.
+        full: the identities of the full-length trials among the requests.
+    """
+
+    todo: tuple[TrialRequest, ...]
+    full: frozenset[tuple[SubgoalGraph, LearnConfig]]
+
+    @classmethod
+    def of(cls, requests: Sequence[TrialRequest]) -> Distinct:
+        """The distinct trials of ``requests``."""
+        full = frozenset(_full_key(r) for r in requests if not r.until_optimal)
+        unique: dict[tuple[SubgoalGraph, LearnConfig, bool], TrialRequest] = {}
+        # Full-length requests first: a trial that answers both kinds must run full length.
+        for r in sorted(requests, key=lambda r: r.until_optimal):
+            unique.setdefault(_identity(r, full), r)
+        return cls(tuple(unique.values()), full)
+
+    def lookup(self, outcomes: Sequence[TrialOutcome]) -> Callable[[TrialRequest], TrialOutcome]:
+        """The outcome of each request, given one outcome per trial of ``todo``, in order.
+
+        Raises:
+            ParameterError: not one outcome per trial.
+        """
+        if len(outcomes) != len(self.todo):
+            raise ParameterError(
+                f"the trials function returned {len(outcomes)} outcomes for "
+                f"{len(self.todo)} requests"
+            )
+        by_key = {_identity(r, self.full): o for r, o in zip(self.todo, outcomes, strict=True)}
+        return lambda request: by_key[_identity(request, self.full)]
+
+
+def _identity(
+    request: TrialRequest, full: frozenset[tuple[SubgoalGraph, LearnConfig]]
+) -> tuple[SubgoalGraph, LearnConfig, bool]:
+    """The trial that answers a request: its full-length identity, and whether it is short."""
+    key = _full_key(request)
+    return (*key, request.until_optimal and key not in full)
+
+
+def execute(
+    requests: Sequence[TrialRequest], trials: Trials
+) -> Callable[[TrialRequest], TrialOutcome]:
+    """Run each distinct trial once (:class:`Distinct`) and return the lookup of a request's
+    outcome.
 
     Args:
         requests: the requests of one or several plans.
@@ -306,25 +377,8 @@ def execute(
     Raises:
         ParameterError: the trials function returned the wrong number of outcomes.
     """
-    full = {_full_key(r) for r in requests if not r.until_optimal}
-    unique: dict[tuple[SubgoalGraph, LearnConfig, bool], TrialRequest] = {}
-    for r in requests:
-        key = _full_key(r)
-        short = r.until_optimal and key not in full
-        unique.setdefault((*key, short), r)
-    todo = list(unique.values())
-    outcomes = list(trials(todo))
-    if len(outcomes) != len(todo):
-        raise ParameterError(
-            f"the trials function returned {len(outcomes)} outcomes for {len(todo)} requests"
-        )
-    by_key = dict(zip(unique, outcomes, strict=True))
-
-    def lookup(request: TrialRequest) -> TrialOutcome:
-        key = _full_key(request)
-        return by_key[(*key, request.until_optimal and key not in full)]
-
-    return lookup
+    distinct = Distinct.of(requests)
+    return distinct.lookup(list(trials(distinct.todo)))
 
 
 @dataclass(frozen=True)
@@ -348,10 +402,14 @@ class SubgoalAudit:
         effect_median, effect_low, effect_high: its median and 95% bootstrap interval.
         labels: the verdict of each seed.
         agreement: the verdict over seeds and its confidence.
+        votes: what each piece of evidence says over the seeds (:class:`Votes`).
         judged: per seed, the control's verdicts on this subgoal in the full-graph trial
             (redundant + harmful; empty when the trials keep no counts).
         harm_share: per seed, the harm share of (E-3.1) (None: never judged; empty as
             ``judged``).
+        detour: per seed, the learnt detour: the steps of the walk through the subgoal minus
+            those of the greedy walk on Q_A after the full trial (None: a walk failed; empty
+            when the trials measure no walks).
     """
 
     name: str
@@ -375,13 +433,21 @@ class SubgoalAudit:
     effect_high: float
     labels: tuple[AuditVerdict, ...]
     agreement: Agreement
+    votes: Votes
     judged: tuple[int, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
     harm_share: tuple[float | None, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
+    detour: tuple[int | None, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def verdict(self) -> AuditVerdict:
         """The verdict over seeds."""
         return self.agreement.verdict
+
+    @property
+    def confident(self) -> bool:
+        """Whether the verdict is confident: most bootstrap resamples of the seeds agree
+        (:attr:`Agreement.confident`) and no piece of evidence contradicts another."""
+        return self.agreement.confident and not self.votes.disagree
 
     def history(self) -> FloatArray:
         """d_i after each episode, shape (seeds, episodes)."""
@@ -393,6 +459,7 @@ class SubgoalAudit:
         data["agreement"] |= {
             "fraction": self.agreement.fraction,
             "confident": self.agreement.confident,
+            "evidence_agrees": not self.votes.disagree,
             "harm_confident": self.agreement.harm_confident,
         }
         data["verdict"] = self.verdict
@@ -491,6 +558,25 @@ def _verdict_counts(outcome: TrialOutcome, n: int) -> IntArray | None:
     return counts.astype(np.int64)
 
 
+def _detours(outcome: TrialOutcome, n: int) -> tuple[int | None, ...] | None:
+    """The learnt detour of each subgoal in a full trial: the walk through it minus the greedy
+    walk on Q_A (None where either failed); None if the trial measured no walks.
+
+    Raises:
+        ParameterError: walks of another length.
+    """
+    walks = getattr(outcome, "walks", None)
+    if walks is None or (not walks and n):
+        return None
+    if len(walks) != n:
+        raise ParameterError(f"a full trial's walks must be {n} lengths, got {len(walks)}")
+    final = getattr(outcome, "final_length", None)
+    lengths = getattr(outcome, "greedy_lengths", None)
+    if final is None and lengths is not None:
+        final = lengths()[-1]
+    return tuple(None if w is None or final is None else int(w) - int(final) for w in walks)
+
+
 def _subgoal_audit(
     name: str,
     requests: Sequence[TrialRequest],
@@ -503,6 +589,7 @@ def _subgoal_audit(
     rule: Thresholds,
     bootstrap: Mapping[str, int],
     counts: Sequence[IntArray] | None,
+    walks: Sequence[tuple[int | None, ...]] | None,
 ) -> SubgoalAudit:
     """The rule applied to subgoal i: its final d_i per seed (column i of ``finals``), the
     trials without it, its d history per seed and the full trials' verdict counts."""
@@ -517,10 +604,16 @@ def _subgoal_audit(
             w.first_optimal,
             horizon,
             shares[s] if shares else None,
+            None if walks is None else walks[s][i],
         )
         for s, w in enumerate(without)
     ]
     labels = tuple(seed_verdict(e, rule) for e in evidence)
+    counted = counts is not None
+    tally = votes(evidence, rule, counted=counted)
+    verdict = (
+        combined_verdict(evidence, rule, counted=counted) if rule.evidence == "combined" else None
+    )
     d_final = tuple(float(x) for x in finals[:, i])
     effect = tuple(
         censored(e.without_optimal, horizon) - censored(e.with_optimal, horizon) for e in evidence
@@ -558,9 +651,11 @@ def _subgoal_audit(
         effect_low=eff_low,
         effect_high=eff_high,
         labels=labels,
-        agreement=agreement(labels, seed=seed, resamples=resamples),
+        agreement=agreement(labels, seed=seed, resamples=resamples, verdict=verdict),
+        votes=tally,
         judged=() if counts is None else tuple(int(c[i].sum()) for c in counts),
         harm_share=shares,
+        detour=() if walks is None else tuple(w[i] for w in walks),
     )
 
 
@@ -598,6 +693,8 @@ def assemble(
     bootstrap = {"seed": bootstrap_seed, "resamples": resamples}
     tallies = [_verdict_counts(o, n) for o in full]
     counts = None if any(t is None for t in tallies) else [t for t in tallies if t is not None]
+    measured = [_detours(o, n) for o in full]
+    walks = None if any(m is None for m in measured) else [m for m in measured if m is not None]
     if rule.evidence == "share" and counts is None:
         raise ParameterError(
             "the rule's evidence 'share' needs the verdict counts of every full-graph trial "
@@ -616,6 +713,7 @@ def assemble(
             rule,
             bootstrap,
             counts,
+            walks,
         )
         for i, name in enumerate(plan.graph.subgoals)
     ]

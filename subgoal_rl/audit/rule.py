@@ -39,12 +39,15 @@ AuditVerdict = Literal["harmful", "redundant-but-harmless", "helpful"]
 VERDICTS: tuple[AuditVerdict, ...] = ("harmful", "redundant-but-harmless", "helpful")
 """The verdicts."""
 
-Evidence = Literal["d", "share"]
-EVIDENCE: tuple[Evidence, ...] = ("d", "share")
-"""What the harm test reads: d_i at the horizon (the paper's signal) or the harm share (E-3)."""
+Evidence = Literal["combined", "d", "share"]
+EVIDENCE: tuple[Evidence, ...] = ("combined", "d", "share")
+"""What the rule reads: every measurement together (the default, :func:`combined_verdict`),
+d_i at the horizon (the paper's signal) or the harm share (E-3)."""
 
 BOOTSTRAP_RESAMPLES = 2000
 CONFIDENCE_LEVEL = 0.95
+SIGN_LEVEL = 0.05
+"""The level of the one-sided sign tests of the combined rule on the leave-one-out effects."""
 
 
 @dataclass(frozen=True)
@@ -55,20 +58,23 @@ class Thresholds:
         decayed: d_i at or below this has decayed, whatever the other subgoals.
         soft: d_i at or below this has decayed if it is also ``gap`` times below every other.
         gap: the factor between d_i and the largest d_j of the other subgoals (soft case).
-        evidence: ``"d"`` (default: the tests above) or ``"share"``: the harm share of
-            (E-3.1) against ``share`` (``docs/audit.md``, "The harm share").
-        share: a harm share at or above this is harmful (``evidence="share"`` only).
+        evidence: ``"combined"`` (default: :func:`combined_verdict`), ``"d"`` (the tests
+            above) or ``"share"``: the harm share of (E-3.1) against ``share``
+            (``docs/audit.md``, "The harm share").
+        share: a harm share at or above this is harmful.
+        level: the level of the combined rule's one-sided sign tests on the effects.
     """
 
     decayed: float = 1e-3
     soft: float = 1e-2
     gap: float = 1e2
-    evidence: Evidence = field(default="d", metadata=OMIT_WHEN_DEFAULT)
+    evidence: Evidence = field(default="combined", metadata=OMIT_WHEN_DEFAULT)
     share: float = field(default=1 / 3, metadata=OMIT_WHEN_DEFAULT)
+    level: float = field(default=SIGN_LEVEL, metadata=OMIT_WHEN_DEFAULT)
 
     def checked(self) -> Thresholds:
-        """Return self after checking 0 < decayed <= soft <= 1, gap >= 1, the evidence, and
-        0 < share <= 1.
+        """Return self after checking 0 < decayed <= soft <= 1, gap >= 1, the evidence,
+        0 < share <= 1 and 0 < level < 1.
 
         Raises:
             ParameterError: a parameter outside its domain.
@@ -86,7 +92,8 @@ class Thresholds:
                 f"got {validate.shown(self.evidence)}"
             )
         share = validate.in_interval("share", self.share, 0.0, 1.0, low_open=True, high_open=False)
-        return Thresholds(decayed, soft, gap, self.evidence, share)
+        level = validate.in_interval("level", self.level, 0.0, 1.0, low_open=True, high_open=True)
+        return Thresholds(decayed, soft, gap, self.evidence, share, level)
 
 
 def log10_d(d: float) -> float:
@@ -161,6 +168,8 @@ class SeedEvidence:
         horizon: the number of episodes of the trials.
         harm_share: the harm share of (E-3.1) in the full-graph trial (None: never judged,
             or the trial kept no verdict counts).
+        detour: the learnt detour in the full-graph trial: the walk through the subgoal minus
+            the greedy walk on Q_A (None: a walk failed, or no walks were measured).
     """
 
     d: float
@@ -169,13 +178,31 @@ class SeedEvidence:
     without_optimal: int | None
     horizon: int
     harm_share: float | None = None
+    detour: int | None = None
 
 
 def judged_harmful(evidence: SeedEvidence, thresholds: Thresholds) -> bool:
-    """The rule's harm test: :func:`decayed` (``evidence="d"``) or :func:`shared_harm`."""
+    """The rule's harm test of one seed: :func:`decayed` (``evidence="d"``),
+    :func:`shared_harm` (``"share"``), or for ``"combined"``: a positive learnt detour, or
+    removing the subgoal speeds learning, or, with no learnt detour to tell, the share or d."""
     if thresholds.evidence == "share":
         return shared_harm(evidence.harm_share, thresholds)
-    return decayed(evidence.d, evidence.d_others, thresholds)
+    if thresholds.evidence == "d":
+        return decayed(evidence.d, evidence.d_others, thresholds)
+    if evidence.detour is not None and evidence.detour > 0:
+        return True
+    if effect(evidence) < 0:
+        return True
+    return evidence.detour is None and (
+        shared_harm(evidence.harm_share, thresholds)
+        or decayed(evidence.d, evidence.d_others, thresholds)
+    )
+
+
+def effect(evidence: SeedEvidence) -> int:
+    """Episodes to the optimal path without the subgoal minus with it (None: horizon + 1)."""
+    h = evidence.horizon
+    return censored(evidence.without_optimal, h) - censored(evidence.with_optimal, h)
 
 
 def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict:
@@ -184,7 +211,8 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict
     With ``evidence="d"``: helpful if it helps, else harmful if d decayed, else redundant.
     With ``evidence="share"``: harmful if the harm share reaches ``share``, else helpful if it
     helps, else redundant (the leave-one-out test does not override the share:
-    ``docs/audit.md``, "The harm share").
+    ``docs/audit.md``, "The harm share"). With ``"combined"``: harmful if
+    :func:`judged_harmful`, else helpful if it helps, else redundant.
 
     Args:
         evidence: the seed's measurements for the subgoal.
@@ -194,7 +222,7 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict
         One of :data:`VERDICTS`.
     """
     harmful = judged_harmful(evidence, thresholds)
-    if harmful and thresholds.evidence == "share":
+    if harmful and thresholds.evidence != "d":
         return "harmful"
     if helps(evidence.with_optimal, evidence.without_optimal, evidence.horizon):
         return "helpful"
@@ -221,6 +249,133 @@ def combine(labels: Sequence[AuditVerdict]) -> AuditVerdict:
     if labels.count("helpful") > labels.count("redundant-but-harmless"):
         return "helpful"
     return "redundant-but-harmless"
+
+
+def sign_test(successes: int, failures: int) -> float:
+    """The one-sided sign test: P(X >= successes) for X ~ Binomial(successes + failures, 1/2).
+
+    Args:
+        successes, failures: the counts of seeds with the sign tested and the opposite sign
+            (ties, effect 0, are left out before).
+
+    Returns:
+        The p-value in (0, 1]; 1.0 when there is no seed with a sign.
+
+    Raises:
+        ParameterError: a negative count.
+    """
+    if successes < 0 or failures < 0:
+        raise ParameterError(f"counts must be >= 0, got {successes} and {failures}")
+    n = successes + failures
+    return sum(math.comb(n, k) for k in range(successes, n + 1)) / (1 << n)
+
+
+Vote = Literal["harm", "clear"] | None
+"""What one piece of evidence says over the seeds: harmful, not harmful, or nothing."""
+
+
+@dataclass(frozen=True)
+class Votes:
+    """What each piece of evidence says of a subgoal over the seeds (``docs/audit.md``).
+
+    Attributes:
+        effect: ``harm`` if removing the subgoal speeds learning (one-sided sign test on the
+            seeds' effects at ``level``), ``clear`` if it slows learning (the same test), else
+            None.
+        detour: ``harm`` if more seeds have a positive learnt detour than not, ``clear`` if
+            fewer, None on a tie or when no walk succeeded.
+        share: ``harm`` if the harm share reaches the threshold in more than half of the
+            seeds, else ``clear``; None without verdict counts.
+        d: ``harm`` if d decayed in more than half of the seeds, else ``clear``.
+        witnessed: some seed's learnt detour is <= 0: following the subgoal was not longer
+            than the learnt policy's own path.
+    """
+
+    effect: Vote
+    detour: Vote
+    share: Vote
+    d: Vote
+    witnessed: bool
+
+    @property
+    def disagree(self) -> bool:
+        """Whether one piece of evidence says harmful and another not harmful."""
+        said = {self.effect, self.detour, self.share, self.d} - {None}
+        return len(said) > 1
+
+
+def _majority(flags: Sequence[bool]) -> Vote:
+    return "harm" if 2 * sum(flags) > len(flags) else "clear"
+
+
+def votes(
+    evidence: Sequence[SeedEvidence], thresholds: Thresholds, *, counted: bool = True
+) -> Votes:
+    """Each piece of evidence's vote over the seeds (:class:`Votes`).
+
+    Args:
+        evidence: one per seed.
+        thresholds: the thresholds of the rule.
+        counted: whether the trials kept the control's verdict counts (else no share vote).
+
+    Raises:
+        ParameterError: no seeds.
+    """
+    if not evidence:
+        raise ParameterError("a verdict needs at least one seed")
+    effects = [effect(e) for e in evidence]
+    neg, pos = sum(x < 0 for x in effects), sum(x > 0 for x in effects)
+    effect_vote: Vote = None
+    if sign_test(neg, pos) <= thresholds.level:
+        effect_vote = "harm"
+    elif sign_test(pos, neg) <= thresholds.level:
+        effect_vote = "clear"
+    known = [e.detour for e in evidence if e.detour is not None]
+    longer = sum(x > 0 for x in known)
+    detour_vote: Vote = None
+    if 2 * longer != len(known):
+        detour_vote = "harm" if 2 * longer > len(known) else "clear"
+    return Votes(
+        effect=effect_vote,
+        detour=detour_vote,
+        share=_majority([shared_harm(e.harm_share, thresholds) for e in evidence])
+        if counted
+        else None,
+        d=_majority([decayed(e.d, e.d_others, thresholds) for e in evidence]),
+        witnessed=longer < len(known),
+    )
+
+
+def combined_verdict(
+    evidence: Sequence[SeedEvidence], thresholds: Thresholds, *, counted: bool = True
+) -> AuditVerdict:
+    """The combined rule over seeds: every measurement of the audit, the strongest first.
+
+    1. harmful if removing the subgoal clearly speeds learning (``Votes.effect == "harm"``);
+    2. harmful if following it is longer than the learnt policy's path in most seeds with a
+       walk (``Votes.detour == "harm"``);
+    3. harmful if no seed witnessed it on a path no longer than the learnt one and the share
+       or d says harmful in most seeds;
+    4. else helpful if it helps in more seeds than not, else redundant-but-harmless.
+
+    Args:
+        evidence: one per seed.
+        thresholds: the thresholds (``share``, ``decayed``, ``soft``, ``gap``, ``level``).
+        counted: whether the trials kept the control's verdict counts.
+
+    Returns:
+        One of :data:`VERDICTS`.
+
+    Raises:
+        ParameterError: no seeds.
+    """
+    v = votes(evidence, thresholds, counted=counted)
+    if v.effect == "harm" or v.detour == "harm":
+        return "harmful"
+    if not v.witnessed and "harm" in (v.share, v.d):
+        return "harmful"
+    helped = sum(effect(e) > 0 for e in evidence)
+    return "helpful" if 2 * helped > len(evidence) else "redundant-but-harmless"
 
 
 @dataclass(frozen=True)
@@ -270,7 +425,11 @@ def _interval(fractions: FloatArray) -> tuple[float, float]:
 
 
 def agreement(
-    labels: Sequence[AuditVerdict], *, seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES
+    labels: Sequence[AuditVerdict],
+    *,
+    seed: int = 0,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    verdict: AuditVerdict | None = None,
 ) -> Agreement:
     """The verdict over seeds, with the fractions agreeing and their bootstrap intervals.
 
@@ -281,6 +440,8 @@ def agreement(
         labels: one verdict per seed.
         seed: the seed of the numpy Generator that draws the resamples.
         resamples: the number of bootstrap resamples of the seeds.
+        verdict: the verdict over seeds when a rule other than :func:`combine` gave it (the
+            combined rule); the fractions then count the seeds agreeing with it.
 
     Returns:
         The agreement (deterministic for a given ``seed``).
@@ -288,7 +449,7 @@ def agreement(
     Raises:
         ParameterError: no labels, or resamples < 1.
     """
-    verdict = combine(labels)
+    verdict = combine(labels) if verdict is None else verdict
     if resamples < 1:
         raise ParameterError(f"resamples must be >= 1, got {resamples}")
     n = len(labels)

@@ -30,7 +30,7 @@ from subgoal_rl import engine, records
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import TrialResult, greedy_path
+from subgoal_rl.learner import TrialResult, greedy_path, subgoal_walks
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import load_world
 
@@ -90,6 +90,8 @@ class Summary:
         path: the states of the final greedy path from the start.
         verdicts: per subgoal, the control's (redundant, harmful) verdicts over the trial
             (``TrialResult.verdicts``, E-3).
+        walks: per subgoal, the steps of the walk through it after the trial
+            (:func:`~subgoal_rl.learner.subgoal_walks`; None: the walk failed).
     """
 
     first_arrival: int | None
@@ -102,10 +104,17 @@ class Summary:
     d: tuple[Runs, ...]
     path: tuple[int, ...]
     verdicts: tuple[tuple[int, int], ...] = ()
+    walks: tuple[int | None, ...] = ()
 
     @classmethod
-    def of(cls, result: TrialResult, path: Sequence[int] = ()) -> Summary:
-        """Summarise a trial result (``path``: its final greedy path, if wanted)."""
+    def of(
+        cls,
+        result: TrialResult,
+        path: Sequence[int] = (),
+        walks: Sequence[int | None] = (),
+    ) -> Summary:
+        """Summarise a trial result (``path``: its final greedy path, ``walks``: the walk
+        through each subgoal, if wanted)."""
         return cls(
             first_arrival=result.first_arrival,
             first_optimal=result.first_optimal,
@@ -117,6 +126,7 @@ class Summary:
             d=tuple(encode_runs(col) for col in result.d.T.tolist()),
             path=tuple(path),
             verdicts=tuple((int(r), int(h)) for r, h in result.verdicts.tolist()),
+            walks=tuple(walks),
         )
 
     def greedy_lengths(self) -> list[int | None]:
@@ -163,7 +173,8 @@ def run_job(job: Job) -> Summary:
     if result.episodes:
         c, d = result.c[-1], result.d[-1]
     path, _ = greedy_path(dynamics, result.q, result.q_sub, c, d, job.config.max_steps)
-    return Summary.of(result, path)
+    walks = subgoal_walks(dynamics, graph, result.q, result.q_sub, c, d, job.config.max_steps)
+    return Summary.of(result, path, walks)
 
 
 def default_jobs() -> int:

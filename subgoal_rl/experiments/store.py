@@ -202,9 +202,10 @@ def world_sha256(world: str) -> str:
     return load_map(split_reading(world)[0]).sha256
 
 
-SUMMARY_FORMAT = 2
-"""The layout of a cached :class:`Summary`; 2 added ``verdicts``. Part of the cache key, so
-that a cache written before a layout change is recomputed, not read as damaged."""
+SUMMARY_FORMAT = 3
+"""The layout of a cached :class:`Summary` (2 added ``verdicts``, 3 ``walks``). Part of the
+cache key, so that a cache written before a layout change is recomputed, not read as
+damaged."""
 
 
 def job_key(job: Job) -> str:
@@ -302,6 +303,13 @@ def check_summary(data: Any, n: int) -> Summary:
         and all(isinstance(p, list) and len(p) == 2 and all(_is_int(k) for k in p) for p in tally)
     ):
         raise ValueError(f"verdicts does not hold one pair of counts per subgoal ({n})")
+    walks = data.get("walks")
+    if not (
+        isinstance(walks, list)
+        and len(walks) in (0, n)
+        and all(w is None or _is_int(w, 1) for w in walks)
+    ):
+        raise ValueError(f"walks holds neither nothing nor one length (or null) per subgoal ({n})")
     return Summary.from_json(data)
 
 

@@ -41,7 +41,15 @@ import numpy as np
 from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.loop import Episodes, Progress, Rows, Transition, episodes_of, run_episodes
+from subgoal_rl.loop import (
+    Episodes,
+    Progress,
+    Rows,
+    Transition,
+    episodes_of,
+    run_episodes,
+    subgoal_walk,
+)
 from subgoal_rl.validate import FloatArray
 
 Detector = Callable[[Any, int, Any, dict[str, Any]], bool]
@@ -202,6 +210,8 @@ class AdapterResult(Episodes):
         q: the final Q table, shape (len(q_states), A).
         q_sub_states: for each subgoal, the keys (x, achieved_i) of its rows.
         q_sub: for each subgoal, its final Q_i table.
+        walks: per subgoal, the steps of the walk through it after the trial
+            (:func:`~subgoal_rl.loop.subgoal_walk`, with the final c and d; None: failed).
     """
 
     returns: list[float]
@@ -209,6 +219,7 @@ class AdapterResult(Episodes):
     q: FloatArray = field(repr=False)
     q_sub_states: list[list[Hashable]] = field(repr=False)
     q_sub: list[FloatArray] = field(repr=False)
+    walks: tuple[int | None, ...] = ()
 
 
 def ordered_detectors(graph: SubgoalGraph, detectors: Mapping[str, Detector]) -> list[Detector]:
@@ -355,8 +366,11 @@ def learn(
     n = 0 if shaping else graph.n
     tables = Tables(n, len(acts), shaping=shaping)
     log = run_episodes(world, tables, n, graph, cfg, optimal_length, progress)
+    c, d = (log.c[-1], log.d[-1]) if log.c else (np.ones(n), np.ones(n))
+    walks = tuple(subgoal_walk(world, tables, c, d, i, cfg.max_steps) for i in range(n))
     return AdapterResult(
         **episodes_of(log, n),
+        walks=walks,
         returns=log.returns,
         q_states=list(tables.q.states),
         q=tables.q.trimmed(),

@@ -49,7 +49,7 @@ def run_request(problem: str, request: TrialRequest) -> ArrayOutcome:
         )
     finally:
         env.close()
-    return ArrayOutcome(result.first_arrival, result.first_optimal, result.d, result.verdicts)
+    return ArrayOutcome.of(result)
 
 
 def problem_trials(problem: str, workers: int | None = None) -> Trials:

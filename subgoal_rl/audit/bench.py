@@ -1,0 +1,394 @@
+"""The audit benchmark: audits of tasks whose answer is known, scored per rule and horizon.
+
+Each split holds generated tasks (:mod:`subgoal_rl.audit.tasks`, one per family and generator
+seed) and the subgoal rows of the paper's Tables 2-5 on the built-in worlds; every subgoal of
+every graph is audited with the split's trial seeds at each horizon, and its verdict under each
+rule compared with the ground truth of :mod:`subgoal_rl.audit.truth` (wrong: on no shortest
+path, so "harmful" is right; otherwise "harmful" is a false alarm). The calibration split and
+the test split differ in both the generator seeds and the trial seeds (:data:`SPLITS`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from subgoal_rl.audit.core import (
+    AuditPlan,
+    AuditReport,
+    Distinct,
+    SubgoalAudit,
+    TrialOutcome,
+    TrialRequest,
+    assemble,
+    plan_audit,
+)
+from subgoal_rl.audit.rule import BOOTSTRAP_RESAMPLES, EVIDENCE, Thresholds
+from subgoal_rl.audit.tasks import FAMILIES, Task, generate_split
+from subgoal_rl.audit.truth import KeyTruth, graph_truth
+from subgoal_rl.config import LearnConfig
+from subgoal_rl.experiments.backends import Cache, Job, run_jobs
+from subgoal_rl.experiments.paper import TABLE2, TABLE3, TABLE4, TABLE5
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.worlds import load_world
+
+HORIZONS: tuple[int, ...] = (200, 500, 1000, 2000)
+"""The horizons the benchmark audits at."""
+
+PAPER = "paper"
+"""The family name of the Tables 2-5 rows."""
+
+RULES: tuple[str, ...] = (*EVIDENCE, "never")
+"""The rules scored: the audit's evidences (:data:`subgoal_rl.audit.rule.EVIDENCE`) and the
+trivial baseline that never says harmful."""
+
+
+@dataclass(frozen=True)
+class Split:
+    """A part of the benchmark: which generated tasks, and which trial seeds.
+
+    Attributes:
+        name: ``calibration`` or ``test``.
+        task_seeds: the generator seeds (one task per family and seed).
+        trial_seeds: the seeds of the learning trials of every audit.
+    """
+
+    name: str
+    task_seeds: tuple[int, ...]
+    trial_seeds: tuple[int, ...]
+
+
+SPLITS: dict[str, Split] = {
+    "calibration": Split("calibration", tuple(range(0, 5)), tuple(range(0, 10))),
+    "test": Split("test", tuple(range(1000, 1005)), tuple(range(100, 110))),
+}
+"""The two splits, fixed before any rule was chosen (``docs/audit.md``)."""
+
+
+@dataclass(frozen=True)
+class Audited:
+    """One graph audited on one world at one horizon, with the truth of its subgoals.
+
+    Attributes:
+        task: the task's name (``table2``... for the paper's rows).
+        family: the task's family, or :data:`PAPER`.
+        world: the world's name or map path.
+        graph: the graph text.
+        horizon: the horizon.
+        truth: the ground truth of each subgoal, by name.
+        reports: the audit under each rule of :data:`RULES` but ``never``, by rule name.
+    """
+
+    task: str
+    family: str
+    world: str
+    graph: str
+    horizon: int
+    truth: Mapping[str, KeyTruth]
+    reports: Mapping[str, AuditReport]
+
+
+def paper_units() -> list[tuple[str, str, str]]:
+    """(task, world, graph) of every subgoal row of Tables 2-5 with a subgoal."""
+    out = []
+    for table in (TABLE2, TABLE3, TABLE4, TABLE5):
+        for row in table.rows:
+            if SubgoalGraph.parse(row.subgoals).n:
+                out.append((table.name, table.world, row.subgoals))
+    return out
+
+
+def write_maps(tasks: Sequence[Task], folder: Path) -> dict[str, str]:
+    """Write each task's map to ``folder/NAME.txt``; return the paths by task name."""
+    from subgoal_rl.experiments import store
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    for task in tasks:
+        path = folder / f"{task.name}.txt"
+        if not path.exists() or path.read_text(encoding="utf-8") != task.text:
+            store.atomic_write_text(path, task.text)
+        paths[task.name] = str(path)
+    return paths
+
+
+@dataclass(frozen=True)
+class _Unit:
+    task: str
+    family: str
+    world: str
+    graph: str
+
+
+def _units(split: Split, maps: Path) -> list[_Unit]:
+    tasks = generate_split(split.task_seeds)
+    paths = write_maps(tasks, maps)
+    units = [_Unit(t.name, t.family, paths[t.name], g) for t in tasks for g in t.graphs]
+    units += [_Unit(name, PAPER, world, g) for name, world, g in paper_units()]
+    return units
+
+
+def _run_plans(
+    plans: Sequence[AuditPlan],
+    engine: str,
+    workers: int | None,
+    cache: Cache | None,
+    progress: Callable[[int, int], None] | None,
+) -> list[Callable[[TrialRequest], TrialOutcome]]:
+    """Run the trials of every plan in one pool, each distinct trial of a world once."""
+    by_world: dict[str, list[int]] = {}
+    for k, plan in enumerate(plans):
+        by_world.setdefault(plan.world, []).append(k)
+    distinct = {
+        world: Distinct.of([r for k in ks for r in plans[k].requests()])
+        for world, ks in by_world.items()
+    }
+    jobs = [Job(w, r.subgoals, r.config, engine) for w, d in distinct.items() for r in d.todo]
+    summaries = run_jobs(jobs, workers=workers, cache=cache, progress=progress)
+    lookups, start = {}, 0
+    for world, d in distinct.items():
+        lookups[world] = d.lookup(summaries[start : start + len(d.todo)])
+        start += len(d.todo)
+    return [lookups[plan.world] for plan in plans]
+
+
+def run_split(
+    split: Split,
+    maps: Path,
+    *,
+    horizons: Sequence[int] = HORIZONS,
+    config: LearnConfig | None = None,
+    engine: str = "auto",
+    workers: int | None = None,
+    cache: Cache | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    bootstrap_seed: int = 0,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+) -> list[Audited]:
+    """Audit every graph of a split at every horizon.
+
+    Args:
+        split: the tasks and trial seeds.
+        maps: the folder the generated maps are written to.
+        horizons: the horizons.
+        config: the base parameters (default: the paper's).
+        engine, workers, cache, progress: as for :func:`subgoal_rl.audit.core.audit`.
+        bootstrap_seed, resamples: the bootstrap of every audit.
+
+    Returns:
+        One :class:`Audited` per (graph, horizon), in unit-major order.
+    """
+    units = _units(split, maps)
+    keyed = [(u, h) for u in units for h in horizons]
+    plans = [plan_audit(u.world, u.graph, split.trial_seeds, h, config) for u, h in keyed]
+    lookups = _run_plans(plans, engine, workers, cache, progress)
+    truths = {u.world: load_world(u.world) for u in units}
+    out = []
+    for (unit, horizon), plan, lookup in zip(keyed, plans, lookups, strict=True):
+        reports: dict[str, AuditReport] = {
+            rule: assemble(
+                plan,
+                lookup,
+                thresholds=Thresholds(evidence=rule),
+                bootstrap_seed=bootstrap_seed,
+                resamples=resamples,
+            )
+            for rule in EVIDENCE
+        }
+        truth = graph_truth(truths[unit.world], plan.graph)
+        out.append(Audited(unit.task, unit.family, unit.world, unit.graph, horizon, truth, reports))
+    return out
+
+
+def wilson(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval of a proportion (95% by default); (0, 1) for no trials.
+
+    Args:
+        successes: the count of successes, 0 <= successes <= trials.
+        trials: the count of trials.
+        z: the standard normal quantile of the level.
+
+    Returns:
+        (low, high), within [0, 1].
+    """
+    if trials == 0:
+        return 0.0, 1.0
+    p = successes / trials
+    centre = p + z * z / (2 * trials)
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials))
+    scale = 1 + z * z / trials
+    return max(0.0, (centre - half) / scale), min(1.0, (centre + half) / scale)
+
+
+FAMILY_ORDER: tuple[str, ...] = (*FAMILIES, PAPER)
+"""The families in report order: the generated ones, then the paper's rows."""
+
+
+@dataclass(frozen=True)
+class Scored:
+    """One subgoal of one audited graph at one horizon, with each rule's answer.
+
+    Attributes:
+        task, family, graph, subgoal, horizon: where it comes from.
+        wrong: the ground truth: on no shortest path (``harmful`` is the right answer).
+        detour: its detour in steps (inf: the key cannot be picked up on the way).
+        harmful: per rule of :data:`RULES`, whether the rule called it harmful.
+        verdict: the combined rule's verdict.
+        confidence: the combined verdict's confidence bin (:func:`confidence_bin`).
+    """
+
+    task: str
+    family: str
+    graph: str
+    subgoal: str
+    horizon: int
+    wrong: bool
+    detour: float
+    harmful: Mapping[str, bool]
+    verdict: str
+    confidence: str
+
+    @property
+    def right(self) -> bool:
+        """Whether the combined rule's harm answer matches the truth."""
+        return self.harmful["combined"] == self.wrong
+
+
+CONFIDENCE_BINS: tuple[str, ...] = ("confident", "evidence disagrees", "seeds split")
+"""The confidence bins of a verdict, from the surest."""
+
+
+def confidence_bin(audit: SubgoalAudit) -> str:
+    """``evidence disagrees`` if two pieces of evidence disagree, else ``confident`` if the
+    bootstrap interval of the seeds agreeing lies above one half, else ``seeds split``."""
+    if audit.votes.disagree:
+        return "evidence disagrees"
+    return "confident" if audit.agreement.confident else "seeds split"
+
+
+def score(audited: Sequence[Audited]) -> list[Scored]:
+    """Every subgoal of every audit, with each rule's answer and the truth."""
+    out = []
+    for a in audited:
+        combined = a.reports["combined"]
+        for k, audit in enumerate(combined.subgoal_audits):
+            harmful = {
+                rule: rule != "never" and a.reports[rule].subgoal_audits[k].verdict == "harmful"
+                for rule in RULES
+            }
+            truth = a.truth[audit.name]
+            out.append(
+                Scored(
+                    a.task,
+                    a.family,
+                    a.graph,
+                    audit.name,
+                    a.horizon,
+                    truth.wrong,
+                    truth.detour,
+                    harmful,
+                    audit.verdict,
+                    confidence_bin(audit),
+                )
+            )
+    return out
+
+
+@dataclass(frozen=True)
+class Rate:
+    """A count of successes out of trials, with its 95% Wilson interval."""
+
+    hits: int
+    trials: int
+
+    def text(self) -> str:
+        """``k/n (p%) [low, high]``, or ``-`` for no trials."""
+        if not self.trials:
+            return "-"
+        low, high = wilson(self.hits, self.trials)
+        return f"{self.hits}/{self.trials} [{low:.2f}, {high:.2f}]"
+
+
+def rates(items: Sequence[Scored], rule: str) -> tuple[Rate, Rate]:
+    """(detection, false alarms) of a rule: wrong subgoals called harmful, and correct ones."""
+    wrong = [s for s in items if s.wrong]
+    right = [s for s in items if not s.wrong]
+    return (
+        Rate(sum(s.harmful[rule] for s in wrong), len(wrong)),
+        Rate(sum(s.harmful[rule] for s in right), len(right)),
+    )
+
+
+def rate_table(items: Sequence[Scored], horizon: int) -> list[str]:
+    """The Markdown table of detection and false alarms per family and rule at a horizon."""
+    at = [s for s in items if s.horizon == horizon]
+    header = "| family | " + " | ".join(f"{r}: detected | {r}: false alarms" for r in RULES)
+    lines = [header + " |", "|---" * (1 + 2 * len(RULES)) + "|"]
+    for family in (*FAMILY_ORDER, "all"):
+        rows = at if family == "all" else [s for s in at if s.family == family]
+        if not rows:
+            continue
+        cells = []
+        for rule in RULES:
+            detected, alarms = rates(rows, rule)
+            cells += [detected.text(), alarms.text()]
+        name = f"**{family}**" if family == "all" else family
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def reliability_table(items: Sequence[Scored]) -> list[str]:
+    """The Markdown table of the combined rule's verdicts right, per horizon and confidence."""
+    horizons = sorted({s.horizon for s in items})
+    lines = ["| horizon | " + " | ".join(CONFIDENCE_BINS) + " |", "|---" * 4 + "|"]
+    for h in horizons:
+        cells = []
+        for b in CONFIDENCE_BINS:
+            rows = [s for s in items if s.horizon == h and s.confidence == b]
+            cells.append(Rate(sum(s.right for s in rows), len(rows)).text())
+        lines.append(f"| {h} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def misses(items: Sequence[Scored], horizon: int) -> list[str]:
+    """The combined rule's wrong answers at a horizon, one line each."""
+    return [
+        f"- {s.task} `{s.graph}` {s.subgoal}: "
+        + (
+            f"wrong (detour {s.detour:g}), called {s.verdict}"
+            if s.wrong
+            else "correct, called harmful"
+        )
+        + f" ({s.confidence})"
+        for s in items
+        if s.horizon == horizon and not s.right
+    ]
+
+
+def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
+    """The benchmark's report: the tables of every horizon, reliability, and the misses."""
+    seeds = split.trial_seeds
+    lines = [
+        f"Split `{split.name}`: generator seeds {_span(split.task_seeds)}, trial seeds "
+        f"{_span(seeds)} ({len(seeds)} per audit); command: `{command}`.",
+        "",
+        "Detected: wrong subgoals (on no shortest path) called harmful; false alarms: correct "
+        "subgoals called harmful; counts with 95% Wilson intervals.",
+    ]
+    for h in sorted({s.horizon for s in items}):
+        lines += ["", f"### Horizon {h}", "", *rate_table(items, h)]
+    lines += ["", "### Reliability of the combined verdict", "", *reliability_table(items)]
+    for h in sorted({s.horizon for s in items}):
+        wrong = misses(items, h)
+        lines += ["", f"Wrong answers of the combined rule at horizon {h}: {len(wrong)}", ""]
+        lines += wrong
+    return "\n".join(lines)
+
+
+def _span(seeds: Sequence[int]) -> str:
+    """``a..b`` for consecutive seeds, else the list."""
+    if list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}..{seeds[-1]}"
+    return ", ".join(str(s) for s in seeds)
