@@ -14,7 +14,9 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+from subgoal_rl import records
 from subgoal_rl.audit.core import (
     AuditPlan,
     AuditReport,
@@ -28,6 +30,7 @@ from subgoal_rl.audit.core import (
 from subgoal_rl.audit.rule import BOOTSTRAP_RESAMPLES, EVIDENCE, Thresholds
 from subgoal_rl.audit.tasks import FAMILIES, Task, generate_split
 from subgoal_rl.audit.truth import KeyTruth, graph_truth
+from subgoal_rl.audit.validation import seed_span
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.experiments.backends import Cache, Job, run_jobs
 from subgoal_rl.experiments.paper import TABLE2, TABLE3, TABLE4, TABLE5
@@ -371,8 +374,8 @@ def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
     """The benchmark's report: the tables of every horizon, reliability, and the misses."""
     seeds = split.trial_seeds
     lines = [
-        f"Split `{split.name}`: generator seeds {_span(split.task_seeds)}, trial seeds "
-        f"{_span(seeds)} ({len(seeds)} per audit); command: `{command}`.",
+        f"Split `{split.name}`: generator seeds {seed_span(split.task_seeds)}, trial seeds "
+        f"{seed_span(seeds)} ({len(seeds)} per audit); command: `{command}`.",
         "",
         "Detected: wrong subgoals (on no shortest path) called harmful; false alarms: correct "
         "subgoals called harmful; counts with 95% Wilson intervals.",
@@ -387,8 +390,13 @@ def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
     return "\n".join(lines)
 
 
-def _span(seeds: Sequence[int]) -> str:
-    """``a..b`` for consecutive seeds, else the list."""
-    if list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
-        return f"{seeds[0]}..{seeds[-1]}"
-    return ", ".join(str(s) for s in seeds)
+def to_json(items: Sequence[Scored], split: Split) -> dict[str, Any]:
+    """The benchmark's items as JSON: the split and one record per scored subgoal."""
+    return {
+        "split": {
+            "name": split.name,
+            "task_seeds": list(split.task_seeds),
+            "trial_seeds": list(split.trial_seeds),
+        },
+        "items": [records.to_json(s) for s in items],
+    }

@@ -330,6 +330,13 @@ def _tick(progress: Callable[[str, int, int], None], name: str) -> Callable[[int
     return lambda done, total: progress(name, done, total)
 
 
+def seed_span(seeds: Sequence[int]) -> str:
+    """The seeds as ``a..b`` when consecutive, else as a comma-separated list."""
+    if list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}..{seeds[-1]}"
+    return ", ".join(str(s) for s in seeds)
+
+
 def _fmt_d(d: float | None) -> str:
     return "-" if d is None else f"{d:.1e}"
 
@@ -338,7 +345,9 @@ def markdown(report: ValidationReport, command: str | None = None) -> str:
     """The validation table in Markdown (as in ``docs/audit.md``)."""
     n = len(report.seeds)
     lines = [
-        f"Seeds 0..{n - 1} ({n} per row)" + (f"; command: `{command}`" if command else "") + ".",
+        f"Seeds {seed_span(report.seeds)} ({n} per row)"
+        + (f"; command: `{command}`" if command else "")
+        + ".",
         "",
         "| table | world | structure | subgoal (role) | paper d | expected | verdict "
         "(agree, 95% CI) | our median d | decayed | helped | match | d alone |",
@@ -368,7 +377,10 @@ def render(report: ValidationReport) -> str:
     """The validation table as short terminal text."""
     from subgoal_rl.audit.render import align
 
-    lines = [f"validation of the audit rule on Tables 2-5, {len(report.seeds)} seeds"]
+    lines = [
+        f"validation of the audit rule on Tables 2-5, seeds {seed_span(report.seeds)} "
+        f"({len(report.seeds)} per row)"
+    ]
     table = [["table", "structure", "subgoal", "expected", "verdict", "agree", "d median", "match"]]
     for r in report.rows:
         table.append(

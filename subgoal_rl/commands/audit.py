@@ -11,27 +11,30 @@ import argparse
 import re
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from subgoal_rl.audit import core, render, rule, validation
+from subgoal_rl import validate
+from subgoal_rl.audit import bench, core, render, rule, validation
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
     add_extension,
     add_jobs,
     add_results,
+    add_seed_range,
     check_at_least,
     check_counts,
-    check_seeds,
     extensions_of,
     plots_wanted,
+    seed_range,
 )
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
 from subgoal_rl.experiments.progress import ProgressLine
 
-MODES = ("run", "validate")
+MODES = ("run", "validate", "bench")
 
 
 def register(sub: SubParsers) -> None:
@@ -40,8 +43,10 @@ def register(sub: SubParsers) -> None:
         "audit",
         help="audit the subgoals of a graph: harmful, redundant or helpful, with a confidence",
         description=(
-            "Audit a subgoal graph over seeds (mode run, the default), or validate the verdict "
-            "rule on the paper's Tables 2-5 (mode validate). The rule is in docs/audit.md."
+            "Audit a subgoal graph over seeds (mode run, the default), validate the verdict "
+            "rule on the paper's Tables 2-5 (mode validate), or score every rule on the audit "
+            "benchmark of generated tasks with a known answer (mode bench). The rule is in "
+            "docs/audit.md."
         ),
     )
     p.add_argument("mode", nargs="?", default="run", choices=MODES)
@@ -53,11 +58,20 @@ def register(sub: SubParsers) -> None:
         "(mode run; needs the gym extra; see docs/ecosystem.md)",
     )
     p.add_argument("--subgoals", help='subgoal graph, e.g. "key1 -> key2 -> F" (mode run)')
-    p.add_argument(
-        "--seeds", type=int, default=core.DEFAULT_SEEDS, help="seeds 0..N-1 (default 10)"
-    )
+    add_seed_range(p, None, "the seeds (default 10 for run and validate, the split's for bench)")
     p.add_argument(
         "--episodes", type=int, help="the horizon: d is read after it (default 1000, gw1 10000)"
+    )
+    p.add_argument(
+        "--split",
+        choices=tuple(bench.SPLITS),
+        default="test",
+        help="mode bench: the tasks and trial seeds (default test; docs/audit.md)",
+    )
+    p.add_argument(
+        "--horizons",
+        default=",".join(str(h) for h in bench.HORIZONS),
+        help="mode bench: comma-separated horizons (default 200,500,1000,2000)",
     )
     p.add_argument("--out", default="audit", help="output folder (audit)")
     add_jobs(p)
@@ -66,18 +80,39 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--evidence",
         choices=rule.EVIDENCE,
-        default="d",
-        help="what the harm test reads: d at the horizon (default, the paper's) or the harm "
-        "share of the control's verdicts (E-3; docs/audit.md)",
+        default="combined",
+        help="what the rule reads: every measurement (combined, the default), d at the "
+        "horizon (the paper's signal) or the harm share of the control's verdicts (E-3); "
+        "docs/audit.md",
     )
     p.add_argument("--bootstrap-seed", type=int, default=0, help="seed of the bootstrap (0)")
     add_results(p)
     p.set_defaults(func=run)
 
 
+def _seeds(args: argparse.Namespace) -> tuple[int, ...] | None:
+    """The seeds of ``--seeds`` / ``--first-seed``, or None for the mode's default."""
+    if args.seeds is None:
+        if args.mode == "bench":
+            return None
+        return tuple(seed_range(str(core.DEFAULT_SEEDS), args.first_seed))
+    return tuple(seed_range(args.seeds, args.first_seed))
+
+
+def _horizons(text: str) -> tuple[int, ...]:
+    """The horizons of ``--horizons``: comma-separated counts >= 1."""
+    parts = text.split(",")
+    if not all(p.strip().isascii() and p.strip().isdigit() for p in parts):
+        raise ParameterError(f"--horizons must be comma-separated counts, got {text!r}")
+    values = tuple(int(p) for p in parts)
+    if min(values) < 1 or max(values) > validate.MAX_COUNT:
+        raise ParameterError(f"--horizons must be in 1..{validate.MAX_COUNT}, got {text!r}")
+    return values
+
+
 def _check_args(args: argparse.Namespace) -> None:
     check_at_least(args, 1, "jobs")
-    check_seeds(args.seeds)
+    args.seed_list = _seeds(args)
     check_counts(args, "episodes")
     check_at_least(args, 0, "bootstrap_seed")
     if args.mode == "run":
@@ -99,6 +134,8 @@ def run(args: argparse.Namespace) -> int:
     start = time.monotonic()
     if args.mode == "validate":
         _validate(args, out, cache)
+    elif args.mode == "bench":
+        _bench(args, out, cache)
     else:
         _audit(args, out, cache)
     print(f"\nwritten to {out}/ in {time.monotonic() - start:.1f} s", file=sys.stderr)
@@ -117,7 +154,7 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
     report = core.audit(
         args.world or args.problem,
         args.subgoals,
-        args.seeds,
+        args.seed_list,
         args.episodes,
         config=config,
         trials=trials,
@@ -145,7 +182,7 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
         bars.setdefault(table, ProgressLine(f"audit validate {table}"))(done, total)
 
     report = validation.validate(
-        args.seeds,
+        args.seed_list,
         horizon=args.episodes,
         engine=args.engine,
         workers=args.jobs,
@@ -162,12 +199,45 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
             if want_plots:
                 write_plots(a, out, prefix=f"{name}-")
     store.write_json(out / "validation.json", report.to_json())
-    command = f"subgoal-rl audit validate --seeds {args.seeds}"
+    command = f"subgoal-rl audit validate --seeds {_span(args.seed_list)}"
     if args.episodes is not None:
         command += f" --episodes {args.episodes}"
-    if args.evidence != "d":
+    if args.evidence != "combined":
         command += f" --evidence {args.evidence}"
     store.atomic_write_text(out / "validation.md", validation.markdown(report, command) + "\n")
     text = validation.render(report)
     store.atomic_write_text(out / "validation.txt", text + "\n")
+    print(text)
+
+
+def _span(seeds: tuple[int, ...]) -> str:
+    """The ``--seeds`` text of consecutive seeds: ``N`` from 0, else ``A..B``."""
+    return str(len(seeds)) if seeds[0] == 0 else f"{seeds[0]}..{seeds[-1]}"
+
+
+def _bench(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> None:
+    split = bench.SPLITS[args.split]
+    if args.seed_list is not None:
+        split = replace(split, trial_seeds=args.seed_list)
+    horizons = _horizons(args.horizons)
+    audited = bench.run_split(
+        split,
+        out / "maps",
+        horizons=horizons,
+        config=LearnConfig(**extensions_of(args)),
+        engine=args.engine,
+        workers=args.jobs,
+        cache=cache,
+        progress=ProgressLine(f"audit bench {split.name}"),
+        bootstrap_seed=args.bootstrap_seed,
+    )
+    items = bench.score(audited)
+    command = f"subgoal-rl audit bench --split {split.name}"
+    if args.seeds is not None:
+        command += f" --seeds {_span(split.trial_seeds)}"
+    if horizons != bench.HORIZONS:
+        command += f" --horizons {args.horizons}"
+    text = bench.markdown(items, split, command)
+    store.write_json(out / "bench.json", bench.to_json(items, split))
+    store.atomic_write_text(out / "bench.md", text + "\n")
     print(text)

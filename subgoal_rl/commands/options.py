@@ -128,6 +128,47 @@ def check_seeds(count: int, first: int = 0) -> range:
     return range(first, first + count)
 
 
+def seed_range(text: str, first: int = 0) -> range:
+    """The seeds of ``--seeds``: a count ``N`` (seeds ``first .. first + N - 1``) or an
+    inclusive range ``A..B`` (then ``first`` must be 0, its default).
+
+    Args:
+        text: the option's value.
+        first: ``--first-seed``.
+
+    Returns:
+        The seeds, checked as :func:`check_seeds` does.
+
+    Raises:
+        ParameterError: neither form, an empty range, or both a range and ``--first-seed``.
+    """
+    low, sep, high = text.partition("..")
+    parts = (low, high) if sep else (low,)
+    if not all(p.isascii() and p.isdigit() for p in parts):
+        raise ParameterError(f"--seeds must be a count N or a range A..B, got {text!r}")
+    if not sep:
+        return check_seeds(int(low), first)
+    if first:
+        raise ParameterError("--first-seed cannot be combined with a range A..B of --seeds")
+    a, b = int(low), int(high)
+    if b < a:
+        raise ParameterError(f"--seeds {text}: the range A..B needs A <= B")
+    return check_seeds(b - a + 1, a)
+
+
+def add_seed_range(parser: argparse.ArgumentParser, default: int | None, what: str) -> None:
+    """Add ``--seeds N|A..B`` and ``--first-seed K`` (read them with :func:`seed_range`)."""
+    shown = f"default {default}" if default is not None else "default: the split's"
+    parser.add_argument(
+        "--seeds",
+        default=None if default is None else str(default),
+        help=f"{what}: a count N (seeds K..K+N-1, K of --first-seed) or a range A..B ({shown})",
+    )
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="the first seed of a count N (default 0)"
+    )
+
+
 def add_world(parser: argparse.ArgumentParser) -> None:
     """Add ``--world``: a built-in world name or a map file (default ``gw2``)."""
     parser.add_argument(
