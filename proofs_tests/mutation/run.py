@@ -69,6 +69,8 @@ MODULES: dict[str, str] = {
     "config": "subgoal_rl/config.py",
     "extensions": "subgoal_rl/extensions.py",
     "slip": "subgoal_rl/worlds/slip.py",
+    "audit_rule": "subgoal_rl/audit/rule.py",
+    "audit_truth": "subgoal_rl/audit/truth.py",
 }
 
 _GOLDEN = "proofs_tests/test_golden.py::test_golden_trial_bit_for_bit"
@@ -85,6 +87,35 @@ _TRIAL = [
 ]
 """The selection of the three modules of the reference trial (the loop, its config, the engine);
 the adapter's tests last, since the loop also runs the adapter (its returns are read only there)."""
+_AUDIT_BENCH_RULE = "proofs_tests/test_audit_rule.py"
+_AUDIT_BENCH_TRUTH = "proofs_tests/test_audit_truth.py"
+_AUDIT_RULE = [
+    f"proofs_tests/test_audit.py::{name}"
+    for name in (
+        "test_d_at_or_below_the_decay_threshold_has_decayed_whatever_the_others",
+        "test_d_between_the_thresholds_alone_has_not_decayed",
+        "test_d_between_the_thresholds_decays_when_gap_times_below_another",
+        "test_d_between_the_thresholds_stays_when_the_others_are_closer",
+        "test_d_above_soft_never_decays_even_far_below_another",
+        "test_thresholds_are_checked",
+        "test_log10_d_reads_a_flushed_zero_as_the_smallest_normal",
+        "test_helps_iff_the_optimal_path_comes_strictly_later_without",
+        "test_a_subgoal_whose_removal_delays_learning_is_helpful_whatever_its_d",
+        "test_a_subgoal_whose_removal_costs_nothing_is_never_helpful",
+        "test_the_seed_verdict_is_monotone_in_d_and_in_the_other_subgoals",
+        "test_combine_ignores_the_order_of_the_seeds",
+        "test_unanimous_seeds_give_their_verdict",
+        "test_a_strict_majority_of_seeds_decides",
+        "test_harmful_needs_a_strict_majority_and_otherwise_does_not_sway",
+        "test_a_seed_that_joins_the_verdict_keeps_it",
+        "test_combine_ties",
+        "test_agreement_counts_and_intervals",
+        "test_unanimous_seeds_give_a_degenerate_interval_and_full_stability",
+        "test_a_split_verdict_is_not_confident",
+        "test_bootstrap_median_interval_brackets_the_sample_range",
+    )
+]
+
 SELECTION: dict[str, list[str]] = {
     # The module's own proof file first (fast, most direct), then the argument checks, then the
     # tests added to kill survivors. No numba engine (test_fast*, golden 'fast' cases).
@@ -121,6 +152,10 @@ SELECTION: dict[str, list[str]] = {
     "config": [*_TRIAL, _EXTENSIONS],
     "extensions": [_EXTENSIONS, _HARM_SHARE, "proofs_tests/test_conformance.py"],
     "slip": ["proofs_tests/test_slip.py", _EXTENSIONS],
+    # The audit's rule and ground truth: their property tests, without the trial-running
+    # tests of those files (each runs dozens of learning trials per mutant).
+    "audit_rule": [_AUDIT_BENCH_RULE, *_AUDIT_RULE],
+    "audit_truth": [_AUDIT_BENCH_TRUTH],
 }
 
 PROFILE = {"max_examples": 100, "derandomize": True, "database": None, "deadline": None,
