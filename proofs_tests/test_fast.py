@@ -11,9 +11,12 @@ the golden trajectories. Also: the engine selection of :mod:`subgoal_rl.engine`.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -22,7 +25,13 @@ from hypothesis import strategies as st
 
 from subgoal_rl import fast
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.engine import fast_available, resolve, run
+from subgoal_rl.engine import (
+    choose_numba_cache,
+    fast_available,
+    numba_cache_folder,
+    resolve,
+    run,
+)
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import TrialResult, run_trial
@@ -234,6 +243,64 @@ def test_without_numba_auto_falls_back_with_one_notice_and_fast_is_an_error() ->
     assert out[1].startswith("error: ") and "numba" in out[1] and "--engine reference" in out[1]
     notices = [line for line in proc.stderr.splitlines() if "reference engine" in line]
     assert len(notices) == 1 and "numba" in notices[0]
+
+
+# --- numba's cache ----------------------------------------------------------------------------
+
+
+def test_numba_cache_folder_is_per_user_and_honours_xdg(tmp_path: Path) -> None:
+    home = {"HOME": str(tmp_path)}
+    assert numba_cache_folder(home) == tmp_path / ".cache" / "subgoal_rl" / "numba"
+    xdg = {**home, "XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    assert numba_cache_folder(xdg) == tmp_path / "xdg" / "subgoal_rl" / "numba"
+    relative = {**home, "XDG_CACHE_HOME": "relative/cache"}  # ignored, as XDG says
+    assert numba_cache_folder(relative) == numba_cache_folder(home)
+
+
+def test_choose_numba_cache_keeps_a_writable_user_choice(tmp_path: Path) -> None:
+    mine = str(tmp_path / "mine")
+    config = SimpleNamespace(CACHE_DIR=mine)
+    assert choose_numba_cache(config) == mine
+    assert vars(config) == {"CACHE_DIR": mine}
+
+
+def test_choose_numba_cache_defaults_to_the_user_cache_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    (tmp_path / "blocked").write_text("a file, not a folder")
+    ours = str(tmp_path / "subgoal_rl" / "numba")
+    for unset in ("", str(tmp_path / "blocked" / "x")):
+        config = SimpleNamespace(CACHE_DIR=unset)  # unset, or a folder that cannot be made
+        assert choose_numba_cache(config) == ours
+        assert vars(config) == {"CACHE_DIR": ours}
+
+
+def test_choose_numba_cache_falls_back_to_a_temporary_folder_with_a_notice(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "file").write_text("not a folder")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))
+    config = SimpleNamespace(CACHE_DIR="")
+    folder = Path(choose_numba_cache(config))
+    assert folder.is_dir() and not folder.is_relative_to(tmp_path)
+    assert capsys.readouterr().err.splitlines() == [
+        "subgoal-rl: numba cannot write its cache in the user's cache folder; "
+        "caching the compiled engine in a temporary folder for this run"
+    ]
+
+
+def test_the_compiled_engine_caches_outside_the_package(tmp_path: Path) -> None:
+    """A fresh process compiles into $XDG_CACHE_HOME/subgoal_rl/numba, so nothing is written
+    into an installed package (where pip's uninstall would leave it)."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    subprocess.run(
+        [sys.executable, "-m", "subgoal_rl", "learn", "--episodes", "2", "--max-episodes", "2",
+         "--subgoals", "key1 -> F", "--engine", "fast"],
+        capture_output=True, check=True, timeout=600, env={**env, "XDG_CACHE_HOME": str(tmp_path)},
+    )  # fmt: skip
+    cached = list((tmp_path / "subgoal_rl" / "numba").rglob("*.nbi"))
+    assert cached and all(path.parent.name.startswith("subgoal_rl_") for path in cached)
 
 
 def test_unknown_engine_is_a_parameter_error() -> None:

@@ -13,9 +13,11 @@ import errno
 import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import types
 from collections.abc import Iterator
@@ -505,22 +507,48 @@ def test_unreachable_scheduler_is_one_line(monkeypatch: pytest.MonkeyPatch) -> N
         )
 
 
+NOBODY = 65534
+"""The user the cache test runs as: it can write neither the package nor $HOME."""
+
+
+def _readable_by_nobody(*argv: str) -> bool:
+    """Whether ``argv`` runs as the user NOBODY (the interpreter and numba are readable)."""
+    probe = ["setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups", *argv]
+    done = subprocess.run(probe, capture_output=True, check=False, timeout=600, cwd="/")
+    return done.returncode == 0
+
+
 @pytest.mark.skipif(os.geteuid() != 0 or not Path("/usr/bin/setpriv").exists(),
                     reason="needs root and setpriv to run as another user")  # fmt: skip
-def test_numba_without_a_writable_cache_falls_back(tmp_path: Path) -> None:
+def test_numba_without_a_writable_cache_falls_back() -> None:
     """A user who can write neither the package's __pycache__ nor $HOME: the compiled engine
-    still runs (cache in a temporary folder), with a one-line notice."""
-    done = subprocess.run(
-        ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups",
-         sys.executable, "-m", "subgoal_rl", "learn", "--episodes", "2", "--max-episodes", "2",
-         "--subgoals", "key1 -> F", "--engine", "fast"],
-        capture_output=True, text=True, check=False, timeout=600, cwd=tmp_path,
-        env={**os.environ, "HOME": "/nonexistent", "NUMBA_CACHE_DIR": ""},
-    )  # fmt: skip
-    assert os.access(REPO / "subgoal_rl", os.W_OK)  # as root; the user 65534 cannot
-    assert done.returncode == 0, done.stderr
-    assert "Traceback" not in done.stderr
-    assert "numba cannot write its cache" in done.stderr
+    still runs (cache in a temporary folder), with a one-line notice.
+
+    The package is copied to a world-readable folder owned by root, so the test does not
+    depend on the permissions of the folders above the checkout.
+    """
+    if not _readable_by_nobody(sys.executable, "-c", "import numba"):
+        pytest.skip(f"user {NOBODY} cannot run this interpreter or import numba from it")
+    folder = Path(tempfile.mkdtemp(prefix="subgoal-rl-nobody-"))
+    try:
+        folder.chmod(0o755)
+        shutil.copytree(REPO / "subgoal_rl", folder / "subgoal_rl",
+                        ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+        env = {k: v for k, v in os.environ.items() if k not in ("XDG_CACHE_HOME", "PYTHONPATH")}
+        done = subprocess.run(
+            ["setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups",
+             sys.executable, "-m", "subgoal_rl", "learn", "--episodes", "2",
+             "--max-episodes", "2", "--subgoals", "key1 -> F", "--engine", "fast"],
+            capture_output=True, text=True, check=False, timeout=600, cwd=folder,
+            env={**env, "PYTHONPATH": str(folder), "HOME": "/nonexistent",
+                 "NUMBA_CACHE_DIR": ""},
+        )  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        assert "Traceback" not in done.stderr
+        assert "numba cannot write its cache" in done.stderr
+        assert not list((folder / "subgoal_rl").rglob("*.nb[ic]"))
+    finally:
+        shutil.rmtree(folder)
 
 
 # ------------------------------------------------------------- 9. typed errors in the API

@@ -12,10 +12,12 @@ from __future__ import annotations
 import atexit
 import functools
 import importlib
+import os
 import shutil
 import sys
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any, Literal
 
 from subgoal_rl.config import LearnConfig, TrialConfig
@@ -32,46 +34,91 @@ FAST_EXTENSIONS: tuple[str, ...] = ("E-1",)
 Runner = Callable[..., TrialResult]
 
 
+NUMBA_CACHE_FOLDER = ("subgoal_rl", "numba")
+"""numba's cache of the compiled engine, under the per-user cache folder (XDG)."""
+
+
+def numba_cache_folder(environ: Mapping[str, str]) -> Path:
+    """The per-user folder for numba's cache: ``$XDG_CACHE_HOME/subgoal_rl/numba``.
+
+    As the XDG base directory specification says, ``XDG_CACHE_HOME`` counts only when it is
+    an absolute path; otherwise the folder is under ``$HOME/.cache``.
+
+    Args:
+        environ: the environment (``os.environ``).
+
+    Returns:
+        The folder (not created).
+    """
+    xdg = environ.get("XDG_CACHE_HOME", "")
+    if os.path.isabs(xdg):
+        base = Path(xdg)
+    else:
+        home = environ.get("HOME", "")
+        base = (Path(home) if home else Path.home()) / ".cache"
+    return base.joinpath(*NUMBA_CACHE_FOLDER)
+
+
+def _writable(folder: Path) -> bool:
+    """Whether ``folder`` exists or can be made, and a file can be created in it.
+
+    The same test as numba's cache locators (``ensure_cache_path``).
+    """
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError:
+        return False
+    return True
+
+
+def choose_numba_cache(numba_config: Any) -> str:
+    """Set where numba caches the compiled engine, before :mod:`subgoal_rl.fast` compiles.
+
+    numba picks a cache folder when a function is decorated: ``numba.config.CACHE_DIR`` (from
+    ``NUMBA_CACHE_DIR``) when it is set and writable, else the ``__pycache__`` beside the
+    source file, which for an installed package is inside ``site-packages``, where pip's
+    uninstall leaves the files and the leftover folder shadows a later editable install. So
+    the cache goes to the user's ``NUMBA_CACHE_DIR`` when it is writable, else to
+    :func:`numba_cache_folder`, else (neither writable: another user's installation, a
+    read-only home) to a new temporary folder, removed at exit, with a one-line notice (the
+    engine is then compiled once per process). numba's config reloader leaves a value set in
+    ``numba.config`` alone as long as no ``NUMBA_*`` variable changes.
+
+    Args:
+        numba_config: the module ``numba.config``.
+
+    Returns:
+        The folder chosen.
+    """
+    user: str = numba_config.CACHE_DIR
+    if user and _writable(Path(user)):
+        return user
+    folder = numba_cache_folder(os.environ)
+    if not _writable(folder):
+        folder = Path(tempfile.mkdtemp(prefix="subgoal-rl-numba-"))
+        atexit.register(shutil.rmtree, folder, True)
+        print(
+            "subgoal-rl: numba cannot write its cache in the user's cache folder; "
+            "caching the compiled engine in a temporary folder for this run",
+            file=sys.stderr,
+        )
+    numba_config.CACHE_DIR = str(folder)
+    return str(folder)
+
+
 @functools.cache
 def _fast_runner() -> Runner | None:
     """:func:`subgoal_rl.fast.run_trial`, or None when numba does not import.
 
-    numba caches the compiled kernel beside the package (``__pycache__``) or under ``$HOME``;
-    when neither can be written (another user's installation, a read-only home) it refuses to
-    compile at all. Then the cache goes to a new temporary folder instead, with a one-line
-    notice (compiled once per process, so each run pays the compile time).
+    The cache folder is chosen on import (:func:`choose_numba_cache`).
     """
     try:
         module = importlib.import_module("subgoal_rl.fast")
     except ImportError:
         return None
-    except RuntimeError as exc:
-        if "cannot cache" not in str(exc):
-            raise
-        module = _import_with_temporary_cache()
     runner: Runner = module.run_trial
     return runner
-
-
-def _import_with_temporary_cache() -> Any:
-    """Import :mod:`subgoal_rl.fast` with numba's cache in a new temporary folder (a notice).
-
-    The folder is removed when the process exits.
-
-    Returns:
-        The module.
-    """
-    numba = importlib.import_module("numba")
-    folder = tempfile.mkdtemp(prefix="subgoal-rl-numba-")
-    atexit.register(shutil.rmtree, folder, True)
-    numba.config.CACHE_DIR = folder
-    print(
-        "subgoal-rl: numba cannot write its cache beside the package or under $HOME; "
-        "caching the compiled engine in a temporary folder for this run",
-        file=sys.stderr,
-    )
-    sys.modules.pop("subgoal_rl.fast", None)
-    return importlib.import_module("subgoal_rl.fast")
 
 
 def fast_available() -> bool:

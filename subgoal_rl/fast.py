@@ -42,6 +42,7 @@ import numpy as np
 import numpy.typing as npt
 
 from subgoal_rl.config import LearnConfig, TrialConfig
+from subgoal_rl.engine import choose_numba_cache
 from subgoal_rl.equations import SMALLEST_NORMAL
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
@@ -66,6 +67,8 @@ _S27 = np.uint64(27)
 _S31 = np.uint64(31)
 _S11 = np.uint64(11)
 _TINY = SMALLEST_NORMAL
+
+choose_numba_cache(numba.config)  # before the first @_jit: numba picks the folder there
 
 
 def _jit(fn: _F) -> _F:
