@@ -290,6 +290,31 @@ def test_reproduce_without_plots_names_no_png(
     assert (tmp_path / "table2_long.csv").exists()
 
 
+def test_reproduce_with_slip_runs_every_trial_slipped(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`reproduce table2 --slip 0.1` (extension E-2) finishes, and every row's trials are the
+    slipped ones: the results equal those of slipped jobs, which differ from the paper's."""
+    from subgoal_rl.cli import main
+    from subgoal_rl.experiments.reproduce import row_jobs
+
+    args = ["reproduce", "table2", "--seeds", "2", "--horizon", "20", "--max-episodes", "20"]
+    assert main([*args, "--slip", "0.1", "--jobs", "1", "--no-plots", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    written = json.loads((tmp_path / "table2.json").read_text(encoding="utf-8"))
+    assert {p["slip"] for p in written["provenance"]["parameters"]} == {0.1}
+    (table,) = selected_tables("table2", horizon=20)
+    (result,) = run_tables([table], [0, 1], max_episodes=20, workers=1, slip=0.1)
+    for row_result in result.rows:
+        slipped = row_jobs(table, row_result.row, [0, 1], "auto", 20, slip=0.1)
+        assert row_result.summaries == tuple(run_job(job) for job in slipped)
+    plain = run_tables([table], [0, 1], max_episodes=20, workers=1)[0]
+    assert [r.summaries for r in plain.rows] != [r.summaries for r in result.rows]
+    assert [[s["first_arrival"] for s in r["seeds"]] for r in written["rows"]] == [
+        r.first_arrivals() for r in result.rows
+    ]
+
+
 def test_a_zero_d_leaves_its_ratio_out_and_the_tables_count_it() -> None:
     """A seed with d_wrong = 0 has no ratio: the mean leaves it out, the text and JSON say so."""
     fake = _fake_table2(0.5, 1e-3)

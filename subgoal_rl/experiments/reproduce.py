@@ -202,8 +202,14 @@ def run_tables(
     ``backend`` says where they run (default: local worker processes, see ``run_jobs``).
     ``extensions`` and ``slip`` are those of every trial (``spec/extensions.md``).
     """
-    jobs = table_jobs(tables, seeds, engine, max_episodes, extensions, slip)
-    unique = list(dict.fromkeys(jobs))
+    planned = [
+        [
+            (row, row_jobs(table, row, seeds, engine, max_episodes, extensions, slip))
+            for row in table.rows
+        ]
+        for table in tables
+    ]
+    unique = list(dict.fromkeys(job for rows in planned for _, jobs in rows for job in jobs))
     summaries = dict(
         zip(
             unique,
@@ -211,13 +217,13 @@ def run_tables(
             strict=True,
         )
     )
-    results = []
-    for table in tables:
-        rows = []
-        for row in table.rows:
-            row_summaries = tuple(
-                summaries[j] for j in row_jobs(table, row, seeds, engine, max_episodes, extensions)
-            )
-            rows.append(RowResult(row, tuple(seeds), row_summaries, table.horizon))
-        results.append(TableResult(table, tuple(rows)))
-    return results
+    return [
+        TableResult(
+            table,
+            tuple(
+                RowResult(row, tuple(seeds), tuple(summaries[j] for j in jobs), table.horizon)
+                for row, jobs in rows
+            ),
+        )
+        for table, rows in zip(tables, planned, strict=True)
+    ]
