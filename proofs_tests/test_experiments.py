@@ -230,9 +230,9 @@ def test_report_links_only_the_figures_written() -> None:
     """report.md links a PNG only when it was written, and says so when none were."""
     result = _table2_result()
     texts = [report.render_table(result), "claims"]
-    none = report.markdown([result], texts, [0, 1])
+    none = report.markdown([result], texts)
     assert ".png" not in none and "no figures written" in none
-    some = report.markdown([result], texts, [0, 1], {"table2": ["table2_curves.png"]})
+    some = report.markdown([result], texts, {"table2": ["table2_curves.png"]})
     assert "(table2_curves.png)" in some and "coefficients.png" not in some
 
 
@@ -313,6 +313,49 @@ def test_reproduce_with_slip_runs_every_trial_slipped(
     assert [[s["first_arrival"] for s in r["seeds"]] for r in written["rows"]] == [
         r.first_arrivals() for r in result.rows
     ]
+
+
+def test_reproduce_one_table_keeps_the_other_tables_of_the_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`reproduce table3` after `reproduce table2` in the same --out: the summary, report.md
+    and claims.json cover both tables and say that their seed counts differ; an unreadable
+    table file is left out with a warning."""
+    from subgoal_rl.cli import main
+
+    quick = ["--horizon", "20", "--max-episodes", "20", "--jobs", "1", "--no-plots"]
+    out = ["--out", str(tmp_path)]
+    assert main(["reproduce", "table2", "--seeds", "2", *quick, *out]) == 0
+    alone = json.loads((tmp_path / "claims.json").read_text(encoding="utf-8"))
+    assert "different numbers of seeds" not in (tmp_path / "report.md").read_text("utf-8")
+    assert {t for c in alone for t in c["seeds"]} == {"table2"}
+    capsys.readouterr()
+    assert main(["reproduce", "table3", "--seeds", "1", *quick, *out]) == 0
+    err = capsys.readouterr().err
+    assert "also covers 1 table(s) of earlier runs" in err
+    summary = (tmp_path / "summary.txt").read_text(encoding="utf-8")
+    assert "Table 2:" in summary and "Table 3:" in summary
+    assert "the tables ran different numbers of seeds: table2 2, table3 1" in summary
+    assert "seeds:      table2 2, table3 1" in summary
+    assert "table2 2, table3 1 runs a row" in (tmp_path / "report.md").read_text("utf-8")
+    both = json.loads((tmp_path / "claims.json").read_text(encoding="utf-8"))
+    assert {c["id"] for c in alone} < {c["id"] for c in both}
+    assert {"table2": 2, "table3": 1} in [c["seeds"] for c in both]
+    (tmp_path / "table2.json").write_text("{not json", encoding="utf-8")
+    assert main(["reproduce", "table3", "--seeds", "1", *quick, *out]) == 0
+    err = capsys.readouterr().err
+    assert "table2.json cannot be read back (JSONDecodeError" in err
+    assert "Table 2:" not in (tmp_path / "summary.txt").read_text(encoding="utf-8")
+
+
+def test_a_table_file_reads_back_as_it_was_run(tmp_path: Path) -> None:
+    """table_from_json inverts the table's JSON file: the same statistics and claims."""
+    from subgoal_rl.experiments.reproduce import table_from_json
+
+    (result,) = run_tables(selected_tables("table2", horizon=20), [0, 1], max_episodes=20)
+    back = table_from_json(json.loads(json.dumps(report.table_json(result, {}))))
+    assert back == result
+    assert claims.check_claims({"table2": back}) == claims.check_claims({"table2": result})
 
 
 def test_a_zero_d_leaves_its_ratio_out_and_the_tables_count_it() -> None:

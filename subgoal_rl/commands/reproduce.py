@@ -21,10 +21,18 @@ from subgoal_rl.commands.options import (
 )
 from subgoal_rl.experiments import plots, report, store
 from subgoal_rl.experiments.backends import dask_backend
-from subgoal_rl.experiments.claims import check_claims, render_claims
+from subgoal_rl.experiments.claims import check_claims, claim_tables, render_claims
 from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.experiments.progress import ProgressLine
-from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
+from subgoal_rl.experiments.reproduce import (
+    TARGETS,
+    TableResult,
+    run_tables,
+    seed_counts,
+    selected_tables,
+    table_jobs,
+    with_earlier_results,
+)
 from subgoal_rl.worlds.dynamics import DEFAULT_READING, READINGS
 
 DEFAULT_TARGET = "all"
@@ -87,8 +95,49 @@ def run(args: argparse.Namespace) -> int:
         backend=backend,
         **extensions_of(args),
     )
-    by_name = {r.table.name: r for r in results}
-    texts = []
+    files = _table_files(results, out, seeds, args)
+    every, unread = with_earlier_results(out, results)
+    for line in unread:
+        print(f"subgoal-rl: warning: {line}", file=sys.stderr)
+    texts = [report.render_table(result) for result in every]
+    by_name = {r.table.name: r for r in every}
+    claims = check_claims(by_name)
+    counts = seed_counts(every)
+    read_by = claim_tables(by_name)
+    texts.append(render_claims(claims, counts, read_by))
+    files[out / "claims.json"] = store.json_bytes(
+        [{**c.__dict__, "seeds": {t: counts[t] for t in read_by[c.id]}} for c in claims]
+    )
+    summary = "\n\n".join(texts)
+    files[out / "summary.txt"] = (summary + "\n").encode("utf-8")
+    files[out / "report.md"] = report.markdown(every, texts).encode("utf-8")
+    try:
+        store.atomic_write_many(files)
+    except OSError as exc:
+        raise store.cannot_write(out, exc) from None
+    print(summary)
+    figures = {
+        r.table.name: [p.name for p in plots.figure_paths(r.table.name, out) if p.exists()]
+        for r in every
+    }
+    if plots_wanted(args):
+        for result in results:
+            figures[result.table.name] = [p.name for p in plots.plot_table(result, out)]
+    store.atomic_write_text(out / "report.md", report.markdown(every, texts, figures))
+    written = "JSON, CSV, long CSV, summary.txt, report.md, claims.json" + (
+        ", PNGs" if plots_wanted(args) else ""
+    )
+    kept = len(every) - len(results)
+    if kept:
+        written += f"; the summary also covers {kept} table(s) of earlier runs in the folder"
+    print(f"\nresults written to {out}/ ({written})", file=sys.stderr)
+    return 0
+
+
+def _table_files(
+    results: list[TableResult], out: Path, seeds: list[int], args: argparse.Namespace
+) -> dict[Path, bytes]:
+    """The JSON, CSV and long CSV files of the tables run now, by path."""
     files: dict[Path, bytes] = {}
     for result in results:
         prov = store.provenance(
@@ -97,25 +146,4 @@ def run(args: argparse.Namespace) -> int:
         files[out / f"{result.table.name}.json"] = store.json_bytes(report.table_json(result, prov))
         files[out / f"{result.table.name}.csv"] = report.table_csv(result).encode("utf-8")
         files[out / f"{result.table.name}_long.csv"] = report.table_long_csv(result).encode()
-        texts.append(report.render_table(result))
-    claims = check_claims(by_name)
-    texts.append(render_claims(claims, len(seeds)))
-    files[out / "claims.json"] = store.json_bytes([c.__dict__ for c in claims])
-    summary = "\n\n".join(texts)
-    files[out / "summary.txt"] = (summary + "\n").encode("utf-8")
-    files[out / "report.md"] = report.markdown(results, texts, seeds).encode("utf-8")
-    try:
-        store.atomic_write_many(files)
-    except OSError as exc:
-        raise store.cannot_write(out, exc) from None
-    print(summary)
-    figures: dict[str, list[str]] = {}
-    if plots_wanted(args):
-        for result in results:
-            figures[result.table.name] = [p.name for p in plots.plot_table(result, out)]
-    store.atomic_write_text(out / "report.md", report.markdown(results, texts, seeds, figures))
-    written = "JSON, CSV, long CSV, summary.txt, report.md, claims.json" + (
-        ", PNGs" if figures else ""
-    )
-    print(f"\nresults written to {out}/ ({written})", file=sys.stderr)
-    return 0
+    return files

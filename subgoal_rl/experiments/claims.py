@@ -672,29 +672,75 @@ def _verdict(holds: bool | None) -> str:
     return f" [{'holds' if holds else 'does not hold'} on the paper's numbers]"
 
 
-def render_claims(claims: list[Claim], seeds: int | None = None) -> str:
+def claim_tables(results: Results) -> dict[str, tuple[str, ...]]:
+    """The tables each claim reads: those without which it changes or is left out.
+
+    Args:
+        results: the tables, by name.
+
+    Returns:
+        Per claim id of :func:`check_claims`, the names of its tables, in ``results`` order.
+    """
+    full = {c.id: c for c in check_claims(results)}
+    used: dict[str, list[str]] = {cid: [] for cid in full}
+    for name in results:
+        rest = {k: v for k, v in results.items() if k != name}
+        without = {c.id: c for c in check_claims(rest)}
+        for cid, claim in full.items():
+            if without.get(cid) != claim:
+                used[cid].append(name)
+    return {cid: tuple(names) for cid, names in used.items()}
+
+
+def _seed_notes(counts: Mapping[str, int]) -> list[str]:
+    """The claims report's notes on the seeds: a smoke run, and counts that differ."""
+    fewest = min(counts.values(), default=FULL_SEEDS)
+    differ = len(set(counts.values())) > 1
+    lines = []
+    if fewest < FULL_SEEDS:
+        lines.append(
+            f"({'as few as ' if differ else ''}{fewest} seeds a row: a smoke run, whose verdicts "
+            f"can change with more seeds; the full run is `subgoal-rl reproduce all --seeds "
+            f"{FULL_SEEDS}`, discussed in docs/reproduction.md)"
+        )
+    if differ:
+        lines.append(
+            "(the tables ran different numbers of seeds: "
+            + ", ".join(f"{name} {n}" for name, n in counts.items())
+            + "; each claim says its tables' seeds)"
+        )
+    return lines
+
+
+def render_claims(
+    claims: list[Claim],
+    seeds: int | Mapping[str, int] | None = None,
+    tables: Mapping[str, Sequence[str]] | None = None,
+) -> str:
     """The claims report as text.
 
     Args:
         claims: the checked claims.
-        seeds: the seeds per row; below :data:`FULL_SEEDS` the report says that this is a
-            smoke run and how to run the full one.
+        seeds: the seeds per row, or per table name; below :data:`FULL_SEEDS` the report says
+            that this is a smoke run and how to run the full one, and when the tables' counts
+            differ it says so.
+        tables: per claim id, the tables it reads (:func:`claim_tables`); with seeds per
+            table whose counts differ, each claim gets a line with its tables' seeds.
 
     Returns:
         The text: per claim, the verdict, the quote with its section, the test, and the
         paper's and our numbers (with the same test's verdict on the paper's numbers).
     """
-    lines = ["Claims of the paper (Sections 2-3)"]
-    if seeds is not None and seeds < FULL_SEEDS:
-        lines.append(
-            f"({seeds} seeds a row: a smoke run, whose verdicts can change with more seeds; "
-            f"the full run is `subgoal-rl reproduce all --seeds {FULL_SEEDS}`, discussed in "
-            "docs/reproduction.md)"
-        )
+    counts = {"": seeds} if isinstance(seeds, int) else dict(seeds or {})
+    lines = ["Claims of the paper (Sections 2-3)", *_seed_notes(counts)]
+    differ = len(set(counts.values())) > 1
     for c in claims:
         lines.append(f"[{'holds' if c.holds else 'DOES NOT HOLD'}] {c.id} (Section {c.section})")
         lines.append(f'    paper says: "{c.quote}"')
         lines.append(f"    tested as:  {c.operationalisation}")
         lines.append(f"    paper:      {c.paper}{_verdict(c.paper_holds)}")
         lines.append(f"    ours:       {c.ours}")
+        if differ and tables is not None:
+            seeds_of = ", ".join(f"{t} {counts[t]}" for t in tables.get(c.id, ()))
+            lines.append(f"    seeds:      {seeds_of}")
     return "\n".join(lines)

@@ -280,14 +280,18 @@ def _world_legend() -> list[Any]:
     ]
 
 
+FIGURES = ("curves", "coefficients", "paths")
+"""The plots of a table, in the order of the report: ``<table>_<figure>.png``."""
+
+
+def figure_paths(name: str, folder: Path) -> list[Path]:
+    """The paths of a table's plots in ``folder`` (written or not), in report order."""
+    return [folder / f"{name}_{figure}.png" for figure in FIGURES]
+
+
 def plot_table(result: TableResult, folder: Path) -> list[Path]:
     """Write every plot of a table into ``folder``; return their paths."""
-    name = result.table.name
-    paths = [
-        folder / f"{name}_curves.png",
-        folder / f"{name}_coefficients.png",
-        folder / f"{name}_paths.png",
-    ]
+    paths = figure_paths(result.table.name, folder)
     plot_curves(result, paths[0])
     plot_coefficients(result, paths[1])
     plot_world(result, paths[2])

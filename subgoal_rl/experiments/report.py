@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from subgoal_rl.experiments.claims import FULL_SEEDS
-from subgoal_rl.experiments.reproduce import RowResult, TableResult
+from subgoal_rl.experiments.reproduce import RowResult, TableResult, seed_counts
 from subgoal_rl.experiments.stats import Stat
 
 
@@ -274,31 +274,46 @@ def smoke_note(seeds: int) -> str:
     )
 
 
+def seeds_line(results: Sequence[TableResult]) -> str:
+    """The seeds of the tables: one range for all, or each table's when they differ.
+
+    Args:
+        results: the tables (each row of a table runs the same seeds).
+
+    Returns:
+        A sentence for the report.
+    """
+    ranges = {r.table.name: r.rows[0].seeds for r in results if r.rows}
+    if len(set(ranges.values())) <= 1:
+        seeds = next(iter(ranges.values()), ())
+        span = f"Seeds {seeds[0]}..{seeds[-1]}" if seeds else "No seeds"
+        return f"{span} ({len(seeds)} runs a row); the paper averaged 5 runs."
+    each = ", ".join(f"{name} {len(seeds)}" for name, seeds in ranges.items())
+    return (
+        f"The tables ran different numbers of seeds ({each} runs a row): each table is the "
+        "last run that wrote it to this folder; the paper averaged 5 runs."
+    )
+
+
 def markdown(
     results: list[TableResult],
     texts: list[str],
-    seeds: list[int],
     figures: Mapping[str, Sequence[str]] | None = None,
 ) -> str:
     """A markdown report: each table's text block followed by its plots, then the claims.
 
     Args:
-        results: the tables as run.
+        results: the tables.
         texts: each table's text, then the claims' text.
-        seeds: the seeds run.
-        figures: the PNG file names written per table name; a table not in it gets a line
-            saying that no figure was written (default: none written).
+        figures: the PNG file names per table name; a table not in it gets a line saying
+            that no figure was written (default: none written).
 
     Returns:
         The markdown text.
     """
-    lines = [
-        "# Reproduction of Murata's Tables 1-5 and ablation",
-        "",
-        f"Seeds {seeds[0]}..{seeds[-1]} ({len(seeds)} runs a row); the paper averaged 5 runs.",
-        "",
-    ]
-    note = smoke_note(len(seeds))
+    lines = ["# Reproduction of Murata's Tables 1-5 and ablation", "", seeds_line(results), ""]
+    fewest = min(seed_counts(results).values(), default=FULL_SEEDS)
+    note = smoke_note(fewest)
     if note:
         lines += [note, ""]
     figures = figures or {}

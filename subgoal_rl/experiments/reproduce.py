@@ -8,8 +8,11 @@ end of learning is d_i after the last episode run.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import json
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
@@ -227,3 +230,75 @@ def run_tables(
         )
         for table, rows in zip(tables, planned, strict=True)
     ]
+
+
+def all_tables() -> dict[str, PaperTable]:
+    """Every table a target can name, by name, in the order of the report (``all``)."""
+    return {t.name: t for t in selected_tables("all")}
+
+
+def table_from_json(data: Mapping[str, Any]) -> TableResult:
+    """A table's results rebuilt from its JSON file (:func:`report.table_json`).
+
+    The table keeps the world and horizon it was run with; its rows must be the paper's.
+
+    Args:
+        data: the file's content.
+
+    Returns:
+        The results, with each seed's summary.
+
+    Raises:
+        KeyError, TypeError, ValueError: not a table file of this version.
+    """
+    table = all_tables()[data["table"]]
+    table = replace(table, world=str(data["world"]), horizon=int(data["horizon"]))
+    rows = data["rows"]
+    if [r["subgoals"] for r in rows] != [r.subgoals for r in table.rows]:
+        raise ValueError(f"the rows of {table.name} are not the paper's")
+    return TableResult(
+        table,
+        tuple(
+            RowResult(
+                row,
+                tuple(int(s["seed"]) for s in saved["seeds"]),
+                tuple(Summary.from_json(s) for s in saved["seeds"]),
+                table.horizon,
+            )
+            for row, saved in zip(table.rows, rows, strict=True)
+        ),
+    )
+
+
+def with_earlier_results(
+    folder: Path, results: Sequence[TableResult]
+) -> tuple[list[TableResult], list[str]]:
+    """``results`` and the tables that earlier runs left in ``folder``, in report order.
+
+    A table run now replaces its file; a table not run now is read back from
+    ``<folder>/<table>.json``, so that the summary, the report and the claims cover every
+    table in the folder.
+
+    Args:
+        folder: the output folder.
+        results: the tables run now.
+
+    Returns:
+        The tables, and one line per table file that could not be read (left out).
+    """
+    by_name = {r.table.name: r for r in results}
+    problems = []
+    for name in all_tables():
+        path = folder / f"{name}.json"
+        if name in by_name or not path.is_file():
+            continue
+        try:
+            by_name[name] = table_from_json(json.loads(path.read_text(encoding="utf-8")))
+        except (OSError, KeyError, TypeError, ValueError) as exc:
+            problems.append(f"{path} cannot be read back ({type(exc).__name__}: {exc}); left out")
+    return [by_name[name] for name in all_tables() if name in by_name], problems
+
+
+def seed_counts(results: Sequence[TableResult]) -> dict[str, int]:
+    """The seeds a row of each table ran (its first row's), by table name."""
+    return {r.table.name: len(r.rows[0].seeds) if r.rows else 0 for r in results}
