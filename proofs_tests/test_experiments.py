@@ -272,6 +272,29 @@ def test_learn_runs_the_protocol_of_reproduce(capsys: pytest.CaptureFixture[str]
     assert help_text.count("(default") >= 10
 
 
+def test_reproduce_help_explains_the_target_and_every_default(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """`reproduce --help`: the positional target has a help, and every option with a default
+    names it (the seeds' default is a smoke run)."""
+    import argparse
+
+    from subgoal_rl.cli import build_parser
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    reproduce = sub.choices["reproduce"]
+    for action in reproduce._actions:
+        if action.default in (None, False, argparse.SUPPRESS):
+            continue
+        assert action.help and "default" in action.help, action.dest
+    (target,) = [a for a in reproduce._actions if a.dest == "target"]
+    assert target.help and "(both; default all)" in target.help
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["reproduce", "--help"])
+    assert "(default 3, a smoke run" in " ".join(capsys.readouterr().out.split())
+
+
 def test_reproduce_without_plots_names_no_png(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

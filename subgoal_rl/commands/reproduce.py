@@ -46,9 +46,22 @@ def register(sub: SubParsers) -> None:
         help="reproduce the paper's Tables 1-5 and the ablation beside the paper's numbers",
         description="With no arguments: every table and the ablation with 3 seeds.",
     )
-    p.add_argument("target", nargs="?", default=DEFAULT_TARGET, choices=TARGETS)
-    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, help="runs per row: seeds 0..N-1")
-    p.add_argument("--out", default="results", help="output folder (results)")
+    p.add_argument(
+        "target",
+        nargs="?",
+        default=DEFAULT_TARGET,
+        choices=TARGETS,
+        help="what to run: one table, tables (Tables 1-5), ablation (Section 3.2's) or all "
+        f"(both; default {DEFAULT_TARGET})",
+    )
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=DEFAULT_SEEDS,
+        help=f"runs per row: seeds 0..N-1 (default {DEFAULT_SEEDS}, a smoke run; the full run "
+        "is --seeds 20)",
+    )
+    p.add_argument("--out", default="results", help="output folder (default results)")
     add_jobs(p)
     add_engine(p)
     p.add_argument(

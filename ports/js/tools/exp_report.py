@@ -1,8 +1,9 @@
 """Measure how the port's exp and Math.exp compare with the C library's on the trial vectors.
 
-Runs every trial of subgoal_rl/conformance/vectors/trials.json with the reference, recording each softmax
-draw's exp arguments and how far its threshold u * tot lies from the nearest cumulative
-boundary, then asks Node to recompute exp on those arguments. Usage, from the repository:
+Runs every trial of subgoal_rl/conformance/vectors/trials.json with the reference, recording
+each softmax draw's exp arguments and how far its threshold u * tot lies from the nearest
+cumulative boundary, then asks Node to recompute exp on those arguments. Usage, from the
+repository:
 
     python ports/js/tools/exp_report.py
 """
