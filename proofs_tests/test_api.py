@@ -108,3 +108,83 @@ def test_every_python_block_of_the_readme_runs() -> None:
     assert any("subgoal_rl.learn(" in block for block in blocks)
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {"__name__": "readme"})
+
+
+def test_engine_run_takes_names_as_learn_does() -> None:
+    """engine.run with a world name and graph text (or a preset) is engine.run with the
+    loaded world and the parsed graph; other types are a ParameterError naming the forms."""
+    config = LearnConfig(episodes=20, seed=1)
+    by_name = engine.run("gw2", "key1 -> F", config, engine="reference")
+    by_preset = engine.run("gw2", "correct", config, engine="reference")
+    direct = engine.run(
+        load_world("gw2"), SubgoalGraph.parse("key1 -> F"), config, engine="reference"
+    )
+    assert by_name.d.tobytes() == by_preset.d.tobytes() == direct.d.tobytes()
+    assert by_name.greedy_lengths == direct.greedy_lengths
+    with pytest.raises(ParameterError, match=r"subgoals must be graph text .* got list"):
+        engine.run("gw2", ["key1"], config)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match=r"world must be a built-in name .* got int"):
+        engine.run(2, "key1 -> F", config)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="subgoals must be graph text"):
+        subgoal_rl.learn("gw2", ["key1"], **QUICK)  # type: ignore[arg-type]
+
+
+def test_at_horizon_reads_c_and_d_where_the_tables_do() -> None:
+    """at_horizon() is c and d after the config's episodes (the horizon), also when the
+    trial ran on to the optimal path; an explicit episode, 0 and one past the end."""
+    trial = subgoal_rl.learn(
+        "gw2", "key1 -> key2 -> F", seed=3, episodes=40, max_episodes=400, engine="reference"
+    )
+    assert trial.episodes > 40
+    reading = trial.at_horizon()
+    assert reading.episode == 40
+    assert reading.d == {"key1": trial.d[39, 0], "key2": trial.d[39, 1]}
+    assert reading.c == {"key1": trial.c[39, 0], "key2": trial.c[39, 1]}
+    assert reading.d != trial.final("d")
+    assert trial.at_horizon(7).d == {"key1": trial.d[6, 0], "key2": trial.d[6, 1]}
+    assert trial.at_horizon(10**9) == trial.at_horizon(trial.episodes)
+    assert trial.at_horizon(trial.episodes).d == trial.final("d")
+    assert trial.at_horizon(0).d == {"key1": 1.0, "key2": 1.0}
+    for bad in (-1, 2.5, True):
+        with pytest.raises(ParameterError, match="horizon must be an integer >= 0"):
+            trial.at_horizon(bad)  # type: ignore[arg-type]
+
+
+def test_print_trial_is_the_command_lines_summary(capsys: pytest.CaptureFixture[str]) -> None:
+    """str(trial) is what `subgoal-rl learn` prints for the same trial; repr is one line."""
+    from subgoal_rl.cli import main
+
+    trial = subgoal_rl.learn(
+        "gw2", "key1 -> key2 -> F", seed=3, episodes=40, max_episodes=400, engine="reference"
+    )
+    argv = ["learn", "--world", "gw2", "--subgoals", "key1 -> key2 -> F", "--seed", "3"]
+    assert main([*argv, "--episodes", "40", "--max-episodes", "400", "--engine", "reference"]) == 0
+    assert str(trial) + "\n" == capsys.readouterr().out
+    assert "after episode 40 (the horizon" in str(trial)
+    assert "\n" not in repr(trial) and len(repr(trial)) < 200
+    assert repr(trial).startswith("Trial(world='gw2', subgoals='key1 -> key2 -> F', seed=3,")
+
+
+def test_to_frame_is_one_row_per_episode() -> None:
+    """to_frame(): episode, greedy_length (nullable), arrived, optimal, c:NAME and d:NAME."""
+    pandas = pytest.importorskip("pandas")
+    trial = subgoal_rl.learn("gw2", "key1 -> key2 -> F", **QUICK)
+    frame = trial.to_frame()
+    assert list(frame.columns) == [
+        "episode", "greedy_length", "arrived", "optimal", "c:key1", "c:key2", "d:key1", "d:key2",
+    ]  # fmt: skip
+    assert len(frame) == trial.episodes and frame["episode"].tolist()[:2] == [1, 2]
+    assert str(frame["greedy_length"].dtype) == "Int64"
+    lengths = [None if v is pandas.NA else int(v) for v in frame["greedy_length"]]
+    assert lengths == trial.greedy_lengths
+    assert frame["arrived"].tolist() == [v is not None for v in trial.greedy_lengths]
+    assert frame["d:key2"].tolist() == trial.d_of("key2").tolist()
+    assert frame["c:key1"].tolist() == trial.c_of("key1").tolist()
+
+
+def test_to_frame_without_pandas_says_how_to_get_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    trial = subgoal_rl.learn("gw2", "key1 -> F", **QUICK)
+    monkeypatch.setitem(sys.modules, "pandas", None)  # makes `import pandas` fail
+    with pytest.raises(ModuleNotFoundError, match=r"Trial.to_frame needs pandas.*pip install"):
+        trial.to_frame()
+    assert trial.episode_columns()["d:key1"] == trial.d_of("key1").tolist()

@@ -9,34 +9,48 @@ them (importing this module only when called, so that ``import subgoal_rl`` stay
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from subgoal_rl import engine as engines
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.engine import Subgoals, World, as_dynamics, as_graph
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.graph import PRESETS, SubgoalGraph
+from subgoal_rl.extensions import harm_share
+from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.validate import FloatArray
-from subgoal_rl.worlds.dynamics import Dynamics, load_world
 
 if TYPE_CHECKING:
     from subgoal_rl.audit.core import AuditReport
     from subgoal_rl.learner import TrialResult
 
-World = str | Path | Dynamics
-"""A world: a built-in name, a map file, or its tabulated dynamics."""
-
-Subgoals = str | SubgoalGraph
-"""Subgoals: graph text, a preset name of the paper, or a parsed graph."""
+__all__ = ["Reading", "Subgoals", "Trial", "World", "as_dynamics", "as_graph", "audit", "learn"]
 
 
 @dataclass(frozen=True)
+class Reading:
+    """c and d of every subgoal after one episode, by subgoal name (:meth:`Trial.at_horizon`).
+
+    Attributes:
+        episode: the 1-based episode they were read after (0: before the first, all 1.0).
+        c, d: the coefficients by subgoal name.
+    """
+
+    episode: int
+    c: dict[str, float]
+    d: dict[str, float]
+
+
+@dataclass(frozen=True, repr=False)
 class Trial:
     """One trial's result with the names of its subgoals (what :func:`learn` returns).
 
     The columns of :attr:`c` and :attr:`d` are the subgoals in the order of :attr:`subgoals`;
-    :meth:`d_of` and :meth:`c_of` give one column by name.
+    :meth:`d_of` and :meth:`c_of` give one column by name. ``print(trial)`` shows what
+    ``subgoal-rl learn`` prints; :meth:`to_frame` is one row per episode (pandas).
 
     Attributes:
         world: the world's name.
@@ -119,32 +133,111 @@ class Trial:
         """
         if kind not in ("c", "d"):
             raise ParameterError(f'kind must be "c" or "d", got {kind!r}')
-        history = self.result.c if kind == "c" else self.result.d
-        if history.shape[0] == 0:
-            return dict.fromkeys(self.subgoals, 1.0)
-        return {name: float(history[-1, i]) for i, name in enumerate(self.subgoals)}
+        reading = self.at_horizon(self.episodes)
+        return reading.c if kind == "c" else reading.d
 
+    def at_horizon(self, horizon: int | None = None) -> Reading:
+        """c and d after episode ``horizon``, as the tables read them (protocol, I-19).
 
-def as_graph(subgoals: Subgoals) -> SubgoalGraph:
-    """A graph from text, a preset name of the paper, or a graph (returned as it is).
+        Args:
+            horizon: the 1-based episode (default: the config's ``episodes``, the horizon
+                where ``reproduce`` and ``learn`` read d); past the last episode run it is
+                the last, as in the tables; 0 is before the first episode (every value 1.0).
 
-    Raises:
-        GraphError: invalid graph text.
-    """
-    if isinstance(subgoals, SubgoalGraph):
-        return subgoals
-    return SubgoalGraph.parse(PRESETS.get(subgoals, subgoals))
+        Returns:
+            The episode read and c and d by subgoal name.
 
+        Raises:
+            ParameterError: a negative or non-integer horizon.
+        """
+        if horizon is None:
+            horizon = self.config.episodes
+        if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 0:
+            raise ParameterError(f"horizon must be an integer >= 0, got {horizon!r}")
+        episode = min(horizon, self.episodes)
+        if episode == 0:
+            ones = dict.fromkeys(self.subgoals, 1.0)
+            return Reading(0, ones, dict(ones))
+        c, d = self.result.c[episode - 1], self.result.d[episode - 1]
+        return Reading(
+            episode,
+            {name: float(c[i]) for i, name in enumerate(self.subgoals)},
+            {name: float(d[i]) for i, name in enumerate(self.subgoals)},
+        )
 
-def as_dynamics(world: World) -> Dynamics:
-    """The dynamics of a built-in name, a map path, or dynamics (returned as they are).
+    def episode_columns(self) -> dict[str, list[Any]]:
+        """One column per quantity, one value per episode (the rows of :meth:`to_frame`).
 
-    Raises:
-        MapError: an unknown world or an invalid map file.
-    """
-    if isinstance(world, Dynamics):
-        return world
-    return load_world(str(world))
+        Returns:
+            ``episode`` (1-based), ``greedy_length`` (steps of the greedy rollout after the
+            episode; None: it failed), ``arrived`` (it reached the goal), ``optimal`` (it was
+            a shortest path), then ``c:<name>`` and ``d:<name>`` of each subgoal.
+        """
+        lengths = self.greedy_lengths
+        columns: dict[str, list[Any]] = {
+            "episode": list(range(1, len(lengths) + 1)),
+            "greedy_length": list(lengths),
+            "arrived": [length is not None for length in lengths],
+            "optimal": [length == self.optimal_length for length in lengths],
+        }
+        for kind, history in (("c", self.result.c), ("d", self.result.d)):
+            for i, name in enumerate(self.subgoals):
+                columns[f"{kind}:{name}"] = history[:, i].tolist()
+        return columns
+
+    def to_frame(self) -> Any:
+        """The trial as a pandas DataFrame, one row per episode (:meth:`episode_columns`).
+
+        ``greedy_length`` is pandas' nullable ``Int64`` (``<NA>`` where the rollout failed).
+
+        Returns:
+            The DataFrame.
+
+        Raises:
+            ModuleNotFoundError: pandas is not installed (it is optional).
+        """
+        try:
+            pandas = importlib.import_module("pandas")
+        except ModuleNotFoundError:
+            raise ModuleNotFoundError(
+                "Trial.to_frame needs pandas, which is not installed: pip install pandas "
+                "(or the extra test); Trial.episode_columns() gives the same columns as lists"
+            ) from None
+        frame = pandas.DataFrame(self.episode_columns())
+        return frame.astype({"greedy_length": "Int64"})
+
+    def __str__(self) -> str:
+        """The trial as ``subgoal-rl learn`` prints it."""
+        r = self.result
+        lines = [
+            f"world {self.world}, subgoals {self.graph.to_text()}, seed {self.config.seed}",
+            f"first arrival: {r.first_arrival}, first optimal: {r.first_optimal} "
+            f"(optimal length {r.optimal_length}), steps {r.steps}, episodes run {r.episodes}",
+        ]
+        reading = self.at_horizon()
+        if self.graph.n:
+            lines.append(f"after episode {reading.episode} (the horizon, where the tables read d):")
+        lines += [
+            f"  {name}: c = {reading.c[name]:.3e}, d = {reading.d[name]:.3e}"
+            for name in self.subgoals
+        ]
+        if self.graph.n and r.verdicts.any():
+            lines.append(f"the control's verdicts over the {r.episodes} episodes (E-3):")
+        for name, (redundant, harmful) in zip(self.subgoals, r.verdicts.tolist(), strict=True):
+            share = harm_share(int(redundant), int(harmful))
+            if share is not None:
+                lines.append(
+                    f"  {name}: {redundant} redundant, {harmful} harmful (harm share {share:.3f})"
+                )
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        """A one-line summary (the arrays are in :attr:`result`)."""
+        return (
+            f"Trial(world={self.world!r}, subgoals={self.graph.to_text()!r}, "
+            f"seed={self.config.seed}, episodes={self.episodes}, "
+            f"first_arrival={self.first_arrival}, first_optimal={self.first_optimal})"
+        )
 
 
 def learn(
@@ -174,8 +267,6 @@ def learn(
         GraphError: invalid graph text, or a subgoal that is not a key on the map.
         MapError: an unknown world or an invalid map file.
     """
-    from subgoal_rl import engine as engines
-
     config = _config(params)
     dynamics = as_dynamics(world)
     graph = as_graph(subgoals)

@@ -22,9 +22,9 @@ from typing import Any, Literal
 
 from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.graph import PRESETS, SubgoalGraph
 from subgoal_rl.learner import TrialResult, run_trial
-from subgoal_rl.worlds.dynamics import Dynamics
+from subgoal_rl.worlds.dynamics import Dynamics, load_world
 
 EngineName = Literal["reference", "fast", "auto"]
 ENGINES: tuple[str, ...] = ("reference", "fast", "auto")
@@ -32,6 +32,58 @@ FAST_EXTENSIONS: tuple[str, ...] = ("E-1",)
 """The extensions the compiled engine runs (the others: the reference engine only)."""
 
 Runner = Callable[..., TrialResult]
+
+World = str | Path | Dynamics
+"""A world: a built-in name, a map file, or its tabulated dynamics."""
+
+Subgoals = str | SubgoalGraph
+"""Subgoals: graph text, a preset name of the paper, or a parsed graph."""
+
+
+def as_graph(subgoals: Subgoals) -> SubgoalGraph:
+    """A graph from text, a preset name of the paper, or a graph (returned as it is).
+
+    Args:
+        subgoals: graph text (``"key1 -> F"``), a preset (``"correct-wrong"``) or a graph.
+
+    Returns:
+        The graph.
+
+    Raises:
+        GraphError: invalid graph text.
+        ParameterError: neither text nor a graph (a list of names, say).
+    """
+    if isinstance(subgoals, SubgoalGraph):
+        return subgoals
+    if not isinstance(subgoals, str):
+        raise ParameterError(
+            'subgoals must be graph text such as "key1 -> key2 -> F", a preset of the paper '
+            f"({', '.join(PRESETS)}) or a SubgoalGraph, got {type(subgoals).__name__}"
+        )
+    return SubgoalGraph.parse(PRESETS.get(subgoals, subgoals))
+
+
+def as_dynamics(world: World) -> Dynamics:
+    """The dynamics of a built-in name, a map path, or dynamics (returned as they are).
+
+    Args:
+        world: a built-in name (``"gw2"``), a map file, or a Dynamics.
+
+    Returns:
+        The dynamics.
+
+    Raises:
+        MapError: an unknown world or an invalid map file.
+        ParameterError: neither a name, a path nor a Dynamics.
+    """
+    if isinstance(world, Dynamics):
+        return world
+    if not isinstance(world, str | Path):
+        raise ParameterError(
+            'world must be a built-in name such as "gw2", a map file or a Dynamics, '
+            f"got {type(world).__name__}"
+        )
+    return load_world(str(world))
 
 
 NUMBA_CACHE_FOLDER = ("subgoal_rl", "numba")
@@ -176,8 +228,8 @@ def resolve(engine: str, extensions: Sequence[str] = ()) -> str:
 
 
 def run(
-    dynamics: Dynamics,
-    graph: SubgoalGraph,
+    dynamics: World,
+    graph: Subgoals,
     config: LearnConfig | TrialConfig,
     *,
     engine: str = "auto",
@@ -186,8 +238,8 @@ def run(
     """Run one learning trial on the chosen engine (see :func:`subgoal_rl.learner.run_trial`).
 
     Args:
-        dynamics: the world's tables.
-        graph: the subgoal graph.
+        dynamics: the world: its tables, a built-in name or a map file (:func:`as_dynamics`).
+        graph: the subgoal graph, graph text or a preset of the paper (:func:`as_graph`).
         config: the parameters.
         engine: ``reference``, ``fast`` or ``auto`` (see :func:`resolve`).
         progress: called with the 1-based episode number after each episode.
@@ -196,10 +248,13 @@ def run(
         The trial's results (identical whatever the engine).
 
     Raises:
-        ParameterError: an unknown or unavailable engine, or invalid parameters.
-        GraphError: a subgoal that is not a key on the map.
+        ParameterError: an unknown or unavailable engine, invalid parameters, or a world or
+            graph of another type.
+        GraphError: invalid graph text, or a subgoal that is not a key on the map.
+        MapError: an unknown world or an invalid map file.
     """
+    world, subgoals = as_dynamics(dynamics), as_graph(graph)
     extensions = config.extensions if isinstance(config, LearnConfig | TrialConfig) else ()
     runner = _fast_runner() if resolve(engine, extensions) == "fast" else run_trial
     assert runner is not None
-    return runner(dynamics, graph, config, progress=progress)
+    return runner(world, subgoals, config, progress=progress)

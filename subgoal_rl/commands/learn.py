@@ -8,6 +8,7 @@ import sys
 from typing import Any
 
 from subgoal_rl import engine
+from subgoal_rl.api import Trial
 from subgoal_rl.audit.core import DEFAULT_HORIZON, default_horizon
 from subgoal_rl.commands.options import (
     SubParsers,
@@ -21,8 +22,7 @@ from subgoal_rl.commands.options import (
 )
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.experiments.paper import MAX_EPISODES
-from subgoal_rl.extensions import harm_share
-from subgoal_rl.graph import PRESETS, SubgoalGraph
+from subgoal_rl.graph import PRESETS
 from subgoal_rl.learner import TrialResult
 from subgoal_rl.worlds import load_world
 
@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the trial and print it."""
     check_at_least(args, 1, "max_episodes")
     dynamics = load_world(args.world)
-    graph = SubgoalGraph.parse(PRESETS.get(args.subgoals, args.subgoals))
+    graph = engine.as_graph(args.subgoals)
     episodes = default_horizon(args.world) if args.episodes is None else args.episodes
     config = LearnConfig(
         episodes=episodes,
@@ -128,22 +128,5 @@ def run(args: argparse.Namespace) -> int:
         json.dump(result_json(result), sys.stdout)
         sys.stdout.write("\n")
         return 0
-    print(f"world {dynamics.grid.name}, subgoals {graph.to_text()}, seed {args.seed}")
-    print(
-        f"first arrival: {result.first_arrival}, first optimal: {result.first_optimal} "
-        f"(optimal length {result.optimal_length}), steps {result.steps}, "
-        f"episodes run {result.episodes}"
-    )
-    read = min(episodes, result.episodes)
-    if graph.n:
-        print(f"after episode {read} (the horizon, where the tables read d):")
-    for i, name in enumerate(graph.subgoals):
-        print(f"  {name}: c = {result.c[read - 1, i]:.3e}, d = {result.d[read - 1, i]:.3e}")
-    if graph.n and result.verdicts.any():
-        print(f"the control's verdicts over the {result.episodes} episodes (E-3):")
-    for i, name in enumerate(graph.subgoals):
-        redundant, harmful = (int(k) for k in result.verdicts[i])
-        share = harm_share(redundant, harmful)
-        if share is not None:
-            print(f"  {name}: {redundant} redundant, {harmful} harmful (harm share {share:.3f})")
+    print(Trial(dynamics.grid.name, graph, config, result))
     return 0
