@@ -295,6 +295,45 @@ def test_reproduce_help_explains_the_target_and_every_default(
     assert "(default 3, a smoke run" in " ".join(capsys.readouterr().out.split())
 
 
+def test_learn_out_writes_a_run_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`learn --out DIR`: episodes.csv (one row per episode, exact floats, pandas-readable),
+    run.json (config, results, provenance) and summary.txt (the printed summary); an --out
+    that is a file is one line and exit 2."""
+    pandas = pytest.importorskip("pandas")
+    from subgoal_rl.cli import main
+
+    argv = ["learn", "--world", "gw2", "--subgoals", "key1 -> key2 -> F", "--seed", "3"]
+    argv += ["--episodes", "30", "--max-episodes", "200", "--engine", "reference"]
+    assert main([*argv, "--json"]) == 0
+    expected = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--out", str(tmp_path / "run")]) == 0
+    captured = capsys.readouterr()
+    run = tmp_path / "run"
+    assert (run / "summary.txt").read_text(encoding="utf-8") == captured.out
+    frame = pandas.read_csv(run / "episodes.csv")
+    assert list(frame.columns) == [
+        "episode", "greedy_length", "arrived", "optimal", "c:key1", "c:key2", "d:key1", "d:key2",
+    ]  # fmt: skip
+    assert frame["episode"].tolist() == list(range(1, len(expected["greedy_lengths"]) + 1))
+    assert frame["d:key2"].tolist() == [d[1] for d in expected["d"]]
+    assert frame["c:key1"].tolist() == [c[0] for c in expected["c"]]
+    lengths = [None if v != v else int(v) for v in frame["greedy_length"]]  # NaN: failed
+    assert lengths == expected["greedy_lengths"]
+    assert frame["arrived"].tolist() == [v is not None for v in lengths]
+    record = json.loads((run / "run.json").read_text(encoding="utf-8"))
+    assert record["config"]["episodes"] == 30 and record["config"]["seed"] == 3
+    assert record["results"]["first_optimal"] == expected["first_optimal"]
+    assert record["results"]["horizon"]["episode"] == 30
+    assert record["results"]["horizon"]["d"]["key2"] == expected["d"][29][1]
+    provenance = record["provenance"]
+    assert provenance["parameters"][0]["episodes"] == 30 and provenance["seeds"] == [3]
+    assert {"command", "package_version", "git_commit", "world_sha256"} <= set(provenance)
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    assert main([*argv, "--out", str(tmp_path / "file")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "cannot write there" in err[0]
+
+
 def test_reproduce_without_plots_names_no_png(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

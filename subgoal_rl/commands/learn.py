@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 from subgoal_rl import engine
@@ -21,6 +24,8 @@ from subgoal_rl.commands.options import (
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.experiments import store
+from subgoal_rl.experiments.backends import Job
 from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.graph import PRESETS
 from subgoal_rl.learner import TrialResult
@@ -88,6 +93,12 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--json", action="store_true", help="print one JSON object instead of the summary"
     )
+    p.add_argument(
+        "--out",
+        help="also write a run folder: episodes.csv (one row per episode: the greedy rollout's "
+        "length, arrival and optimality, c and d of each subgoal), run.json (the config, the "
+        "results and the provenance) and summary.txt (default: none)",
+    )
     p.set_defaults(func=run)
 
 
@@ -105,9 +116,61 @@ def result_json(result: TrialResult) -> dict[str, Any]:
     }
 
 
+def episodes_csv(trial: Trial) -> str:
+    """One CSV line per episode, header first (:meth:`Trial.episode_columns`).
+
+    Floats are written with ``repr`` (they read back exactly); a failed rollout's length is
+    an empty cell; ``pandas.read_csv`` loads the file as it is.
+    """
+    columns = trial.episode_columns()
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(columns)
+    for row in zip(*columns.values(), strict=True):
+        writer.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in row])
+    return out.getvalue()
+
+
+def run_files(trial: Trial, job: Job, folder: Path) -> dict[Path, bytes]:
+    """The files of a run folder (``learn --out``), by path.
+
+    Args:
+        trial: the trial.
+        job: the trial as a job (world as given, graph text, config, engine name).
+        folder: the run folder.
+
+    Returns:
+        ``episodes.csv``, ``run.json`` and ``summary.txt``.
+    """
+    reading = trial.at_horizon()
+    described = job.describe()
+    record = {
+        "world": trial.world,
+        "subgoals": trial.graph.to_text(),
+        "engine": described["engine"],
+        "config": described["config"],
+        "results": {
+            "first_arrival": trial.first_arrival,
+            "first_optimal": trial.first_optimal,
+            "optimal_length": trial.optimal_length,
+            "episodes": trial.episodes,
+            "steps": trial.steps,
+            "horizon": {"episode": reading.episode, "c": reading.c, "d": reading.d},
+            "final": {"c": trial.final("c"), "d": trial.final("d")},
+        },
+        "provenance": store.provenance([job]),
+    }
+    return {
+        folder / "episodes.csv": episodes_csv(trial).encode("utf-8"),
+        folder / "run.json": store.json_bytes(record),
+        folder / "summary.txt": (str(trial) + "\n").encode("utf-8"),
+    }
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run the trial and print it."""
+    """Run the trial and print it (and write its run folder with ``--out``)."""
     check_at_least(args, 1, "max_episodes")
+    folder = None if args.out is None else store.ensure_writable(args.out)
     dynamics = load_world(args.world)
     graph = engine.as_graph(args.subgoals)
     episodes = default_horizon(args.world) if args.episodes is None else args.episodes
@@ -124,9 +187,18 @@ def run(args: argparse.Namespace) -> int:
         **extensions_of(args),
     )
     result = engine.run(dynamics, graph, config, engine=args.engine)
+    trial = Trial(dynamics.grid.name, graph, config, result)
+    if folder is not None:
+        job = Job(args.world, graph.to_text(), config, args.engine)
+        try:
+            store.atomic_write_many(run_files(trial, job, folder))
+        except OSError as exc:
+            raise store.cannot_write(folder, exc) from None
     if args.json:
         json.dump(result_json(result), sys.stdout)
         sys.stdout.write("\n")
-        return 0
-    print(Trial(dynamics.grid.name, graph, config, result))
+    else:
+        print(trial)
+    if folder is not None:
+        print(f"run written to {folder}/ (episodes.csv, run.json, summary.txt)", file=sys.stderr)
     return 0
