@@ -265,15 +265,18 @@ def test_choose_numba_cache_keeps_a_writable_user_choice(tmp_path: Path) -> None
 
 
 def test_choose_numba_cache_defaults_to_the_user_cache_folder(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     (tmp_path / "blocked").write_text("a file, not a folder")
     ours = str(tmp_path / "subgoal_rl" / "numba")
-    for unset in ("", str(tmp_path / "blocked" / "x")):
+    blocked = str(tmp_path / "blocked" / "x")
+    for unset, notices in (("", []), (blocked, [f"NUMBA_CACHE_DIR ({blocked})"])):
         config = SimpleNamespace(CACHE_DIR=unset)  # unset, or a folder that cannot be made
         assert choose_numba_cache(config) == ours
         assert vars(config) == {"CACHE_DIR": ours}
+        err = capsys.readouterr().err.splitlines()
+        assert len(err) == len(notices) and all(n in e for n, e in zip(notices, err, strict=True))
 
 
 def test_choose_numba_cache_falls_back_to_a_temporary_folder_with_a_notice(

@@ -131,11 +131,11 @@ def choose_numba_cache(numba_config: Any) -> str:
     ``NUMBA_CACHE_DIR``) when it is set and writable, else the ``__pycache__`` beside the
     source file, which for an installed package is inside ``site-packages``, where pip's
     uninstall leaves the files and the leftover folder shadows a later editable install. So
-    the cache goes to the user's ``NUMBA_CACHE_DIR`` when it is writable, else to
-    :func:`numba_cache_folder`, else (neither writable: another user's installation, a
-    read-only home) to a new temporary folder, removed at exit, with a one-line notice (the
-    engine is then compiled once per process). numba's config reloader leaves a value set in
-    ``numba.config`` alone as long as no ``NUMBA_*`` variable changes.
+    the cache goes to the user's ``NUMBA_CACHE_DIR`` when it is writable, else (with a notice
+    when it was set) to :func:`numba_cache_folder`, else (neither writable: another user's
+    installation, a read-only home) to a new temporary folder, removed at exit, with a
+    one-line notice (the engine is then compiled once per process). numba's config reloader
+    leaves a value set in ``numba.config`` alone as long as no ``NUMBA_*`` variable changes.
 
     Args:
         numba_config: the module ``numba.config``.
@@ -147,6 +147,12 @@ def choose_numba_cache(numba_config: Any) -> str:
     if user and _writable(Path(user)):
         return user
     folder = numba_cache_folder(os.environ)
+    if user:
+        print(
+            f"subgoal-rl: numba cannot write its cache in NUMBA_CACHE_DIR ({user}); "
+            "using the user's cache folder instead",
+            file=sys.stderr,
+        )
     if not _writable(folder):
         folder = Path(tempfile.mkdtemp(prefix="subgoal-rl-numba-"))
         atexit.register(shutil.rmtree, folder, True)
