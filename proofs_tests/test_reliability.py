@@ -535,16 +535,23 @@ def test_numba_without_a_writable_cache_falls_back() -> None:
         shutil.copytree(REPO / "subgoal_rl", folder / "subgoal_rl",
                         ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
         env = {k: v for k, v in os.environ.items() if k not in ("XDG_CACHE_HOME", "PYTHONPATH")}
+        learn = ["learn", "--episodes", "2", "--max-episodes", "2", "--subgoals", "key1 -> F",
+                 "--engine", "fast"]  # fmt: skip
+        script = (
+            "import sys, subgoal_rl.cli as cli; print(cli.__file__); "
+            f"sys.exit(cli.main({learn!r}))"
+        )
         done = subprocess.run(
             ["setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups",
-             sys.executable, "-m", "subgoal_rl", "learn", "--episodes", "2",
-             "--max-episodes", "2", "--subgoals", "key1 -> F", "--engine", "fast"],
+             sys.executable, "-c", script],
             capture_output=True, text=True, check=False, timeout=600, cwd=folder,
             env={**env, "PYTHONPATH": str(folder), "HOME": "/nonexistent",
                  "NUMBA_CACHE_DIR": ""},
         )  # fmt: skip
         assert done.returncode == 0, done.stderr
         assert "Traceback" not in done.stderr
+        # the copy ran, not an installation of the package elsewhere
+        assert done.stdout.splitlines()[0] == str(folder / "subgoal_rl" / "cli.py")
         assert "numba cannot write its cache" in done.stderr
         assert not list((folder / "subgoal_rl").rglob("*.nb[ic]"))
     finally:
