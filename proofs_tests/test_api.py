@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -188,3 +189,22 @@ def test_to_frame_without_pandas_says_how_to_get_it(monkeypatch: pytest.MonkeyPa
     with pytest.raises(ModuleNotFoundError, match=r"Trial.to_frame needs pandas.*pip install"):
         trial.to_frame()
     assert trial.episode_columns()["d:key1"] == trial.d_of("key1").tolist()
+
+
+def test_at_horizon_is_what_a_table_row_reads() -> None:
+    """A table row's d (Summary.at at the table's horizon) is the same trial's at_horizon()."""
+    from subgoal_rl.experiments.backends import run_job
+    from subgoal_rl.experiments.paper import TABLE2
+    from subgoal_rl.experiments.reproduce import row_jobs
+
+    table = replace(TABLE2, horizon=40)
+    row = next(r for r in table.rows if r.subgoals == "key1 -> key2 -> F")
+    (job,) = row_jobs(table, row, [3], "reference", max_episodes=400)
+    summary = run_job(job)
+    trial = subgoal_rl.learn(
+        "gw2", row.subgoals, seed=3, episodes=40, max_episodes=400, delta=row.delta,
+        engine="reference",
+    )  # fmt: skip
+    assert summary.episodes == trial.episodes > 40
+    assert summary.at("d", 40) == tuple(trial.at_horizon().d.values())
+    assert summary.at("c", 40) == tuple(trial.at_horizon().c.values())
