@@ -394,9 +394,12 @@ def test_reproduce_one_table_keeps_the_other_tables_of_the_folder(
     capsys.readouterr()
     assert main(["reproduce", "table3", "--seeds", "1", *quick, *out]) == 0
     err = capsys.readouterr().err
-    assert "also covers 1 table(s) of earlier runs" in err
+    assert "the summary also covers table2 of earlier runs" in err
     summary = (tmp_path / "summary.txt").read_text(encoding="utf-8")
     assert "Table 2:" in summary and "Table 3:" in summary
+    earlier = "Read back from earlier runs in this folder (not run by this command): table2 ("
+    assert summary.startswith(earlier)
+    assert earlier in (tmp_path / "report.md").read_text("utf-8")
     assert "the tables ran different numbers of seeds: table2 2, table3 1" in summary
     assert "seeds:      table2 2, table3 1" in summary
     assert "table2 2, table3 1 runs a row" in (tmp_path / "report.md").read_text("utf-8")

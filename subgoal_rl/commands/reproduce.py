@@ -109,9 +109,10 @@ def run(args: argparse.Namespace) -> int:
         **extensions_of(args),
     )
     files = _table_files(results, out, seeds, args)
-    every, unread = with_earlier_results(out, results)
-    for line in unread:
+    folder = with_earlier_results(out, results)
+    for line in folder.problems:
         print(f"subgoal-rl: warning: {line}", file=sys.stderr)
+    every = list(folder.results)
     texts = [report.render_table(result) for result in every]
     by_name = {r.table.name: r for r in every}
     claims = check_claims(by_name)
@@ -121,9 +122,9 @@ def run(args: argparse.Namespace) -> int:
     files[out / "claims.json"] = store.json_bytes(
         [{**c.__dict__, "seeds": {t: counts[t] for t in read_by[c.id]}} for c in claims]
     )
-    summary = "\n\n".join(texts)
+    summary = "\n\n".join(filter(None, [report.earlier_line(folder.earlier), *texts]))
     files[out / "summary.txt"] = (summary + "\n").encode("utf-8")
-    files[out / "report.md"] = report.markdown(every, texts).encode("utf-8")
+    files[out / "report.md"] = report.markdown(every, texts, earlier=folder.earlier).encode()
     try:
         store.atomic_write_many(files)
     except OSError as exc:
@@ -136,13 +137,14 @@ def run(args: argparse.Namespace) -> int:
     if plots_wanted(args):
         for result in results:
             figures[result.table.name] = [p.name for p in plots.plot_table(result, out)]
-    store.atomic_write_text(out / "report.md", report.markdown(every, texts, figures))
+    store.atomic_write_text(
+        out / "report.md", report.markdown(every, texts, figures, folder.earlier)
+    )
     written = "JSON, CSV, long CSV, summary.txt, report.md, claims.json" + (
         ", PNGs" if plots_wanted(args) else ""
     )
-    kept = len(every) - len(results)
-    if kept:
-        written += f"; the summary also covers {kept} table(s) of earlier runs in the folder"
+    if folder.earlier:
+        written += f"; the summary also covers {', '.join(folder.earlier)} of earlier runs"
     print(f"\nresults written to {out}/ ({written})", file=sys.stderr)
     return 0
 

@@ -295,10 +295,20 @@ def seeds_line(results: Sequence[TableResult]) -> str:
     )
 
 
+def earlier_line(earlier: Mapping[str, str]) -> str:
+    """The tables that earlier runs left in the folder, with their commands ('' for none)."""
+    if not earlier:
+        return ""
+    return "Read back from earlier runs in this folder (not run by this command): " + "; ".join(
+        f"{name} ({written})" for name, written in earlier.items()
+    )
+
+
 def markdown(
-    results: list[TableResult],
+    results: Sequence[TableResult],
     texts: list[str],
     figures: Mapping[str, Sequence[str]] | None = None,
+    earlier: Mapping[str, str] | None = None,
 ) -> str:
     """A markdown report: each table's text block followed by its plots, then the claims.
 
@@ -307,11 +317,14 @@ def markdown(
         texts: each table's text, then the claims' text.
         figures: the PNG file names per table name; a table not in it gets a line saying
             that no figure was written (default: none written).
+        earlier: the tables read back from earlier runs (:func:`earlier_line`).
 
     Returns:
         The markdown text.
     """
     lines = ["# Reproduction of Murata's Tables 1-5 and ablation", "", seeds_line(results), ""]
+    if earlier:
+        lines += [earlier_line(earlier), ""]
     fewest = min(seed_counts(results).values(), default=FULL_SEEDS)
     note = smoke_note(fewest)
     if note:

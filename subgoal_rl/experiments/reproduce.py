@@ -9,6 +9,7 @@ end of learning is d_i after the last episode run.
 from __future__ import annotations
 
 import json
+import shlex
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -270,9 +271,31 @@ def table_from_json(data: Mapping[str, Any]) -> TableResult:
     )
 
 
-def with_earlier_results(
-    folder: Path, results: Sequence[TableResult]
-) -> tuple[list[TableResult], list[str]]:
+@dataclass(frozen=True)
+class FolderTables:
+    """The tables of an output folder: those run now and those earlier runs left there.
+
+    Attributes:
+        results: every table, in report order.
+        earlier: per table read back from the folder, the command that wrote it
+            (``subgoal-rl reproduce ...``, from its provenance) and when.
+        problems: one line per table file that could not be read back (left out).
+    """
+
+    results: tuple[TableResult, ...]
+    earlier: dict[str, str]
+    problems: tuple[str, ...]
+
+
+def _written_by(data: Mapping[str, Any]) -> str:
+    """The command and time that wrote a table file, from its provenance."""
+    provenance = data.get("provenance") or {}
+    argv = [str(a) for a in provenance.get("command", [])[1:]]
+    command = shlex.join(["subgoal-rl", *argv]) if argv else "an unknown command"
+    return f"`{command}`, {provenance.get('time_utc', 'at an unknown time')}"
+
+
+def with_earlier_results(folder: Path, results: Sequence[TableResult]) -> FolderTables:
     """``results`` and the tables that earlier runs left in ``folder``, in report order.
 
     A table run now replaces its file; a table not run now is read back from
@@ -284,19 +307,23 @@ def with_earlier_results(
         results: the tables run now.
 
     Returns:
-        The tables, and one line per table file that could not be read (left out).
+        The folder's tables, where the earlier ones came from, and the files left out.
     """
     by_name = {r.table.name: r for r in results}
+    earlier: dict[str, str] = {}
     problems = []
     for name in all_tables():
         path = folder / f"{name}.json"
         if name in by_name or not path.is_file():
             continue
         try:
-            by_name[name] = table_from_json(json.loads(path.read_text(encoding="utf-8")))
-        except (OSError, KeyError, TypeError, ValueError) as exc:
+            data = json.loads(path.read_text(encoding="utf-8"))
+            by_name[name] = table_from_json(data)
+            earlier[name] = _written_by(data)
+        except (OSError, AttributeError, KeyError, TypeError, ValueError) as exc:
             problems.append(f"{path} cannot be read back ({type(exc).__name__}: {exc}); left out")
-    return [by_name[name] for name in all_tables() if name in by_name], problems
+    ordered = tuple(by_name[name] for name in all_tables() if name in by_name)
+    return FolderTables(ordered, earlier, tuple(problems))
 
 
 def seed_counts(results: Sequence[TableResult]) -> dict[str, int]:
