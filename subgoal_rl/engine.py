@@ -5,6 +5,10 @@ functions; ``fast`` is :func:`subgoal_rl.fast.run_trial`, the same loop compiled
 optional extra ``fast``); ``auto`` is ``fast`` when numba imports, else ``reference`` with a
 one-line notice on stderr, once per process. Every engine returns identical results
 (float64 bits) for identical inputs (``proofs_tests/test_fast.py``).
+
+``run`` takes the world and the subgoals as :func:`subgoal_rl.learn` does: names, paths and
+graph text (:func:`as_dynamics`, :func:`as_graph`), or the objects. numba's cache of the
+compiled engine is chosen here (:func:`choose_numba_cache`), outside the installed package.
 """
 
 from __future__ import annotations
