@@ -230,9 +230,9 @@ def test_report_links_only_the_figures_written() -> None:
     """report.md links a PNG only when it was written, and says so when none were."""
     result = _table2_result()
     texts = [report.render_table(result), "claims"]
-    none = report.markdown([result], texts, [0, 1])
+    none = report.markdown([result], texts)
     assert ".png" not in none and "no figures written" in none
-    some = report.markdown([result], texts, [0, 1], {"table2": ["table2_curves.png"]})
+    some = report.markdown([result], texts, {"table2": ["table2_curves.png"]})
     assert "(table2_curves.png)" in some and "coefficients.png" not in some
 
 
@@ -272,6 +272,68 @@ def test_learn_runs_the_protocol_of_reproduce(capsys: pytest.CaptureFixture[str]
     assert help_text.count("(default") >= 10
 
 
+def test_reproduce_help_explains_the_target_and_every_default(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """`reproduce --help`: the positional target has a help, and every option with a default
+    names it (the seeds' default is a smoke run)."""
+    import argparse
+
+    from subgoal_rl.cli import build_parser
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    reproduce = sub.choices["reproduce"]
+    for action in reproduce._actions:
+        if action.default in (None, False, argparse.SUPPRESS):
+            continue
+        assert action.help and "default" in action.help, action.dest
+    (target,) = [a for a in reproduce._actions if a.dest == "target"]
+    assert target.help and "(both; default all)" in target.help
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["reproduce", "--help"])
+    assert "(default 3, a smoke run" in " ".join(capsys.readouterr().out.split())
+
+
+def test_learn_out_writes_a_run_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`learn --out DIR`: episodes.csv (one row per episode, exact floats, pandas-readable),
+    run.json (config, results, provenance) and summary.txt (the printed summary); an --out
+    that is a file is one line and exit 2."""
+    pandas = pytest.importorskip("pandas")
+    from subgoal_rl.cli import main
+
+    argv = ["learn", "--world", "gw2", "--subgoals", "key1 -> key2 -> F", "--seed", "3"]
+    argv += ["--episodes", "30", "--max-episodes", "200", "--engine", "reference"]
+    assert main([*argv, "--json"]) == 0
+    expected = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--out", str(tmp_path / "run")]) == 0
+    captured = capsys.readouterr()
+    run = tmp_path / "run"
+    assert (run / "summary.txt").read_text(encoding="utf-8") == captured.out
+    frame = pandas.read_csv(run / "episodes.csv")
+    assert list(frame.columns) == [
+        "episode", "greedy_length", "arrived", "optimal", "c:key1", "c:key2", "d:key1", "d:key2",
+    ]  # fmt: skip
+    assert frame["episode"].tolist() == list(range(1, len(expected["greedy_lengths"]) + 1))
+    assert frame["d:key2"].tolist() == [d[1] for d in expected["d"]]
+    assert frame["c:key1"].tolist() == [c[0] for c in expected["c"]]
+    lengths = [None if v != v else int(v) for v in frame["greedy_length"]]  # NaN: failed
+    assert lengths == expected["greedy_lengths"]
+    assert frame["arrived"].tolist() == [v is not None for v in lengths]
+    record = json.loads((run / "run.json").read_text(encoding="utf-8"))
+    assert record["config"]["episodes"] == 30 and record["config"]["seed"] == 3
+    assert record["results"]["first_optimal"] == expected["first_optimal"]
+    assert record["results"]["horizon"]["episode"] == 30
+    assert record["results"]["horizon"]["d"]["key2"] == expected["d"][29][1]
+    provenance = record["provenance"]
+    assert provenance["parameters"][0]["episodes"] == 30 and provenance["seeds"] == [3]
+    assert {"command", "package_version", "git_commit", "world_sha256"} <= set(provenance)
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    assert main([*argv, "--out", str(tmp_path / "file")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "cannot write there" in err[0]
+
+
 def test_reproduce_without_plots_names_no_png(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -288,6 +350,77 @@ def test_reproduce_without_plots_names_no_png(
     assert ".png" not in (tmp_path / "report.md").read_text(encoding="utf-8")
     assert (tmp_path / "table2.csv").read_text(encoding="utf-8").startswith("table,row,")
     assert (tmp_path / "table2_long.csv").exists()
+
+
+def test_reproduce_with_slip_runs_every_trial_slipped(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`reproduce table2 --slip 0.1` (extension E-2) finishes, and every row's trials are the
+    slipped ones: the results equal those of slipped jobs, which differ from the paper's."""
+    from subgoal_rl.cli import main
+    from subgoal_rl.experiments.reproduce import row_jobs
+
+    args = ["reproduce", "table2", "--seeds", "2", "--horizon", "20", "--max-episodes", "20"]
+    assert main([*args, "--slip", "0.1", "--jobs", "1", "--no-plots", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    written = json.loads((tmp_path / "table2.json").read_text(encoding="utf-8"))
+    assert {p["slip"] for p in written["provenance"]["parameters"]} == {0.1}
+    (table,) = selected_tables("table2", horizon=20)
+    (result,) = run_tables([table], [0, 1], max_episodes=20, workers=1, slip=0.1)
+    for row_result in result.rows:
+        slipped = row_jobs(table, row_result.row, [0, 1], "auto", 20, slip=0.1)
+        assert row_result.summaries == tuple(run_job(job) for job in slipped)
+    plain = run_tables([table], [0, 1], max_episodes=20, workers=1)[0]
+    assert [r.summaries for r in plain.rows] != [r.summaries for r in result.rows]
+    assert [[s["first_arrival"] for s in r["seeds"]] for r in written["rows"]] == [
+        r.first_arrivals() for r in result.rows
+    ]
+
+
+def test_reproduce_one_table_keeps_the_other_tables_of_the_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`reproduce table3` after `reproduce table2` in the same --out: the summary, report.md
+    and claims.json cover both tables and say that their seed counts differ; an unreadable
+    table file is left out with a warning."""
+    from subgoal_rl.cli import main
+
+    quick = ["--horizon", "20", "--max-episodes", "20", "--jobs", "1", "--no-plots"]
+    out = ["--out", str(tmp_path)]
+    assert main(["reproduce", "table2", "--seeds", "2", *quick, *out]) == 0
+    alone = json.loads((tmp_path / "claims.json").read_text(encoding="utf-8"))
+    assert "different numbers of seeds" not in (tmp_path / "report.md").read_text("utf-8")
+    assert {t for c in alone for t in c["seeds"]} == {"table2"}
+    capsys.readouterr()
+    assert main(["reproduce", "table3", "--seeds", "1", *quick, *out]) == 0
+    err = capsys.readouterr().err
+    assert "the summary also covers table2 of earlier runs" in err
+    summary = (tmp_path / "summary.txt").read_text(encoding="utf-8")
+    assert "Table 2:" in summary and "Table 3:" in summary
+    earlier = "Read back from earlier runs in this folder (not run by this command): table2 ("
+    assert summary.startswith(earlier)
+    assert earlier in (tmp_path / "report.md").read_text("utf-8")
+    assert "the tables ran different numbers of seeds: table2 2, table3 1" in summary
+    assert "seeds:      table2 2, table3 1" in summary
+    assert "table2 2, table3 1 runs a row" in (tmp_path / "report.md").read_text("utf-8")
+    both = json.loads((tmp_path / "claims.json").read_text(encoding="utf-8"))
+    assert {c["id"] for c in alone} < {c["id"] for c in both}
+    assert {"table2": 2, "table3": 1} in [c["seeds"] for c in both]
+    (tmp_path / "table2.json").write_text("{not json", encoding="utf-8")
+    assert main(["reproduce", "table3", "--seeds", "1", *quick, *out]) == 0
+    err = capsys.readouterr().err
+    assert "table2.json cannot be read back (JSONDecodeError" in err
+    assert "Table 2:" not in (tmp_path / "summary.txt").read_text(encoding="utf-8")
+
+
+def test_a_table_file_reads_back_as_it_was_run(tmp_path: Path) -> None:
+    """table_from_json inverts the table's JSON file: the same statistics and claims."""
+    from subgoal_rl.experiments.reproduce import table_from_json
+
+    (result,) = run_tables(selected_tables("table2", horizon=20), [0, 1], max_episodes=20)
+    back = table_from_json(json.loads(json.dumps(report.table_json(result, {}))))
+    assert back == result
+    assert claims.check_claims({"table2": back}) == claims.check_claims({"table2": result})
 
 
 def test_a_zero_d_leaves_its_ratio_out_and_the_tables_count_it() -> None:

@@ -21,10 +21,18 @@ from subgoal_rl.commands.options import (
 )
 from subgoal_rl.experiments import plots, report, store
 from subgoal_rl.experiments.backends import dask_backend
-from subgoal_rl.experiments.claims import check_claims, render_claims
+from subgoal_rl.experiments.claims import check_claims, claim_tables, render_claims
 from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.experiments.progress import ProgressLine
-from subgoal_rl.experiments.reproduce import TARGETS, run_tables, selected_tables, table_jobs
+from subgoal_rl.experiments.reproduce import (
+    TARGETS,
+    TableResult,
+    run_tables,
+    seed_counts,
+    selected_tables,
+    table_jobs,
+    with_earlier_results,
+)
 from subgoal_rl.worlds.dynamics import DEFAULT_READING, READINGS
 
 DEFAULT_TARGET = "all"
@@ -38,9 +46,22 @@ def register(sub: SubParsers) -> None:
         help="reproduce the paper's Tables 1-5 and the ablation beside the paper's numbers",
         description="With no arguments: every table and the ablation with 3 seeds.",
     )
-    p.add_argument("target", nargs="?", default=DEFAULT_TARGET, choices=TARGETS)
-    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, help="runs per row: seeds 0..N-1")
-    p.add_argument("--out", default="results", help="output folder (results)")
+    p.add_argument(
+        "target",
+        nargs="?",
+        default=DEFAULT_TARGET,
+        choices=TARGETS,
+        help="what to run: one table, tables (Tables 1-5), ablation (Section 3.2's) or all "
+        f"(both; default {DEFAULT_TARGET})",
+    )
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=DEFAULT_SEEDS,
+        help=f"runs per row: seeds 0..N-1 (default {DEFAULT_SEEDS}, a smoke run; the full run "
+        "is --seeds 20)",
+    )
+    p.add_argument("--out", default="results", help="output folder (default results)")
     add_jobs(p)
     add_engine(p)
     p.add_argument(
@@ -87,8 +108,51 @@ def run(args: argparse.Namespace) -> int:
         backend=backend,
         **extensions_of(args),
     )
-    by_name = {r.table.name: r for r in results}
-    texts = []
+    files = _table_files(results, out, seeds, args)
+    folder = with_earlier_results(out, results)
+    for line in folder.problems:
+        print(f"subgoal-rl: warning: {line}", file=sys.stderr)
+    every = list(folder.results)
+    texts = [report.render_table(result) for result in every]
+    by_name = {r.table.name: r for r in every}
+    claims = check_claims(by_name)
+    counts = seed_counts(every)
+    read_by = claim_tables(by_name)
+    texts.append(render_claims(claims, counts, read_by))
+    files[out / "claims.json"] = store.json_bytes(
+        [{**c.__dict__, "seeds": {t: counts[t] for t in read_by[c.id]}} for c in claims]
+    )
+    summary = "\n\n".join(filter(None, [report.earlier_line(folder.earlier), *texts]))
+    files[out / "summary.txt"] = (summary + "\n").encode("utf-8")
+    files[out / "report.md"] = report.markdown(every, texts, earlier=folder.earlier).encode()
+    try:
+        store.atomic_write_many(files)
+    except OSError as exc:
+        raise store.cannot_write(out, exc) from None
+    print(summary)
+    figures = {
+        r.table.name: [p.name for p in plots.figure_paths(r.table.name, out) if p.exists()]
+        for r in every
+    }
+    if plots_wanted(args):
+        for result in results:
+            figures[result.table.name] = [p.name for p in plots.plot_table(result, out)]
+    store.atomic_write_text(
+        out / "report.md", report.markdown(every, texts, figures, folder.earlier)
+    )
+    written = "JSON, CSV, long CSV, summary.txt, report.md, claims.json" + (
+        ", PNGs" if plots_wanted(args) else ""
+    )
+    if folder.earlier:
+        written += f"; the summary also covers {', '.join(folder.earlier)} of earlier runs"
+    print(f"\nresults written to {out}/ ({written})", file=sys.stderr)
+    return 0
+
+
+def _table_files(
+    results: list[TableResult], out: Path, seeds: list[int], args: argparse.Namespace
+) -> dict[Path, bytes]:
+    """The JSON, CSV and long CSV files of the tables run now, by path."""
     files: dict[Path, bytes] = {}
     for result in results:
         prov = store.provenance(
@@ -97,25 +161,4 @@ def run(args: argparse.Namespace) -> int:
         files[out / f"{result.table.name}.json"] = store.json_bytes(report.table_json(result, prov))
         files[out / f"{result.table.name}.csv"] = report.table_csv(result).encode("utf-8")
         files[out / f"{result.table.name}_long.csv"] = report.table_long_csv(result).encode()
-        texts.append(report.render_table(result))
-    claims = check_claims(by_name)
-    texts.append(render_claims(claims, len(seeds)))
-    files[out / "claims.json"] = store.json_bytes([c.__dict__ for c in claims])
-    summary = "\n\n".join(texts)
-    files[out / "summary.txt"] = (summary + "\n").encode("utf-8")
-    files[out / "report.md"] = report.markdown(results, texts, seeds).encode("utf-8")
-    try:
-        store.atomic_write_many(files)
-    except OSError as exc:
-        raise store.cannot_write(out, exc) from None
-    print(summary)
-    figures: dict[str, list[str]] = {}
-    if plots_wanted(args):
-        for result in results:
-            figures[result.table.name] = [p.name for p in plots.plot_table(result, out)]
-    store.atomic_write_text(out / "report.md", report.markdown(results, texts, seeds, figures))
-    written = "JSON, CSV, long CSV, summary.txt, report.md, claims.json" + (
-        ", PNGs" if figures else ""
-    )
-    print(f"\nresults written to {out}/ ({written})", file=sys.stderr)
-    return 0
+    return files

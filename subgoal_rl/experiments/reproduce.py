@@ -8,8 +8,12 @@ end of learning is d_i after the last episode run.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import json
+import shlex
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
@@ -202,8 +206,14 @@ def run_tables(
     ``backend`` says where they run (default: local worker processes, see ``run_jobs``).
     ``extensions`` and ``slip`` are those of every trial (``spec/extensions.md``).
     """
-    jobs = table_jobs(tables, seeds, engine, max_episodes, extensions, slip)
-    unique = list(dict.fromkeys(jobs))
+    planned = [
+        [
+            (row, row_jobs(table, row, seeds, engine, max_episodes, extensions, slip))
+            for row in table.rows
+        ]
+        for table in tables
+    ]
+    unique = list(dict.fromkeys(job for rows in planned for _, jobs in rows for job in jobs))
     summaries = dict(
         zip(
             unique,
@@ -211,13 +221,111 @@ def run_tables(
             strict=True,
         )
     )
-    results = []
-    for table in tables:
-        rows = []
-        for row in table.rows:
-            row_summaries = tuple(
-                summaries[j] for j in row_jobs(table, row, seeds, engine, max_episodes, extensions)
+    return [
+        TableResult(
+            table,
+            tuple(
+                RowResult(row, tuple(seeds), tuple(summaries[j] for j in jobs), table.horizon)
+                for row, jobs in rows
+            ),
+        )
+        for table, rows in zip(tables, planned, strict=True)
+    ]
+
+
+def all_tables() -> dict[str, PaperTable]:
+    """Every table a target can name, by name, in the order of the report (``all``)."""
+    return {t.name: t for t in selected_tables("all")}
+
+
+def table_from_json(data: Mapping[str, Any]) -> TableResult:
+    """A table's results rebuilt from its JSON file (:func:`report.table_json`).
+
+    The table keeps the world and horizon it was run with; its rows must be the paper's.
+
+    Args:
+        data: the file's content.
+
+    Returns:
+        The results, with each seed's summary.
+
+    Raises:
+        KeyError, TypeError, ValueError: not a table file of this version.
+    """
+    table = all_tables()[data["table"]]
+    table = replace(table, world=str(data["world"]), horizon=int(data["horizon"]))
+    rows = data["rows"]
+    if [r["subgoals"] for r in rows] != [r.subgoals for r in table.rows]:
+        raise ValueError(f"the rows of {table.name} are not the paper's")
+    return TableResult(
+        table,
+        tuple(
+            RowResult(
+                row,
+                tuple(int(s["seed"]) for s in saved["seeds"]),
+                tuple(Summary.from_json(s) for s in saved["seeds"]),
+                table.horizon,
             )
-            rows.append(RowResult(row, tuple(seeds), row_summaries, table.horizon))
-        results.append(TableResult(table, tuple(rows)))
-    return results
+            for row, saved in zip(table.rows, rows, strict=True)
+        ),
+    )
+
+
+@dataclass(frozen=True)
+class FolderTables:
+    """The tables of an output folder: those run now and those earlier runs left there.
+
+    Attributes:
+        results: every table, in report order.
+        earlier: per table read back from the folder, the command that wrote it
+            (``subgoal-rl reproduce ...``, from its provenance) and when.
+        problems: one line per table file that could not be read back (left out).
+    """
+
+    results: tuple[TableResult, ...]
+    earlier: dict[str, str]
+    problems: tuple[str, ...]
+
+
+def _written_by(data: Mapping[str, Any]) -> str:
+    """The command and time that wrote a table file, from its provenance."""
+    provenance = data.get("provenance") or {}
+    argv = [str(a) for a in provenance.get("command", [])[1:]]
+    command = shlex.join(["subgoal-rl", *argv]) if argv else "an unknown command"
+    return f"`{command}`, {provenance.get('time_utc', 'at an unknown time')}"
+
+
+def with_earlier_results(folder: Path, results: Sequence[TableResult]) -> FolderTables:
+    """``results`` and the tables that earlier runs left in ``folder``, in report order.
+
+    A table run now replaces its file; a table not run now is read back from
+    ``<folder>/<table>.json``, so that the summary, the report and the claims cover every
+    table in the folder.
+
+    Args:
+        folder: the output folder.
+        results: the tables run now.
+
+    Returns:
+        The folder's tables, where the earlier ones came from, and the files left out.
+    """
+    by_name = {r.table.name: r for r in results}
+    earlier: dict[str, str] = {}
+    problems = []
+    for name in all_tables():
+        path = folder / f"{name}.json"
+        if name in by_name or not path.is_file():
+            continue
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+            by_name[name] = table_from_json(data)
+            earlier[name] = _written_by(data)
+        except (OSError, AttributeError, KeyError, TypeError, ValueError) as exc:
+            problems.append(f"{path} cannot be read back ({type(exc).__name__}: {exc}); left out")
+    ordered = tuple(by_name[name] for name in all_tables() if name in by_name)
+    return FolderTables(ordered, earlier, tuple(problems))
+
+
+def seed_counts(results: Sequence[TableResult]) -> dict[str, int]:
+    """The seeds a row of each table ran (its first row's), by table name."""
+    return {r.table.name: len(r.rows[0].seeds) if r.rows else 0 for r in results}
