@@ -108,8 +108,9 @@ INTENT = {
 
 @pytest.mark.parametrize("family", tasks.FAMILIES)
 def test_every_generated_task_meets_its_familys_intent(family: str) -> None:
-    """Generator seeds 0..9 and the test split's 1000..1004: 15 tasks per family."""
-    for seed in (*range(10), *bench.SPLITS["test"].task_seeds):
+    """Generator seeds 0..9 and the test splits' 1000..1004 and 2000..2004: 20 per family."""
+    test_seeds = (*bench.SPLITS["test-1"].task_seeds, *bench.SPLITS["test"].task_seeds)
+    for seed in (*range(10), *test_seeds):
         task = tasks.generate(family, seed)
         assert task == tasks.generate(family, seed)  # deterministic
         dynamics = build_dynamics(parse_map(task.text))
@@ -123,6 +124,7 @@ def test_the_generator_refuses_an_unknown_family() -> None:
 
 
 def test_the_splits_share_neither_tasks_nor_trial_seeds() -> None:
-    cal, test = bench.SPLITS["calibration"], bench.SPLITS["test"]
-    assert not set(cal.task_seeds) & set(test.task_seeds)
-    assert not set(cal.trial_seeds) & set(test.trial_seeds)
+    splits = list(bench.SPLITS.values())
+    for a, b in itertools.combinations(splits, 2):
+        assert not set(a.task_seeds) & set(b.task_seeds)
+        assert not set(a.trial_seeds) & set(b.trial_seeds)

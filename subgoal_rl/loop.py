@@ -246,37 +246,57 @@ def subgoal_walk(
     i: int,
     max_steps: int,
 ) -> int | None:
-    """The steps of the walk through subgoal i: greedy on Q_i until I_i is achieved, then
-    greedy on Q_A (5) until the episode ends.
+    """The steps of the walk through subgoal i: the greedy walk on Q_A (5) if it achieves I_i
+    on its way to the end; otherwise greedy on Q_i until I_i is achieved, then greedy on Q_A
+    until the episode ends.
 
-    Lowest index on ties; at most ``max_steps`` steps in all; no learning, no random draws.
-    It fails (None) on truncation, at the cap, when a state comes back within a leg, or when
-    the episode ends before I_i is achieved. Beside :func:`greedy_length`, it measures what
-    following the subgoal costs: the audit's learnt detour (``docs/audit.md``).
+    Lowest index on ties; at most ``max_steps`` steps in each walk; no learning, no random
+    draws. A walk fails on truncation, at the cap, when a state comes back within a leg, or
+    when the episode ends before I_i is achieved. Beside :func:`greedy_length`, it measures
+    what following the subgoal costs: the audit's learnt detour (``docs/audit.md``).
 
     Args:
-        world: the world (reset here).
+        world: the world (reset here, once or twice).
         tables: the learnt tables.
-        c, d: the coefficients of Q_A for the second leg.
+        c, d: the coefficients of Q_A.
         i: the subgoal's index.
-        max_steps: the most steps of the whole walk.
+        max_steps: the most steps of one walk.
 
     Returns:
         The number of steps to termination, or None if the walk fails.
     """
+    greedy = _walk(world, tables, c, d, i, max_steps, lead=False)
+    return greedy if greedy is not None else _walk(world, tables, c, d, i, max_steps, lead=True)
+
+
+def _walk(
+    world: World[State],
+    tables: Tables[State],
+    c: FloatArray,
+    d: FloatArray,
+    i: int,
+    max_steps: int,
+    *,
+    lead: bool,
+) -> int | None:
+    """One walk of :func:`subgoal_walk`: led by Q_i until I_i (``lead``) or on Q_A throughout;
+    its steps if it ends in termination after achieving I_i, else None."""
     state = world.reset()
     seen = {state}
     reached = False
     for steps in range(1, max_steps + 1):
         q_s, q_sub_s = tables.peek(state)
-        values = q_sub_s[i] if not reached else eq.composite_q(q_s, q_sub_s, c, d, check=False)
+        by_subgoal = lead and not reached
+        values = q_sub_s[i] if by_subgoal else eq.composite_q(q_s, q_sub_s, c, d, check=False)
         step = world.step(int(np.argmax(values)))
+        achieved = reached or bool(step.hits >> i & 1)
         if step.terminated:
-            return steps if reached or step.hits >> i & 1 else None
+            return steps if achieved else None
         if step.truncated:
             return None
-        if not reached and step.hits >> i & 1:
-            reached, seen = True, set()
+        if achieved and not reached and lead:
+            seen = set()
+        reached = achieved
         if step.state in seen:
             return None
         state = step.state

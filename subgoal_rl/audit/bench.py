@@ -65,9 +65,12 @@ class Split:
 
 SPLITS: dict[str, Split] = {
     "calibration": Split("calibration", tuple(range(0, 5)), tuple(range(0, 10))),
-    "test": Split("test", tuple(range(1000, 1005)), tuple(range(100, 110))),
+    "test-1": Split("test-1", tuple(range(1000, 1005)), tuple(range(100, 110))),
+    "test": Split("test", tuple(range(2000, 2005)), tuple(range(200, 210))),
 }
-"""The two splits, fixed before any rule was chosen (``docs/audit.md``)."""
+"""The splits (``docs/audit.md``, "The audit benchmark"): the rule is chosen on ``calibration``;
+``test-1`` was first run with the rule's first version and has been seen since; ``test`` was
+fixed before the current rule was run on it."""
 
 
 @dataclass(frozen=True)

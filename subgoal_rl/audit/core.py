@@ -33,6 +33,7 @@ from subgoal_rl.audit.rule import (
     agreement,
     bootstrap_median,
     censored,
+    combine,
     combined_verdict,
     decayed,
     log10_d,
@@ -410,6 +411,8 @@ class SubgoalAudit:
         detour: per seed, the learnt detour: the steps of the walk through the subgoal minus
             those of the greedy walk on Q_A after the full trial (None: a walk failed; empty
             when the trials measure no walks).
+        d_verdict: the verdict of the paper's signal alone (the rule with ``evidence="d"``),
+            printed beside the report's own.
     """
 
     name: str
@@ -437,6 +440,7 @@ class SubgoalAudit:
     judged: tuple[int, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
     harm_share: tuple[float | None, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
     detour: tuple[int | None, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
+    d_verdict: AuditVerdict | None = field(default=None, metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def verdict(self) -> AuditVerdict:
@@ -609,6 +613,8 @@ def _subgoal_audit(
         for s, w in enumerate(without)
     ]
     labels = tuple(seed_verdict(e, rule) for e in evidence)
+    paper = replace(rule, evidence="d")
+    d_verdict = combine([seed_verdict(e, paper) for e in evidence])
     counted = counts is not None
     tally = votes(evidence, rule, counted=counted)
     verdict = (
@@ -656,6 +662,7 @@ def _subgoal_audit(
         judged=() if counts is None else tuple(int(c[i].sum()) for c in counts),
         harm_share=shares,
         detour=() if walks is None else tuple(w[i] for w in walks),
+        d_verdict=d_verdict,
     )
 
 

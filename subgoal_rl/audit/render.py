@@ -5,7 +5,7 @@ from __future__ import annotations
 import statistics
 from collections.abc import Sequence
 
-from subgoal_rl.audit.core import AuditReport
+from subgoal_rl.audit.core import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import censored
 
 
@@ -83,13 +83,19 @@ def render(report: AuditReport) -> str:
                 f"{harm} {a.harm_agree}/{a.seeds} [{a.harm_low:.2f}, {a.harm_high:.2f}]",
                 s.verdict,
                 f"{a.agree}/{a.seeds} [{a.low:.2f}, {a.high:.2f}]",
-                f"{a.stability:.2f}" + ("" if a.confident else "  (verdict not confident)"),
+                f"{a.stability:.2f}" + _doubt(s),
             ]
         )
-    if t.evidence == "share":
+    if t.evidence != "d" and any(s.harm_share for s in report.subgoal_audits):
         table[0].insert(3, "share: median")
         for row, s in zip(table[1:], report.subgoal_audits, strict=True):
             row.insert(3, _median_share(s.harm_share))
+    if t.evidence == "combined":
+        table[0].insert(3, "walk longer")
+        table[0].insert(-2, "paper's d rule")
+        for row, s in zip(table[1:], report.subgoal_audits, strict=True):
+            row.insert(3, _walks(s.detour, n))
+            row.insert(-2, s.d_verdict or "-")
     lines += align(table, right=(False, False, True, True))
     lines += ["", _rule_line(report)]
     lines += [
@@ -98,6 +104,31 @@ def render(report: AuditReport) -> str:
         "interval; stable = fraction of bootstrap resamples giving the same verdict.",
     ]
     return "\n".join(lines)
+
+
+def _doubt(audit: SubgoalAudit) -> str:
+    """Why a verdict is not confident: its evidence disagrees, or its seeds split."""
+    if audit.votes.disagree:
+        said = ", ".join(
+            f"{name} {vote}"
+            for name, vote in (
+                ("effect", audit.votes.effect),
+                ("walk", audit.votes.detour),
+                ("share", audit.votes.share),
+                ("d", audit.votes.d),
+            )
+            if vote is not None
+        )
+        return f"  (not confident: the evidence disagrees: {said})"
+    return "" if audit.agreement.confident else "  (not confident: the seeds split)"
+
+
+def _walks(detours: Sequence[int | None], n: int) -> str:
+    """Seeds whose walk through the subgoal is longer than the learnt path, of those measured."""
+    if not detours:
+        return "not measured"
+    known = [x for x in detours if x is not None]
+    return f"{sum(x > 0 for x in known)}/{len(known)}" + ("" if len(known) == n else f" of {n}")
 
 
 def _median_share(shares: Sequence[float | None]) -> str:
@@ -109,6 +140,14 @@ def _median_share(shares: Sequence[float | None]) -> str:
 def _rule_line(report: AuditReport) -> str:
     """The rule of the report's evidence in one line."""
     t = report.thresholds
+    if t.evidence == "combined":
+        return (
+            "rule (docs/audit.md, combined): harmful if removing it clearly speeds learning "
+            f"(sign test on the effects, level {t.level:g}), or its walk (greedy on Q_i to it, "
+            "then on Q_A) is longer than the learnt path in most seeds, or no walk is as short "
+            f"and most seeds have share >= {t.share:.4g} or d decayed; else helpful if it helps "
+            "in most seeds, else redundant-but-harmless."
+        )
     tail = (
         "else redundant-but-harmless; per seed, then harmful if most seeds say so, else "
         "helpful or redundant by count."
