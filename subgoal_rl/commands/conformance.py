@@ -34,7 +34,9 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--vectors", type=Path, default=None, help="directory (default: the package's vectors)"
     )
-    p.add_argument("--timeout", type=float, default=600.0, help="seconds to wait for one answer")
+    p.add_argument(
+        "--timeout", type=float, default=600.0, help="seconds one case may take, judging included"
+    )
     p.add_argument("--verbose", action="store_true", help="also list the cases that pass")
     p.add_argument(
         "--random", type=int, default=None, metavar="N", help="N random inputs per function"
@@ -79,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         records = harness.load(args.vectors or vectors_dir(), args.suite, args.case)
     program = harness.Subprocess(args.program, args.timeout)
     try:
-        outcomes = harness.run(records, program, args.rel_tol)
+        outcomes = harness.run(records, program, args.rel_tol, args.timeout)
     finally:
         program.close()
     return 1 if harness.report(outcomes, sys.stdout, verbose=args.verbose) else 0

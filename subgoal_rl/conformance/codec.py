@@ -12,17 +12,22 @@ objects. Three tagged objects, each with exactly one key, carry the rest exactly
   in order (used for long per-episode histories; a program may answer with the plain list).
 
 :func:`decode` also reads what a program under test answers, so it is bounded: nesting at
-most :data:`MAX_DEPTH` deep, at most :data:`MAX_ITEMS` list items after run expansion, u64
-text of ASCII digits only. Anything else is a :class:`CodecError`, never another exception.
+most :data:`MAX_DEPTH` deep, at most :data:`MAX_ITEMS` list items after run expansion (a run
+of a list counts the list's items once per repetition, so nested runs multiply), u64 text of
+ASCII digits only, float text that does not overflow binary64 (only ``"inf"`` is an
+infinity), and an optional deadline. Anything else is a :class:`CodecError`, never another
+exception. :func:`reject_constant` refuses the bare ``NaN`` and ``Infinity`` that Python's
+``json.loads`` accepts and JSON does not have.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -40,11 +45,16 @@ MAX_DEPTH = 64
 """The deepest nesting of lists and objects :func:`decode` accepts (the vectors need 5)."""
 
 MAX_ITEMS = 4_000_000
-"""The most list items one :func:`decode` produces, runs expanded (the vectors need < 10^6)."""
+"""The most list items one :func:`decode` produces, runs expanded and multiplied (the vectors
+need < 10^6)."""
 
 
 class CodecError(SubgoalRLError):
     """A JSON value that does not follow the encoding (a malformed tagged object)."""
+
+
+class DeadlineError(CodecError):
+    """The deadline given to :func:`decode` passed before the value was decoded."""
 
 
 @dataclass(frozen=True)
@@ -83,7 +93,7 @@ def parse_float(text: object) -> float:
         The float it denotes (decimal input is correctly rounded).
 
     Raises:
-        CodecError: not a string of that form.
+        CodecError: not a string of that form, or a decimal beyond binary64's range.
     """
     if not isinstance(text, str):
         raise CodecError(f"a float must be encoded as a string, got {_brief(text)}")
@@ -91,7 +101,22 @@ def parse_float(text: object) -> float:
         return _SPECIAL[text]
     if not _DECIMAL.match(text):
         raise CodecError(f"malformed float text {_brief(text)} (a decimal, inf, -inf or nan)")
-    return float(text)
+    value = float(text)
+    if math.isinf(value):
+        raise CodecError(f'float text {_brief(text)} overflows binary64 (write "inf")')
+    return value
+
+
+def reject_constant(name: str) -> NoReturn:
+    """Refuse a bare ``NaN``, ``Infinity`` or ``-Infinity`` (the ``parse_constant`` of json.loads).
+
+    Args:
+        name: the constant json.loads met.
+
+    Raises:
+        ValueError: always (a float is ``{"float": "nan"}``, never a bare constant).
+    """
+    raise ValueError(f'bare {name} is not JSON (floats are {{"float": TEXT}})')
 
 
 def encode(value: Any) -> Any:
@@ -150,20 +175,22 @@ def runs_of(items: Iterable[Any]) -> list[tuple[Any, int]]:
     return runs
 
 
-def decode(value: Any) -> Any:
+def decode(value: Any, deadline: float = math.inf) -> Any:
     """Turn a JSON value back into Python: tagged floats to float, u64 to U64, runs to lists.
 
     Args:
         value: a value as parsed by ``json.loads``.
+        deadline: a ``time.monotonic()`` instant by which decoding must end (none by default).
 
     Returns:
         The decoded value (JSON objects become dicts, lists lists).
 
     Raises:
         CodecError: a malformed tagged object, nesting deeper than :data:`MAX_DEPTH`, or more
-            than :data:`MAX_ITEMS` list items.
+            than :data:`MAX_ITEMS` list items (runs expanded, nested runs multiplied).
+        DeadlineError: the deadline passed first.
     """
-    return _Decoder().decode(value, 0)
+    return _Decoder(deadline).decode(value, 0)[0]
 
 
 def _brief(value: object) -> str:
@@ -173,49 +200,75 @@ def _brief(value: object) -> str:
 
 
 class _Decoder:
-    """One decoding, with its budget of list items."""
+    """One decoding, with its budget of list items and its deadline.
 
-    def __init__(self) -> None:
+    Each decoded value has a weight, the list items it stands for: a list its length plus its
+    items' weights, an object its size plus its values' weights, a run of a value COUNT times
+    COUNT times (1 + the value's weight), anything else 0. The budget is spent as weights
+    become known and before a run is expanded, so a short answer cannot stand for a huge list.
+    """
+
+    def __init__(self, deadline: float) -> None:
         self.items = 0
+        self.deadline = deadline
 
-    def count(self, n: int) -> None:
-        """Spend ``n`` list items of the budget."""
+    def spend(self, n: int) -> None:
+        """Spend ``n`` list items of the budget, and check the deadline."""
         self.items += n
         if self.items > MAX_ITEMS:
             raise CodecError(f"more than {MAX_ITEMS} list items (runs expanded)")
+        if time.monotonic() > self.deadline:
+            raise DeadlineError("the deadline passed while decoding")
 
-    def decode(self, value: Any, depth: int) -> Any:
-        """Decode ``value`` found ``depth`` levels down."""
+    def decode(self, value: Any, depth: int) -> tuple[Any, int]:
+        """Decode ``value`` found ``depth`` levels down; return it and its weight."""
         if depth > MAX_DEPTH:
             raise CodecError(f"nesting deeper than {MAX_DEPTH} levels")
         if isinstance(value, list):
-            self.count(len(value))
-            return [self.decode(v, depth + 1) for v in value]
+            self.spend(len(value))
+            out: list[Any] = []
+            weight = len(value)
+            for item in value:
+                if isinstance(item, list | dict):
+                    item, inner = self.decode(item, depth + 1)
+                    weight += inner
+                out.append(item)
+            return out, weight
         if not isinstance(value, dict):
-            return value
+            return value, 0
         if len(value) == 1:
             ((key, inner),) = value.items()
             if key == FLOAT:
-                return parse_float(inner)
+                return parse_float(inner), 0
             if key == U64_TAG:
-                return U64(_parse_u64(inner))
+                return U64(_parse_u64(inner)), 0
             if key == RUNS:
                 return self.expand(inner, depth)
-        return {k: self.decode(v, depth + 1) for k, v in value.items()}
+        self.spend(len(value))
+        decoded: dict[str, Any] = {}
+        weight = len(value)
+        for key, item in value.items():
+            decoded[key], inner = self.decode(item, depth + 1)
+            weight += inner
+        return decoded, weight
 
-    def expand(self, runs: object, depth: int) -> list[Any]:
-        """The list a ``runs`` tag stands for."""
+    def expand(self, runs: object, depth: int) -> tuple[list[Any], int]:
+        """The list a ``runs`` tag stands for, and its weight."""
         if not isinstance(runs, list):
             raise CodecError(f"runs must be a list of [value, count] pairs, got {_brief(runs)}")
         out: list[Any] = []
+        weight = 0
         for run in runs:
             ok = isinstance(run, list) and len(run) == 2
             count = run[1] if ok else None
             if not ok or isinstance(count, bool) or not isinstance(count, int) or count < 1:
                 raise CodecError(f"a run must be [value, count >= 1], got {_brief(run)}")
-            self.count(count)
-            out.extend([self.decode(run[0], depth + 2)] * count)
-        return out
+            self.spend(count)
+            item, inner = self.decode(run[0], depth + 2)
+            self.spend((count - 1) * inner)  # decoding the item spent its weight once
+            out.extend([item] * count)
+            weight += count * (1 + inner)
+        return out, weight
 
 
 def _parse_u64(text: object) -> int:
