@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import gzip
 import hashlib
+import itertools
 import json
 import os
 import subprocess
@@ -23,10 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from subgoal_rl import SPEC_VERSION, __version__
+from subgoal_rl.config import TrialConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.backends import Job, Summary
+from subgoal_rl.experiments.backends import Job, Runs, Summary
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.worlds import load_map
+from subgoal_rl.worlds import load_map, load_world
 from subgoal_rl.worlds.dynamics import split_reading
 
 
@@ -305,6 +307,140 @@ def check_summary(data: Any, n: int) -> Summary:
     return Summary.from_json(data)
 
 
+@cache
+def _world_facts(world: str) -> tuple[int, int, int]:
+    """The start state, the number of states and the optimal length of a job's world."""
+    dynamics = load_world(world)
+    return dynamics.start, dynamics.n_states, dynamics.optimal_length
+
+
+def _first(lengths: Sequence[int | None], wanted: Any) -> int | None:
+    """The 1-based episode of the first length that ``wanted`` accepts, or None."""
+    return next((k + 1 for k, length in enumerate(lengths) if wanted(length)), None)
+
+
+def _check_episodes(summary: Summary, cfg: TrialConfig, lengths: Sequence[int | None]) -> None:
+    """Check the greedy lengths, first arrival and first optimal, and the stop rule.
+
+    Raises:
+        ValueError: a field that the others contradict.
+    """
+    optimal = summary.optimal_length
+    for k, length in enumerate(lengths):
+        if length is not None and not optimal <= length <= cfg.max_steps:
+            raise ValueError(
+                f"the greedy length after episode {k + 1} is {length}, outside "
+                f"{optimal}..{cfg.max_steps} (the optimal length to max_steps)"
+            )
+    arrival = _first(lengths, lambda length: length is not None)
+    if summary.first_arrival != arrival:
+        raise ValueError(
+            f"first_arrival is {summary.first_arrival}, but the greedy lengths first reach "
+            f"the goal after episode {arrival}"
+        )
+    best = _first(lengths, lambda length: length == optimal)
+    if summary.first_optimal != best:
+        raise ValueError(
+            f"first_optimal is {summary.first_optimal}, but the greedy lengths are first "
+            f"optimal after episode {best}"
+        )
+    stop = cfg.max_episodes if best is None else max(cfg.episodes, best)
+    if summary.episodes != stop:
+        raise ValueError(
+            f"{summary.episodes} episodes, but the stop rule ends this trial after {stop}"
+        )
+    if not summary.episodes <= summary.steps <= summary.episodes * cfg.max_steps:
+        raise ValueError(
+            f"{summary.steps} steps in {summary.episodes} episodes of at most {cfg.max_steps}"
+        )
+
+
+def _changes(runs: Runs) -> int:
+    """How many times a run-length encoded history changes value."""
+    return sum(a[0] != b[0] for a, b in itertools.pairwise(runs))
+
+
+def _check_coefficients(summary: Summary, cfg: TrialConfig) -> None:
+    """Check c and d: in [0, 1], never rising, fixed when not updated, changed only by verdicts.
+
+    Each change of c_i needs a redundant verdict of subgoal i, each change of d_i a harmful
+    one; a subgoal gets at most one verdict a step; no verdict without the control.
+
+    Raises:
+        ValueError: a history or a count that the rest contradicts.
+    """
+    for kind, histories, updated in (
+        ("c", summary.c, cfg.update_c),
+        ("d", summary.d, cfg.update_d),
+    ):
+        for i, runs in enumerate(histories):
+            values = [float(value) for value, _ in runs]
+            if not all(0.0 <= v <= 1.0 for v in values):
+                raise ValueError(f"{kind}[{i}] leaves [0, 1]")
+            if any(b > a for a, b in itertools.pairwise(values)):
+                raise ValueError(f"{kind}[{i}] rises (c and d never grow)")
+            if not updated and values != [1.0] * len(values):
+                raise ValueError(f"{kind}[{i}] changes, but control {cfg.control!r} keeps it 1")
+    for i, (redundant, harmful) in enumerate(summary.verdicts):
+        if not cfg.controlled and redundant + harmful:
+            raise ValueError(f"verdicts of subgoal {i}, but control {cfg.control!r} runs none")
+        if redundant + harmful > summary.steps:
+            raise ValueError(f"subgoal {i} has more verdicts than the {summary.steps} steps")
+        if _changes(summary.c[i]) > redundant or _changes(summary.d[i]) > harmful:
+            raise ValueError(f"c[{i}] or d[{i}] changes more often than its verdicts allow")
+
+
+def _check_path(summary: Summary, cfg: TrialConfig, world: str, last: int | None) -> None:
+    """Check the world's optimal length, and the final greedy path against the world and the
+    last greedy length.
+
+    Raises:
+        ValueError: an optimal length not the world's, or a path that cannot be the greedy
+            walk recorded.
+    """
+    start, n_states, optimal = _world_facts(world)
+    if summary.optimal_length != optimal:
+        raise ValueError(
+            f"optimal_length is {summary.optimal_length}, but the world's is {optimal}"
+        )
+    path = summary.path
+    if not path or path[0] != start:
+        raise ValueError(f"the path does not begin at the start state {start}")
+    if any(state >= n_states for state in path) or len(set(path)) != len(path):
+        raise ValueError(f"the path holds a state twice or beyond the {n_states} states")
+    if len(path) > cfg.max_steps or (last is not None and len(path) != last):
+        raise ValueError(
+            f"the path has {len(path)} states, but the last greedy length is {last} "
+            f"(max_steps {cfg.max_steps})"
+        )
+
+
+def check_invariants(summary: Summary, job: Job) -> None:
+    """Check that a summary's fields agree with each other and with its job.
+
+    What :func:`check_summary` cannot see: a field edited to another value of the right type
+    (and the hash recomputed). Checked: the greedy lengths lie between the world's optimal
+    length and max_steps; first_arrival and first_optimal are the first episodes they name
+    in the lengths; the number of episodes is the one the stop rule gives; the steps fit the
+    episodes; c and d lie in [0, 1], never rise, stay 1 when the control mode does not update
+    them and change no more often than their verdicts; no subgoal has more verdicts than
+    steps; the final path begins at the start, repeats no state and has the last greedy
+    length. A record edited consistently in every field is not caught: see docs/errors.md.
+
+    Args:
+        summary: a summary of the right types and lengths (:func:`check_summary`).
+        job: the job it is read for.
+
+    Raises:
+        ValueError: the first contradiction found.
+    """
+    cfg = job.config.checked(SubgoalGraph.parse(job.subgoals))
+    lengths = summary.greedy_lengths()
+    _check_path(summary, cfg, job.world, lengths[-1] if lengths else None)
+    _check_episodes(summary, cfg, lengths)
+    _check_coefficients(summary, cfg)
+
+
 def _damaged(path: Path, reason: str) -> None:
     """Say on one line that a cache file is damaged and will be recomputed."""
     print(
@@ -362,7 +498,8 @@ class ResultCache:
 
         Raises:
             ValueError: not JSON, not the layout of a cache file, another job's result, a hash
-                that does not match, or a summary of the wrong types or lengths.
+                that does not match, a summary of the wrong types or lengths, or fields that
+                contradict each other (:func:`check_invariants`).
         """
         try:
             data = json.loads(raw.decode("utf-8"))
@@ -375,7 +512,9 @@ class ResultCache:
         summary = data["summary"]
         if not isinstance(summary, dict) or data["sha256"] != summary_sha256(summary):
             raise ValueError("its content does not match its hash")
-        return check_summary(summary, SubgoalGraph.parse(job.subgoals).n)
+        decoded = check_summary(summary, SubgoalGraph.parse(job.subgoals).n)
+        check_invariants(decoded, job)
+        return decoded
 
     def put(self, job: Job, summary: Summary) -> None:
         """Cache the summary of a finished job (atomically), with the job and a content hash.
