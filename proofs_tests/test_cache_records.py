@@ -10,6 +10,10 @@ control modes, extensions and stop rules, passes.
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -19,6 +23,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
 from subgoal_rl.experiments.backends import Job, run_job, run_jobs
 
@@ -203,3 +208,142 @@ def test_every_genuine_record_passes_its_invariants(job: Job) -> None:
     summary = run_job(job)
     store.check_invariants(summary, job)
     assert store.ResultCache.decode(forged(summary.to_json(), job), job) == summary
+
+
+# ------------------------------------------------- every cache input bounded (items 5, 7, 12)
+
+SMALL = Job("gw2", "key1 -> F", LearnConfig(episodes=3), "reference")
+
+
+def _refused_quietly(
+    cache: store.ResultCache, capsys: pytest.CaptureFixture[str], reason: str
+) -> None:
+    """Reading SMALL's record: None, and one line saying it is damaged for ``reason``."""
+    path = cache._path(SMALL)
+    start = time.monotonic()
+    assert cache.get(SMALL) is None
+    assert time.monotonic() - start < 10.0
+    assert capsys.readouterr().err.splitlines() == [
+        f"subgoal-rl: cache file {path} is damaged ({reason}); recomputing that trial"
+    ]
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_in_the_cache_is_refused_without_blocking(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cache = store.ResultCache(tmp_path)
+    os.mkfifo(cache._path(SMALL))
+    _refused_quietly(cache, capsys, "not a regular file (a FIFO, a device or a folder)")
+    [summary] = run_jobs([SMALL], workers=1, cache=cache)  # recomputed, the FIFO replaced
+    assert cache._path(SMALL).is_file() and cache.get(SMALL) == summary
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
+def test_a_link_to_dev_zero_is_refused_unread(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cache = store.ResultCache(tmp_path)
+    cache._path(SMALL).symlink_to("/dev/zero")
+    _refused_quietly(cache, capsys, "not a regular file (a FIFO, a device or a folder)")
+    [summary] = run_jobs([SMALL], workers=1, cache=cache)
+    assert not cache._path(SMALL).is_symlink() and cache.get(SMALL) == summary
+
+
+def test_a_folder_in_place_of_a_record_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cache = store.ResultCache(tmp_path)
+    cache._path(SMALL).mkdir()
+    _refused_quietly(cache, capsys, "not a regular file (a FIFO, a device or a folder)")
+
+
+def test_a_record_larger_than_its_job_can_fill_is_refused_unparsed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    limit = store.max_record_bytes(SMALL)
+    assert limit < 2 << 20  # three episodes of one subgoal: about 1 MiB of room
+    cache = store.ResultCache(tmp_path)
+    with cache._path(SMALL).open("wb") as f:
+        f.truncate(limit + 1)  # sparse: no disk used
+    _refused_quietly(cache, capsys, f"{limit + 1} bytes, more than the {limit} allowed")
+
+
+def test_the_record_bound_holds_for_long_trials(genuine: dict[str, Any]) -> None:
+    """A record whose every history changes at every episode still fits its bound."""
+    job = Job("gw2", "key1 -> key2 -> F", LearnConfig(episodes=2000, max_steps=60), "reference")
+    episodes = 2000
+    worst = {
+        **genuine,
+        "episodes": episodes,
+        "lengths": [[60 - k % 2, 1] for k in range(episodes)],
+        "c": [[[1.0 - k * 1.1e-17, 1] for k in range(episodes)]] * 2,
+        "d": [[[0.123456789012345678 / (k + 1), 1] for k in range(episodes)]] * 2,
+        "path": list(range(10_000, 10_060)),
+    }
+    record = {"job": job.describe(), "summary": worst, "sha256": "0" * 64}
+    assert len(store.json_bytes(record)) < store.max_record_bytes(job)
+
+
+def test_a_file_where_the_cache_folder_goes_is_one_line(tmp_path: Path) -> None:
+    (tmp_path / "cache").write_text("not a folder")
+    with pytest.raises(ParameterError) as caught:
+        store.ResultCache(tmp_path / "cache")
+    assert str(caught.value) == (
+        f"the cache folder {tmp_path / 'cache'} exists and is not a folder; move it away"
+    )
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    with pytest.raises(ParameterError, match="exists and is not a folder"):
+        store.ResultCache(tmp_path / "dangling")
+
+
+@pytest.mark.parametrize("command", ["sweep", "reproduce"])
+def test_the_cli_says_so_in_one_line(tmp_path: Path, command: str) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "cache").write_text("not a folder")
+    argv = (
+        ["sweep", "--episodes", "1", "--seeds", "1", "--jobs", "1", "--out", str(out)]
+        if command == "sweep"
+        else ["reproduce", "table2", "--seeds", "1", "--horizon", "1", "--max-episodes", "1",
+              "--jobs", "1", "--no-plots", "--out", str(out)]
+    )  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "subgoal_rl", *argv],
+        capture_output=True, text=True, check=False, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.splitlines() == [
+        f"subgoal-rl: error: the cache folder {out / 'cache'} exists and is not a folder; "
+        "move it away"
+    ]
+
+
+def test_a_killed_writer_s_temporary_is_removed_by_the_next_run(tmp_path: Path) -> None:
+    """The partial file kill -9 leaves (its writer's pid in its name) goes at the next start;
+    the temporary of a writer still running stays."""
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    left = tmp_path / f".{store.job_key(SMALL)}.json.{int(dead.stdout)}.abcd1234.tmp"
+    left.write_text('{"job": ')
+    live = tmp_path / f".other.json.{os.getpid()}.abcd1234.tmp"
+    live.write_text("being written")
+    store.ResultCache(tmp_path)
+    assert not left.exists() and live.exists()
+
+
+def test_temporaries_carry_their_writer_s_pid(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen: list[str] = []
+    real = os.replace
+
+    def spy(src: Any, dst: Any) -> None:
+        seen.append(Path(src).name)
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", spy)
+    store.write_json(tmp_path / "x.json", {"a": 1})
+    [name] = seen
+    assert name.startswith(f".x.json.{os.getpid()}.") and name.endswith(".tmp")
+    assert store._TEMPORARY.match(name)

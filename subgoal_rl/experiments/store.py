@@ -9,11 +9,14 @@ finished and produces the same results.
 
 from __future__ import annotations
 
+import contextlib
 import gzip
 import hashlib
 import itertools
 import json
 import os
+import re
+import stat
 import subprocess
 import sys
 import tempfile
@@ -49,7 +52,8 @@ def _write_temporary(path: Path, data: bytes) -> str:
         OSError: the folder cannot be written (the temporary file is removed).
     """
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    prefix = f".{path.name}.{os.getpid()}."
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
             os.fchmod(f.fileno(), 0o666 & ~_umask())
@@ -60,6 +64,87 @@ def _write_temporary(path: Path, data: bytes) -> str:
         Path(tmp).unlink(missing_ok=True)
         raise
     return tmp
+
+
+_TEMPORARY = re.compile(r"\..+\.(?P<pid>[0-9]+)\.[A-Za-z0-9_]+\.tmp\Z")
+"""The name of a temporary file of :func:`_write_temporary`: ``.TARGET.PID.RANDOM.tmp``."""
+
+
+def _running(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this machine (of any user)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return pid > 0
+    return True
+
+
+def remove_stale_temporaries(folder: Path) -> list[Path]:
+    """Remove the temporary files that a killed writer left in ``folder``.
+
+    A temporary file's name carries its writer's pid; it is left behind only when the writer
+    was killed between writing it and renaming it (kill -9). One whose writer no longer runs
+    is removed; one of a running process (another run writing now) is kept.
+
+    Args:
+        folder: a folder of result files or of cache records.
+
+    Returns:
+        The files removed.
+    """
+    removed: list[Path] = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return removed
+    for name in names:
+        match = _TEMPORARY.match(name)
+        if match and not _running(int(match["pid"])):
+            with contextlib.suppress(OSError):
+                (folder / name).unlink()
+                removed.append(folder / name)
+    return removed
+
+
+def read_regular(path: Path, limit: int) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, never blocking on what it is.
+
+    A FIFO, a device, a socket or a folder (or a link to one) is refused before it is read:
+    the file is checked before it is opened, opened without blocking (a FIFO without a writer
+    would block), and checked again once open. Reading stops past ``limit``.
+
+    Args:
+        path: the file.
+        limit: the most bytes accepted.
+
+    Returns:
+        The content.
+
+    Raises:
+        FileNotFoundError: no such file (or a dangling link).
+        ValueError: not a regular file, or more than ``limit`` bytes.
+        OSError: it cannot be read.
+    """
+    if not stat.S_ISREG(os.stat(path).st_mode):
+        raise ValueError("not a regular file (a FIFO, a device or a folder)")
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError("not a regular file (a FIFO, a device or a folder)")
+        if info.st_size > limit:
+            raise ValueError(f"{info.st_size} bytes, more than the {limit} allowed")
+        chunks, size = [], 0
+        while chunk := os.read(fd, min(1 << 20, limit + 1 - size)):
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > limit:
+                raise ValueError(f"more than the {limit} bytes allowed")
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -441,6 +526,33 @@ def check_invariants(summary: Summary, job: Job) -> None:
     _check_coefficients(summary, cfg)
 
 
+MAX_RECORD_BYTES = 1 << 30
+"""The largest cache file read whatever its job (bytes)."""
+
+RUN_BYTES = 128
+"""More than one run ``[value, count]`` takes in a cache file (about 50 bytes, indent included)."""
+
+
+def max_record_bytes(job: Job) -> int:
+    """The largest cache file ``job``'s record can fill, with room to spare (bytes).
+
+    1 MiB for the job and the fixed fields, :data:`RUN_BYTES` for each run of the ``2n + 1``
+    histories over ``max_episodes`` episodes (one run an episode at most), 32 bytes for each
+    state of the path and :data:`RUN_BYTES` for each subgoal's counts; at most
+    :data:`MAX_RECORD_BYTES`.
+
+    Args:
+        job: the job whose record is read.
+
+    Returns:
+        The bound in bytes.
+    """
+    graph = SubgoalGraph.parse(job.subgoals)
+    cfg = job.config.checked(graph)
+    bound = (1 << 20) + RUN_BYTES * ((2 * graph.n + 1) * cfg.max_episodes + graph.n)
+    return min(MAX_RECORD_BYTES, bound + 32 * cfg.max_steps)
+
+
 def _damaged(path: Path, reason: str) -> None:
     """Say on one line that a cache file is damaged and will be recomputed."""
     print(
@@ -459,10 +571,27 @@ class ResultCache:
     """
 
     def __init__(self, folder: Path, *, read: bool = True) -> None:
-        """Use (and create) ``folder``; ``read=False`` recomputes every job but keeps results."""
+        """Use (and create) ``folder``; ``read=False`` recomputes every job but keeps results.
+
+        The temporary files a killed run left there are removed
+        (:func:`remove_stale_temporaries`).
+
+        Raises:
+            ParameterError: ``folder`` exists and is not a folder, or cannot be created.
+        """
         self.folder = folder
         self.read = read
-        folder.mkdir(parents=True, exist_ok=True)
+        if os.path.lexists(folder) and not folder.is_dir():
+            raise ParameterError(
+                f"the cache folder {folder} exists and is not a folder; move it away"
+            )
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ParameterError(
+                f"cannot make the cache folder {folder} ({exc.strerror or exc})"
+            ) from None
+        remove_stale_temporaries(folder)
 
     def _path(self, job: Job) -> Path:
         return self.folder / f"{job_key(job)}.json"
@@ -473,11 +602,14 @@ class ResultCache:
             return None
         path = self._path(job)
         try:
-            raw = path.read_bytes()
+            raw = read_regular(path, max_record_bytes(job))
         except FileNotFoundError:
             return None
         except OSError as exc:
             _damaged(path, f"unreadable: {exc.strerror}")
+            return None
+        except ValueError as exc:
+            _damaged(path, str(exc))
             return None
         try:
             return self.decode(raw, job)
