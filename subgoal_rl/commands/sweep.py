@@ -96,23 +96,24 @@ def build_sweep(args: argparse.Namespace) -> Sweep:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep, print its table, write the files (``--out`` is checked first)."""
+    """Run the sweep, print its table, write the files (``--out`` is checked and locked first)."""
     check_at_least(args, 1, "jobs", "dask_workers")
     check_counts(args, "episodes", "max_episodes")
     sweep = build_sweep(args)
     out = None if args.out is None else store.ensure_writable(args.out)
-    cache = None if out is None else store.ResultCache(out / "cache", read=not args.fresh)
-    rows = run_sweep(
-        sweep,
-        jobs=args.jobs,
-        scheduler=args.scheduler,
-        workers=args.dask_workers,
-        progress=None if args.json else ProgressLine("sweep"),
-        cache=cache,
-    )
-    if out is not None:
-        for path in write_results(sweep, rows, out):
-            print(f"wrote {path}", file=sys.stderr)
+    with store.output_lock(out, store.command_line()):
+        cache = None if out is None else store.ResultCache(out / "cache", read=not args.fresh)
+        rows = run_sweep(
+            sweep,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            workers=args.dask_workers,
+            progress=None if args.json else ProgressLine("sweep"),
+            cache=cache,
+        )
+        if out is not None:
+            for path in write_results(sweep, rows, out):
+                print(f"wrote {path}", file=sys.stderr)
     if args.json:
         data = {
             "sweep": sweep.describe(),

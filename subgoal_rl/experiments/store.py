@@ -1,7 +1,10 @@
 """Results that survive: atomic files, a cache of finished trials, and provenance.
 
 Every result file is written to a temporary file in the same folder and renamed over the
-target, so an interrupted run never leaves a half-written file. Each finished trial is cached
+target, so an interrupted run never leaves a half-written file. One run at a time writes an
+output folder (:func:`output_lock`), and the files of one result set are published with a
+manifest written last (:func:`publish`, :func:`read_published`), so that a reader never
+takes the files of two runs for one set. Each finished trial is cached
 under a key derived from everything that determines it (world content, graph, parameters,
 seed, engine, spec and package versions), so a rerun after a kill recomputes nothing that
 finished and produces the same results.
@@ -10,17 +13,20 @@ finished and produces the same results.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import gzip
 import hashlib
 import itertools
 import json
 import os
 import re
+import shlex
 import stat
 import subprocess
 import sys
 import tempfile
-from collections.abc import Mapping, Sequence
+import time
+from collections.abc import Iterator, Mapping, Sequence
 from datetime import UTC, datetime
 from functools import cache
 from pathlib import Path
@@ -172,15 +178,193 @@ def atomic_write_many(files: Mapping[Path, bytes]) -> None:
     Raises:
         OSError: a file cannot be written (no target has been changed, temporaries removed).
     """
+    _write_all(files)
+
+
+def _write_all(files: Mapping[Path, bytes], last: tuple[Path, bytes] | None = None) -> None:
+    """Write every temporary file, then rename them over their targets, ``last`` last.
+
+    When ``last`` is given, its old target is removed once every temporary is on disk and
+    before the first rename, so that it never stands beside a half-replaced set.
+
+    Raises:
+        OSError: a file cannot be written (temporaries removed; if no rename had begun, every
+            target is as it was).
+    """
     written: list[tuple[str, Path]] = []
     try:
-        for path, data in files.items():
+        for path, data in [*files.items(), *([last] if last else [])]:
             written.append((_write_temporary(path, data), path))
+        if last is not None:
+            last[0].unlink(missing_ok=True)
         for tmp, path in written:
             os.replace(tmp, path)
     finally:
         for tmp, _ in written:
             Path(tmp).unlink(missing_ok=True)
+
+
+def manifest_path(out: Path, name: str) -> Path:
+    """The manifest of the result set ``name`` (``sweep``, ``reproduce``, ...) in ``out``."""
+    return out / f"{name}.manifest.json"
+
+
+def publish(out: Path, name: str, files: Mapping[Path, bytes]) -> list[Path]:
+    """Write the files of one result set, and then its manifest, all or none.
+
+    The manifest (:func:`manifest_path`) names each file (relative to ``out``) with the
+    SHA-256 of its bytes. It is removed before the first file is replaced and written after
+    the last, so while a set is replaced, and after a run killed in the middle, there is none:
+    :func:`read_published` then refuses the folder rather than mix two runs' files. A failure
+    while writing (a full disk) keeps the old set, manifest included. Call it holding
+    :func:`output_lock`: the manifest orders readers, the lock writers.
+
+    Args:
+        out: the output folder.
+        name: the result set's name.
+        files: the content of each path, every path inside ``out``.
+
+    Returns:
+        The paths written, the manifest last.
+
+    Raises:
+        OSError: a file cannot be written.
+        ValueError: a path outside ``out``.
+    """
+    entries = {
+        path.relative_to(out).as_posix(): hashlib.sha256(data).hexdigest()
+        for path, data in files.items()
+    }
+    manifest = manifest_path(out, name)
+    _write_all(files, (manifest, json_bytes({"files": entries})))
+    return [*files, manifest]
+
+
+def read_published(out: Path, name: str, limit: int = 1 << 30) -> dict[str, bytes]:
+    """The files of the result set ``name`` in ``out``, each checked against its manifest.
+
+    Args:
+        out: the output folder.
+        name: the result set's name.
+        limit: the most bytes read of any one file.
+
+    Returns:
+        The content of each file of the set, by its path relative to ``out``.
+
+    Raises:
+        ValueError: no manifest (no set was published, one is being replaced, or a run was
+            killed while replacing it: run it again), or a file that does not match it (it
+            changed while it was read: read again).
+    """
+    path = manifest_path(out, name)
+    try:
+        manifest = json.loads(read_regular(path, 1 << 20))
+    except FileNotFoundError:
+        raise ValueError(f"no {path.name} in {out}: the {name} results are incomplete") from None
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path} cannot be read ({exc})") from None
+    files = manifest.get("files") if isinstance(manifest, dict) else None
+    if not isinstance(files, dict):
+        raise ValueError(f"{path} is not a manifest")
+    content = {}
+    for relative, digest in files.items():
+        try:
+            data = read_regular(out / relative, limit)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{out / relative}, listed in {path.name}: {exc}") from None
+        if hashlib.sha256(data).hexdigest() != digest:
+            raise ValueError(f"{out / relative} does not match {path.name}: it changed")
+        content[relative] = data
+    return content
+
+
+LOCK_NAME = ".subgoal-rl.lock"
+"""The lock file of an output folder (:func:`output_lock`)."""
+
+_HELD: dict[tuple[int, int], int] = {}
+"""The output folders this process has locked (device and inode of the lock file), with how
+many :func:`output_lock` blocks hold each."""
+
+
+def command_line() -> str:
+    """This process's command, as a second run is told it (``subgoal-rl sweep --beta 0.9``)."""
+    return shlex.join(["subgoal-rl", *sys.argv[1:]])
+
+
+def _holder(fd: int) -> str:
+    """``pid N: COMMAND`` of the run that holds a lock file, from what it wrote there."""
+    for _ in range(20):  # the holder writes its line just after taking the lock
+        os.lseek(fd, 0, os.SEEK_SET)
+        try:
+            data = json.loads(os.read(fd, 1 << 16).decode("utf-8"))
+            return f"pid {int(data['pid'])}: {str(data['command'])!r}"
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+            time.sleep(0.05)
+    return "a run that has not said which"
+
+
+@contextlib.contextmanager
+def output_lock(out: Path | None, command: str | None = None) -> Iterator[None]:
+    """Hold the output folder ``out`` for this run: a second run on it refuses to start.
+
+    An OS lock (``flock``) on ``OUT/.subgoal-rl.lock``, which also records this run's pid and
+    command for the message of a second run. The kernel drops the lock when its process ends,
+    however it ends (kill -9 included), so the lock of a dead run is simply taken over. The
+    same process may nest blocks on one folder (only the outermost locks). On the way in, the
+    temporary files a killed run left in ``out`` are removed (:func:`remove_stale_temporaries`).
+
+    Args:
+        out: the folder (made if missing: :func:`ensure_writable` checks it first); None
+            locks nothing.
+        command: this run's command, shown to a second run (default :func:`command_line`).
+
+    Raises:
+        ParameterError: another run holds the folder: ``--out OUT is in use by another run
+            (pid N: COMMAND); wait for it to end or choose another --out``; or the lock file
+            cannot be made.
+    """
+    if out is None:
+        yield
+        return
+    path = out / LOCK_NAME
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o644)
+    except OSError as exc:
+        raise ParameterError(f"--out {out}: cannot make its lock file ({exc.strerror})") from None
+    try:
+        key = (os.fstat(fd).st_dev, os.fstat(fd).st_ino)
+        if key not in _HELD:
+            _lock(fd, out, command or command_line())
+        _HELD[key] = _HELD.get(key, 0) + 1
+        try:
+            yield
+        finally:
+            _HELD[key] -= 1
+            if not _HELD[key]:
+                del _HELD[key]
+                fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)
+
+
+def _lock(fd: int, out: Path, command: str) -> None:
+    """Take the lock of ``out`` on ``fd`` and write this run's line, or refuse.
+
+    Raises:
+        ParameterError: another run holds it.
+    """
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise ParameterError(
+            f"--out {out} is in use by another run ({_holder(fd)}); wait for it to end or "
+            "choose another --out"
+        ) from None
+    with contextlib.suppress(OSError):  # the line only informs a second run
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps({"pid": os.getpid(), "command": command}).encode() + b"\n", 0)
+    remove_stale_temporaries(out)
 
 
 def cannot_write(path: Path, exc: OSError) -> ParameterError:

@@ -229,14 +229,18 @@ def run_sweep(
 def write_results(sweep: Sweep, rows: Sequence[SweepRow], out: Path) -> list[Path]:
     """Write ``sweep.json`` (the sweep and every summary), ``sweep.csv`` and ``cells.csv``.
 
-    The three files are replaced together or not at all (written in full beside their
-    targets, then renamed): a failure, such as a full disk, keeps the files already there.
+    The three files are one result set (:func:`subgoal_rl.experiments.store.publish`): written
+    in full beside their targets, renamed, then listed in ``sweep.manifest.json``, holding
+    the folder's lock (:func:`subgoal_rl.experiments.store.output_lock`). A failure, such as
+    a full disk, keeps the files already there; :func:`subgoal_rl.experiments.store.read_published`
+    reads them back checked.
 
     Returns:
-        The paths written.
+        The paths written, the manifest last.
 
     Raises:
-        ParameterError: the files cannot be written (the old ones are kept).
+        ParameterError: the files cannot be written (the old ones are kept), or another run
+            holds the folder.
     """
     names = SubgoalGraph.parse(sweep.subgoals).subgoals
     data = {
@@ -252,13 +256,12 @@ def write_results(sweep: Sweep, rows: Sequence[SweepRow], out: Path) -> list[Pat
         _csv_text([r.flat(names) for r in rows]),
         _csv_text([_stats_row(s, names) for s in stats]),
     ]
-    try:
-        store.atomic_write_many(
-            {path: text.encode("utf-8") for path, text in zip(paths, texts, strict=True)}
-        )
-    except OSError as exc:
-        raise store.cannot_write(out, exc) from None
-    return paths
+    files = {path: text.encode("utf-8") for path, text in zip(paths, texts, strict=True)}
+    with store.output_lock(out):
+        try:
+            return store.publish(out, "sweep", files)
+        except OSError as exc:
+            raise store.cannot_write(out, exc) from None
 
 
 def _stats_row(s: CellStats, names: Sequence[str]) -> dict[str, Any]:
