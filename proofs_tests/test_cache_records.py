@@ -191,7 +191,7 @@ def jobs(draw: st.DrawFn) -> Job:
         episodes=episodes,
         max_episodes=episodes + draw(st.sampled_from([0, 0, 30])),
         seed=draw(st.integers(0, 2**32)),
-        max_steps=draw(st.sampled_from([20, 60, 200])),
+        max_steps=draw(st.sampled_from([1, 5, 20, 60, 200])),
         control=draw(st.sampled_from(["on", "off", "c-only", "d-only"])),
         selector=draw(st.sampled_from(["softmax", "epsilon-greedy"])),
         beta=draw(st.sampled_from([0.99, 0.5])),
@@ -199,6 +199,15 @@ def jobs(draw: st.DrawFn) -> Job:
         slip=draw(st.sampled_from([0.0, 0.0, 0.2])),
     )
     return Job(world, draw(st.sampled_from(WORLDS[world])), config, "reference")
+
+
+def test_a_walk_stopped_at_the_cap_passes() -> None:
+    """max_steps below the optimal length: no walk arrives, and the final one, which leaves the
+    start and stops at the cap, has max_steps + 1 states."""
+    job = Job("gw2", "key1 -> F", LearnConfig(episodes=2, max_steps=1), "reference")
+    summary = run_job(job)
+    assert summary.first_arrival is None and len(summary.path) == 2
+    store.check_invariants(summary, job)
 
 
 @budget(0.1)

@@ -661,7 +661,8 @@ def _check_coefficients(summary: Summary, cfg: TrialConfig) -> None:
 
 def _check_path(summary: Summary, cfg: TrialConfig, world: str, last: int | None) -> None:
     """Check the world's optimal length, and the final greedy path against the world and the
-    last greedy length.
+    last greedy length (a walk that reached the goal has that many states; one that failed at
+    the cap has the start and a state after each of max_steps steps).
 
     Raises:
         ValueError: an optimal length not the world's, or a path that cannot be the greedy
@@ -677,10 +678,10 @@ def _check_path(summary: Summary, cfg: TrialConfig, world: str, last: int | None
         raise ValueError(f"the path does not begin at the start state {start}")
     if any(state >= n_states for state in path) or len(set(path)) != len(path):
         raise ValueError(f"the path holds a state twice or beyond the {n_states} states")
-    if len(path) > cfg.max_steps or (last is not None and len(path) != last):
+    if len(path) > cfg.max_steps + 1 or (last is not None and len(path) != last):
         raise ValueError(
             f"the path has {len(path)} states, but the last greedy length is {last} "
-            f"(max_steps {cfg.max_steps})"
+            f"(max_steps {cfg.max_steps}: a failed walk has at most {cfg.max_steps + 1})"
         )
 
 
