@@ -702,6 +702,7 @@ class Subprocess:
                 self._read_stdout()
 
     def _send(self) -> None:
+        """Write what the pipe takes of the pending requests (all of it, in time)."""
         try:
             written = os.write(self._in, self._pending[:_CHUNK])
         except BlockingIOError:
@@ -724,6 +725,7 @@ class Subprocess:
         return data
 
     def _read_stdout(self) -> None:
+        """Read what stdout has into the line buffer (dropping the rest of a line too long)."""
         data = self._read(self._out)
         if data is None:
             return
@@ -739,6 +741,7 @@ class Subprocess:
         self._line += data
 
     def _read_stderr(self) -> None:
+        """Read what stderr has, keeping only its last :data:`STDERR_TAIL` bytes."""
         data = self._read(self._err)
         if data:
             self._stderr += data
@@ -768,6 +771,7 @@ class Subprocess:
         return ProgramError(reason + self._stderr_note())
 
     def _close_stdin(self) -> None:
+        """Close the program's stdin (once), dropping the requests not yet written."""
         if self._stdin_open:
             self._stdin_open = False
             self._pending.clear()
