@@ -124,6 +124,21 @@ def test_the_command_line_refuses_in_one_line(tmp_path: Path) -> None:
     assert not (tmp_path / "cache").exists()
 
 
+def test_a_file_system_without_flock_runs_unlocked_with_a_notice(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def no_locks(fd: int, operation: int) -> None:
+        raise OSError(37, "No locks available")
+
+    monkeypatch.setattr(store.fcntl, "flock", no_locks)
+    with store.output_lock(tmp_path, "unlocked"):
+        pass
+    assert capsys.readouterr().err.splitlines() == [
+        f"subgoal-rl: --out {tmp_path} cannot be locked (No locks available); run one command "
+        "at a time on it"
+    ]
+
+
 # ---------------------------------------------------------------- a set published together
 
 

@@ -343,13 +343,17 @@ def output_lock(out: Path | None, command: str | None = None) -> Iterator[None]:
             _HELD[key] -= 1
             if not _HELD[key]:
                 del _HELD[key]
-                fcntl.flock(fd, fcntl.LOCK_UN)
+                with contextlib.suppress(OSError):  # closing the file would drop it too
+                    fcntl.flock(fd, fcntl.LOCK_UN)
     finally:
         os.close(fd)
 
 
 def _lock(fd: int, out: Path, command: str) -> None:
     """Take the lock of ``out`` on ``fd`` and write this run's line, or refuse.
+
+    On a file system without ``flock`` (some network mounts) the run goes on unlocked, with
+    a one-line notice on stderr.
 
     Raises:
         ParameterError: another run holds it.
@@ -361,6 +365,13 @@ def _lock(fd: int, out: Path, command: str) -> None:
             f"--out {out} is in use by another run ({_holder(fd)}); wait for it to end or "
             "choose another --out"
         ) from None
+    except OSError as exc:
+        print(
+            f"subgoal-rl: --out {out} cannot be locked ({exc.strerror or exc}); run one "
+            "command at a time on it",
+            file=sys.stderr,
+        )
+        return
     with contextlib.suppress(OSError):  # the line only informs a second run
         os.ftruncate(fd, 0)
         os.pwrite(fd, json.dumps({"pid": os.getpid(), "command": command}).encode() + b"\n", 0)
