@@ -1,0 +1,386 @@
+"""The tabulated path: a deterministic Gymnasium environment turned once into tables.
+
+The adapter (:mod:`subgoal_rl.gym.adapter`) steps the environment at every learning step. For
+an environment whose transitions are a function of the tabular observation x and the action
+(deterministic, x Markov), everything the adapter's learning can meet is known in advance:
+:func:`tabulate` explores the adapter's states (x, mask) breadth first from
+``env.reset(seed=reset_seed)``, reaching each x again by resetting and replaying the actions
+that first led to it, and records per state and action the next state, the reward,
+terminated, truncated and the mask of the subgoals first achieved (each detector's bit). The
+compiled kernel (:mod:`subgoal_rl.gym.compiled`) then learns on these tables with the
+adapter's results, bit for bit.
+
+What may depend on the step number t of the episode is modelled, not explored:
+
+- time limits: a ``TimeLimit`` wrapper and Minigrid's own ``max_steps`` end every episode after
+  that many steps, as the adapter's episodes end; the horizon is the least of them and
+  ``config.max_steps``. Only the states within the horizon are explored: a state first reached
+  at step h or later is never left by an episode.
+- Minigrid's goal reward ``1 - 0.9 t / max_steps``: read from the environment's own reward
+  function for every t (:attr:`EnvTables.step_reward`).
+
+Every x is stepped once per action, at the earliest step it can be reached, so a time limit
+or a time-dependent reward that is neither of these is not seen: it must be a ``TimeLimit``.
+An environment that cannot be tabulated raises :class:`~subgoal_rl.errors.ParameterError`
+naming the reason (a stochastic transition table ``P``, a replay that does not come back to
+the same state, an unhashable state, more states than ``max_states``); nothing falls back to
+the adapter silently.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import deque
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+import numpy.typing as npt
+
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.gym.adapter import Detector, Env, EnvState, StateKey, achieved
+from subgoal_rl.validate import FloatArray, IntArray
+
+DEFAULT_MAX_STATES = 1_000_000
+"""The default cap on the number of tabulated states (x, mask)."""
+UNEXPLORED = -1
+"""The next state of a transition that no episode can take (its state lies past the horizon)."""
+
+BoolArray = npt.NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class EnvTables:
+    """An environment's transitions over the adapter's states (x, mask), per state and action.
+
+    State s is ``states[s] = (observations[x_row[s]], mask[s])``; action column j is the env
+    action ``actions[j]``. Rows of states past the horizon are :data:`UNEXPLORED`.
+
+    Attributes:
+        subgoals: the subgoal names, in the order of the mask's bits.
+        actions: the env action of each column.
+        observations: the tabular observations x, in the order first reached.
+        states: the states (x, mask), breadth-first order; ``states[start]`` is the reset's.
+        x_row: the index in ``observations`` of each state's x, shape (S,).
+        mask: each state's mask of achieved subgoals, shape (S,).
+        next_state: shape (S, A), int64; :data:`UNEXPLORED` past the horizon.
+        reward: the env reward, shape (S, A), float64 (see ``timed``).
+        timed: shape (S, A): the reward is ``step_reward[t]`` at step t of the episode.
+        terminated: shape (S, A).
+        truncated: shape (S, A) (a truncation that depends on the state, not a time limit).
+        hits: the mask of the subgoals first achieved on the transition, shape (S, A).
+        start: the reset's state, 0.
+        horizon: the most steps an episode takes: ``max_steps`` or a time limit, the least.
+        time_limit: the environment's own step limit (:func:`time_limit`), None without one.
+        step_reward: the reward of a timed transition at step t, shape (horizon + 1,).
+    """
+
+    subgoals: tuple[str, ...]
+    actions: tuple[int, ...]
+    observations: list[Hashable] = field(repr=False)
+    states: list[EnvState] = field(repr=False)
+    x_row: IntArray = field(repr=False)
+    mask: IntArray = field(repr=False)
+    next_state: IntArray = field(repr=False)
+    reward: FloatArray = field(repr=False)
+    timed: BoolArray = field(repr=False)
+    terminated: BoolArray = field(repr=False)
+    truncated: BoolArray = field(repr=False)
+    hits: IntArray = field(repr=False)
+    start: int
+    horizon: int
+    time_limit: int | None
+    step_reward: FloatArray = field(repr=False)
+
+    @property
+    def n_states(self) -> int:
+        """The number of states (x, mask)."""
+        return len(self.states)
+
+
+def time_limit(env: Env) -> int | None:
+    """The step limit of an environment's episodes: its ``TimeLimit`` wrappers' and Minigrid's.
+
+    Args:
+        env: the environment, wrapped or not.
+
+    Returns:
+        The least of the limits, or None if there is none.
+    """
+    limits = []
+    layer: Any = env
+    while isinstance(layer, gymnasium.Wrapper):
+        if isinstance(layer, gymnasium.wrappers.TimeLimit):
+            limits.append(int(layer._max_episode_steps))
+        layer = layer.env
+    if _is_minigrid(env):
+        limits.append(int(env.unwrapped.max_steps))  # type: ignore[attr-defined]
+    return min(limits, default=None)
+
+
+def _is_minigrid(env: Env) -> bool:
+    """Whether the unwrapped env is a Minigrid env (without importing Minigrid)."""
+    module = sys.modules.get("minigrid.minigrid_env")
+    return module is not None and isinstance(env.unwrapped, module.MiniGridEnv)
+
+
+def step_rewards(env: Env, horizon: int) -> FloatArray:
+    """The reward of a timed transition at each step t = 0..horizon (0.0 without one).
+
+    Minigrid's success reward ``1 - 0.9 * step_count / max_steps`` is computed by the
+    environment's own ``_reward`` with ``step_count = t``, as its ``step`` does.
+    """
+    out = np.zeros(horizon + 1)
+    if not _is_minigrid(env):
+        return out
+    u: Any = env.unwrapped
+    saved = u.step_count
+    try:
+        for t in range(1, horizon + 1):
+            u.step_count = t
+            out[t] = float(u._reward())
+    finally:
+        u.step_count = saved
+    return out
+
+
+def check_deterministic_p(env: Env) -> None:
+    """Reject a toy-text environment whose transition table ``P`` has several outcomes.
+
+    Raises:
+        ParameterError: some state and action of ``P`` have more than one outcome.
+    """
+    table = getattr(env.unwrapped, "P", None)
+    if not isinstance(table, dict):
+        return
+    for s, row in table.items():
+        for a, outcomes in row.items():
+            if len(outcomes) != 1:
+                raise ParameterError(
+                    f"cannot tabulate {_env_name(env)}: it is stochastic (its transition table "
+                    f"P has {len(outcomes)} outcomes for state {s}, action {a}); use the adapter"
+                )
+
+
+def _env_name(env: Env) -> str:
+    spec = env.spec
+    return repr(spec.id) if spec is not None else type(env.unwrapped).__name__
+
+
+class _Replayer:
+    """Reaches a tabulated x again by resetting with the seed and replaying its actions."""
+
+    def __init__(self, env: Env, key: StateKey, reset_seed: int) -> None:
+        self.env, self.key, self.seed = env, key, reset_seed
+
+    def reset(self) -> Hashable:
+        obs, _ = self.env.reset(seed=self.seed)
+        return hashable(self.key(obs, self.env), self.env)
+
+    def step_from(
+        self, x: Hashable, path: Sequence[int], action: int
+    ) -> tuple[Hashable, float, bool, bool, dict[str, Any]]:
+        """Reset, replay ``path`` (checked to end in x), then step ``action``.
+
+        Raises:
+            ParameterError: the replay does not come back to x (the env is not deterministic).
+        """
+        here = self.reset()
+        for b in path:
+            obs, *_ = self.env.step(b)
+            here = self.key(obs, self.env)
+        if here != x:
+            raise ParameterError(
+                f"cannot tabulate {_env_name(self.env)}: it is not deterministic (replaying "
+                f"actions {list(path)} from the reset reached {here!r}, before {x!r}); "
+                "use the adapter"
+            )
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        x2 = hashable(self.key(obs, self.env), self.env)
+        return x2, float(reward), bool(terminated), bool(truncated), info
+
+
+def hashable(x: Any, env: Env) -> Hashable:
+    """``x`` if it can key a table.
+
+    Raises:
+        ParameterError: ``x`` is unhashable.
+    """
+    try:
+        hash(x)
+    except TypeError:
+        raise ParameterError(
+            f"cannot tabulate {_env_name(env)}: its tabular state is an unhashable "
+            f"{type(x).__name__}; give state_key(obs, env) returning a hashable value"
+        ) from None
+    result: Hashable = x
+    return result
+
+
+@dataclass
+class _Growing:
+    """The tables while they grow, one list per column of :class:`EnvTables`."""
+
+    observations: list[Hashable] = field(default_factory=list)
+    x_index: dict[Hashable, int] = field(default_factory=dict)
+    x_path: dict[int, tuple[int, ...]] = field(default_factory=dict)
+    states: list[EnvState] = field(default_factory=list)
+    index: dict[tuple[int, int], int] = field(default_factory=dict)
+    rows: dict[int, list[tuple[int, float, bool, bool, bool, int]]] = field(default_factory=dict)
+
+    def x_row(self, x: Hashable) -> int:
+        """The index of observation x, added if new."""
+        r = self.x_index.get(x)
+        if r is None:
+            r = self.x_index[x] = len(self.observations)
+            self.observations.append(x)
+        return r
+
+    def state(self, xr: int, mask: int) -> tuple[int, bool]:
+        """The index of state (x row, mask) and whether it is new."""
+        s = self.index.get((xr, mask))
+        if s is not None:
+            return s, False
+        s = self.index[xr, mask] = len(self.states)
+        self.states.append((self.observations[xr], mask))
+        return s, True
+
+
+def tabulate(
+    env: Env,
+    subgoals: Sequence[str],
+    detectors: Sequence[Detector],
+    key: StateKey,
+    actions: Sequence[int],
+    reset_seed: int,
+    max_steps: int,
+    max_states: int = DEFAULT_MAX_STATES,
+) -> EnvTables:
+    """Explore the adapter's states breadth first from the reset and tabulate their transitions.
+
+    Args:
+        env: a deterministic environment (x Markov: the same x has the same transitions).
+        subgoals: the subgoal names, in index order.
+        detectors: one per subgoal, in index order.
+        key: the state key (:func:`subgoal_rl.gym.adapter.tabular_key`).
+        actions: the env action of each column.
+        reset_seed: the seed of every reset.
+        max_steps: the learner's step cap (the horizon is this or the env's time limit).
+        max_states: give up beyond this many states (x, mask).
+
+    Returns:
+        The tables.
+
+    Raises:
+        ParameterError: the environment cannot be tabulated (the message names why).
+    """
+    check_deterministic_p(env)
+    limit = time_limit(env)
+    horizon = max_steps if limit is None else min(max_steps, limit)
+    replay = _Replayer(env, key, reset_seed)
+    grow = _Growing()
+    x0 = grow.x_row(replay.reset())
+    grow.x_path[x0] = ()
+    grow.state(x0, 0)
+    step_reward = step_rewards(env, horizon)
+    timed_rewards = _is_minigrid(env)
+    frontier: deque[tuple[int, int]] = deque([(0, 0)])
+    queued = {0}
+    cache: dict[tuple[int, int], tuple[int, float, bool, bool, bool, dict[str, Any]]] = {}
+    while frontier:
+        s, depth = frontier.popleft()
+        x, mask = grow.states[s]
+        xr = grow.x_index[x]
+        row = []
+        for j, act in enumerate(actions):
+            out = cache.get((xr, j))
+            if out is None:
+                out = cache[xr, j] = _sample(replay, grow, xr, act, step_reward, timed_rewards)
+            x2r, reward, timed, term, trunc, info = out
+            hits = achieved(detectors, mask, x, act, grow.observations[x2r], info)
+            s2, _ = grow.state(x2r, mask | hits)
+            row.append((s2, reward, timed, term, trunc, hits))
+            if len(grow.states) > max_states:
+                raise ParameterError(
+                    f"cannot tabulate {_env_name(env)}: more than max_states={max_states} "
+                    f"states (x, mask) within {horizon} steps of the reset; raise max_states "
+                    "or use the adapter"
+                )
+            if not (term or trunc) and s2 not in queued and depth + 1 < horizon:
+                queued.add(s2)
+                frontier.append((s2, depth + 1))
+        grow.rows[s] = row
+    return _freeze(grow, tuple(subgoals), tuple(actions), horizon, limit, step_reward)
+
+
+def _sample(
+    replay: _Replayer,
+    grow: _Growing,
+    xr: int,
+    act: int,
+    step_reward: FloatArray,
+    timed_rewards: bool,
+) -> tuple[int, float, bool, bool, bool, dict[str, Any]]:
+    """Step env action ``act`` from x row ``xr`` once, at the earliest step x can be reached.
+
+    Returns:
+        (x row of x', reward, timed, terminated, truncated, info); the path to x' is recorded
+        when x' is new and the transition does not end the episode.
+
+    Raises:
+        ParameterError: the replay fails, or a timed reward is not Minigrid's.
+    """
+    path = grow.x_path[xr]
+    x2, reward, term, trunc, info = replay.step_from(grow.observations[xr], path, act)
+    x2r = grow.x_row(x2)
+    if not (term or trunc) and x2r not in grow.x_path:
+        grow.x_path[x2r] = (*path, act)
+    timed = timed_rewards and term and reward != 0.0
+    if timed and reward != step_reward[len(path) + 1]:
+        raise ParameterError(
+            f"cannot tabulate {_env_name(replay.env)}: its goal reward {reward!r} is not "
+            "Minigrid's 1 - 0.9 t / max_steps (a reward wrapper?); use the adapter"
+        )
+    return x2r, reward, timed, term, trunc, info
+
+
+def _freeze(
+    grow: _Growing,
+    subgoals: tuple[str, ...],
+    actions: tuple[int, ...],
+    horizon: int,
+    limit: int | None,
+    step_reward: FloatArray,
+) -> EnvTables:
+    """The arrays of grown tables (states never left get :data:`UNEXPLORED` rows)."""
+    n_states, n_actions = len(grow.states), len(actions)
+    next_state = np.full((n_states, n_actions), UNEXPLORED, dtype=np.int64)
+    reward = np.zeros((n_states, n_actions))
+    timed = np.zeros((n_states, n_actions), dtype=np.bool_)
+    terminated = np.zeros((n_states, n_actions), dtype=np.bool_)
+    truncated = np.zeros((n_states, n_actions), dtype=np.bool_)
+    hits = np.zeros((n_states, n_actions), dtype=np.int64)
+    for s, row in grow.rows.items():
+        for j, (s2, r, tm, term, trunc, h) in enumerate(row):
+            next_state[s, j], reward[s, j], timed[s, j] = s2, r, tm
+            terminated[s, j], truncated[s, j], hits[s, j] = term, trunc, h
+    return EnvTables(
+        subgoals=subgoals,
+        actions=actions,
+        observations=list(grow.observations),
+        states=list(grow.states),
+        x_row=np.array([grow.x_index[x] for x, _ in grow.states], dtype=np.int64),
+        mask=np.array([m for _, m in grow.states], dtype=np.int64),
+        next_state=next_state,
+        reward=reward,
+        timed=timed,
+        terminated=terminated,
+        truncated=truncated,
+        hits=hits,
+        start=0,
+        horizon=horizon,
+        time_limit=limit,
+        step_reward=step_reward,
+    )
