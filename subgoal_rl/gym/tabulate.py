@@ -170,36 +170,58 @@ def _env_name(env: Env) -> str:
 
 
 class _Replayer:
-    """Reaches a tabulated x again by resetting with the seed and replaying its actions."""
+    """Reaches a tabulated x again by resetting with the seed and replaying its actions.
+
+    ``at`` is (x, steps since the reset) of the env as it stands, None after an ending step:
+    a step from there needs no replay.
+    """
 
     def __init__(self, env: Env, key: StateKey, reset_seed: int) -> None:
         self.env, self.key, self.seed = env, key, reset_seed
+        self.at: tuple[Hashable, int] | None = None
 
     def reset(self) -> Hashable:
+        """``env.reset(seed)``; the tabular state of its observation."""
         obs, _ = self.env.reset(seed=self.seed)
-        return hashable(self.key(obs, self.env), self.env)
+        x = hashable(self.key(obs, self.env), self.env)
+        self.at = (x, 0)
+        return x
 
-    def step_from(
-        self, x: Hashable, path: Sequence[int], action: int
-    ) -> tuple[Hashable, float, bool, bool, dict[str, Any]]:
-        """Reset, replay ``path`` (checked to end in x), then step ``action``.
+    def step_from(self, x: Hashable, path: Sequence[int], action: int) -> tuple[Any, ...]:
+        """Step ``action`` from x reached by ``path`` (replayed unless the env stands there).
+
+        Returns:
+            As :meth:`step`.
 
         Raises:
             ParameterError: the replay does not come back to x (the env is not deterministic).
         """
-        here = self.reset()
-        for b in path:
-            obs, *_ = self.env.step(b)
+        if self.at != (x, len(path)):
+            obs, _ = self.env.reset(seed=self.seed)
+            for b in path:
+                obs, *_ = self.env.step(b)
             here = self.key(obs, self.env)
-        if here != x:
-            raise ParameterError(
-                f"cannot tabulate {_env_name(self.env)}: it is not deterministic (replaying "
-                f"actions {list(path)} from the reset reached {here!r}, before {x!r}); "
-                "use the adapter"
-            )
+            if here != x:
+                raise ParameterError(
+                    f"cannot tabulate {_env_name(self.env)}: it is not deterministic (replaying "
+                    f"actions {list(path)} from the reset reached {here!r}, before {x!r}); "
+                    "use the adapter"
+                )
+            self.at = (x, len(path))
+        return self.step(action)
+
+    def step(self, action: int) -> tuple[Any, ...]:
+        """Step ``action`` where the env stands (``at`` is not None).
+
+        Returns:
+            (x', reward, terminated, truncated, info, the step's number since the reset).
+        """
+        assert self.at is not None
+        t = self.at[1] + 1
         obs, reward, terminated, truncated, info = self.env.step(action)
         x2 = hashable(self.key(obs, self.env), self.env)
-        return x2, float(reward), bool(terminated), bool(truncated), info
+        self.at = None if terminated or truncated else (x2, t)
+        return x2, float(reward), bool(terminated), bool(truncated), info, t
 
 
 def hashable(x: Any, env: Env) -> Hashable:
@@ -280,25 +302,21 @@ def tabulate(
     limit = time_limit(env)
     horizon = max_steps if limit is None else min(max_steps, limit)
     replay = _Replayer(env, key, reset_seed)
-    grow = _Growing()
-    x0 = grow.x_row(replay.reset())
+    start = replay.reset()  # before step_rewards: Minigrid has a step count after a reset
+    explore = _Explorer(replay, actions, horizon, step_rewards(env, horizon), _is_minigrid(env))
+    grow = explore.grow
+    x0 = grow.x_row(start)
     grow.x_path[x0] = ()
     grow.state(x0, 0)
-    step_reward = step_rewards(env, horizon)
-    timed_rewards = _is_minigrid(env)
     frontier: deque[tuple[int, int]] = deque([(0, 0)])
     queued = {0}
-    cache: dict[tuple[int, int], tuple[int, float, bool, bool, bool, dict[str, Any]]] = {}
     while frontier:
         s, depth = frontier.popleft()
         x, mask = grow.states[s]
         xr = grow.x_index[x]
         row = []
         for j, act in enumerate(actions):
-            out = cache.get((xr, j))
-            if out is None:
-                out = cache[xr, j] = _sample(replay, grow, xr, act, step_reward, timed_rewards)
-            x2r, reward, timed, term, trunc, info = out
+            x2r, reward, timed, term, trunc, info = explore.transition(xr, j)
             hits = achieved(detectors, mask, x, act, grow.observations[x2r], info)
             s2, _ = grow.state(x2r, mask | hits)
             row.append((s2, reward, timed, term, trunc, hits))
@@ -312,38 +330,82 @@ def tabulate(
                 queued.add(s2)
                 frontier.append((s2, depth + 1))
         grow.rows[s] = row
-    return _freeze(grow, tuple(subgoals), tuple(actions), horizon, limit, step_reward)
+    return _freeze(grow, tuple(subgoals), tuple(actions), horizon, limit, explore.step_reward)
 
 
-def _sample(
-    replay: _Replayer,
-    grow: _Growing,
-    xr: int,
-    act: int,
-    step_reward: FloatArray,
-    timed_rewards: bool,
-) -> tuple[int, float, bool, bool, bool, dict[str, Any]]:
-    """Step env action ``act`` from x row ``xr`` once, at the earliest step x can be reached.
+Sample = tuple[int, float, bool, bool, bool, dict[str, Any]]
+"""One env step from an x: (x row of x', reward, timed, terminated, truncated, info)."""
 
-    Returns:
-        (x row of x', reward, timed, terminated, truncated, info); the path to x' is recorded
-        when x' is new and the transition does not end the episode.
 
-    Raises:
-        ParameterError: the replay fails, or a timed reward is not Minigrid's.
+@dataclass
+class _Explorer:
+    """Steps each (x, action) once and caches it.
+
+    The path to an x is set by the breadth-first search only (:meth:`transition`), so it is a
+    shortest one, and a replay ends at x's earliest step. After a step the env stands at x';
+    while x' has actions not yet stepped, :meth:`transition` steps them from there (a walk),
+    which saves a replay each.
     """
-    path = grow.x_path[xr]
-    x2, reward, term, trunc, info = replay.step_from(grow.observations[xr], path, act)
-    x2r = grow.x_row(x2)
-    if not (term or trunc) and x2r not in grow.x_path:
-        grow.x_path[x2r] = (*path, act)
-    timed = timed_rewards and term and reward != 0.0
-    if timed and reward != step_reward[len(path) + 1]:
-        raise ParameterError(
-            f"cannot tabulate {_env_name(replay.env)}: its goal reward {reward!r} is not "
-            "Minigrid's 1 - 0.9 t / max_steps (a reward wrapper?); use the adapter"
-        )
-    return x2r, reward, timed, term, trunc, info
+
+    replay: _Replayer
+    actions: Sequence[int]
+    horizon: int
+    step_reward: FloatArray
+    timed_rewards: bool
+    grow: _Growing = field(default_factory=_Growing)
+    cache: dict[tuple[int, int], Sample] = field(default_factory=dict)
+
+    def transition(self, xr: int, j: int) -> Sample:
+        """The step of column j from x row ``xr`` (whose path is known), sampled if new.
+
+        Raises:
+            ParameterError: a replay fails, or a timed reward is not Minigrid's.
+        """
+        out = self.cache.get((xr, j))
+        if out is None:
+            out = self.cache[xr, j] = self._sample(xr, j)
+        x2r, _, _, term, trunc, _ = out
+        path = self.grow.x_path
+        if not (term or trunc) and x2r not in path:
+            path[x2r] = (*path[xr], self.actions[j])
+        self._walk()
+        return out
+
+    def _walk(self) -> None:
+        """Step from where the env stands while it has actions not yet stepped.
+
+        Only steps that end before the horizon: no time limit cuts them (the transitions are
+        the same at every step, time limits and Minigrid's reward aside).
+        """
+        while self.replay.at is not None:
+            x, t = self.replay.at
+            xr = self.grow.x_index[x]
+            if t + 1 >= self.horizon:
+                return
+            j = next((j for j in range(len(self.actions)) if (xr, j) not in self.cache), None)
+            if j is None:
+                return
+            self.cache[xr, j] = self._record(self.replay.step(self.actions[j]))
+
+    def _sample(self, xr: int, j: int) -> Sample:
+        """Step column j from x row ``xr`` in the env (replaying its path unless it is there)."""
+        x = self.grow.observations[xr]
+        return self._record(self.replay.step_from(x, self.grow.x_path[xr], self.actions[j]))
+
+    def _record(self, step: tuple[Any, ...]) -> Sample:
+        """The sample of an env step (x', reward, terminated, truncated, info, step number).
+
+        Raises:
+            ParameterError: a timed reward that is not Minigrid's at that step number.
+        """
+        x2, reward, term, trunc, info, t = step
+        timed = self.timed_rewards and term and reward != 0.0
+        if timed and reward != self.step_reward[t]:
+            raise ParameterError(
+                f"cannot tabulate {_env_name(self.replay.env)}: its goal reward {reward!r} is "
+                "not Minigrid's 1 - 0.9 t / max_steps (a reward wrapper?); use the adapter"
+            )
+        return self.grow.x_row(x2), reward, timed, term, trunc, info
 
 
 def _freeze(
