@@ -216,3 +216,15 @@ def test_messages_are_one_line_and_tables_check_their_config() -> None:
         compiled.run_tables(tables, SubgoalGraph.parse("key2 -> F"), LearnConfig(max_steps=20))
     with pytest.raises(ParameterError, match="slip"):
         compiled.run_tables(tables, graph, LearnConfig(max_steps=20, slip=0.1))
+
+
+def test_the_benchmark_of_the_tabulated_path_reports_its_ratios() -> None:
+    from subgoal_rl.benchmark import tabulated
+
+    gw2, taxi = tabulated.bench_gw2(50, 1), tabulated.bench_taxi(1)
+    assert gw2["same_as_fast"] is True
+    assert gw2["tabulated_over_fast_paired"] > 0.0
+    assert taxi["tabulate_over_adapter_trial"] > 0.0
+    lines: list[str] = []
+    tabulated.print_tabulated(gw2, taxi, lines.append)
+    assert "tabulated / fast" in lines[1] and "tabulating / adapter trial" in lines[2]

@@ -1,7 +1,9 @@
 """The whole benchmark of ``subgoal-rl bench``: what it runs, in which order, and its text.
 
 Reported: env (learning) steps per second of the reference engine, the compiled engine and the
-C loop (:mod:`subgoal_rl.benchmark.c_loop`, when gcc is found) side by side; the JIT compile
+C loop (:mod:`subgoal_rl.benchmark.c_loop`, when gcc is found) side by side; the tabulated
+Gymnasium path beside the compiled engine and the cost of tabulating Taxi
+(:mod:`subgoal_rl.benchmark.tabulated`, when Gymnasium is installed); the JIT compile
 time cold and from cache; the peak resident memory (``ru_maxrss``); optionally the scaling
 study and the wall time of ``subgoal-rl reproduce``. Each figure is printed as soon as it is
 measured, and all of them are returned as one JSON-able report.
@@ -9,6 +11,7 @@ measured, and all of them are returned as one JSON-able report.
 
 from __future__ import annotations
 
+import importlib.util
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -73,6 +76,10 @@ def run_suite(plan: Plan, out: Out) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         report["cases"] = _engine_cases(plan, names, workdir, out)
+        if "fast" in names and importlib.util.find_spec("gymnasium") is not None:
+            report["tabulated"] = _tabulated(plan, out)
+        else:
+            out("Gymnasium or numba is not installed: the tabulated path is not benchmarked")
         if plan.compile and "fast" in names:
             report["compile"] = _compile(plan, out)
         if plan.scaling and "fast" in names:
@@ -100,6 +107,16 @@ def _engine_cases(
         records.append(record)
         print_case(record, out)
     return records
+
+
+def _tabulated(plan: Plan, out: Out) -> dict[str, Any]:
+    """Time the tabulated Gymnasium path beside the compiled engine, and tabulating Taxi."""
+    from subgoal_rl.benchmark import tabulated  # imports Gymnasium
+
+    gw2 = tabulated.bench_gw2(2000 if plan.quick else 20000, plan.repeats)
+    taxi = tabulated.bench_taxi(1 if plan.quick else max(1, min(plan.repeats, 3)))
+    tabulated.print_tabulated(gw2, taxi, out)
+    return {"gw2": gw2, "taxi": taxi}
 
 
 def _compile(plan: Plan, out: Out) -> dict[str, Any]:
