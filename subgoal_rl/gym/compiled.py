@@ -7,10 +7,12 @@
 adapter adds them (the order first reached by learning), so the result is the adapter's
 :class:`~subgoal_rl.gym.adapter.AdapterResult`, bit for bit (``proofs_tests/test_tabulate.py``).
 
-The arithmetic is the compiled engine's (:mod:`subgoal_rl.fast`), whose helpers run here on
-the rows of the current state copied into one-row buffers (copies change no bit): Q_A by
-``_composite``, the draws, the Q updates' order and the control step ``_control``. The softmax
-draw is written out in the step loop, as in :mod:`subgoal_rl.fast` (and for the same reason).
+The arithmetic is the compiled engine's (:mod:`subgoal_rl.fast`): its helpers for the draws
+and the row maxima; its control step ``_control``, run on the current state's rows copied
+into one-row buffers (copies change no bit); the Q updates in its order; Q_A by
+:func:`_composite_at`, ``_composite`` read through the row maps (copying the rows for it
+ran gw2 at 0.48 of the fast engine's speed instead of 0.64); the softmax draw of its step
+loop (:func:`_softmax`).
 What the adapter adds is here too: a reward that depends on the step number (Minigrid's),
 truncation, several subgoals achieved on one transition, the real return of each episode and
 the shaping bonus.
@@ -31,7 +33,6 @@ from subgoal_rl.fast import (
     CHUNK_EPISODES,
     PROGRESS_CHUNK_EPISODES,
     _argmax,
-    _composite,
     _control,
     _epsilon_greedy_draw,
     _jit,
@@ -84,6 +85,36 @@ def _gather(
 
 
 @_jit_inline
+def _composite_at(
+    v: FloatArray,
+    q: FloatArray,
+    q_sub: FloatArray,
+    w: FloatArray,
+    s: int,
+    q_row: IntArray,
+    x_row: IntArray,
+    mask: IntArray,
+) -> None:
+    """:func:`subgoal_rl.fast._composite` on state s's rows: Q's ``q_row[s]``, Q_i's (x, bit i).
+
+    Eq. (5) in the same order (v = Q(s, a), then += c_i d_i Q_i(s, a), i ascending, zero
+    weights skipped), read in place: copying the rows first costs more than the sum.
+    """
+    n_actions = v.shape[0]
+    r = q_row[s]
+    for a in range(n_actions):
+        v[a] = q[r, a]
+    base = 2 * x_row[s]
+    m = mask[s]
+    for i in range(w.shape[0]):
+        wi = w[i]
+        if wi != 0.0:
+            ri = base + (m >> i & 1)
+            for a in range(n_actions):
+                v[a] += wi * q_sub[i, ri, a]
+
+
+@_jit_inline
 def _visit(
     s: int,
     q_row: IntArray,
@@ -133,12 +164,11 @@ def _greedy_length(
         world[9],
         world[10],
     )
-    v, w, gq, gsub = buffers[0], buffers[2], buffers[3], buffers[5]
+    v, w = buffers[0], buffers[2]
     s = start
     seen[s] = mark
     for t in range(1, horizon + 1):
-        _gather(s, q, q_sub, q_row, x_row, mask, gq, gsub)
-        _composite(v, gq, gsub, w, 0)
+        _composite_at(v, q, q_sub, w, s, q_row, x_row, mask)
         a = _argmax(v)
         if term[s, a]:
             return t
@@ -192,34 +222,42 @@ Buffers = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, Floa
 
 @_jit_inline
 def _learn_step(
-    s: int, a: int, t: int, world: World, learnt: Learnt, fparams: FloatArray, iparams: IntArray
-) -> tuple[int, bool, float]:
-    """Steps 2-4 of :func:`subgoal_rl.loop.run_episodes` at (s, a), the t-th step.
+    s: int,
+    a: int,
+    r: float,
+    nxt: IntArray,
+    term: BoolArray,
+    hits: IntArray,
+    q_row: IntArray,
+    x_row: IntArray,
+    mask: IntArray,
+    q: FloatArray,
+    q_sub: FloatArray,
+    q_f: FloatArray,
+    fparams: FloatArray,
+    goal: bool,
+) -> None:
+    """Steps 3-4 of :func:`subgoal_rl.loop.run_episodes` at (s, a), learnt reward ``r``.
 
-    Returns:
-        (the next state, whether the episode ends, the env's reward).
+    Arrays are passed one by one, not in tuples: per step, taking an array out of a tuple
+    costs numba a reference count increment and decrement.
     """
-    nxt, real, timed, step_reward, bonus, term, trunc, hits, q_row, x_row, mask = world
-    q, q_sub, q_f = learnt[0], learnt[1], learnt[2]
     alpha, gamma = fparams[0], fparams[1]
     s2 = nxt[s, a]
     done = term[s, a]
-    r_real = step_reward[t] if timed[s, a] else real[s, a]
-    r = r_real + bonus[s, a] if iparams[10] != 0 else r_real  # shaping: r + F
     qr, qr2 = q_row[s], q_row[s2]
     target = r if done else r + gamma * _row_max(q, qr2)  # (3)
     q[qr, a] = q[qr, a] + alpha * (target - q[qr, a])
     base, base2, m, m2, h = 2 * x_row[s], 2 * x_row[s2], mask[s], mask[s2], hits[s, a]
     for i in range(q_sub.shape[0]):  # (4), i ascending, virtual reward I-2
         ri, ri2 = base + (m >> i & 1), base2 + (m2 >> i & 1)
-        r = 1.0 if h >> i & 1 else 0.0
-        target = r if done else r + gamma * _sub_row_max(q_sub, i, ri2)
+        ri_reward = 1.0 if h >> i & 1 else 0.0
+        target = ri_reward if done else ri_reward + gamma * _sub_row_max(q_sub, i, ri2)
         q_sub[i, ri, a] = q_sub[i, ri, a] + alpha * (target - q_sub[i, ri, a])
-    if iparams[9] != 0:  # Q_F by (4) with r_F of (E-1.1)
-        r = 1.0 if done else 0.0
-        target = r if done else r + gamma * _row_max(q_f, qr2)
+    if goal:  # Q_F by (4) with r_F of (E-1.1)
+        r_f = 1.0 if done else 0.0
+        target = r_f if done else r_f + gamma * _row_max(q_f, qr2)
         q_f[qr, a] = q_f[qr, a] + alpha * (target - q_f[qr, a])
-    return s2, done or trunc[s, a], r_real
 
 
 @_jit_inline
@@ -233,38 +271,37 @@ def _episode(
     state: np.uint64,
 ) -> tuple[np.uint64, int, float]:
     """One learning episode (steps 1-5 until it ends); returns (rng state, steps, return)."""
-    q_row, x_row, mask = world[8], world[9], world[10]
+    nxt, real, timed, step_reward, bonus, term, trunc, hits, q_row, x_row, mask = world
     q, q_sub, q_f, c, d = learnt[0], learnt[1], learnt[2], learnt[3], learnt[4]
     q_order, sub_order, added, tally = learnt[8], learnt[9], learnt[10], learnt[11]
     v, scratch, w, gq, gf, gsub = buffers
     order, ds_ptr, ds_idx, delta = ctrl
     temperature, beta, epsilon = fparams[2], fparams[3], fparams[4]
-    goal = iparams[9] != 0
+    softmax, update_c, update_d = iparams[5] != 0, iparams[6] != 0, iparams[7] != 0
+    controlled, goal, shaping = iparams[8] != 0, iparams[9] != 0, iparams[10] != 0
     s = iparams[0]
     _visit(s, q_row, x_row, mask, q_order, sub_order, added)
     total = 0.0
     steps = 0
     for t in range(1, iparams[2] + 1):
-        _gather(s, q, q_sub, q_row, x_row, mask, gq, gsub)
-        _composite(v, gq, gsub, w, 0)  # Q_A(s_t, .), Eq. (5)
+        _composite_at(v, q, q_sub, w, s, q_row, x_row, mask)  # Q_A(s_t, .), Eq. (5)
         state, u = _splitmix64(state)
-        if iparams[5] != 0:
-            a = _softmax(v, scratch, temperature, u)
-        else:
-            a = _epsilon_greedy_draw(v, epsilon, u)
-        s2, ended, r_real = _learn_step(s, a, t, world, learnt, fparams, iparams)
+        a = _softmax(v, scratch, temperature, u) if softmax else _epsilon_greedy_draw(v, epsilon, u)
+        s2 = nxt[s, a]
         _visit(s2, q_row, x_row, mask, q_order, sub_order, added)
+        r_real = step_reward[t] if timed[s, a] else real[s, a]
         total += r_real
-        if iparams[8] != 0:  # the control at s_t on the updated rows (I-7)
+        r = r_real + bonus[s, a] if shaping else r_real  # shaping: r + F
+        _learn_step(s, a, r, nxt, term, hits, q_row, x_row, mask, q, q_sub, q_f, fparams, goal)
+        if controlled:  # the control at s_t (I-7), on copies of the updated rows
             _gather(s, q, q_sub, q_row, x_row, mask, gq, gsub)
             if goal:
                 for b in range(gf.shape[1]):
                     gf[0, b] = q_f[q_row[s], b]
-            basis = gf if goal else gq
-            update_c, update_d = iparams[6] != 0, iparams[7] != 0
-            _control(0, basis, gsub, c, d, w, order, ds_ptr, ds_idx, beta, delta, update_c,
-                     update_d, scratch, tally)  # fmt: skip
+            _control(0, gf if goal else gq, gsub, c, d, w, order, ds_ptr, ds_idx, beta, delta,
+                     update_c, update_d, scratch, tally)  # fmt: skip
         steps += 1
+        ended = term[s, a] or trunc[s, a]
         s = s2
         if ended:
             break
