@@ -9,6 +9,7 @@ from __future__ import annotations
 import pickle
 import re
 from operator import itemgetter
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -21,7 +22,7 @@ from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym import adapter
 from subgoal_rl.gym.adapter import shortest_episode
 from subgoal_rl.gym.detectors import Becomes, Enters, InfoKey
-from subgoal_rl.gym.learn_env import choose_path, graph_detectors, learn_env
+from subgoal_rl.gym.learn_env import choose_path, graph_detectors, learn_env, load_detectors
 
 from .conftest import REPO
 
@@ -113,3 +114,31 @@ def test_an_env_that_cannot_be_tabulated_is_an_error_unless_the_adapter_is_asked
     assert trial.path == "adapter" and trial.result.episodes == 3
     with pytest.raises(ParameterError, match="no Gymnasium environment 'NoSuchEnv-v0'"):
         learn_env("NoSuchEnv-v0", "east -> F", detectors, cfg)
+
+
+def test_detectors_are_loaded_from_a_module_or_a_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = tmp_path / "my_detectors.py"
+    path.write_text(
+        "from subgoal_rl.gym.detectors import InfoKey\n"
+        "DETECTORS = {'key1': InfoKey('picked', 1)}\n"
+        "NOT_A_MAPPING = 3\n"
+    )
+    want = {"key1": InfoKey("picked", 1)}
+    assert load_detectors(f"{path}:DETECTORS") == want
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert load_detectors("my_detectors:DETECTORS") == want
+    for spec, message in [
+        ("my_detectors", "must be given as module:object"),
+        (f"{path}:NOT_A_MAPPING", "must name a mapping of subgoal names to detectors, got int"),
+        (f"{path}:MISSING", "got NoneType"),
+        ("no_such_module_here:X", "cannot load the detectors' module 'no_such_module_here'"),
+        (f"{tmp_path / 'absent.py'}:X", "cannot load the detectors' module"),
+    ]:
+        with pytest.raises(ParameterError, match=re.escape(message)):
+            load_detectors(spec)
+    bad = tmp_path / "bad.py"
+    bad.write_text("def (:\n")
+    with pytest.raises(ParameterError, match="cannot load"):
+        load_detectors(f"{bad}:X")

@@ -15,6 +15,8 @@ from typing import Any
 import gymnasium
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
@@ -22,9 +24,13 @@ from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS, Problem
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym import ENV_IDS, GridWorldEnv, adapter, compiled
 from subgoal_rl.gym.adapter import AdapterResult
+from subgoal_rl.gym.detectors import Enters
 from subgoal_rl.gym.envs import key_detectors
 from subgoal_rl.gym.tabulate import UNEXPLORED, tabulate, time_limit
-from subgoal_rl.worlds import BUILTIN, load_world
+from subgoal_rl.worlds import BUILTIN, Dynamics, load_world
+
+from .conftest import budget
+from .strategies import corridor_worlds
 
 HAS_MINIGRID = importlib.util.find_spec("minigrid") is not None
 
@@ -135,6 +141,52 @@ def test_doorkey_is_identical_with_its_time_dependent_reward(size: int) -> None:
     problem = PROBLEMS[f"doorkey{size}"]()
     result = both(problem, "wrong-correct", LearnConfig(seed=1, episodes=12, max_steps=400))
     assert any(0.0 < r < 1.0 for r in result.returns)  # a goal reached, reward 1 - 0.9 t / T
+
+
+@budget(0.2)
+@given(
+    world=corridor_worlds(),
+    seed=st.integers(0, 2**64 - 1),
+    episodes=st.integers(1, 12),
+    max_steps=st.integers(1, 40),
+    limit=st.none() | st.integers(1, 40),
+    variant=st.sampled_from(["paper", "E-1", "epsilon-greedy", "shaping", "c-only"]),
+    cells=st.lists(st.integers(0, 200), max_size=3),
+)
+def test_identical_on_random_small_worlds(
+    world: tuple[Dynamics, SubgoalGraph],
+    seed: int,
+    episodes: int,
+    max_steps: int,
+    limit: int | None,
+    variant: str,
+    cells: list[int],
+) -> None:
+    """Random maps, subgoal DAGs, configs and time limits; key detectors, or "enter cell"
+    detectors on state indices (several may fire on one transition)."""
+    dyn, graph = world
+    if cells:
+        graph = SubgoalGraph.parse(" -> ".join(f"c{i}" for i in range(len(cells))) + " -> F")
+        detectors: dict[str, Any] = {
+            f"c{i}": Enters(cell % dyn.n_states) for i, cell in enumerate(cells)
+        }
+    else:
+        detectors = key_detectors(graph, dyn)
+    extra: dict[str, Any] = {
+        "paper": {},
+        "E-1": {"extensions": ("E-1",)},
+        "epsilon-greedy": {"selector": "epsilon-greedy", "epsilon": 0.3},
+        "shaping": {},
+        "c-only": {"control": "c-only", "beta": 0.5},
+    }[variant]
+    cfg = LearnConfig(episodes=episodes, seed=seed, max_steps=max_steps, alpha=0.5, **extra)
+    env: Any = GridWorldEnv(dyn)
+    if limit is not None:
+        env = gymnasium.wrappers.TimeLimit(env, limit)
+    shaping = variant == "shaping"
+    a = adapter.learn(env, graph, detectors, cfg, shaping=shaping)
+    b = compiled.learn(env, graph, detectors, cfg, shaping=shaping)
+    assert_same(a, b)
 
 
 def test_shaping_baseline_is_identical() -> None:

@@ -10,13 +10,18 @@ give the same result, bit for bit, on a deterministic environment.
 (slip, extension E-2) or only the reference engine judges (the rejected E-1 candidates),
 which go to the adapter. An environment that cannot be tabulated raises the tabulator's
 one-line :class:`~subgoal_rl.errors.ParameterError`; it never falls back silently: pass
-``path="adapter"`` to run it there.
+``path="adapter"`` to run it there. :func:`load_detectors` reads the detectors from
+``module:object`` or ``file.py:object``, for a command line.
 """
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
 from typing import Literal
 
 import gymnasium
@@ -29,8 +34,9 @@ from subgoal_rl.gym.adapter import AdapterResult, Detector, Env, StateKey
 from subgoal_rl.gym.tabulate import DEFAULT_MAX_STATES
 from subgoal_rl.validate import FloatArray
 
-Path = Literal["auto", "tabulated", "adapter"]
-PATHS: tuple[Path, ...] = ("auto", "tabulated", "adapter")
+Route = Literal["auto", "tabulated", "adapter"]
+"""Which path a trial runs on (``"auto"``: chosen by :func:`choose_path`)."""
+ROUTES: tuple[Route, ...] = ("auto", "tabulated", "adapter")
 
 
 @dataclass(frozen=True)
@@ -44,7 +50,7 @@ class EnvTrial:
     """
 
     graph: SubgoalGraph
-    path: Path
+    path: Route
     result: AdapterResult
 
     @property
@@ -73,6 +79,54 @@ def make_env(env_or_id: Env | str) -> Env:
     return env
 
 
+def load_detectors(spec: str) -> Mapping[str, Detector]:
+    """The mapping of detectors named by ``spec``: ``module:object`` or ``path/file.py:object``.
+
+    For a command line's ``--detectors``: the module is imported (the file run as a module),
+    and its ``object`` must be a mapping of subgoal names to callables.
+
+    Raises:
+        ParameterError: a spec without ``:``, a module or file that cannot be loaded (or has a
+            syntax error), or an object that is missing or not a mapping of names to callables.
+    """
+    where, sep, name = spec.rpartition(":")
+    if not sep or not where or not name:
+        raise ParameterError(
+            f"detectors must be given as module:object or file.py:object, got {spec!r}"
+        )
+    try:
+        if where.endswith(".py"):
+            module = _module_of_file(Path(where))
+        else:
+            module = importlib.import_module(where)
+    except (ImportError, OSError, SyntaxError) as err:
+        raise ParameterError(f"cannot load the detectors' module {where!r}: {err}") from None
+    found = getattr(module, name, None)
+    if not isinstance(found, Mapping) or not all(
+        isinstance(k, str) and callable(v) for k, v in found.items()
+    ):
+        raise ParameterError(
+            f"{spec!r} must name a mapping of subgoal names to detectors, "
+            f"got {type(found).__name__}"
+        )
+    return found
+
+
+def _module_of_file(path: Path) -> ModuleType:
+    """Run a Python file as a module (not added to ``sys.modules``).
+
+    Raises:
+        OSError: the file cannot be read.
+        ImportError: it is not a Python file.
+    """
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"not a Python file: {path}")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def graph_detectors(graph: SubgoalGraph, detectors: Mapping[str, Detector]) -> dict[str, Detector]:
     """The detectors of the graph's subgoals; detectors of other subgoals are left out.
 
@@ -88,14 +142,14 @@ def graph_detectors(graph: SubgoalGraph, detectors: Mapping[str, Detector]) -> d
     return {name: detectors[name] for name in graph.subgoals}
 
 
-def choose_path(path: str, config: TrialConfig) -> Path:
+def choose_path(path: str, config: TrialConfig) -> Route:
     """The path a trial runs on: ``path``, or for ``"auto"`` what :func:`learn_env` says.
 
     Raises:
         ParameterError: an unknown path, or ``"tabulated"`` for a config it cannot run.
     """
-    if path not in PATHS:
-        raise ParameterError(f"path must be one of {list(PATHS)}, got {path!r}")
+    if path not in ROUTES:
+        raise ParameterError(f"path must be one of {list(ROUTES)}, got {path!r}")
     adapter_only = bool(config.slip) or config.judgement not in ("paper", "goal")
     if path == "tabulated" and adapter_only:
         raise ParameterError(
@@ -117,7 +171,7 @@ def learn_env(
     actions: Sequence[int] | None = None,
     reset_seed: int | None = None,
     optimal_length: int | None = None,
-    path: Path = "auto",
+    path: Route = "auto",
     max_states: int = DEFAULT_MAX_STATES,
 ) -> EnvTrial:
     """Run one trial of controlled subgoal use on a Gymnasium environment.
