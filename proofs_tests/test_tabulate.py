@@ -239,8 +239,42 @@ def test_a_stochastic_transition_table_is_refused() -> None:
 
 
 def test_a_random_env_without_p_is_refused() -> None:
-    with pytest.raises(ParameterError, match=r"cannot tabulate _Coin: it is not deterministic"):
+    reasons = r"(it is not deterministic|its transitions are not a function of the tabular state)"
+    with pytest.raises(ParameterError, match=rf"cannot tabulate _Coin: {reasons}"):
         _learn(_Coin())
+
+
+class _HiddenSwitch(gymnasium.Env[int, int]):
+    """Cells 0..5; action 2 flips a switch the observation does not show; action 1 moves
+    right only while it is on, action 0 left. Deterministic, but the cell is not Markov."""
+
+    observation_space = gymnasium.spaces.Discrete(6)
+    action_space = gymnasium.spaces.Discrete(3)
+
+    def reset(self, *, seed: int | None = None, options: Any = None) -> tuple[int, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._cell, self._on = 0, False
+        return 0, {}
+
+    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+        if action == 2:
+            self._on = not self._on
+        elif action == 1 and self._on:
+            self._cell = min(5, self._cell + 1)
+        elif action == 0:
+            self._cell = max(0, self._cell - 1)
+        return self._cell, float(self._cell == 5), self._cell == 5, False, {}
+
+
+def test_a_state_that_is_not_markov_is_refused() -> None:
+    with pytest.raises(
+        ParameterError,
+        match=r"cannot tabulate _HiddenSwitch: its transitions are not a function of the "
+        r"tabular state \(action \d from \d gave",
+    ):
+        _learn(_HiddenSwitch())
+    graph = SubgoalGraph.parse("a -> F")
+    adapter.learn(_HiddenSwitch(), graph, {"a": Enters(3)}, LearnConfig(episodes=2))  # runs
 
 
 def test_an_unhashable_state_is_refused() -> None:

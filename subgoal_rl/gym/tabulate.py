@@ -21,10 +21,11 @@ What may depend on the step number t of the episode is modelled, not explored:
 
 Every x is stepped once per action, at the earliest step it can be reached, so a time limit
 or a time-dependent reward that is neither of these is not seen: it must be a ``TimeLimit``.
-An environment that cannot be tabulated raises :class:`~subgoal_rl.errors.ParameterError`
+That x is Markov is checked by sampling (:meth:`_Explorer._check_again`), not proven. An
+environment that cannot be tabulated raises :class:`~subgoal_rl.errors.ParameterError`
 naming the reason (a stochastic transition table ``P``, a replay that does not come back to
-the same state, an unhashable state, more states than ``max_states``); nothing falls back to
-the adapter silently.
+the same state, a step taken again that differs, an unhashable state, more states than
+``max_states``); nothing falls back to the adapter silently.
 """
 
 from __future__ import annotations
@@ -354,6 +355,7 @@ class _Explorer:
     timed_rewards: bool
     grow: _Growing = field(default_factory=_Growing)
     cache: dict[tuple[int, int], Sample] = field(default_factory=dict)
+    checks: int = 0
 
     def transition(self, xr: int, j: int) -> Sample:
         """The step of column j from x row ``xr`` (whose path is known), sampled if new.
@@ -375,7 +377,9 @@ class _Explorer:
         """Step from where the env stands while it has actions not yet stepped.
 
         Only steps that end before the horizon: no time limit cuts them (the transitions are
-        the same at every step, time limits and Minigrid's reward aside).
+        the same at every step, time limits and Minigrid's reward aside). Where every action
+        was stepped, the walk goes on by one already tabulated (:meth:`_check_again`): each new
+        sample earns one such check, so checking at most doubles the steps.
         """
         while self.replay.at is not None:
             x, t = self.replay.at
@@ -384,8 +388,35 @@ class _Explorer:
                 return
             j = next((j for j in range(len(self.actions)) if (xr, j) not in self.cache), None)
             if j is None:
-                return
+                if self.checks <= 0:
+                    return
+                self.checks -= 1
+                self._check_again(xr, self.checks % len(self.actions))
+                continue
             self.cache[xr, j] = self._record(self.replay.step(self.actions[j]))
+            self.checks += 1
+
+    def _check_again(self, xr: int, j: int) -> None:
+        """Step column j, already tabulated, again from here (another history) and compare.
+
+        A sampled check that the env is deterministic and x Markov: the same x must have the
+        same transitions however it was reached (a timed reward depends on the step).
+
+        Raises:
+            ParameterError: the step differs from the tabulated one.
+        """
+        x2r, reward, timed, term, trunc, _ = self._record(self.replay.step(self.actions[j]))
+        x2r0, reward0, timed0, term0, trunc0, _ = self.cache[xr, j]
+        if (x2r, timed, term, trunc) != (x2r0, timed0, term0, trunc0) or (
+            not timed and reward != reward0
+        ):
+            obs = self.grow.observations
+            raise ParameterError(
+                f"cannot tabulate {_env_name(self.replay.env)}: its transitions are not a "
+                f"function of the tabular state (action {self.actions[j]} from {obs[xr]!r} gave "
+                f"{obs[x2r]!r}, reward {reward!r}, here, and {obs[x2r0]!r}, reward {reward0!r}, "
+                "before): the env is random, or state_key leaves out what they depend on"
+            )
 
     def _sample(self, xr: int, j: int) -> Sample:
         """Step column j from x row ``xr`` in the env (replaying its path unless it is there)."""
