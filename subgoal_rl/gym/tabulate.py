@@ -170,6 +170,10 @@ def _env_name(env: Env) -> str:
     return repr(spec.id) if spec is not None else type(env.unwrapped).__name__
 
 
+Step = tuple[Hashable, float, bool, bool, dict[str, Any], int]
+"""One env step: (x', reward, terminated, truncated, info, the step's number since the reset)."""
+
+
 class _Replayer:
     """Reaches a tabulated x again by resetting with the seed and replaying its actions.
 
@@ -188,7 +192,7 @@ class _Replayer:
         self.at = (x, 0)
         return x
 
-    def step_from(self, x: Hashable, path: Sequence[int], action: int) -> tuple[Any, ...]:
+    def step_from(self, x: Hashable, path: Sequence[int], action: int) -> Step:
         """Step ``action`` from x reached by ``path`` (replayed unless the env stands there).
 
         Returns:
@@ -211,13 +215,14 @@ class _Replayer:
             self.at = (x, len(path))
         return self.step(action)
 
-    def step(self, action: int) -> tuple[Any, ...]:
-        """Step ``action`` where the env stands (``at`` is not None).
+    def step(self, action: int) -> Step:
+        """Step ``action`` where the env stands (after a step that did not end, or a reset).
 
-        Returns:
-            (x', reward, terminated, truncated, info, the step's number since the reset).
+        Raises:
+            RuntimeError: the env stands nowhere (after an ending step): a bug of the caller.
         """
-        assert self.at is not None
+        if self.at is None:
+            raise RuntimeError("the env must be reset or replayed before it is stepped")
         t = self.at[1] + 1
         obs, reward, terminated, truncated, info = self.env.step(action)
         x2 = hashable(self.key(obs, self.env), self.env)
@@ -261,14 +266,13 @@ class _Growing:
             self.observations.append(x)
         return r
 
-    def state(self, xr: int, mask: int) -> tuple[int, bool]:
-        """The index of state (x row, mask) and whether it is new."""
+    def state(self, xr: int, mask: int) -> int:
+        """The index of state (x row, mask), added if new."""
         s = self.index.get((xr, mask))
-        if s is not None:
-            return s, False
-        s = self.index[xr, mask] = len(self.states)
-        self.states.append((self.observations[xr], mask))
-        return s, True
+        if s is None:
+            s = self.index[xr, mask] = len(self.states)
+            self.states.append((self.observations[xr], mask))
+        return s
 
 
 def tabulate(
@@ -319,7 +323,7 @@ def tabulate(
         for j, act in enumerate(actions):
             x2r, reward, timed, term, trunc, info = explore.transition(xr, j)
             hits = achieved(detectors, mask, x, act, grow.observations[x2r], info)
-            s2, _ = grow.state(x2r, mask | hits)
+            s2 = grow.state(x2r, mask | hits)
             row.append((s2, reward, timed, term, trunc, hits))
             if len(grow.states) > max_states:
                 raise ParameterError(
@@ -423,7 +427,7 @@ class _Explorer:
         x = self.grow.observations[xr]
         return self._record(self.replay.step_from(x, self.grow.x_path[xr], self.actions[j]))
 
-    def _record(self, step: tuple[Any, ...]) -> Sample:
+    def _record(self, step: Step) -> Sample:
         """The sample of an env step (x', reward, terminated, truncated, info, step number).
 
         Raises:
