@@ -189,6 +189,17 @@ def test_identical_on_random_small_worlds(
     assert_same(a, b)
 
 
+def test_a_reset_seed_other_than_the_run_seed_and_progress() -> None:
+    problem = PROBLEMS["taxi"]()
+    both(problem, "correct", LearnConfig(seed=0, episodes=8), reset_seed=7)
+    graph = SubgoalGraph.parse("key1 -> F")
+    detectors = {"key1": PROBLEMS["gw2"]().detectors["key1"]}
+    calls: list[int] = []
+    compiled.learn(GridWorldEnv("gw2"), graph, detectors, LearnConfig(episodes=70),
+                   progress=calls.append)  # fmt: skip
+    assert calls == list(range(1, 71))
+
+
 def test_shaping_baseline_is_identical() -> None:
     problem = PROBLEMS["gw2"]()
     both(problem, "wrong-correct", LearnConfig(seed=9, episodes=30), shaping=True)
