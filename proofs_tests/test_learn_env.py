@@ -80,6 +80,21 @@ def test_info_key_detectors_give_the_key_detectors_results() -> None:
     assert got.result.q.tobytes() == want.q.tobytes()
 
 
+def test_the_shortest_episode_is_found_on_either_path() -> None:
+    cfg = LearnConfig(seed=1, episodes=5, max_episodes=400)
+    detectors = PROBLEMS["gw2"]().detectors
+    trials = [
+        learn_env(
+            "subgoal_rl/GW2-v0", "key1 -> F", detectors, cfg, optimal_length="shortest", path=path
+        )
+        for path in ("auto", "adapter")
+    ]
+    assert trials[0].path == "tabulated"
+    assert [t.result.optimal_length for t in trials] == [16, 16]
+    assert trials[0].result.first_optimal == trials[1].result.first_optimal is not None
+    assert trials[0].result.d.tobytes() == trials[1].result.d.tobytes()
+
+
 def test_detectors_of_other_subgoals_are_ignored_and_missing_ones_named() -> None:
     detectors = PROBLEMS["gw2"]().detectors  # key1 and key2
     graph = SubgoalGraph.parse("key2 -> F")

@@ -26,7 +26,7 @@ from subgoal_rl.gym import ENV_IDS, GridWorldEnv, adapter, compiled
 from subgoal_rl.gym.adapter import AdapterResult
 from subgoal_rl.gym.detectors import Enters
 from subgoal_rl.gym.envs import key_detectors
-from subgoal_rl.gym.tabulate import UNEXPLORED, tabulate, time_limit
+from subgoal_rl.gym.tabulate import UNEXPLORED, shortest_length, tabulate, time_limit
 from subgoal_rl.worlds import BUILTIN, Dynamics, load_world
 
 from .conftest import budget
@@ -198,6 +198,23 @@ def test_a_reset_seed_other_than_the_run_seed_and_progress() -> None:
     compiled.learn(GridWorldEnv("gw2"), graph, detectors, LearnConfig(episodes=70),
                    progress=calls.append)  # fmt: skip
     assert calls == list(range(1, 71))
+
+
+@pytest.mark.parametrize("name", ["gw1", "gw2", "gw2x", "taxi", "doorkey5"])
+def test_the_shortest_episode_on_the_tables_is_the_adapters(name: str) -> None:
+    if name.startswith("doorkey") and not HAS_MINIGRID:
+        pytest.skip("minigrid is not installed")
+    problem = PROBLEMS[name]()
+    env = problem.make_env()
+    key = adapter.tabular_key(env, problem.state_key)
+    acts = adapter.action_list(env, problem.actions)
+    for seed in (0, 1):
+        tables = tabulate(env, (), [], key, acts, seed, 200)
+        want = adapter.shortest_episode(env, seed, state_key=problem.state_key, actions=acts)
+        assert shortest_length(tables) == want
+    if name in BUILTIN:
+        assert want == load_world(name).optimal_length
+    assert shortest_length(tabulate(env, (), [], key, acts, 0, 3)) is None  # beyond the horizon
 
 
 def test_shaping_baseline_is_identical() -> None:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Hashable, Mapping, Sequence
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -53,7 +53,7 @@ from subgoal_rl.gym.adapter import (
     shaping_bonus,
     tabular_key,
 )
-from subgoal_rl.gym.tabulate import DEFAULT_MAX_STATES, EnvTables, tabulate
+from subgoal_rl.gym.tabulate import DEFAULT_MAX_STATES, EnvTables, shortest_length, tabulate
 from subgoal_rl.loop import Progress
 from subgoal_rl.rng import MASK64
 from subgoal_rl.validate import FloatArray, IntArray
@@ -568,7 +568,7 @@ def learn(
     state_key: StateKey | None = None,
     actions: Sequence[int] | None = None,
     reset_seed: int | None = None,
-    optimal_length: int | None = None,
+    optimal_length: int | Literal["shortest"] | None = None,
     shaping: bool = False,
     max_states: int = DEFAULT_MAX_STATES,
     progress: Progress | None = None,
@@ -576,8 +576,9 @@ def learn(
     """:func:`subgoal_rl.gym.adapter.learn` on the tabulated path: tabulate, then learn compiled.
 
     The arguments and the result are the adapter's (``max_states``: the cap of
-    :func:`~subgoal_rl.gym.tabulate.tabulate`); so is the result, bit for bit, on a
-    deterministic environment.
+    :func:`~subgoal_rl.gym.tabulate.tabulate`; ``optimal_length="shortest"``: the shortest
+    episode on the tables, :func:`~subgoal_rl.gym.tabulate.shortest_length`); so is the
+    result, bit for bit, on a deterministic environment.
 
     Raises:
         ParameterError: as the adapter, or the environment cannot be tabulated (the message
@@ -590,6 +591,7 @@ def learn(
     acts = action_list(env, actions)
     seed = cfg.seed if reset_seed is None else reset_seed
     tables = tabulate(env, graph.subgoals, detect, key, acts, seed, cfg.max_steps, max_states)
+    optimum = shortest_length(tables) if optimal_length == "shortest" else optimal_length
     return run_tables(
-        tables, graph, cfg, optimal_length=optimal_length, shaping=shaping, progress=progress
+        tables, graph, cfg, optimal_length=optimum, shaping=shaping, progress=progress
     )

@@ -170,7 +170,7 @@ def learn_env(
     state_key: StateKey | None = None,
     actions: Sequence[int] | None = None,
     reset_seed: int | None = None,
-    optimal_length: int | None = None,
+    optimal_length: int | Literal["shortest"] | None = None,
     path: Route = "auto",
     max_states: int = DEFAULT_MAX_STATES,
 ) -> EnvTrial:
@@ -185,7 +185,9 @@ def learn_env(
         state_key: ``(obs, env) -> x``; needed when the observation space is not Discrete.
         actions: the env actions to learn over (default: all of a Discrete space).
         reset_seed: the seed of every reset (default: ``config.seed``).
-        optimal_length: the shortest episode length, when known (enables ``first_optimal``).
+        optimal_length: the shortest episode length, when known (enables ``first_optimal``);
+            ``"shortest"`` finds it: on the tables, or by the adapter's breadth-first
+            :func:`~subgoal_rl.gym.adapter.shortest_episode` (deterministic envs only).
         path: ``"auto"``, ``"tabulated"`` or ``"adapter"`` (see the module's text).
         max_states: the tabulated path's cap on states (x, mask).
 
@@ -203,6 +205,10 @@ def learn_env(
     env = make_env(env_or_id)
     given = graph_detectors(graph, detectors)
     if chosen == "adapter":
+        if optimal_length == "shortest":
+            seed = cfg.seed if reset_seed is None else reset_seed
+            optimal_length = adapter.shortest_episode(env, seed, state_key=state_key,
+                                                      actions=actions)  # fmt: skip
         result = adapter.learn(env, graph, given, cfg, state_key=state_key, actions=actions,
                                reset_seed=reset_seed, optimal_length=optimal_length)  # fmt: skip
     else:

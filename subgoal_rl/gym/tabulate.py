@@ -481,3 +481,32 @@ def _freeze(
         time_limit=limit,
         step_reward=step_reward,
     )
+
+
+def shortest_length(tables: EnvTables) -> int | None:
+    """The fewest steps from the reset to a terminating transition, within the horizon.
+
+    :func:`subgoal_rl.gym.adapter.shortest_episode` on the tables: breadth first over the
+    states, through transitions that do not end the episode.
+
+    Args:
+        tables: the tables.
+
+    Returns:
+        The length of a shortest terminating episode, or None if none ends within the horizon.
+    """
+    frontier: deque[tuple[int, int]] = deque([(tables.start, 0)])
+    seen = {tables.start}
+    while frontier:
+        s, depth = frontier.popleft()
+        if depth >= tables.horizon:
+            continue
+        if tables.terminated[s].any():
+            return depth + 1
+        for s2, trunc in zip(
+            tables.next_state[s].tolist(), tables.truncated[s].tolist(), strict=True
+        ):
+            if not trunc and s2 not in seen:
+                seen.add(s2)
+                frontier.append((s2, depth + 1))
+    return None
