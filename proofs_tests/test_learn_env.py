@@ -15,6 +15,7 @@ from typing import Any
 import gymnasium
 import pytest
 
+from subgoal_rl import engine
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
@@ -117,6 +118,14 @@ def test_the_path_choice() -> None:
         choose_path("tabulated", moved)
     with pytest.raises(ParameterError, match="path must be one of"):
         choose_path("fast", LearnConfig().checked(graph))
+
+
+def test_the_tabulated_path_without_numba_is_an_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(engine, "fast_available", lambda: False)
+    cfg = LearnConfig().checked(SubgoalGraph.parse("a -> F"))
+    with pytest.raises(ParameterError, match=r"the tabulated path needs numba .*path=\"adapter\""):
+        choose_path("auto", cfg)
+    assert choose_path("adapter", cfg) == "adapter"
 
 
 def test_an_env_that_cannot_be_tabulated_is_an_error_unless_the_adapter_is_asked() -> None:

@@ -26,10 +26,11 @@ from typing import Literal
 
 import gymnasium
 
+from subgoal_rl import engine
 from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym import adapter, compiled
+from subgoal_rl.gym import adapter
 from subgoal_rl.gym.adapter import AdapterResult, Detector, Env, StateKey
 from subgoal_rl.gym.tabulate import DEFAULT_MAX_STATES
 from subgoal_rl.validate import FloatArray
@@ -146,7 +147,8 @@ def choose_path(path: str, config: TrialConfig) -> Route:
     """The path a trial runs on: ``path``, or for ``"auto"`` what :func:`learn_env` says.
 
     Raises:
-        ParameterError: an unknown path, or ``"tabulated"`` for a config it cannot run.
+        ParameterError: an unknown path, ``"tabulated"`` for a config it cannot run, or the
+            tabulated path without numba.
     """
     if path not in ROUTES:
         raise ParameterError(f"path must be one of {list(ROUTES)}, got {path!r}")
@@ -156,9 +158,13 @@ def choose_path(path: str, config: TrialConfig) -> Route:
             "the tabulated path runs neither slip (E-2) nor the rejected E-1 candidates: "
             'use path="adapter"'
         )
-    if path == "auto":
-        return "adapter" if adapter_only else "tabulated"
-    return "tabulated" if path == "tabulated" else "adapter"
+    chosen: Route = "adapter" if path == "adapter" or adapter_only else "tabulated"
+    if chosen == "tabulated" and not engine.fast_available():
+        raise ParameterError(
+            'the tabulated path needs numba (the extra fast: pip install ".[fast]"); '
+            'or use path="adapter"'
+        )
+    return chosen
 
 
 def learn_env(
@@ -212,6 +218,8 @@ def learn_env(
         result = adapter.learn(env, graph, given, cfg, state_key=state_key, actions=actions,
                                reset_seed=reset_seed, optimal_length=optimal_length)  # fmt: skip
     else:
+        from subgoal_rl.gym import compiled  # imports numba
+
         result = compiled.learn(env, graph, given, cfg, state_key=state_key, actions=actions,
                                 reset_seed=reset_seed, optimal_length=optimal_length,
                                 max_states=max_states)  # fmt: skip
