@@ -20,8 +20,11 @@ the shaping bonus.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import sys
 from collections.abc import Callable, Hashable, Mapping, Sequence
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -308,8 +311,8 @@ def _episode(
     return state, steps, total
 
 
-@_jit
-def _run_table_episodes(
+@_jit_inline
+def _chunk(
     world: World,
     ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
     fparams: FloatArray,
@@ -357,6 +360,43 @@ def _run_table_episodes(
     rng[0] = state
     counters[0], counters[2], counters[3] = episode, first_arrival, first_optimal
     return ran
+
+
+HELPERS_DIGEST = hashlib.sha256(
+    b"".join(
+        Path(str(sys.modules[name].__file__)).read_bytes()
+        for name in ("subgoal_rl.fast", "subgoal_rl.rng", "subgoal_rl.equations")
+    )
+).hexdigest()
+"""SHA-256 of the sources of the compiled engine's helpers (and the constants they freeze)."""
+
+
+def _entry(helpers: str) -> Callable[..., int]:
+    """The kernel's compiled entry point (:func:`_chunk`), cached on disk per ``helpers``.
+
+    numba keys a cached function by its own file and bytecode only, not by the files of the
+    functions it inlines: without ``helpers`` (a closure variable, which numba's cache key
+    does include), an edit of :mod:`subgoal_rl.fast` would leave the old helpers in the
+    cached kernel.
+    """
+
+    @_jit
+    def run_table_episodes(
+        world: World,
+        ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
+        fparams: FloatArray,
+        iparams: IntArray,
+        learnt: Learnt,
+        out: tuple[FloatArray, FloatArray, IntArray, FloatArray],
+    ) -> int:
+        if helpers == "":  # never true; it makes ``helpers`` part of the cache key
+            return 0
+        return _chunk(world, ctrl, fparams, iparams, learnt, out)
+
+    return run_table_episodes
+
+
+_run_table_episodes = _entry(HELPERS_DIGEST)
 
 
 def _history(parts: list[FloatArray], episodes: int, width: int) -> FloatArray:
