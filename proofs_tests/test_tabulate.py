@@ -10,6 +10,7 @@ the verdicts. Episode counts are small so that the adapter's runs take seconds.
 from __future__ import annotations
 
 import importlib.util
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -342,3 +343,15 @@ def test_the_benchmark_of_the_tabulated_path_reports_its_ratios() -> None:
     lines: list[str] = []
     tabulated.print_tabulated(gw2, taxi, lines.append)
     assert "tabulated / fast" in lines[1] and "tabulating / adapter trial" in lines[2]
+
+
+def test_the_kernels_cache_key_holds_the_helpers_sources() -> None:
+    import hashlib
+
+    from subgoal_rl import equations, fast, rng
+
+    sources = b"".join(Path(str(m.__file__)).read_bytes() for m in (fast, rng, equations))
+    assert hashlib.sha256(sources).hexdigest() == compiled.HELPERS_DIGEST
+    closure = compiled._run_table_episodes.py_func.__closure__
+    assert closure is not None
+    assert [cell.cell_contents for cell in closure] == [compiled.HELPERS_DIGEST]
