@@ -1,13 +1,15 @@
-"""The top-level API (``subgoal_rl.learn``, ``subgoal_rl.audit``) and the README's Python.
+"""The top-level API (``subgoal_rl.learn``, ``subgoal_rl.audit_subgoals``) and the README's Python.
 
 Checks: the same trial whatever form the world and subgoals are given in, and the same as
-:func:`subgoal_rl.engine.run`; the columns of c and d are named; ``import subgoal_rl`` does not
-import the engines; ``subgoal_rl.audit`` is callable before and after its sub-package is
-imported; every Python block of the README runs.
+:func:`subgoal_rl.engine.run`; the columns of c and d are named; ``import subgoal_rl`` imports
+neither the engines nor numba, matplotlib or Gymnasium; the root's ``__all__`` is curated and
+documented; ``subgoal_rl.audit`` is the package and ``subgoal_rl.audit_subgoals`` the function,
+with the evidence as a keyword; every Python block of the README runs.
 """
 
 from __future__ import annotations
 
+import importlib
 import re
 import subprocess
 import sys
@@ -63,40 +65,106 @@ def test_learn_rejects_an_unknown_parameter() -> None:
         subgoal_rl.learn("gw2", epsiodes=3)
 
 
-def test_audit_is_callable_before_and_after_its_subpackage_is_imported() -> None:
-    """subgoal_rl.audit(...) is the function, and after `import subgoal_rl.audit.core` the
-    sub-package, callable alike; both give the report of subgoal_rl.audit.core.audit."""
-    code = (
-        "import subgoal_rl, types\n"
-        "kind = isinstance(subgoal_rl.audit, types.ModuleType)\n"
-        "a = subgoal_rl.audit('gw2', 'key1 -> F', seeds=2, episodes=20, engine='reference',"
-        " workers=1)\n"
-        "import subgoal_rl.audit.core as core\n"
-        "b = subgoal_rl.audit('gw2', 'correct', 2, episodes=20, engine='reference', workers=1)\n"
-        "c = core.audit('gw2', 'key1 -> F', 2, 20, engine='reference', workers=1)\n"
-        "strip = lambda r: [(s.name, s.verdict, s.d_median) for s in r.subgoal_audits]\n"
-        "print(kind, isinstance(subgoal_rl.audit, types.ModuleType), strip(a) == strip(b) =="
-        " strip(c))\n"
-    )
-    out = subprocess.run(
+def _run(code: str) -> str:
+    """The output of ``code`` run by a fresh interpreter in the checkout."""
+    return subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
     ).stdout
-    assert out.split() == ["False", "True", "True"]
 
 
-def test_import_subgoal_rl_stays_cheap() -> None:
-    """`import subgoal_rl` imports neither the API nor the engine choice nor the studies (the
-    Gymnasium registration of the extra "gym" imports the reference engine, no more)."""
-    code = (
-        "import sys, subgoal_rl\n"
-        "print([m for m in ('subgoal_rl.api', 'subgoal_rl.engine', 'subgoal_rl.fast',"
-        " 'subgoal_rl.audit', 'subgoal_rl.experiments', 'numba', 'matplotlib')"
-        " if m in sys.modules])\n"
-    )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
-    ).stdout
-    assert out.strip() == "[]"
+def test_audit_subgoals_is_the_audit_of_any_form_of_world_and_subgoals() -> None:
+    """subgoal_rl.audit_subgoals(world, subgoals, ...) is subgoal_rl.audit.core.audit of the
+    graph text, for graph text, a preset and a SubgoalGraph, a name and a map path."""
+    from subgoal_rl.audit.core import audit
+
+    quick = {"episodes": 20, "engine": "reference", "workers": 1}
+    path = ROOT / "subgoal_rl" / "worlds" / "maps" / "gw2.txt"
+    direct = audit(str(path), "key1 -> F", 2, **quick)
+    for subgoals in ("key1 -> F", "correct", SubgoalGraph.parse("key1 -> F")):
+        report = subgoal_rl.audit_subgoals(path, subgoals, 2, **quick)
+        assert report == direct, subgoals
+    by_name = subgoal_rl.audit_subgoals("gw2", "key1 -> F", seeds=2, **quick)
+    assert by_name.verdicts() == direct.verdicts()
+
+
+def test_audit_takes_the_evidence_as_a_keyword() -> None:
+    """evidence= is thresholds=Thresholds(evidence=...) (and sets the evidence of given
+    thresholds); a value outside EVIDENCE is a ParameterError naming the valid ones."""
+    from subgoal_rl.audit.rule import EVIDENCE, Thresholds
+
+    assert EVIDENCE == ("combined", "d", "share")
+    quick = {"seeds": 2, "episodes": 20, "engine": "reference", "workers": 1}
+    graph = "key1 -> key2 -> F"
+    for evidence in EVIDENCE:
+        keyword = subgoal_rl.audit_subgoals("gw2", graph, evidence=evidence, **quick)
+        spelt = subgoal_rl.audit_subgoals(
+            "gw2", graph, thresholds=Thresholds(evidence=evidence), **quick
+        )
+        assert keyword == spelt and keyword.thresholds.evidence == evidence
+    loose = Thresholds(decayed=1e-2, soft=0.5)
+    both = subgoal_rl.audit_subgoals("gw2", graph, evidence="d", thresholds=loose, **quick)
+    assert both.thresholds == replace(loose, evidence="d")
+    with pytest.raises(ParameterError, match="evidence must be one of combined, d, share"):
+        subgoal_rl.audit_subgoals("gw2", graph, evidence="dd", **quick)  # type: ignore[arg-type]
+
+
+def test_subgoal_rl_audit_is_the_package_only() -> None:
+    """subgoal_rl.audit is the audit package, an ordinary module (no callable module class)."""
+    import types
+
+    import subgoal_rl.audit
+
+    assert type(subgoal_rl.audit) is types.ModuleType
+    assert subgoal_rl.audit.Thresholds is subgoal_rl.Thresholds
+    assert not callable(subgoal_rl.audit)
+
+
+def test_import_subgoal_rl_stays_light() -> None:
+    """`import subgoal_rl` imports neither Gymnasium, matplotlib, numba nor pandas, nor the
+    API, the engines or the studies: the public names are imported on first use."""
+    heavy = (
+        "gymnasium", "matplotlib", "numba", "pandas", "subgoal_rl.api", "subgoal_rl.engine",
+        "subgoal_rl.fast", "subgoal_rl.gym", "subgoal_rl.audit", "subgoal_rl.experiments",
+    )  # fmt: skip
+    code = f"import sys, subgoal_rl\nprint([m for m in {heavy!r} if m in sys.modules])\n"
+    assert _run(code).strip() == "[]"
+    code = "import sys, subgoal_rl\nsubgoal_rl.learn\nprint('subgoal_rl.api' in sys.modules)\n"
+    assert _run(code).strip() == "True"
+
+
+def test_the_public_api_is_curated() -> None:
+    """Every name of __all__ exists, has a docstring and a row in the API reference's top
+    page; dir() shows no helper of the root module (Any, TYPE_CHECKING, annotations ...)."""
+    page = (ROOT / "docs" / "api" / "top-level.md").read_text(encoding="utf-8")
+    for name in subgoal_rl.__all__:
+        value = getattr(subgoal_rl, name)
+        if name not in ("SPEC_VERSION", "__version__"):
+            assert (value.__doc__ or "").strip(), name
+        assert f"| `{name}` |" in page, f"docs/api/top-level.md has no row for {name}"
+    code = "import subgoal_rl\nprint(' '.join(n for n in dir(subgoal_rl) if n[0] != '_'))\n"
+    public = set(_run(code).split())
+    assert public == set(subgoal_rl.__all__) - {"__version__"}
+    with pytest.raises(AttributeError, match="has no attribute 'Trail'"):
+        subgoal_rl.Trail  # noqa: B018
+
+
+def test_the_lazy_names_are_the_checkers_imports() -> None:
+    """The root's lazy table (_HOMES) is its TYPE_CHECKING imports, name for name and module
+    for module, and together with the versions it is __all__ (so mypy sees what runs)."""
+    import ast
+
+    tree = ast.parse((ROOT / "subgoal_rl" / "__init__.py").read_text(encoding="utf-8"))
+    block = next(n for n in tree.body if isinstance(n, ast.If))
+    imported = {
+        alias.name: node.module
+        for node in block.body
+        if isinstance(node, ast.ImportFrom)
+        for alias in node.names
+    }
+    assert imported == subgoal_rl._HOMES
+    assert set(subgoal_rl.__all__) == {*subgoal_rl._HOMES, "SPEC_VERSION", "__version__"}
+    for name, home in subgoal_rl._HOMES.items():
+        assert getattr(subgoal_rl, name) is getattr(importlib.import_module(home), name)
 
 
 def _python_blocks(text: str) -> list[str]:

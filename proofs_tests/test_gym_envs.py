@@ -153,7 +153,3 @@ def test_make_works_after_importing_the_gym_package_or_with_the_module_prefix() 
     assert int(_python(prefix)) == WORLDS["gw2x"].start
     assert int(_python(package)) == WORLDS["gw3"].start
 
-
-def test_make_works_after_import_subgoal_rl() -> None:
-    code = "import gymnasium, subgoal_rl\nprint(gymnasium.make('subgoal_rl/GW1-v0').reset()[0])\n"
-    assert int(_python(code)) == WORLDS["gw1"].start

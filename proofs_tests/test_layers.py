@@ -2,16 +2,17 @@
 
 The layers, from the bottom (README, "Layout"):
 
-0. core: the equations and everything they stand on (``errors``, ``validate``, ``equations``,
-   ``graph``, ``rng``, ``extensions``, ``control``, ``config``, ``loop``, ``records``,
-   ``worlds/``);
+0. core: the versions (``_version``), the equations and everything they stand on
+   (``errors``, ``validate``, ``equations``, ``graph``, ``rng``, ``extensions``, ``control``,
+   ``config``, ``loop``, ``records``, ``worlds/``);
 1. engines: ``learner`` (the reference engine), ``fast`` (numba), ``engine`` (the choice);
 2. integrations: ``gym/`` (Gymnasium), ``conformance/`` (the porting kit);
 3. studies: ``experiments/``, ``audit/``, ``benchmark/``;
 4. interface: ``commands/``, ``cli``, ``__main__``, ``api`` (``subgoal_rl.learn`` / ``audit``).
 
-The package's ``__init__`` holds the versions (importable from every layer), the Gymnasium
-registration (it imports ``gym/``) and ``learn`` and ``audit``, which import ``api`` when called.
+The package's ``__init__`` re-exports the versions (importable from every layer) and imports
+each other public name (``learn``, ``audit_subgoals``, the result types ...) from its home
+module on first use, so that it imports no layer above the core.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "subgoal_rl"
 LAYERS: dict[str, int] = {
     **dict.fromkeys(
         (
+            "_version",
             "errors",
             "validate",
             "equations",

@@ -1,17 +1,18 @@
-"""The top-level Python API: :func:`learn` one trial and :func:`audit` a graph's subgoals.
+"""The top-level Python API: :func:`learn` one trial, :func:`audit_subgoals` a graph's subgoals.
 
 Both take a world as a built-in name (``"gw2"``), a map path, or (``learn`` only) a
 :class:`~subgoal_rl.worlds.dynamics.Dynamics`, and subgoals as graph text
 (``"key1 -> key2 -> F"``), a preset of the paper (``"correct-wrong"``) or a
-:class:`~subgoal_rl.graph.SubgoalGraph`. ``subgoal_rl.learn`` and ``subgoal_rl.audit`` call
-them (importing this module only when called, so that ``import subgoal_rl`` stays cheap).
+:class:`~subgoal_rl.graph.SubgoalGraph`. They are ``subgoal_rl.learn`` and
+``subgoal_rl.audit_subgoals`` (the package imports this module on first use, so that
+``import subgoal_rl`` stays light).
 """
 
 from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,9 +26,19 @@ from subgoal_rl.validate import FloatArray
 
 if TYPE_CHECKING:
     from subgoal_rl.audit.core import AuditReport
+    from subgoal_rl.audit.rule import Evidence, Thresholds
     from subgoal_rl.learner import TrialResult
 
-__all__ = ["Reading", "Subgoals", "Trial", "World", "as_dynamics", "as_graph", "audit", "learn"]
+__all__ = [
+    "Reading",
+    "Subgoals",
+    "Trial",
+    "World",
+    "as_dynamics",
+    "as_graph",
+    "audit_subgoals",
+    "learn",
+]
 
 
 @dataclass(frozen=True)
@@ -287,11 +298,14 @@ def _config(params: dict[str, Any]) -> LearnConfig:
     return LearnConfig(**params)
 
 
-def audit(
+def audit_subgoals(
     world: str | Path,
     subgoals: Subgoals,
     seeds: int | Sequence[int] = 10,
     episodes: int | None = None,
+    *,
+    evidence: Evidence | None = None,
+    thresholds: Thresholds | None = None,
     **options: Any,
 ) -> AuditReport:
     """Audit the subgoals of a graph (:func:`subgoal_rl.audit.core.audit`, docs/audit.md).
@@ -301,18 +315,26 @@ def audit(
         subgoals: graph text, a preset of the paper, or a SubgoalGraph.
         seeds: N (seeds 0..N-1) or the seeds.
         episodes: the horizon (default: the world's, 10000 on gw1, else 1000).
-        **options: the keyword options of :func:`subgoal_rl.audit.core.audit` (``config=``,
-            ``engine=``, ``workers=``, ``progress=``, ``thresholds=`` ...).
+        evidence: what the harm test reads (``subgoal_rl.audit.rule.EVIDENCE``):
+            ``"combined"`` (the default), ``"d"`` or ``"share"``, as ``--evidence``; it sets
+            the ``evidence`` of ``thresholds`` (default: the rule's thresholds).
+        thresholds: the thresholds of the rule (:class:`subgoal_rl.audit.rule.Thresholds`).
+        **options: the other keyword options of :func:`subgoal_rl.audit.core.audit`
+            (``config=``, ``engine=``, ``workers=``, ``progress=`` ...).
 
     Returns:
         The report; ``subgoal_rl.audit.render.render(report)`` is its text table.
 
     Raises:
         GraphError: an invalid or empty graph, or a subgoal not on the map.
-        ParameterError: invalid seeds, horizon, parameters or thresholds.
+        ParameterError: invalid seeds, horizon, parameters, thresholds or evidence.
         MapError: an invalid map file.
     """
     from subgoal_rl.audit import subgoals_text
-    from subgoal_rl.audit.core import audit as run_audit
+    from subgoal_rl.audit.core import audit
+    from subgoal_rl.audit.rule import Thresholds
 
-    return run_audit(str(world), subgoals_text(subgoals), seeds, episodes, **options)
+    if evidence is not None:
+        thresholds = replace(thresholds or Thresholds(), evidence=evidence).checked()
+    text = subgoals_text(subgoals)
+    return audit(str(world), text, seeds, episodes, thresholds=thresholds, **options)

@@ -18,7 +18,7 @@ import sys
 import threading
 from collections.abc import Sequence
 
-from subgoal_rl import __version__
+from subgoal_rl._version import __version__
 from subgoal_rl.errors import SubgoalRLError
 from subgoal_rl.experiments import progress
 

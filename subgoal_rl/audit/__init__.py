@@ -3,16 +3,11 @@
 :func:`audit` runs a graph over seeds, with each subgoal left out and without subgoals, and
 applies the verdict rule of :mod:`subgoal_rl.audit.rule` (``docs/audit.md``);
 :func:`subgoal_rl.audit.validation.validate` checks the rule against Tables 2-5 of the paper.
+:func:`subgoal_rl.audit_subgoals` is :func:`audit` with a world and subgoals in any form that
+:func:`subgoal_rl.learn` takes, and the evidence as a keyword.
 """
 
-import sys
-import types
-from collections.abc import Sequence
-from pathlib import Path
-from typing import Any
-
 from subgoal_rl.audit.core import (
-    DEFAULT_SEEDS,
     ArrayOutcome,
     AuditPlan,
     AuditReport,
@@ -55,25 +50,3 @@ def subgoals_text(subgoals: str | SubgoalGraph) -> str:
     if isinstance(subgoals, SubgoalGraph):
         return subgoals.to_text()
     return PRESETS.get(subgoals, subgoals)
-
-
-class _CallablePackage(types.ModuleType):
-    """This sub-package, callable as the function :func:`subgoal_rl.audit`.
-
-    Importing ``subgoal_rl.audit`` rebinds the name ``audit`` of the top-level package (the
-    function :func:`subgoal_rl.audit`) to this sub-package; calling it does the same.
-    """
-
-    def __call__(
-        self,
-        world: str | Path,
-        subgoals: str | SubgoalGraph,
-        seeds: int | Sequence[int] = DEFAULT_SEEDS,
-        episodes: int | None = None,
-        **options: Any,
-    ) -> AuditReport:
-        """:func:`subgoal_rl.audit.core.audit` of ``world`` (a name or path) and ``subgoals``."""
-        return audit(str(world), subgoals_text(subgoals), seeds, episodes, **options)
-
-
-sys.modules[__name__].__class__ = _CallablePackage

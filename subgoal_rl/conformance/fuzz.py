@@ -19,7 +19,7 @@ import random
 from collections.abc import Callable
 from typing import Any
 
-from subgoal_rl import SPEC_VERSION
+from subgoal_rl._version import SPEC_VERSION
 from subgoal_rl.conformance import codec
 from subgoal_rl.conformance.cases.graph import random_dag
 from subgoal_rl.conformance.cases.model import FUNCTIONS, Case

@@ -11,7 +11,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from subgoal_rl import SPEC_VERSION
+from subgoal_rl._version import SPEC_VERSION
 from subgoal_rl.conformance import codec
 from subgoal_rl.conformance.cases import FUNCTIONS, SUITES, VARIANTS, Case, all_cases
 from subgoal_rl.conformance.reference import answer

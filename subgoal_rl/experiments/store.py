@@ -22,7 +22,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from subgoal_rl import SPEC_VERSION, __version__
+from subgoal_rl._version import SPEC_VERSION, __version__
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments.backends import Job, Summary
 from subgoal_rl.graph import SubgoalGraph
