@@ -12,11 +12,16 @@ theme:
     - navigation.sections
     - content.code.copy
 
+# The pages link to files of the checkout outside docs/ (../spec/..., ../ports/js/README.md):
+# the hooks put those files in the site under repository/ and point the links at them, so a
+# link to a missing page is an error; `python -m tools.site_check build/site` checks every
+# link and anchor of the built HTML, and that no raw Sphinx role is shown.
+hooks:
+  - tools/site_hooks.py
+
 validation:
-  # The pages link to the specification and the tests (../spec/..., ../proofs_tests/...),
-  # which are files of the checkout, not pages of the site: only an info line for those.
   links:
-    not_found: info
+    not_found: warn
     absolute_links: info
     unrecognized_links: info
 
@@ -42,6 +47,9 @@ nav:
       - Experiments: api/experiments.md
       - Audit: api/audit.md
       - Gymnasium: api/gym.md
+      - Conformance: api/conformance.md
+      - Benchmark: api/benchmark.md
+      - Command line: api/commands.md
 
 plugins:
   - search
@@ -51,6 +59,9 @@ plugins:
           paths: [.]
           options:
             docstring_style: google
+            # The docstrings' Sphinx roles (:func:`learn` ...) become links (tools/griffe_roles.py).
+            extensions:
+              - tools/griffe_roles.py:SphinxRoles
             docstring_options:
               # "engine, workers, cache, progress: ..." documents several parameters at once
               warn_unknown_params: false
