@@ -22,7 +22,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from subgoal_rl import SPEC_VERSION, __version__, records, validate
+from subgoal_rl import records, validate
+from subgoal_rl._version import SPEC_VERSION, __version__
 from subgoal_rl.audit.rule import (
     BOOTSTRAP_RESAMPLES,
     Agreement,

@@ -32,7 +32,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from subgoal_rl import SPEC_VERSION, __version__
+from subgoal_rl._version import SPEC_VERSION, __version__
 from subgoal_rl.config import TrialConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments.backends import Job, Runs, Summary
