@@ -30,7 +30,12 @@ nav:
   - The equations (math): method.md
   - Equations to code and tests: equations.md
   - Reproduction of the paper: reproduction.md
-  - Subgoal audit: audit.md
+  - Subgoal audit:
+      - audit.md
+      - "Benchmark: test split": audit/bench-test.md
+      - "Benchmark: test-1 split": audit/bench-test-1.md
+      - "Benchmark: test-1, the rule's first version": audit/bench-test-1-first-rule.md
+      - "Benchmark: calibration split": audit/bench-calibration.md
   - Errors: errors.md
   - Proofs: proofs.md
   - Mutation testing: mutation.md

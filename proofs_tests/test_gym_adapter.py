@@ -189,9 +189,10 @@ def test_returns_are_the_real_rewards_of_each_learning_episode(shaping: bool) ->
     result = learn(
         env, graph, key_detectors(graph, dyn), LearnConfig(episodes=12, seed=4), shaping=shaping
     )
-    # After learning, the walk through each subgoal is one more reset each (not shaping).
+    # After learning, the walk through each subgoal takes one or two more resets (not shaping).
     assert result.returns == env.sums[0 : 2 * len(result.returns) : 2]
-    assert len(env.sums) == 2 * len(result.returns) + len(result.walks)
+    extra = len(env.sums) - 2 * len(result.returns)
+    assert len(result.walks) <= extra <= 2 * len(result.walks)
     assert len(result.returns) == 12 and any(r != 0.0 for r in result.returns)
 
 

@@ -509,6 +509,12 @@ class AuditReport:
     subgoal_audits: tuple[SubgoalAudit, ...]
     provenance: dict[str, Any] = field(compare=False)
 
+    def __str__(self) -> str:
+        """The report as ``subgoal-rl audit`` prints it."""
+        from subgoal_rl.audit.render import render
+
+        return render(self)
+
     def verdicts(self) -> dict[str, AuditVerdict]:
         """The verdict of each subgoal by name."""
         return {s.name: s.verdict for s in self.subgoal_audits}

@@ -182,21 +182,11 @@ class SeedEvidence:
 
 
 def judged_harmful(evidence: SeedEvidence, thresholds: Thresholds) -> bool:
-    """The rule's harm test of one seed: :func:`decayed` (``evidence="d"``),
-    :func:`shared_harm` (``"share"``), or for ``"combined"``: a positive learnt detour, or
-    removing the subgoal speeds learning, or, with no learnt detour to tell, the share or d."""
+    """The harm test of one seed: :func:`shared_harm` with ``evidence="share"``, else
+    :func:`decayed` (the combined rule judges a seed with :func:`combined_verdict`)."""
     if thresholds.evidence == "share":
         return shared_harm(evidence.harm_share, thresholds)
-    if thresholds.evidence == "d":
-        return decayed(evidence.d, evidence.d_others, thresholds)
-    if evidence.detour is not None and evidence.detour > 0:
-        return True
-    if effect(evidence) < 0:
-        return True
-    return evidence.detour is None and (
-        shared_harm(evidence.harm_share, thresholds)
-        or decayed(evidence.d, evidence.d_others, thresholds)
-    )
+    return decayed(evidence.d, evidence.d_others, thresholds)
 
 
 def effect(evidence: SeedEvidence) -> int:
@@ -211,8 +201,8 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict
     With ``evidence="d"``: helpful if it helps, else harmful if d decayed, else redundant.
     With ``evidence="share"``: harmful if the harm share reaches ``share``, else helpful if it
     helps, else redundant (the leave-one-out test does not override the share:
-    ``docs/audit.md``, "The harm share"). With ``"combined"``: harmful if
-    :func:`judged_harmful`, else helpful if it helps, else redundant.
+    ``docs/audit.md``, "The harm share"). With ``"combined"``: what
+    :func:`combined_verdict` says of this seed alone (one seed never makes the sign test).
 
     Args:
         evidence: the seed's measurements for the subgoal.
@@ -221,8 +211,10 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict
     Returns:
         One of :data:`VERDICTS`.
     """
+    if thresholds.evidence == "combined":
+        return combined_verdict([evidence], thresholds)
     harmful = judged_harmful(evidence, thresholds)
-    if harmful and thresholds.evidence != "d":
+    if harmful and thresholds.evidence == "share":
         return "harmful"
     if helps(evidence.with_optimal, evidence.without_optimal, evidence.horizon):
         return "helpful"

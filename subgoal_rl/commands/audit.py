@@ -130,14 +130,15 @@ def run(args: argparse.Namespace) -> int:
     """Run the audit (or the validation), print the table, write JSON and plots."""
     _check_args(args)
     out = store.ensure_writable(args.out)
-    cache = store.ResultCache(out / "cache", read=not args.fresh)
-    start = time.monotonic()
-    if args.mode == "validate":
-        _validate(args, out, cache)
-    elif args.mode == "bench":
-        _bench(args, out, cache)
-    else:
-        _audit(args, out, cache)
+    with store.output_lock(out, store.command_line()):
+        cache = store.ResultCache(out / "cache", read=not args.fresh)
+        start = time.monotonic()
+        if args.mode == "validate":
+            _validate(args, out, cache)
+        elif args.mode == "bench":
+            _bench(args, out, cache)
+        else:
+            _audit(args, out, cache)
     print(f"\nwritten to {out}/ in {time.monotonic() - start:.1f} s", file=sys.stderr)
     return 0
 

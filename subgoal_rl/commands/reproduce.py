@@ -91,6 +91,12 @@ def run(args: argparse.Namespace) -> int:
     check_counts(args, "horizon", "max_episodes")
     seeds = list(check_seeds(args.seeds))
     out = store.ensure_writable(args.out)
+    with store.output_lock(out, store.command_line()):
+        return _run(args, seeds, out)
+
+
+def _run(args: argparse.Namespace, seeds: list[int], out: Path) -> int:
+    """:func:`run` holding the lock of ``out``."""
     tables = selected_tables(args.target, args.horizon, args.reading)
     cache = store.ResultCache(out / "cache", read=not args.fresh)
     backend = None
