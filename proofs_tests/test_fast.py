@@ -11,6 +11,7 @@ the golden trajectories. Also: the engine selection of :mod:`subgoal_rl.engine`.
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from dataclasses import replace
@@ -20,17 +21,19 @@ import pytest
 from hypothesis import event, given
 from hypothesis import strategies as st
 
+from subgoal_rl import equations as eq
 from subgoal_rl import fast
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.control import Verdict, control_step
 from subgoal_rl.engine import fast_available, resolve, run
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import TrialResult, run_trial
-from subgoal_rl.rng import SplitMix64
+from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw
 from subgoal_rl.worlds import load_world
 
 from .conftest import budget
-from .strategies import TrialCase, dags, trial_cases
+from .strategies import ControlCase, TrialCase, control_cases, dags, trial_cases
 
 
 def bits(a: np.ndarray) -> bytes:
@@ -186,14 +189,161 @@ def test_long_runs_on_builtin_worlds(
 
 
 def test_flush_regime_reaches_zero_weights_in_the_sums() -> None:
-    # With c flushed, the kernel skips the zero terms of Eq. (5)(6): still bit-identical, and
-    # the trial goes on for hundreds of episodes after the flush.
+    # With c flushed, the zero terms of Eq. (5)(6) are still added: bit-identical, and the
+    # trial goes on for hundreds of episodes after the flush.
     dynamics, graph = load_world("gw2"), SubgoalGraph.parse("key1 -> F; key2 -> F")
     config = LearnConfig(episodes=400, seed=0, beta=0.5)
     ref, got = run_trial(dynamics, graph, config), fast.run_trial(dynamics, graph, config)
     assert_identical(ref, got)
     zero = np.flatnonzero((got.c == 0.0).all(axis=1))
     assert zero.size > 0 and zero[0] < 300
+
+
+# --- the inline equations against equations.py, on every binary64 input of their domains ----
+#
+# Not only the values a trial reaches: raw bit patterns (every finite double is drawn with
+# positive probability), signed zeros, subnormals, 2^-1022 and its neighbours, +-MAX and, where
+# the domain allows, +inf. Each kernel is called on one-row tables (s = 0, i = 0).
+
+MAX = sys.float_info.max
+EDGES = (
+    0.0, -0.0, 5e-324, -5e-324, 2.0**-1022, -(2.0**-1022), math.nextafter(2.0**-1022, 0.0),
+    math.nextafter(2.0**-1022, 1.0), 1.0, -1.0, 0.5, MAX, -MAX, math.nextafter(MAX, 0.0),
+    MAX / 2, -MAX / 2,
+)  # fmt: skip
+
+
+def _double(bits64: int) -> float:
+    return float(np.array([bits64], dtype=np.uint64).view(np.float64)[0])
+
+
+HUGE = st.floats(min_value=2.0**1022, max_value=MAX)  # differences of these can overflow
+FINITE = st.one_of(
+    st.integers(0, 2**64 - 1).map(_double).filter(math.isfinite),
+    st.sampled_from(EDGES),
+    st.floats(allow_nan=False, allow_infinity=False),
+    HUGE,
+    HUGE.map(lambda x: -x),
+)
+NON_NEGATIVE = FINITE.map(abs)  # -0.0 included (abs keeps no sign), as the domain's >= 0
+UNIT = st.one_of(FINITE.map(lambda x: abs(x) % 1.0), st.sampled_from((0.0, 0.5, 1 - 2**-53)))
+
+
+def _rows(n: int, n_actions: int) -> st.SearchStrategy[np.ndarray]:
+    return st.lists(FINITE, min_size=n * n_actions, max_size=n * n_actions).map(
+        lambda xs: np.array(xs, dtype=np.float64).reshape(n, n_actions)
+    )
+
+
+def _same(x: float, y: float) -> bool:
+    """Bit equality, except that two NaNs count as equal (the spec fixes no NaN payload)."""
+    return (math.isnan(x) and math.isnan(y)) or bits(np.array([x])) == bits(np.array([y]))
+
+
+@st.composite
+def _pairs(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray]:
+    """Q_i(s, .) and Q~_i(s, .): finite rows of 1..6 actions."""
+    two = draw(st.integers(1, 6).flatmap(lambda k: _rows(2, k)))
+    return two[0], two[1]
+
+
+@given(_pairs(), NON_NEGATIVE)
+def test_kernel_d_circ_is_equations_d_circ(pair: tuple[np.ndarray, np.ndarray], c_i: float) -> None:
+    # Eqs. (7)(9)(15): a~*, the preconditions, A_i(s) non-empty and d° (overflow halving, N-6).
+    q_i, qt = pair
+    star = fast._argmax(qt)
+    assert star == eq.downstream_greedy_action(qt)
+    fast_pre = fast._sub_row_max(q_i.reshape(1, 1, -1), 0, 0) > 0.0 and qt[star] > 0.0
+    assert fast_pre == eq.preconditions_hold(q_i, qt)
+    harmful, m = fast._conflict(q_i.reshape(1, 1, -1), 0, 0, qt, star)
+    assert harmful == bool(eq.conflict_actions(q_i, qt))
+    assert _same(fast._d_circ(m, c_i), eq.d_circ(q_i, qt, c_i))
+
+
+def test_kernel_d_circ_on_the_overflowing_row() -> None:
+    # Q_i = [-MAX, MAX], Q~_i = [MAX, -MAX]: both differences overflow; halved, the ratio is 1.
+    q_i, qt = np.array([-MAX, MAX]), np.array([MAX, -MAX])
+    harmful, m = fast._conflict(q_i.reshape(1, 1, -1), 0, 0, qt, fast._argmax(qt))
+    assert harmful and fast._d_circ(m, 1.0) == eq.d_circ(q_i, qt, 1.0) == 1.0
+
+
+@given(NON_NEGATIVE, st.one_of(NON_NEGATIVE, st.just(math.inf)), FINITE)
+def test_kernel_update_d_is_equations_update_d(d_i: float, d_circ: float, x: float) -> None:
+    delta_i = 1.0 if x == 0.0 else (abs(x) % 1.0 or 1.0)  # (0, 1]
+    assert _same(fast._update_d(d_i, d_circ, delta_i), eq.update_d(d_i, d_circ, delta_i))
+
+
+@given(NON_NEGATIVE, UNIT.filter(lambda b: b > 0.0))
+def test_kernel_reduce_c_is_equations_reduce_c(c_i: float, beta: float) -> None:
+    assert _same(fast._reduce_c(c_i, beta), eq.reduce_c(c_i, beta))
+
+
+@st.composite
+def _sums(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """q (A,), q_sub (n, A), c, d (n,) and a subset of 0..n-1, every value finite."""
+    n, n_actions = draw(st.integers(0, 4)), draw(st.integers(1, 5))
+    q = draw(_rows(1, n_actions))[0]
+    q_sub = draw(_rows(n, n_actions))
+    c = np.array(draw(st.lists(NON_NEGATIVE, min_size=n, max_size=n)), dtype=np.float64)
+    d = np.array(draw(st.lists(NON_NEGATIVE, min_size=n, max_size=n)), dtype=np.float64)
+    return q, q_sub, c, d, draw(st.lists(st.sampled_from(range(n)), unique=True)) if n else []
+
+
+@given(_sums())
+def test_kernel_sums_are_equations_sums(case: tuple) -> None:  # type: ignore[type-arg]
+    # Eqs. (5)(6) with any finite c, d >= 0: overflow to +-inf and the NaN of P-10 included.
+    q, q_sub, c, d, down = case
+    tables = q.reshape(1, -1), q_sub.reshape(len(c), 1, len(q))
+    ptr = np.array([0, len(down)], dtype=np.int64)
+    idx = np.array(sorted(down), dtype=np.int64)
+    got, got_tilde = np.empty_like(q), np.empty_like(q)
+    with np.errstate(all="ignore"):  # c_i d_i may overflow: equations.py warns, the kernel not
+        w = c * d  # as the engine keeps it
+        want = eq.composite_q(q, q_sub, c, d)
+        want_tilde = eq.q_tilde(q, q_sub, c, d, down)
+    fast._composite(got, *tables, w, 0)
+    fast._q_tilde(got_tilde, tables[0], tables[1], w, ptr, idx, 0, 0)
+    assert all(_same(x, y) for x, y in zip(got.tolist(), want.tolist(), strict=True))
+    assert all(_same(x, y) for x, y in zip(got_tilde.tolist(), want_tilde.tolist(), strict=True))
+
+
+@given(st.integers(1, 6).flatmap(lambda k: _rows(1, k)), UNIT | st.just(1.0), UNIT)
+def test_kernel_epsilon_greedy_is_rng_epsilon_greedy(
+    values: np.ndarray, epsilon: float, u: float
+) -> None:
+    row = values[0]
+    assert fast._epsilon_greedy_draw(row, epsilon, u) == epsilon_greedy_draw(
+        row.tolist(), epsilon, u
+    )
+
+
+@given(
+    control_cases(elements=FINITE, coefs=UNIT | st.just(1.0), beta_values=UNIT.filter(bool)),
+    st.booleans(),
+    st.booleans(),
+)
+def test_kernel_control_is_control_step(case: ControlCase, update_c: bool, update_d: bool) -> None:
+    # Fig. 3 whole, on any finite rows, with c, d in [0, 1] where the control keeps them (P-18,
+    # P-33): beyond [0, 1], c_j d_j can overflow and Q~_j be NaN, which no argmax is defined on.
+    q, q_sub, c, d, graph, beta, delta = case
+    delta = [x if x > 0.0 else 1.0 for x in delta]
+    with np.errstate(all="ignore"):  # Q~_i may overflow: equations.py warns, the kernel not
+        want = control_step(q, q_sub, c, d, graph, beta, delta, update_c=update_c,
+                            update_d=update_d)  # fmt: skip
+    ptr, idx = fast.downstream_arrays(graph)
+    got_c, got_d, n_actions = c.copy(), d.copy(), len(q)
+    tally = np.zeros((graph.n, 2), dtype=np.int64)
+    fast._control(
+        0, q.reshape(1, -1), q_sub.reshape(graph.n, 1, n_actions), got_c, got_d, c * d,
+        np.array(graph.update_order(), dtype=np.int64), ptr, idx, beta,
+        np.array(delta, dtype=np.float64), update_c, update_d, np.empty(n_actions), tally,
+    )  # fmt: skip
+    assert bits(got_c) == bits(want.c) and bits(got_d) == bits(want.d)
+    for decision in want.decisions:
+        verdict = decision.verdict
+        assert tally[decision.subgoal].tolist() == [
+            int(verdict is Verdict.REDUNDANT), int(verdict is Verdict.HARMFUL)
+        ]
 
 
 # --- the golden trajectories ------------------------------------------------------------------

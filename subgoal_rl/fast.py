@@ -105,17 +105,41 @@ def _splitmix64(state: np.uint64) -> tuple[np.uint64, float]:
 def _composite(v: FloatArray, q: FloatArray, q_sub: FloatArray, w: FloatArray, s: int) -> None:
     """Write Q_A(s, .) into ``v``, Eq. (5): v = q[s, a]; v += w_i * q_sub[i, s, a], i ascending.
 
-    ``w_i`` is c_i * d_i. Terms with w_i == 0.0 are skipped: they add +0.0 to a value that is
-    never -0.0 (Q_i >= 0, and no update of Q yields -0.0 from +0.0), which changes no bit.
+    ``w_i`` is c_i * d_i. Every term is added, w_i == 0.0 included: skipping it would keep a
+    -0.0 of Q where :func:`subgoal_rl.equations.composite_q` gives +0.0.
     """
     n_actions = v.shape[0]
     for a in range(n_actions):
         v[a] = q[s, a]
     for i in range(w.shape[0]):
         wi = w[i]
-        if wi != 0.0:
-            for a in range(n_actions):
-                v[a] += wi * q_sub[i, s, a]
+        for a in range(n_actions):
+            v[a] += wi * q_sub[i, s, a]
+
+
+@_jit_inline
+def _q_tilde(
+    qt: FloatArray,
+    basis: FloatArray,
+    q_sub: FloatArray,
+    w: FloatArray,
+    ds_ptr: IntArray,
+    ds_idx: IntArray,
+    i: int,
+    s: int,
+) -> None:
+    """Write Q~_i(s, .) into ``qt``, Eq. (6): Q + sum_{j in R_i} w_j Q_j, j ascending.
+
+    R_i is ``ds_idx[ds_ptr[i]:ds_ptr[i + 1]]``, ascending; ``basis`` is Q (or Q_F, E-1).
+    """
+    n_actions = qt.shape[0]
+    for a in range(n_actions):
+        qt[a] = basis[s, a]
+    for p in range(ds_ptr[i], ds_ptr[i + 1]):
+        j = ds_idx[p]
+        wj = w[j]
+        for a in range(n_actions):
+            qt[a] += wj * q_sub[j, s, a]
 
 
 @_jit_inline
@@ -158,6 +182,53 @@ def _epsilon_greedy_draw(v: FloatArray, epsilon: float, u: float) -> int:
 
 
 @_jit_inline
+def _conflict(q_sub: FloatArray, i: int, s: int, qt: FloatArray, star: int) -> tuple[bool, float]:
+    """Whether A_i(s) is non-empty, and m, the minimum of (15)'s quotients over it (I-4).
+
+    As :func:`subgoal_rl.equations.d_circ`: ascending a, strict ``<``, m = +inf for an empty
+    A_i(s), and a difference that overflows recomputed from halved operands (N-6).
+    """
+    qi_star = q_sub[i, s, star]
+    m = math.inf
+    harmful = False
+    for a in range(qt.shape[0]):
+        if q_sub[i, s, a] > qi_star:
+            harmful = True
+            num = qt[star] - qt[a]
+            den = q_sub[i, s, a] - qi_star
+            if math.isinf(num) or math.isinf(den):
+                num = 0.5 * qt[star] - 0.5 * qt[a]
+                den = 0.5 * q_sub[i, s, a] - 0.5 * qi_star
+            ratio = num / den
+            if ratio < m:
+                m = ratio
+    return harmful, m
+
+
+@_jit_inline
+def _d_circ(m: float, c_i: float) -> float:
+    """d°_i = m / c_i, +inf when c_i == 0 or m is +inf (Eq. (15), I-4)."""
+    return math.inf if c_i == 0.0 or math.isinf(m) else m / c_i
+
+
+@_jit_inline
+def _reduce_c(c_i: float, beta: float) -> float:
+    """c_i := beta c_i, flushed below the smallest normal (Eq. (11), I-5)."""
+    ci = beta * c_i
+    return 0.0 if ci < _TINY else ci
+
+
+@_jit_inline
+def _update_d(d_i: float, d_circ: float, delta_i: float) -> float:
+    """Eq. (16): d_i moved towards d°_i when d_i > d°_i, clamped (N-9) and flushed (I-5)."""
+    if not d_i > d_circ:
+        return d_i
+    di = (1.0 - delta_i) * d_i + delta_i * d_circ
+    di = d_i if di > d_i else (d_circ if di < d_circ else di)
+    return 0.0 if di < _TINY else di
+
+
+@_jit_inline
 def _control(
     s: int,
     basis: FloatArray,
@@ -182,44 +253,23 @@ def _control(
     R_i is ``ds_idx[ds_ptr[i]:ds_ptr[i + 1]]``, ascending. ``basis`` is Q, or Q_F under
     extension E-1 (Q~^F_i of (E-1.2) in place of Q~_i).
     """
-    n_actions = qt.shape[0]
     for k in range(order.shape[0]):
         i = order[k]
         if not _sub_row_max(q_sub, i, s) > 0.0:  # (9), first half: Q~_i is not needed
             continue
-        for a in range(n_actions):  # (6): Q~_i = Q + sum_{j in R_i} c_j d_j Q_j, j ascending
-            qt[a] = basis[s, a]
-        for p in range(ds_ptr[i], ds_ptr[i + 1]):
-            j = ds_idx[p]
-            wj = w[j]
-            if wj != 0.0:
-                for a in range(n_actions):
-                    qt[a] += wj * q_sub[j, s, a]
+        _q_tilde(qt, basis, q_sub, w, ds_ptr, ds_idx, i, s)  # (6)
         star = _argmax(qt)  # (7)
         if not qt[star] > 0.0:  # (9), second half
             continue
-        qi_star = q_sub[i, s, star]
-        m = math.inf  # (15): min over A_i(s), ascending, strict <
-        harmful = False
-        for a in range(n_actions):
-            if q_sub[i, s, a] > qi_star:
-                harmful = True
-                ratio = (qt[star] - qt[a]) / (q_sub[i, s, a] - qi_star)
-                if ratio < m:
-                    m = ratio
+        harmful, m = _conflict(q_sub, i, s, qt, star)  # (15)
         tally[i, 1 if harmful else 0] += 1
         if not harmful:  # redundant: (11)
             if update_c:
-                ci = beta * c[i]
-                c[i] = 0.0 if ci < _TINY else ci
+                c[i] = _reduce_c(c[i], beta)
                 w[i] = c[i] * d[i]
         elif update_d:  # harmful: (15), (16)
-            d_circ = math.inf if c[i] == 0.0 or math.isinf(m) else m / c[i]
-            if d[i] > d_circ:
-                di = (1.0 - delta[i]) * d[i] + delta[i] * d_circ
-                di = d[i] if di > d[i] else (d_circ if di < d_circ else di)
-                d[i] = 0.0 if di < _TINY else di
-                w[i] = c[i] * d[i]
+            d[i] = _update_d(d[i], _d_circ(m, c[i]), delta[i])
+            w[i] = c[i] * d[i]
 
 
 @_jit_inline
