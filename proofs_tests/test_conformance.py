@@ -1,14 +1,14 @@
 """The conformance harness, the reference program, the JavaScript port and broken variants.
 
 Checks: the reference conformance program and the Node port pass every vector of every suite;
-twenty-five deliberately wrong readings of the spec (highest-index argmax ties, the preconditions
+the deliberately wrong readings of the spec (highest-index argmax ties, the preconditions
 (9) skipped, d° = (1/c_i) m instead of m / c_i, the update order upstream first, a greedy
 rollout capped at 200 steps, learning that stops only while the current episode is optimal, a
 flush by magnitude keeping the sign, a line of spaces taken as a grid row, a chain ``F``
 refused, a lone ``\r`` splitting graph chains, unchecked draws, a seed in one encoding only,
-``delta: null`` refused; and of extension E-1: only (9) moved to Q~^F_i, d° left on Q~_i, the
-test != 0 of (E-1.4) applied to Q_i too, r_F given on a truncation, Q_F not bootstrapped on a
-truncation; and of extension E-2: the slip's uniform U' drawn before the action's U, a U'
+``delta: null`` refused, plain seeds accepted up to 2^64 - 1, draws that let u = NaN pass; and
+of extension E-1: only (9) moved to Q~^F_i, d° left on Q~_i, the test != 0 of (E-1.4) applied
+to Q_i too, r_F given on a truncation, Q_F not bootstrapped on a truncation; and of extension E-2: the slip's uniform U' drawn before the action's U, a U'
 drawn when p = 0 too, the two perpendicular actions swapped, the tables updated at the executed
 action, the thresholds inclusive (u <= t), the second threshold as fl(fl(1 - p) + fl(0.5 p)),
 the slips on the low end of [0, 1) (u < p)) each fail every case built to catch them, for the
@@ -216,6 +216,34 @@ def _seed_one_form(mp: pytest.MonkeyPatch) -> None:
     is_tag = lambda inp: isinstance(inp["seed"], codec.U64)  # noqa: E731
     _wrap(mp, "splitmix64", _refuse(ParameterError, "a u64 seed", lambda inp: not is_tag(inp)))
     _wrap(mp, "trial", _refuse(ParameterError, "an int seed", is_tag))
+
+
+def _plain_seed_to_2_64(mp: pytest.MonkeyPatch) -> None:
+    # Plain-integer seeds accepted up to 2^64 - 1, the range of the u64 tag.
+    honest = functions.seed_value
+
+    def lenient(value: Any) -> int:
+        plain = isinstance(value, int) and not isinstance(value, bool)
+        return value if plain and 0 <= value < 2**64 else honest(value)
+
+    mp.setattr(functions, "seed_value", lenient)
+
+
+def _draw_u_nan_accepted(mp: pytest.MonkeyPatch) -> None:
+    # The draws check u as `u < 0 or u >= 1`, which u = NaN passes; the rest is checked.
+    for name, draw, parameter in (
+        ("softmax_draw", rng.softmax_draw, "temperature"),
+        ("epsilon_greedy_draw", rng.epsilon_greedy_draw, "epsilon"),
+    ):
+        honest = functions.HANDLERS[name]
+
+        def handler(inp: Any, honest: Any = honest, draw: Any = draw, p: str = parameter) -> Any:
+            if not (isinstance(inp["u"], float) and math.isnan(inp["u"])):
+                return honest(inp)
+            honest({**inp, "u": 0.0})  # values and T or epsilon checked as usual
+            return draw(inp["values"], inp[p], inp["u"], check=False)
+
+        mp.setitem(functions.HANDLERS, name, handler)
 
 
 def _delta_null_refused(mp: pytest.MonkeyPatch) -> None:
@@ -462,6 +490,8 @@ BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "draws-unchecked": _draws_unchecked,
     "seed-one-form": _seed_one_form,
     "delta-null-refused": _delta_null_refused,
+    "plain-seed-to-2-64": _plain_seed_to_2_64,
+    "draw-u-nan-accepted": _draw_u_nan_accepted,
     "goal-precondition-only": _goal_precondition_only,
     "goal-d-circ-on-q": _goal_d_circ_on_q,
     "moved-q-i-nonzero": _moved_q_i_nonzero,

@@ -33,7 +33,7 @@ SPEC_FILES = {
     "notation", "learning", "composite", "judgement", "coefficients", "order", "numerics",
     "randomness", "worlds", "learner", "protocol", "interpretations", "extensions",
 }  # fmt: skip
-ERROR_KINDS = {"ParameterError", "ArrayError", "GraphError", "MapError"}
+ERROR_KINDS = {"ParameterError", "ArrayError", "GraphError", "MapError", "CodecError"}
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +108,7 @@ def test_the_extensions_suite_holds_e1(records: list[dict[str, Any]]) -> None:
     assert {s["judgement"] for s in steps} >= {"paper", "goal", "informed", "moved"}
     assert all({"judgement", "q_f_s"} <= set(s) for s in steps)
     trials = {r["manifest"]["case"]: r for r in ext if r["manifest"]["function"] == "trial"}
-    named = {tuple(codec.decode(r["input"]).get("extensions", ())) for r in trials.values()}
+    named = {tuple(codec.decode(r["input"]).get("extensions") or ()) for r in trials.values()}
     assert {("E-1",), ("E-1-informed",), ("E-1-moved",)} <= named
     assert "q_f" in trials["trial.e1_bumps"]["output"]
     assert "q_f" not in trials["trial.moved_bumps"]["output"]
@@ -130,7 +130,9 @@ def test_the_extensions_suite_holds_e3(records: list[dict[str, Any]]) -> None:
     assert never["manifest"]["suite"] == "extensions" and never["output"] is None
     assert codec.decode(by_name["harm_share.quarter"]["output"]) == 0.25
     counted = [
-        r for r in records if r["manifest"]["function"] == "trial" and "verdicts" in r["input"]
+        r
+        for r in records
+        if r["manifest"]["function"] == "trial" and r["input"].get("verdicts") is True
     ]
     assert len(counted) >= 5 and all("verdicts" in r["output"] for r in counted)
     off = codec.decode(by_name["trial.verdicts_control_off"]["output"])["verdicts"]

@@ -18,7 +18,7 @@ import importlib.util as _importlib_util
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
-SPEC_VERSION = "0.4.0"
+SPEC_VERSION = "0.5.0"
 """The version of ``spec/`` that this code implements; test vectors carry it."""
 
 if _importlib_util.find_spec("gymnasium") is not None:

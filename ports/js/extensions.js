@@ -75,9 +75,9 @@ export function slippedAction(action, p, u, check = true) {
   return (action + 3) % 4;
 }
 
-/** A verdict count: an integer >= 0 (a bool, a string or a negative number refused). */
+/** A verdict count: an integer in 0 .. 2^53 - 1 (a bool, a string, a negative number or 2^53 refused). */
 function count(name, x) {
-  if (!Number.isInteger(x) || x < 0) throw new eq.ParameterError(`${name} must be an integer >= 0`);
+  if (!Number.isSafeInteger(x) || x < 0) throw new eq.ParameterError(`${name} must be an integer in 0 .. 2^53 - 1`);
   return x;
 }
 

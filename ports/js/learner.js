@@ -41,11 +41,12 @@ function positiveInt(name, x) {
   return x;
 }
 
-/** A seed: a plain integer in 0 .. 2^53, or a BigInt from {"u64": DECIMAL} (0 .. 2^64 - 1). */
+/** A seed: a plain integer in 0 .. 2^53 - 1, or a BigInt from {"u64": DECIMAL} (0 .. 2^64 - 1).
+ * JSON.parse reads 2^53 + 1 as 2^53, so 2^53 itself is refused: no larger plain seed passes. */
 export function seedValue(x) {
   if (typeof x === "bigint") return x;
-  if (!Number.isInteger(x) || x < 0 || x > 2 ** 53) {
-    throw new eq.ParameterError(`seed must be an integer in 0 .. 2^53 or {"u64": DECIMAL}, got ${x}`);
+  if (!Number.isSafeInteger(x) || x < 0) {
+    throw new eq.ParameterError(`seed must be an integer in 0 .. 2^53 - 1 or {"u64": DECIMAL}, got ${x}`);
   }
   return BigInt(x);
 }
@@ -71,8 +72,8 @@ export function checkConfig(p, graph) {
     control: p.control,
     selector: p.selector,
     epsilon: eq.interval("epsilon", p.epsilon, 0, 1, false, false),
-    judgement: ext.judgementOf(p.extensions ?? []),
-    slip: ext.checkSlip(p.slip ?? 0, "slip"), // E-2 (0: the paper's deterministic moves)
+    judgement: ext.judgementOf(Object.hasOwn(p, "extensions") ? p.extensions : []),
+    slip: ext.checkSlip(Object.hasOwn(p, "slip") ? p.slip : 0, "slip"), // E-2 (0: the paper's deterministic moves)
   };
 }
 

@@ -11,14 +11,53 @@ import { Table, greedyRollout, runTrial, seedValue } from "./learner.js";
 
 // --- the encoding of the vectors: tagged floats and u64, run-length lists --------------------
 
+class CodecError extends eq.SubgoalError {}
+
 function decode(v) {
   if (Array.isArray(v)) return v.map(decode);
   if (v === null || typeof v !== "object") return v;
   const keys = Object.keys(v);
   if (keys.length === 1 && keys[0] === "float") return parseFloatText(v.float);
-  if (keys.length === 1 && keys[0] === "u64") return BigInt(v.u64);
+  if (keys.length === 1 && keys[0] === "u64") return u64Value(v.u64);
   if (keys.length === 1 && keys[0] === "runs") return v.runs.flatMap(([x, n]) => Array(n).fill(decode(x)));
   return Object.fromEntries(keys.map((k) => [k, decode(v[k])]));
+}
+
+function u64Value(text) {
+  if (typeof text !== "string" || !/^[0-9]{1,20}$/.test(text) || BigInt(text) >= 2n ** 64n) {
+    throw new CodecError(`a u64 must be a decimal string in 0..2^64-1, got ${text}`);
+  }
+  return BigInt(text);
+}
+
+// Where an integer is expected only a plain JSON integer is one: decoded, {"float": "1.0"} is
+// the number 1, so the tags are refused on the request as sent (a seed may be a u64 tag).
+const INT_FIELDS = {
+  slipped_action: ["action"],
+  harm_share: ["redundant", "harmful"],
+  splitmix64: ["count"],
+  trial: ["episodes", "max_steps", "max_episodes"],
+  dynamics: ["max_states"],
+  greedy_rollout: ["max_steps"],
+};
+
+function checkPlainInts(fn, raw) {
+  const tagged = (x) => x !== null && typeof x === "object";
+  for (const name of INT_FIELDS[fn] ?? []) {
+    if (tagged(raw?.[name])) throw new eq.ParameterError(`${name} must be a plain integer`);
+  }
+  if (tagged(raw?.seed) && !Object.hasOwn(raw.seed, "u64")) {
+    throw new eq.ParameterError('seed must be an integer or {"u64": DECIMAL}');
+  }
+}
+
+// An optional input: absent takes the default; null is a value, refused where a type is asked.
+const optional = (i, name, dflt) => (Object.hasOwn(i, name) ? i[name] : dflt);
+
+function flag(i, name) {
+  const x = optional(i, name, false);
+  if (typeof x !== "boolean") throw new eq.ParameterError(`${name} must be true or false`);
+  return x;
 }
 
 const SPECIAL = { inf: Infinity, "-inf": -Infinity, nan: NaN };
@@ -81,7 +120,8 @@ const HANDLERS = {
   parse_graph: (i) => graphOutput(SubgoalGraph.parse(i.text)),
   control_step: (i) => {
     const g = graphOf(i.graph);
-    const opts = { updateC: i.update_c, updateD: i.update_d, judgement: i.judgement ?? "paper", qF: i.q_f_s ?? null };
+    const judgement = optional(i, "judgement", "paper");
+    const opts = { updateC: i.update_c, updateD: i.update_d, judgement, qF: i.q_f_s ?? null };
     const r = controlStep(i.q_s, i.q_sub_s, i.c, i.d, g, i.beta, i.delta, opts);
     const decisions = r.decisions.map((x) => ({ ...x, d_circ: x.d_circ === null ? null : f(x.d_circ) }));
     return { c: floats(r.c), d: floats(r.d), decisions };
@@ -117,6 +157,7 @@ const HANDLERS = {
   trial: (i) => {
     const dyn = world(i.map);
     const g = new SubgoalGraph(i.subgoals, i.edges);
+    const [tables, verdicts] = [flag(i, "tables"), flag(i, "verdicts")];
     const r = runTrial(dyn, g, i);
     const out = {
       first_arrival: r.firstArrival,
@@ -127,12 +168,12 @@ const HANDLERS = {
       d: r.history.d.map(floats),
       steps: r.steps,
     };
-    if (i.tables) {
+    if (tables) {
       out.q = r.q.rows().map(floats);
       out.q_sub = r.qSub.map((t) => t.rows().map(floats));
       if (r.qF !== null) out.q_f = r.qF.rows().map(floats);
     }
-    if (i.verdicts) out.verdicts = r.verdicts;
+    if (verdicts) out.verdicts = r.verdicts;
     return out;
   },
   goal_q_tilde: (i) => floats(ext.goalQTilde(i.q_f_s, i.q_sub_s, i.c, i.d, i.downstream)),
@@ -152,6 +193,7 @@ function respond(line) {
     id = request.id ?? null;
     const handler = HANDLERS[request.function];
     if (!handler) return { id, error: `ProtocolError: unknown function ${request.function}` };
+    checkPlainInts(request.function, request.input);
     return { id, output: handler(decode(request.input)) };
   } catch (e) {
     const kind = e instanceof eq.SubgoalError ? e.name : `InternalError: ${e.name}`;

@@ -179,12 +179,13 @@ def control(inp: Input) -> dict[str, Any]:
     return {"c": result.c, "d": result.d, "decisions": decisions}
 
 
-PLAIN_INT_LIMIT = 2**53
-"""The largest magnitude a plain JSON integer carries exactly (beyond it, the u64 tag)."""
+PLAIN_INT_LIMIT = 2**53 - 1
+"""The largest plain JSON integer of the encoding: a parser that reads JSON numbers as binary64
+cannot tell 2^53 from 2^53 + 1, so 2^53 and above travel as the u64 tag (seeds) or not at all."""
 
 
 def seed_value(value: Any) -> int:
-    """A seed given as a plain JSON integer in 0 .. 2^53 or as ``{"u64": DECIMAL}``.
+    """A seed given as a plain JSON integer in 0 .. 2^53 - 1 or as ``{"u64": DECIMAL}``.
 
     Args:
         value: the decoded ``seed`` of a request.
@@ -193,15 +194,39 @@ def seed_value(value: Any) -> int:
         The seed as an int (0 .. 2^64 - 1).
 
     Raises:
-        ParameterError: neither form, a negative integer, or a plain integer above 2^53.
+        ParameterError: neither form, a negative integer, or a plain integer of 2^53 or more.
     """
     if isinstance(value, U64):
         return value.value
     if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= PLAIN_INT_LIMIT:
         raise ParameterError(
-            'seed must be an integer in 0 .. 2^53 or {"u64": DECIMAL} (0 .. 2^64 - 1), '
+            'seed must be an integer in 0 .. 2^53 - 1 or {"u64": DECIMAL} (0 .. 2^64 - 1), '
             f"got {value!r}"
         )
+    return value
+
+
+def plain_count(name: str, value: Any) -> int:
+    """A count given as a plain JSON integer in 0 .. 2^53 - 1 (not a float, not a tag).
+
+    Raises:
+        ParameterError: not a plain integer, negative, or 2^53 or more.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= PLAIN_INT_LIMIT:
+        raise ParameterError(f"{name} must be an integer in 0 .. 2^53 - 1, got {value!r}")
+    return value
+
+
+def flag(inp: Input, name: str) -> bool:
+    """An optional boolean input: absent is false; anything but true or false (null included)
+    is refused.
+
+    Raises:
+        ParameterError: present and not a bool.
+    """
+    value = inp.get(name, False)
+    if not isinstance(value, bool):
+        raise ParameterError(f"{name} must be true or false, got {value!r}")
     return value
 
 
@@ -281,6 +306,7 @@ def trial(inp: Input) -> dict[str, Any]:
         extensions=inp.get("extensions", ()),
         slip=inp.get("slip", 0.0),
     )
+    tables, verdicts = flag(inp, "tables"), flag(inp, "verdicts")
     result = run_trial(dyn, graph, config)
     out: dict[str, Any] = {
         "first_arrival": result.first_arrival,
@@ -291,12 +317,12 @@ def trial(inp: Input) -> dict[str, Any]:
         "d": Runs(tuple(result.d.tolist())),
         "steps": result.steps,
     }
-    if inp["tables"]:
+    if tables:
         out["q"] = result.q
         out["q_sub"] = result.q_sub
         if result.q_f is not None:
             out["q_f"] = result.q_f
-    if inp.get("verdicts", False):
+    if verdicts:
         out["verdicts"] = result.verdicts.tolist()
     return out
 
@@ -329,7 +355,9 @@ def slipped_action(inp: Input) -> int:
 
 def harm_share(inp: Input) -> float | None:
     """Eq. (E-3.1): ``{redundant, harmful}``, the share of harmful verdicts (null: none)."""
-    return ext.harm_share(inp["redundant"], inp["harmful"])
+    return ext.harm_share(
+        plain_count("redundant", inp["redundant"]), plain_count("harmful", inp["harmful"])
+    )
 
 
 HANDLERS: dict[str, Handler] = {

@@ -36,7 +36,7 @@ def vector(case: Case) -> dict[str, Any]:
     Raises:
         SubgoalRLError: the case is malformed (a protocol error of the case itself).
     """
-    encoded = codec.encode(case.input)
+    encoded = {**codec.encode(case.input), **dict(case.raw)}
     response = answer(case.function, encoded)
     record: dict[str, Any] = {"manifest": case.manifest(SPEC_VERSION), "input": encoded}
     if "output" in response:

@@ -30,7 +30,8 @@ def answer(function: str, encoded_input: Any) -> dict[str, Any]:
 
     Returns:
         ``{"output": <encoded>}``, or ``{"error": "Kind: message"}`` for a documented input
-        error (Kind is the exception class name: ParameterError, ArrayError, ...).
+        error (Kind is the exception class name: ParameterError, ArrayError, ...), a
+        CodecError of the input included.
 
     Raises:
         ProtocolError: an unknown function or an input that is not an object.
@@ -38,12 +39,11 @@ def answer(function: str, encoded_input: Any) -> dict[str, Any]:
     handler = HANDLERS.get(function)
     if handler is None:
         raise ProtocolError(f"unknown function {function!r}")
-    inp = codec.decode(encoded_input)
-    if not isinstance(inp, dict):
+    if not isinstance(encoded_input, dict):
         raise ProtocolError(f"input must be a JSON object, got {encoded_input!r}")
     try:
-        return {"output": codec.encode(handler(inp))}
-    except SubgoalRLError as exc:
+        return {"output": codec.encode(handler(codec.decode(encoded_input)))}
+    except SubgoalRLError as exc:  # a CodecError of the input included (u64 of 2^64)
         return {"error": f"{type(exc).__name__}: {exc}"}
 
 

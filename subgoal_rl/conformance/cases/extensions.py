@@ -39,6 +39,7 @@ from subgoal_rl.conformance.cases.table import (
     build,
 )
 from subgoal_rl.conformance.cases.trials import trial_input
+from subgoal_rl.conformance.codec import U64
 from subgoal_rl.worlds.slip import thresholds
 
 SUITE = "extensions"
@@ -346,6 +347,7 @@ CONTROL_ERRORS: tuple[Bad, ...] = (
     Bad("paper_with_q_f", "judgement", "paper", PARAMETER, "q_f_s given, judgement paper"),
     Bad("moved_with_q_f", "judgement", "moved", PARAMETER, "q_f_s given, judgement moved"),
     Bad("unknown_judgement", "judgement", "E-1", PARAMETER, "an unknown judgement"),
+    Bad("judgement_null", "judgement", None, PARAMETER, "judgement null (absent is paper)"),
     Bad("q_f_length", "q_f_s", [0.5, 0.1, 0.0], ARRAY, "Q_F has 3 actions, Q 4"),
     Bad("q_f_nan", "q_f_s", [0.5, NAN, 0.0, 0.0], ARRAY, "NaN in Q_F"),
     Bad("q_f_2d", "q_f_s", [[0.5, 0.1, 0.0, 0.0]], ARRAY, "Q_F not 1-d"),
@@ -459,6 +461,9 @@ TRIAL_ERRORS: tuple[Bad, ...] = (
     Bad("unknown_extension", "extensions", ["E-2"], PARAMETER, "an unknown extension"),
     Bad("two_extensions", "extensions", ["E-1", "E-1-moved"], PARAMETER, "two E-1 variants"),
     Bad("extensions_not_a_list", "extensions", "E-1", PARAMETER, "a name, not a list"),
+    Bad("extensions_repeated", "extensions", ["E-1", "E-1"], PARAMETER, "E-1 named twice"),
+    Bad("extensions_null", "extensions", None, PARAMETER, "extensions null (absent is [])"),
+    Bad("verdicts_null", "verdicts", None, PARAMETER, "verdicts null (a bool; absent is false)"),
 )
 """Invalid extensions of a 3-episode trial on SERIES with key1 -> key2 -> F."""
 
@@ -566,8 +571,8 @@ def _slip_rows() -> list[Row | Bad]:
             "tiny_p_above_2_54",
             {"action": 2, "p": tiny_cw, "u": LARGEST_U},
             "p one ulp above 2^-54 (below 2^-53): fl(1 - p) = 1 - 2^-53, fl(1 - fl(0.5 p)) = "
-            "1.0: u = 1 - 2^-53 slips clockwise to 3 (spec/extensions.md says p < 2^-53 "
-            "never slips: only p <= 2^-54 does not)",
+            "1.0: u = 1 - 2^-53 slips clockwise to 3 (p below 2^-53 can slip: only "
+            "p <= 2^-54 never does)",
             INCLUSIVE + SWAPPED + SUM + LOW,
         ),
         Row(
@@ -639,6 +644,8 @@ def _slip_rows() -> list[Row | Bad]:
         Bad("action_negative", "action", -1, PARAMETER, "action -1"),
         Bad("action_bool", "action", True, PARAMETER, "action a bool"),
         Bad("action_fraction", "action", 1.5, PARAMETER, "action 1.5, not an integer"),
+        Bad("action_integral_float", "action", 1.0, PARAMETER, "action the float 1.0"),
+        Bad("action_u64_tag", "action", U64(1), PARAMETER, "action the u64 tag 1"),
         Bad("u_one", "u", 1.0, PARAMETER, "u = 1 (the interval is [0, 1))"),
         Bad("u_negative", "u", -5e-324, PARAMETER, "u < 0"),
         Bad("u_nan", "u", NAN, PARAMETER, "u NaN"),
@@ -742,6 +749,7 @@ SLIP_ERRORS: tuple[Bad, ...] = (
     Bad("slip_negative", "slip", -0.1, PARAMETER, "slip < 0"),
     Bad("slip_nan", "slip", NAN, PARAMETER, "slip NaN"),
     Bad("slip_bool", "slip", True, PARAMETER, "slip a bool"),
+    Bad("slip_null", "slip", None, PARAMETER, "slip null (absent is 0)"),
 )
 """Invalid slips of a 3-episode trial on SERIES with key1 -> key2 -> F."""
 
@@ -772,10 +780,19 @@ def _harm_share_rows() -> list[Row | Bad]:
             {"redundant": 2**53 - 3, "harmful": 3},
             "R + H = 2^53, exact in binary64: 3 / 2^53",
         ),
+        Row(
+            "sum_above_2_53",
+            {"redundant": 2**53 - 1, "harmful": 2},
+            "R + H = 2^53 + 1 rounds to 2^53 (one rounding, to even): 2 / 2^53 = 2^-52, "
+            "not the quotient of the exact sum",
+        ),
         Bad("negative", "harmful", -1, PARAMETER, "a negative count"),
         Bad("text_count", "redundant", "3", PARAMETER, "a count given as text"),
         Bad("bool_count", "harmful", True, PARAMETER, "a bool"),
         Bad("null_count", "redundant", None, PARAMETER, "a missing count"),
+        Bad("integral_float_count", "redundant", 3.0, PARAMETER, "a count given as 3.0"),
+        Bad("u64_tag_count", "harmful", U64(1), PARAMETER, "a count given as a u64 tag"),
+        Bad("count_2_53", "redundant", 2**53, PARAMETER, "a count of 2^53, not below it"),
     ]
 
 

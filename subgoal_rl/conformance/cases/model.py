@@ -31,6 +31,8 @@ VARIANTS: tuple[str, ...] = (
     "draws-unchecked",
     "seed-one-form",
     "delta-null-refused",
+    "plain-seed-to-2-64",
+    "draw-u-nan-accepted",
     "goal-precondition-only",
     "goal-d-circ-on-q",
     "moved-q-i-nonzero",
@@ -133,6 +135,9 @@ class Case:
     equations: tuple[str, ...] = ()
     in_suite: str = ""
     spec: tuple[str, ...] = ()
+    raw: tuple[tuple[str, Any], ...] = ()
+    """Input fields stored as given, not encoded: plain JSON integers beyond the encoding's
+    range (2^53 and above), which only a case about that range sends."""
 
     @property
     def info(self) -> Info:

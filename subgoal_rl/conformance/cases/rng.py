@@ -7,9 +7,12 @@ import math
 from subgoal_rl.conformance.cases.model import Case
 from subgoal_rl.conformance.cases.table import (
     ARRAY,
+    CODEC,
     INF,
     NAN,
+    NAN_U,
     PARAMETER,
+    PLAIN_SEED,
     SEED_FORM,
     UNCHECKED,
     Bad,
@@ -50,15 +53,51 @@ def _splitmix64() -> Table:
             SEED_FORM,
         )
     )
+    rows.append(
+        Row(
+            "seed_plain_largest",
+            {"seed": 2**53 - 1, "count": 2},
+            "the largest plain seed, 2^53 - 1 (JavaScript's Number.MAX_SAFE_INTEGER)",
+            SEED_FORM,
+        )
+    )
     return Table("splitmix64", {}, rows)
+
+
+SEED_RANGE: tuple[tuple[str, int, str, tuple[str, ...]], ...] = (
+    ("seed_plain_2_53", 2**53, "a plain seed of 2^53 (the u64 tag carries it)", PLAIN_SEED),
+    (
+        "seed_plain_above_2_53",
+        2**53 + 1,
+        "a plain seed of 2^53 + 1 (a binary64 JSON parser reads 2^53)",
+        PLAIN_SEED,
+    ),
+    ("seed_plain_2_64_minus_1", 2**64 - 1, "a plain seed of 2^64 - 1", PLAIN_SEED),
+    ("seed_plain_2_64", 2**64, "a plain seed of 2^64", ()),
+)
+"""Plain-integer seeds at and above 2^53 (name, seed, what, catches): ParameterError, stored as
+given since the encoding itself carries no such integer."""
 
 
 SPLITMIX64_ERRORS: tuple[Bad, ...] = (
     Bad("negative_seed", "seed", -1, PARAMETER, "a negative plain seed"),
+    *(
+        Bad(name, "seed", value, PARAMETER, what, raw=True, catches=catches)
+        for name, value, what, catches in SEED_RANGE
+    ),
+    Bad(
+        "seed_u64_2_64",
+        "seed",
+        {"u64": str(2**64)},
+        CODEC,
+        "a u64 tag of 2^64 breaks the encoding (a u64 is below 2^64)",
+    ),
     Bad("float_seed", "seed", 1.5, PARAMETER, "a float seed"),
+    Bad("integral_float_seed", "seed", 7.0, PARAMETER, "a seed given as the float 7.0"),
     Bad("string_seed", "seed", "7", PARAMETER, "a seed that is a string, not {'u64': ...}"),
     Bad("negative_count", "count", -1, PARAMETER, "count < 0"),
     Bad("bool_count", "count", True, PARAMETER, "a bool count"),
+    Bad("integral_float_count", "count", 4.0, PARAMETER, "a count given as the float 4.0"),
 )
 """Invalid splitmix64 requests over seed 7, count 4."""
 
@@ -69,7 +108,7 @@ SOFTMAX_ERRORS: tuple[Bad, ...] = (
     Bad("temperature_inf", "temperature", INF, PARAMETER, "T = inf", catches=UNCHECKED),
     Bad("u_one", "u", 1.0, PARAMETER, "u = 1 is not in [0, 1)", catches=UNCHECKED),
     Bad("u_negative", "u", -0.25, PARAMETER, "u < 0", catches=UNCHECKED),
-    Bad("u_nan", "u", NAN, PARAMETER, "u = nan", catches=UNCHECKED),
+    Bad("u_nan", "u", NAN, PARAMETER, "u = nan", catches=UNCHECKED + NAN_U),
     Bad("values_empty", "values", [], ARRAY, "no action"),
     Bad("values_nan", "values", [0.0, NAN, 0.0, 0.0], ARRAY, "a NaN value", catches=UNCHECKED),
     Bad("values_inf", "values", [0.0, INF, 0.0, 0.0], ARRAY, "an infinite value"),
@@ -83,6 +122,7 @@ EPSILON_ERRORS: tuple[Bad, ...] = (
     Bad("epsilon_nan", "epsilon", NAN, PARAMETER, "epsilon = nan", catches=UNCHECKED),
     Bad("u_one", "u", 1.0, PARAMETER, "u = 1 is not in [0, 1)", catches=UNCHECKED),
     Bad("u_negative", "u", -0.5, PARAMETER, "u < 0", catches=UNCHECKED),
+    Bad("u_nan", "u", NAN, PARAMETER, "u = nan", catches=UNCHECKED + NAN_U),
     Bad("values_empty", "values", [], ARRAY, "no action"),
     Bad("values_nan", "values", [0.0, NAN], ARRAY, "a NaN value", catches=UNCHECKED),
 )

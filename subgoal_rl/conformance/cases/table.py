@@ -24,6 +24,7 @@ PARAMETER = "ParameterError"
 ARRAY = "ArrayError"
 GRAPH = "GraphError"
 MAP = "MapError"
+CODEC = "CodecError"
 
 TIES: tuple[str, ...] = ("highest-index-ties",)
 PRECONDITIONS: tuple[str, ...] = ("preconditions-skipped",)
@@ -38,6 +39,8 @@ CR_SPLITS: tuple[str, ...] = ("cr-splits-chains",)
 UNCHECKED: tuple[str, ...] = ("draws-unchecked",)
 SEED_FORM: tuple[str, ...] = ("seed-one-form",)
 DELTA_NULL: tuple[str, ...] = ("delta-null-refused",)
+PLAIN_SEED: tuple[str, ...] = ("plain-seed-to-2-64",)
+NAN_U: tuple[str, ...] = ("draw-u-nan-accepted",)
 
 SN = eq.SMALLEST_NORMAL
 INF = math.inf
@@ -82,11 +85,16 @@ class Bad:
     what: str
     also: Input | None = None
     catches: tuple[str, ...] = ()
+    raw: bool = False
+    """``value`` is stored as given (a plain integer the encoding cannot carry, 2^53 or more)."""
 
     def case(self, function: str, base: Input) -> Case:
         """The case of ``function`` this row makes over ``base``."""
-        inp = copy.deepcopy({**base, self.field: self.value, **(self.also or {})})
-        return Case(function, self.name, inp, f"{self.kind}: {self.what}", catches=self.catches)
+        value = None if self.raw else self.value
+        inp = copy.deepcopy({**base, self.field: value, **(self.also or {})})
+        raw = ((self.field, self.value),) if self.raw else ()
+        what = f"{self.kind}: {self.what}"
+        return Case(function, self.name, inp, what, catches=self.catches, raw=raw)
 
 
 @dataclass(frozen=True)

@@ -24,10 +24,12 @@ from subgoal_rl.conformance.cases.maps import (
 from subgoal_rl.conformance.cases.model import Case
 from subgoal_rl.conformance.cases.table import (
     CAP_200,
+    CODEC,
     DELTA_NULL,
     GRAPH,
     MAP,
     PARAMETER,
+    PLAIN_SEED,
     SEED_FORM,
     UPSTREAM,
     WHILE_OPTIMAL,
@@ -97,6 +99,18 @@ PARAMETER_ERRORS: tuple[Bad, ...] = (
     Bad("delta_length", "delta", [0.01], PARAMETER, "one delta, two subgoals"),
     Bad("unknown_control", "control", "sometimes", PARAMETER, "an unknown control"),
     Bad("negative_seed", "seed", -1, PARAMETER, "seed < 0"),
+    Bad(
+        "seed_plain_2_64_minus_1",
+        "seed",
+        2**64 - 1,
+        PARAMETER,
+        "a plain seed of 2^64 - 1 (plain seeds end at 2^53 - 1; the u64 tag carries it)",
+        raw=True,
+        catches=PLAIN_SEED,
+    ),
+    Bad("seed_u64_2_64", "seed", {"u64": str(2**64)}, CODEC, "a u64 tag of 2^64 (not a u64)"),
+    Bad("episodes_integral_float", "episodes", 3.0, PARAMETER, "episodes given as the float 3.0"),
+    Bad("tables_null", "tables", None, PARAMETER, "tables null (a bool: true or false)"),
 )
 """Invalid parameters of a 3-episode trial on SERIES with key1 -> key2 -> F."""
 
