@@ -6,15 +6,17 @@ the deliberately wrong readings of the spec (highest-index argmax ties, the prec
 rollout capped at 200 steps, learning that stops only while the current episode is optimal, a
 flush by magnitude keeping the sign, a line of spaces taken as a grid row, a chain ``F``
 refused, a lone ``\r`` splitting graph chains, unchecked draws, a seed in one encoding only,
-``delta: null`` refused, plain seeds accepted up to 2^64 - 1, draws that let u = NaN pass; and
-of extension E-1: only (9) moved to Q~^F_i, d° left on Q~_i, the test != 0 of (E-1.4) applied
-to Q_i too, r_F given on a truncation, Q_F not bootstrapped on a truncation; and of extension E-2: the slip's uniform U' drawn before the action's U, a U'
-drawn when p = 0 too, the two perpendicular actions swapped, the tables updated at the executed
-action, the thresholds inclusive (u <= t), the second threshold as fl(fl(1 - p) + fl(0.5 p)),
-the slips on the low end of [0, 1) (u < p)) each fail every case built to catch them, for the
-rule and not by crashing; the harness compares exactly
-(float bits, types), reports each failure with its spec section and equations, ends with
-``N passed, N failed`` and exits 1 on a failure; a program that dies or hangs fails its cases.
+``delta: null`` refused, plain seeds accepted up to 2^64 - 1, draws that let u = NaN pass; of
+extension E-1: only (9) moved to Q~^F_i, d° left on Q~_i, the test != 0 of (E-1.4) applied to
+Q_i too, r_F given on a truncation, Q_F not bootstrapped on a truncation; of extension E-2:
+the slip's uniform U' drawn before the action's U, a U' drawn when p = 0 too, the two
+perpendicular actions swapped, the tables updated at the executed action, the thresholds
+inclusive (u <= t), the second threshold as fl(fl(1 - p) + fl(0.5 p)), the slips on the low
+end of [0, 1) (u < p); and of E-3: the share of a subgoal never judged as 0.0, a failed
+precondition counted as redundant) each fail every case built to catch them, for the rule and
+not by crashing; the harness compares exactly (float bits, types), reports each failure with
+its spec section and equations, ends with ``N passed, N failed`` and exits 1 on a failure; a
+program that dies or hangs fails its cases.
 """
 
 from __future__ import annotations
