@@ -184,24 +184,39 @@ def _control_step(rnd: Rnd) -> Input:
     }
 
 
+SEED_EDGES: tuple[int | U64, ...] = (0, 2**53 - 1, 2**53, U64(0), U64(2**53), U64(2**64 - 1))
+"""Seeds on the edges of the encoding: the largest plain one, 2^53 (refused plain, a
+ParameterError; carried by the tag), the largest u64."""
+
+
+def _seed(rnd: Rnd, plain: int) -> int | U64:
+    """A seed: a u64 tag, the plain integer ``plain``, or one in ten an edge of the encoding."""
+    if rnd.random() < 0.1:
+        return rnd.choice(SEED_EDGES)
+    return U64(rnd.getrandbits(64)) if rnd.random() < 0.7 else plain
+
+
 def _splitmix64(rnd: Rnd) -> Input:
-    bits = rnd.getrandbits(64)
-    seed: int | U64 = U64(bits) if rnd.random() < 0.7 else bits >> 12
-    return {"seed": seed, "count": rnd.randint(0, 12)}
+    return {"seed": _seed(rnd, rnd.getrandbits(52)), "count": rnd.randint(0, 12)}
 
 
 def _draw_values(rnd: Rnd) -> list[float]:
     return [v if abs(v) < 1e100 else 0.0 for v in row(rnd, rnd.randint(1, 6))]
 
 
+def _draw_u(rnd: Rnd) -> float:
+    """The uniform of a draw; one in thirty-three is NaN, the single fault of its input."""
+    return math.nan if rnd.random() < 0.03 else uniform(rnd)
+
+
 def _softmax_draw(rnd: Rnd) -> Input:
     temperature = rnd.choice([0.1, 1.0, 0.01, rnd.uniform(0.01, 10.0)])
-    return {"values": _draw_values(rnd), "temperature": temperature, "u": uniform(rnd)}
+    return {"values": _draw_values(rnd), "temperature": temperature, "u": _draw_u(rnd)}
 
 
 def _epsilon_greedy_draw(rnd: Rnd) -> Input:
     epsilon = rnd.choice([0.0, 1.0, 0.1, rnd.random()])
-    return {"values": _draw_values(rnd), "epsilon": epsilon, "u": uniform(rnd)}
+    return {"values": _draw_values(rnd), "epsilon": epsilon, "u": _draw_u(rnd)}
 
 
 def _dynamics(rnd: Rnd) -> Input:
@@ -243,7 +258,7 @@ def _trial(rnd: Rnd) -> Input:
         "beta": rnd.choice([0.99, 0.5]),
         "delta": delta,
         "max_steps": rnd.randint(3, 60),
-        "seed": U64(rnd.getrandbits(64)) if rnd.random() < 0.3 else rnd.randint(0, 10**6),
+        "seed": _seed(rnd, rnd.randint(0, 10**6)),
         "episodes": episodes,
         "max_episodes": None if rnd.random() < 0.6 else episodes + rnd.randint(0, 15),
         "control": rnd.choice(["on", "on", "off", "c-only", "d-only"]),
@@ -267,13 +282,16 @@ def _goal_q_tilde(rnd: Rnd) -> Input:
 def _with_judgement(rnd: Rnd, inp: Input) -> Input:
     """A ``control_step`` input under a judgement of E-1 (or the paper's, with or without keys).
 
-    One in twenty has the single fault of a missing or a stray ``q_f_s``.
+    One in twenty has the single fault of a missing or a stray ``q_f_s``, one in thirty-three
+    that of a null ``judgement`` (with no ``q_f_s``).
     """
     judgement = rnd.choice(["goal", "goal", "goal", "informed", "moved", "paper"])
     uses_goal = judgement in ("goal", "informed")
     if rnd.random() < 0.05:
         uses_goal = not uses_goal
     q_f_s = row(rnd, len(inp["q_s"])) if uses_goal else None
+    if rnd.random() < 0.03:
+        return {**inp, "judgement": None, "q_f_s": None}
     return {**inp, "judgement": judgement, "q_f_s": q_f_s}
 
 
@@ -282,30 +300,38 @@ def _with_extension(rnd: Rnd, inp: Input) -> Input:
 
     Three in five also have a slip (E-2), which can be the one fault of an input with a good
     list: one in thirty of them lies outside [0, 1). One in three asks for the verdict counts
-    of E-3 (``verdicts``).
+    of E-3 (``verdicts``). One in thirty-three of the inputs without a fault gets one: a null
+    ``extensions``, ``slip`` or ``verdicts`` (null is not absent).
     """
     extensions = [rnd.choice(["E-1", "E-1", "E-1-informed", "E-1-moved"])]
     bad_list = rnd.random() < 0.03
     if bad_list:
         extensions = rnd.choice([["E-2"], ["E-1", "E-1-moved"]])
     out = {**inp, "extensions": extensions}
+    faulty = bad_list or inp["seed"] == 2**53
     if rnd.random() >= 0.4:
         p = _slip(rnd)
         if not bad_list and rnd.random() < 1 / 30:
             p = rnd.choice([1.0, -0.1, 1.5])
+            faulty = True
         if rnd.random() < 0.2:
             out["extensions"] = []
         out["slip"] = p
     if rnd.random() < 1 / 3:
         out["verdicts"] = True
+    if not faulty and rnd.random() < 0.03:
+        out[rnd.choice(["extensions", "slip", "verdicts"])] = None
     return out
 
 
 def _harm_share(rnd: Rnd) -> Input:
-    """Eq. (E-3.1): counts 0, small, large (up to 2^52 each), one in twenty negative."""
+    """Eq. (E-3.1): counts 0, small, large (up to 2^53 - 1 each, so that the sum can pass 2^53
+    and be rounded), one in twenty negative."""
 
     def count() -> int:
-        return rnd.choice([0, 0, 1, rnd.randint(0, 100), rnd.randint(0, 2**52)])
+        return rnd.choice(
+            [0, 0, 1, rnd.randint(0, 100), rnd.randint(0, 2**52), rnd.randint(0, 2**53 - 1)]
+        )
 
     inp = {"redundant": count(), "harmful": count()}
     if rnd.random() < 0.05:
