@@ -14,7 +14,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import example, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from subgoal_rl import equations as eq
@@ -596,6 +596,27 @@ def test_repeated_update_d_converges_monotonically_to_d_circ(
     else:
         pytest.fail("no fixed point within 20000 updates")
     assert d - dc <= 4.0 * math.ulp(d) / delta
+
+
+@given(
+    st.builds(math.ldexp, st.floats(1.0, 2.0, exclude_max=True), st.integers(-1000, 1000)),
+    st.one_of(st.integers(1, 64), st.floats(2.0**-40, 1.0, exclude_max=True)),
+    st.one_of(st.sampled_from([0.01, 0.005, 0.0025, 0.00125, 0.5, 1.0]), st.floats(1e-6, 1.0)),
+)
+def test_update_d_contracts_towards_d_circ(d: float, below: int | float, delta: float) -> None:
+    """P-65, Eq. (16): d_new - d° <= (1 - delta)(d - d°) + 4 * 2^-53 d in exact rationals when
+    both products are normal; d from every binade, d° a few ulps below d or a fraction of it."""
+    if isinstance(below, int):
+        dc = d
+        for _ in range(below):
+            dc = math.nextafter(dc, 0.0)
+    else:
+        dc = d * below
+    products = ((1.0 - delta) * d, delta * dc)
+    assume(d > dc >= 0.0 and all(p >= SMALLEST_NORMAL for p in products))
+    new = Fraction(eq.update_d(d, dc, delta))
+    bound = (1 - Fraction(delta)) * (Fraction(d) - Fraction(dc)) + Fraction(4, 2**53) * Fraction(d)
+    assert new - Fraction(dc) <= bound
 
 
 @given(strat.coefficients, st.one_of(strat.coefficients, st.just(math.inf)), strat.deltas)

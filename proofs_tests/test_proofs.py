@@ -6,7 +6,12 @@
 - every claim that has a check has a recorded run whose outcome is the register's;
 - the tests a claim names exist;
 - the checks marked for CI are rerun here, each with its own solver: a proof that stops
-  holding (a change of the code or of the encoding) fails the suite.
+  holding (a change of the code or of the encoding) fails the suite; only claims whose last run
+  took at most ``CI_FRACTION`` of the CI timeout are marked for CI, so that a loaded machine
+  still decides them;
+- every proof can fail: each ``proven`` / ``proven for k`` claim names planted wrong encodings
+  (``proofs_tests/smt/mutants.py``) that its own query refutes, recorded in ``results.json``
+  (rerun here for the CI claims), or says why it has none.
 """
 
 from __future__ import annotations
@@ -19,12 +24,14 @@ import pytest
 pytest.importorskip("z3")
 pytest.importorskip("bitwuzla")
 
-from proofs_tests.smt import claims, report, results
+from proofs_tests.smt import claims, mutants, report, results
 
 REPO = Path(__file__).resolve().parent.parent
 SPEC = REPO / "spec"
 TESTS = Path(__file__).resolve().parent
 CI_TIMEOUT = 300.0
+CI_FRACTION = 1 / 50
+"""A CI claim's last recorded run took at most this fraction of CI_TIMEOUT (6 s of 300 s)."""
 
 _CITATION = re.compile(r"\*\*(P-\d+)\*\* \(([^)]+)\)")
 _MENTION = re.compile(r"\bP-(\d+)\b")
@@ -95,10 +102,53 @@ def test_named_tests_exist() -> None:
 
 
 CI_CLAIMS = [c for c in claims.CLAIMS if c.ci and c.check is not None]
+PROOFS = [c for c in claims.CLAIMS if c.status in ("proven", "proven for k")]
+
+
+def test_ci_claims_decide_in_a_small_fraction_of_the_timeout() -> None:
+    """The CI set: solver claims whose last run took at most CI_FRACTION of CI_TIMEOUT (the
+    enumerations have no timeout: they run in Python, to their end)."""
+    recorded = results.load()
+    solved = [c for c in CI_CLAIMS if results.solver_of(c, None) != "python"]
+    slow = [(c.id, recorded[c.id]["seconds"]) for c in solved
+            if recorded[c.id]["seconds"] > CI_FRACTION * CI_TIMEOUT]
+    assert not slow, f"mark these ci=False: {slow}"
 
 
 @pytest.mark.parametrize("claim", CI_CLAIMS, ids=[c.id for c in CI_CLAIMS])
 def test_ci_claims_hold(claim: claims.Claim) -> None:
     """Each claim marked for CI is decided again, and agrees with the register."""
     outcome = results.run(claim, CI_TIMEOUT)
+    if outcome.status == "unknown":
+        pytest.fail(f"{claim.id}: not decided in {CI_TIMEOUT:g} s ({outcome.reason})")
     assert outcome.status == claim.expected, (outcome.status, outcome.witness, outcome.reason)
+
+
+def test_every_proof_names_a_planted_wrong_encoding_or_why_not() -> None:
+    """Each proof has mutants (all known) or a reason; the others have neither."""
+    for c in claims.CLAIMS:
+        assert set(c.mutants) <= set(mutants.MUTANTS), c.id
+        if c in PROOFS:
+            assert bool(c.mutants) != bool(c.unplanted), c.id
+        else:
+            assert not c.mutants and not c.unplanted, c.id
+
+
+def test_every_planted_wrong_encoding_was_refuted() -> None:
+    """results.json records a run of each claim's mutants, each refuted by the claim's query."""
+    recorded = results.load()
+    for c in PROOFS:
+        runs = recorded[c.id].get("mutants", {})
+        for name in c.mutants:
+            assert runs.get(name, {}).get("outcome") == "refuted", (c.id, name, runs.get(name))
+
+
+CI_MUTANTS = [(c, name) for c in CI_CLAIMS for name in c.mutants]
+
+
+@pytest.mark.parametrize("claim, name", CI_MUTANTS, ids=[f"{c.id}-{m}" for c, m in CI_MUTANTS])
+def test_ci_claims_refute_their_planted_wrong_encodings(claim: claims.Claim, name: str) -> None:
+    """The query of each CI claim, rerun with a planted wrong encoding, finds it wrong."""
+    with mutants.planted(name):
+        outcome = results.run(claim, CI_TIMEOUT)
+    assert outcome.status == "refuted", (outcome.status, outcome.reason)

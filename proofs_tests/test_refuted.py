@@ -92,6 +92,15 @@ def test_p35_the_unclamped_update_can_raise_d() -> None:
     assert eq.update_d(d, dc, 0.01) == d
 
 
+def test_p64_update_d_can_leave_d_where_it_is() -> None:
+    """P-64 refuted, Eq. (16): with d - d° a few ulps and both products normal, the sum rounds
+    back to d for delta = 0.01: no progress (P-65 bounds how close d° must be for that)."""
+    d = float.fromhex("0x1.d169dcd924925p+557")
+    dc = float.fromhex("0x1.d169dcd9248efp+557")
+    assert d > dc and (1.0 - 0.01) * d >= 2.2250738585072014e-308 <= 0.01 * dc
+    assert eq.update_d(d, dc, 0.01) == d
+
+
 def _rises(d_hex: str, dc_hex: str, delta: float) -> None:
     d, dc = float.fromhex(d_hex), float.fromhex(dc_hex)
     raw = (1.0 - delta) * d + delta * dc

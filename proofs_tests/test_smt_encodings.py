@@ -4,12 +4,15 @@ A proof is only as good as its encoding: each encoding is evaluated on concrete 
 inputs (z3 simplifies the ground term) and compared bit for bit with the function of
 ``subgoal_rl`` that it models, on hypothesis-drawn inputs that include ties, zeros,
 subnormals and values near overflow. Checked on samples (the encodings are code, not claims).
+``test_every_encoding_a_query_uses_is_compared_with_the_code`` fails when a check of
+``proofs_tests/smt/checks.py`` uses an encoding that no test here compares.
 """
 
 from __future__ import annotations
 
 import math
 import struct
+from typing import Any
 
 import numpy as np
 import pytest
@@ -170,3 +173,149 @@ def test_epsilon_explore_encoding(n: int, epsilon: float, share: float) -> None:
         u = math.nextafter(epsilon, 0.0)
     index = fp.to_float(checks._explore_index(fp.const(u), fp.const(epsilon), n))
     assert min(n - 1, int(index)) == rng.epsilon_greedy_draw([0.0] * n, epsilon, u)
+
+
+@EXAMPLES
+@given(st.integers(1, 4).flatmap(lambda a: st.tuples(
+    st.lists(floats, min_size=a, max_size=a),
+    st.lists(st.tuples(non_negative, non_negative, st.lists(floats, min_size=a, max_size=a)),
+             max_size=3),
+)), st.data())
+def test_q_tilde_encoding(case: tuple[list[float], list[Any]], data: st.DataObject) -> None:
+    """Eq. (6): fp.weighted_sum over R_i (ascending), action by action, equals q_tilde."""
+    q, subs = case
+    n = len(subs)
+    down = data.draw(st.lists(st.sampled_from(range(n)), unique=True) if n else st.just([]))
+    c = np.array([t[0] for t in subs])
+    d = np.array([t[1] for t in subs])
+    q_sub = np.array([t[2] for t in subs]).reshape(n, len(q))
+    with np.errstate(all="ignore"):
+        expected = eq.q_tilde(np.array(q), q_sub, c, d, down, check=False)
+    for a in range(len(q)):
+        terms = [(fp.const(c[j]), fp.const(d[j]), fp.const(q_sub[j, a])) for j in sorted(down)]
+        assert same(fp.weighted_sum(fp.const(q[a]), terms), float(expected[a]))
+
+
+@EXAMPLES
+@given(non_negative, st.one_of(non_negative, st.just(math.inf)), floats)
+def test_settle_d_encoding(d: float, dc: float, raw: float) -> None:
+    """Eq. (16) after the sum: fp.settle_d on ANY value r (P-33, P-34 quantify over every r)
+    equals the clamp and flush of N-9 and N-4 as equations.update_d applies them to its sum."""
+    clamped = d if raw > d else (dc if raw < dc else raw)
+    expected = eq.flush_to_zero(clamped) if d > dc else d
+    assert same(fp.settle_d(fp.const(d), fp.const(dc), fp.const(raw)), expected)
+
+
+@EXAMPLES
+@given(floats, floats, floats)
+def test_arithmetic_primitives(x: float, y: float, z: float) -> None:
+    """fp.add, sub, mul, div, half and term are Python's binary64 operations (round to nearest
+    even); the encodings are built from them."""
+    with np.errstate(all="ignore"):
+        ops = ((fp.add, np.add), (fp.sub, np.subtract), (fp.mul, np.multiply),
+               (fp.div, np.divide))
+        for encoded, code in ops:
+            assert same(encoded(fp.const(x), fp.const(y)), float(code(x, y)))
+        assert same(fp.half(fp.const(x)), float(np.multiply(0.5, x)))
+        assert same(fp.term(fp.const(x), fp.const(y), fp.const(z)),
+                    float(np.multiply(np.multiply(x, y), z)))
+
+
+@EXAMPLES
+@given(floats, floats, st.one_of(st.none(), floats), strat.alphas, strat.gammas)
+def test_q_target_and_step_encodings(
+    q: float, r: float, max_next: float | None, alpha: float, gamma: float
+) -> None:
+    """Eqs. (3)(4): fp.q_target and fp.q_step, the parts P-3 reasons about, compose to the code."""
+    m = None if max_next is None else fp.const(max_next)
+    target = fp.q_target(fp.const(r), m, fp.const(gamma))
+    with np.errstate(all="ignore"):
+        t = r if max_next is None else float(np.add(r, np.multiply(gamma, max_next)))
+        step = float(np.add(q, np.multiply(alpha, np.subtract(t, q))))
+    assert same(target, t)
+    assert same(fp.q_step(fp.const(q), fp.const(t), fp.const(alpha)), step)
+
+
+# --- every encoding a claim's query uses is compared above ------------------------------------
+
+GUARDED = {
+    "fp": {
+        "reduce_c": "test_reduce_c_encoding", "update_d": "test_update_d_encoding",
+        "update_d_raw": "test_update_d_encoding_on_the_clamped_cases",
+        "settle_d": "test_settle_d_encoding", "flush_to_zero": "test_reduce_c_encoding",
+        "weighted_sum": "test_weighted_sum_encoding", "term": "test_arithmetic_primitives",
+        "argmax": "test_judgement_and_d_circ_encodings",
+        "select": "test_judgement_and_d_circ_encodings",
+        "in_conflict": "test_judgement_and_d_circ_encodings",
+        "preconditions_hold": "test_judgement_and_d_circ_encodings",
+        "is_redundant": "test_judgement_and_d_circ_encodings",
+        "is_harmful": "test_judgement_and_d_circ_encodings",
+        "min_ratio": "test_judgement_and_d_circ_encodings",
+        "d_circ": "test_d_circ_encoding_on_overflowing_differences",
+        "q_learning_update": "test_q_learning_update_encoding",
+        "q_target": "test_q_target_and_step_encodings",
+        "q_step": "test_q_target_and_step_encodings",
+        "add": "test_arithmetic_primitives", "sub": "test_arithmetic_primitives",
+        "mul": "test_arithmetic_primitives", "div": "test_arithmetic_primitives",
+        "half": "test_arithmetic_primitives",
+    },
+    "checks": {
+        "_uniform": "test_uniform_encoding", "_softmax_pick": "test_softmax_pick_encoding",
+        "_pick_at": "test_softmax_pick_encoding", "_total": "test_softmax_pick_encoding",
+        "_explore_index": "test_epsilon_explore_encoding",
+    },
+}
+"""Each encoding a query may use, and the test above that compares it with the code."""
+
+NOT_ENCODINGS = {
+    "var", "row", "const", "finite", "coefficient_domain", "any_of", "every", "index",
+    "to_float",
+}
+"""Names of fp that build variables, constants and domains, not arithmetic of the code."""
+
+EXEMPT = {
+    "_real_argmax": "P-21/P-22 are statements in the reals; no code computes them",
+    "_real_select": "as _real_argmax", "_real_supremum": "as _real_argmax",
+    "_real_claim": "as _real_argmax", "_composite_with": "Q~_i + c_i d_i Q_i by fp.weighted_sum",
+    "_same_number": "a predicate of the claim", "_d_domain": "a domain",
+    "_delta_domain": "a domain", "_weight_domain": "a domain", "_u_domain": "a domain",
+    "_finite_rows": "a domain", "_shown": "the terms a counterexample shows",
+    "_normal_products": "a domain", "_coefficients": "a domain", "_terms": "variables",
+    "_pair": "variables", "_exists": "the solver call", "_clamp_claim": "the query",
+    "_raw_is_a_number": "a lemma over fp.update_d_raw", "_raw_stays_between": "the query",
+    "_per_delta": "the query", "_d_circ_cases": "the query", "_reductions": "runs eq.reduce_c",
+    "_closure": "the enumeration's reference", "_lowest_index_order": "as _closure",
+    "_graph_problems": "the enumeration", "labelled_dags": "the enumeration's cases",
+}
+"""Helpers of checks.py that encode nothing of the code (domains, queries, the reals)."""
+
+
+def _used_names() -> dict[str, set[str]]:
+    """The fp.NAME and checks helpers that the checks module refers to."""
+    import ast
+    import inspect
+
+    tree = ast.parse(inspect.getsource(checks))
+    helpers = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    used: dict[str, set[str]] = {"fp": set(), "checks": set()}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+            if node.value.id == "fp" and not node.attr.isupper() and node.attr[0].islower():
+                used["fp"].add(node.attr)
+        elif isinstance(node, ast.Name) and node.id in helpers and node.id.startswith("_"):
+            used["checks"].add(node.id)
+    return used
+
+
+def test_every_encoding_a_query_uses_is_compared_with_the_code() -> None:
+    """A claim's query may only use encodings that a test above compares with the code: a new
+    fp function or checks helper fails here until it is added to GUARDED (with its test) or,
+    if it encodes nothing of the code, to NOT_ENCODINGS or EXEMPT."""
+    used = _used_names()
+    for name in sorted(used["fp"] - NOT_ENCODINGS):
+        assert name in GUARDED["fp"], f"fp.{name} is used by a check but compared by no test"
+    for name in sorted(used["checks"] - set(EXEMPT)):
+        assert name in GUARDED["checks"], f"checks.{name} encodes code but no test compares it"
+    tests = {n for n in globals() if n.startswith("test_")}
+    for part in GUARDED.values():
+        assert set(part.values()) <= tests

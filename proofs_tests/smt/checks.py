@@ -81,8 +81,9 @@ def subgoal_values_stay_non_negative(timeout: float) -> Outcome:
     (c) for finite x, 0 < alpha <= 1: y = fl(alpha x) is finite and y >= min(x, 0);
     (d) for finite q >= 0 and finite y >= -q, fl(q + y) >= 0.
     Chaining them (each step's output satisfies the next step's input domain; y >= min(x, 0)
-    >= -q) gives the claim. Finiteness is NOT claimed: with a target near 1.8e308 the sum can
-    overflow (a learning run stays far below, P-54).
+    >= -q) gives the claim, and (e) that ``fp.q_step`` is these three steps in this order (the
+    target of (a) is ``fp.q_target`` itself). Finiteness is NOT claimed: with a target near
+    1.8e308 the sum can overflow (a learning run stays far below, P-54).
     """
     q, m, alpha, gamma = fp.var("q"), fp.var("max_next"), fp.var("alpha"), fp.var("gamma")
     t, x, y = fp.var("t"), fp.var("x"), fp.var("y")
@@ -90,7 +91,7 @@ def subgoal_values_stay_non_negative(timeout: float) -> Outcome:
     outcomes = []
     for reward in (0.0, 1.0):
         r = fp.const(reward)
-        target = fp.add(r, fp.mul(gamma, m))
+        target = fp.q_target(r, m, gamma)
         domain = [fp.finite(m), z3.fpGEQ(m, ZERO), z3.fpGEQ(gamma, ZERO), z3.fpLT(gamma, ONE)]
         claim = z3.And(fp.finite(target), z3.fpGEQ(target, ZERO))
         outcomes.append(prove(claim, domain, {"max_next": m, "gamma": gamma}, timeout))
@@ -107,6 +108,9 @@ def subgoal_values_stay_non_negative(timeout: float) -> Outcome:
     y_domain = [fp.finite(y), z3.fpGEQ(y, z3.fpNeg(q))]
     outcomes.append(prove(z3.fpGEQ(total, ZERO), [*nonneg, *y_domain], {"q": q, "y": y},
                           timeout))
+    # (e) the three steps (b)-(d) are fp.q_step's, in its order: so the chain is about it.
+    steps = fp.q_step(q, t, alpha) == fp.add(q, fp.mul(alpha, fp.sub(t, q)))
+    outcomes.append(prove(steps, [], {"q": q, "t": t, "alpha": alpha}, timeout))
     return all_of(outcomes)
 
 
@@ -176,7 +180,7 @@ def q_tilde_is_the_restricted_composite(timeout: float) -> Outcome:
     two sides are the same number, and so are the results.
     """
     d, q_j, x, y, t, z = (fp.var(v) for v in ("d", "q_j", "x", "y", "t", "z"))
-    zero_term = prove(z3.fpIsZero(fp.mul(fp.mul(ZERO, d), q_j)), [fp.finite(d), fp.finite(q_j)],
+    zero_term = prove(z3.fpIsZero(fp.term(ZERO, d, q_j)), [fp.finite(d), fp.finite(q_j)],
                       {"d": d, "q_j": q_j}, timeout)
     adds_zero = prove(_same_number(fp.add(x, z), x), [z3.fpIsZero(z)], {"x": x, "z": z},
                       timeout)
@@ -534,7 +538,7 @@ def half_d_circ_resolves_the_conflict(timeout: float) -> Outcome:
     q_t = [ONE, fp.const(1.0 + 2.0**-52)]
     c = ONE
     dc = fp.d_circ(q_i, q_t, c)
-    half = fp.mul(fp.const(0.5), dc)
+    half = fp.half(dc)
     box = [z3.And(z3.fpGEQ(x, fp.const(1 / 32)), z3.fpLEQ(x, fp.const(1 / 16))) for x in q_i]
     domain = [*box, fp.finite(dc), z3.fpGT(dc, ZERO), fp.any_of(fp.in_conflict(q_i, q_t))]
     claim = fp.argmax(_composite_with(q_i, q_t, c, half)) == fp.argmax(q_t)
@@ -554,7 +558,7 @@ def halving_is_exact_when_a_difference_overflows(timeout: float) -> Outcome:
     fl(0.5 x - 0.5 y) is finite."""
     x, y = fp.var("x"), fp.var("y")
     two = fp.const(2.0)
-    hx, hy = fp.mul(fp.const(0.5), x), fp.mul(fp.const(0.5), y)
+    hx, hy = fp.half(x), fp.half(y)
     claim = z3.And(fp.mul(two, hx) == x, fp.mul(two, hy) == y, fp.finite(fp.sub(hx, hy)))
     domain = [fp.finite(x), fp.finite(y), z3.fpIsInf(fp.sub(x, y))]
     return prove(claim, domain, {"x": x, "y": y}, timeout)
@@ -592,11 +596,11 @@ def _raw_is_a_number(timeout: float) -> Outcome:
 def _clamp_claim(
     claim_of: Callable[[z3.FPRef, z3.FPRef, z3.FPRef], z3.BoolRef], timeout: float
 ) -> Outcome:
-    """A property of the clamped (16), shown for EVERY non-NaN value r of the unclamped sum
-    (a superset of the values it can take), plus the lemma that the sum is never NaN."""
+    """A property of (16), ``fp.update_d`` = ``fp.settle_d`` of ``fp.update_d_raw``: shown for
+    ``fp.settle_d`` of EVERY non-NaN value r (a superset of the values the sum can take), plus
+    the lemma that ``fp.update_d_raw`` is never NaN."""
     d, dc, r = fp.var("d"), fp.var("d_circ"), fp.var("r")
-    clamped = z3.If(z3.fpGT(r, d), d, z3.If(z3.fpLT(r, dc), dc, r))
-    new = z3.If(z3.fpGT(d, dc), fp.flush_to_zero(clamped), d)
+    new = fp.settle_d(d, dc, r)
     domain = [*_d_domain(d, dc), z3.Not(z3.fpIsNaN(r))]
     bounds = prove(claim_of(d, dc, new), domain, {"d": d, "d_circ": dc, "r": r}, timeout)
     return all_of([bounds, _raw_is_a_number(timeout)])
@@ -628,7 +632,7 @@ def _raw_stays_between(delta: float, products_normal: bool, timeout: float) -> O
     raw = fp.update_d_raw(d, dc, w)
     domain = [fp.coefficient_domain(d), fp.finite(dc), z3.fpGEQ(dc, ZERO), z3.fpGT(d, dc)]
     if products_normal:
-        domain += [z3.fpIsNormal(fp.mul(fp.sub(ONE, w), d)), z3.fpIsNormal(fp.mul(w, dc))]
+        domain += _normal_products(d, dc, w)
     claim = z3.And(z3.fpLEQ(raw, d), z3.fpGEQ(raw, dc))
     return prove(claim, domain, {"d": d, "d_circ": dc, "raw": raw}, timeout)
 
@@ -649,6 +653,26 @@ def _per_delta(deltas: tuple[float, ...], products_normal: bool) -> Check:
         f"[d°, d]{' when both products are normal' if products_normal else ''}."
     )
     return check
+
+
+def _normal_products(d: z3.FPRef, dc: z3.FPRef, delta: z3.FPRef) -> list[z3.BoolRef]:
+    """Both products of (16), fl(fl(1 - delta) d) and fl(delta d°), are normal."""
+    return [z3.fpIsNormal(fp.mul(fp.sub(ONE, delta), d)), z3.fpIsNormal(fp.mul(delta, dc))]
+
+
+def update_d_makes_strict_progress(timeout: float) -> Outcome:
+    """Eq. (16) over ``fp.update_d``: d > d° with both products normal gives d_new < d, for the
+    paper's deltas (false: when d - d° is a few ulps, the sum rounds back to d)."""
+    outcomes = []
+    for delta in PAPER_DELTAS:
+        d, dc, w = fp.var("d"), fp.var("d_circ"), fp.const(delta)
+        domain = [*_d_domain(d, dc), fp.finite(dc), z3.fpGT(d, dc), *_normal_products(d, dc, w)]
+        o = prove(z3.fpLT(fp.update_d(d, dc, w), d), domain, {"d": d, "d_circ": dc}, timeout)
+        outcomes.append(Outcome(o.status, o.seconds, {"delta": delta.hex(), **o.witness},
+                                o.reason))
+        if o.status != "proven":
+            break
+    return all_of(outcomes)
 
 
 def raw_update_stays_between(delta: float) -> Check:

@@ -100,11 +100,16 @@ def update_d_raw(d_i: z3.FPRef, d_circ_i: z3.FPRef, delta_i: z3.FPRef) -> z3.FPR
     return add(mul(weight, d_i), mul(delta_i, d_circ_i))
 
 
-def update_d(d_i: z3.FPRef, d_circ_i: z3.FPRef, delta_i: z3.FPRef) -> z3.FPRef:
-    """Eq. (16): if d > d°, flush(min(d, max(d°, raw))), else d (as ``equations.update_d``)."""
-    raw = update_d_raw(d_i, d_circ_i, delta_i)
+def settle_d(d_i: z3.FPRef, d_circ_i: z3.FPRef, raw: z3.FPRef) -> z3.FPRef:
+    """Eq. (16) after the sum: if d > d°, flush(d if raw > d else (d° if raw < d° else raw)),
+    else d (the clamp of N-9 and the flush of N-4), for any value ``raw``."""
     clamped = z3.If(z3.fpGT(raw, d_i), d_i, z3.If(z3.fpLT(raw, d_circ_i), d_circ_i, raw))
     return z3.If(z3.fpGT(d_i, d_circ_i), flush_to_zero(clamped), d_i)
+
+
+def update_d(d_i: z3.FPRef, d_circ_i: z3.FPRef, delta_i: z3.FPRef) -> z3.FPRef:
+    """Eq. (16) (as ``equations.update_d``): :func:`settle_d` of :func:`update_d_raw`."""
+    return settle_d(d_i, d_circ_i, update_d_raw(d_i, d_circ_i, delta_i))
 
 
 def weighted_sum(
@@ -118,8 +123,18 @@ def weighted_sum(
     """
     v = q_a
     for c_i, d_i, q_ia in terms:
-        v = add(v, mul(mul(c_i, d_i), q_ia))
+        v = add(v, term(c_i, d_i, q_ia))
     return v
+
+
+def term(c_i: z3.FPRef, d_i: z3.FPRef, q_ia: z3.FPRef) -> z3.FPRef:
+    """One term of (5)(6): fl(fl(c_i * d_i) * Q_i(s, a))."""
+    return mul(mul(c_i, d_i), q_ia)
+
+
+def half(x: z3.FPRef) -> z3.FPRef:
+    """fl(0.5 * x), the halved operand of N-6."""
+    return mul(const(0.5), x)
 
 
 INDEX_BITS = 8
@@ -177,10 +192,9 @@ def _ratio(qt_star: z3.FPRef, qt_a: z3.FPRef, qi_a: z3.FPRef, qi_star: z3.FPRef)
     """One quotient of (15), recomputed from halved operands if a difference overflowed (N-6)."""
     num = sub(qt_star, qt_a)
     den = sub(qi_a, qi_star)
-    half = const(0.5)
     overflow = z3.Or(z3.fpIsInf(num), z3.fpIsInf(den))
-    num = z3.If(overflow, sub(mul(half, qt_star), mul(half, qt_a)), num)
-    den = z3.If(overflow, sub(mul(half, qi_a), mul(half, qi_star)), den)
+    num = z3.If(overflow, sub(half(qt_star), half(qt_a)), num)
+    den = z3.If(overflow, sub(half(qi_a), half(qi_star)), den)
     return div(num, den)
 
 
@@ -206,8 +220,17 @@ def d_circ(q_i: Row, q_tilde_i: Row, c_i: z3.FPRef) -> z3.FPRef:
 def q_learning_update(
     q_sa: z3.FPRef, reward: z3.FPRef, max_next: z3.FPRef | None, alpha: z3.FPRef, gamma: z3.FPRef
 ) -> z3.FPRef:
-    """Eqs. (3)(4): target = r (+ fl(gamma * max_next)); fl(q + fl(alpha * fl(target - q)))."""
-    target = reward if max_next is None else add(reward, mul(gamma, max_next))
+    """Eqs. (3)(4): :func:`q_step` of the :func:`q_target`."""
+    return q_step(q_sa, q_target(reward, max_next, gamma), alpha)
+
+
+def q_target(reward: z3.FPRef, max_next: z3.FPRef | None, gamma: z3.FPRef) -> z3.FPRef:
+    """The target of (3)(4): r, or fl(r + fl(gamma * max_next)) when not terminal."""
+    return reward if max_next is None else add(reward, mul(gamma, max_next))
+
+
+def q_step(q_sa: z3.FPRef, target: z3.FPRef, alpha: z3.FPRef) -> z3.FPRef:
+    """The step of (3)(4): fl(q + fl(alpha * fl(target - q)))."""
     return add(q_sa, mul(alpha, sub(target, q_sa)))
 
 

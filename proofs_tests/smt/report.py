@@ -33,7 +33,22 @@ def _evidence(claim: claims.Claim, run: dict[str, Any] | None) -> str:
         parts.append(("witness: " if claim.expected == "proven" else "counterexample: ") + shown)
     if claim.tests:
         parts.append("test: " + ", ".join(f"`{t}`" for t in claim.tests))
+    parts += _planted(claim, run)
     return "; ".join(parts)
+
+
+def _planted(claim: claims.Claim, run: dict[str, Any]) -> list[str]:
+    """The planted wrong encodings of a proven claim and what their last run found."""
+    if claim.status == "by construction" or claim.expected != "proven":
+        return []
+    if not claim.mutants:
+        return [f"**no planted wrong encoding**: {claim.unplanted}"]
+    recorded = run.get("mutants", {})
+    shown = []
+    for name in claim.mutants:
+        m = recorded.get(name)
+        shown.append(f"`{name}` " + (f"{m['outcome']} in {m['seconds']} s" if m else "not run"))
+    return ["planted: " + ", ".join(shown)]
 
 
 def table() -> str:
@@ -53,10 +68,15 @@ def table() -> str:
 
 
 def counts() -> str:
-    """One line: how many claims have each status."""
+    """One line: how many claims have each status, and how many proofs can fail."""
     n = {s: sum(c.status == s for c in claims.CLAIMS) for s in claims.STATUSES}
+    proofs = [c for c in claims.CLAIMS if c.status in ("proven", "proven for k")]
+    planted = sum(bool(c.mutants) for c in proofs)
     return (f"{len(claims.CLAIMS)} claims: {n['proven']} proven, {n['proven for k']} proven for "
-            f"a bound, {n['refuted']} refuted, {n['checked']} checked (samples only).")
+            f"a bound, {n['by construction']} by construction (tautologies of their encoding), "
+            f"{n['refuted']} refuted, {n['checked']} checked (samples only). Of the "
+            f"{len(proofs)} proofs, {planted} refute a planted wrong encoding with the same "
+            f"query; {len(proofs) - planted} have none (marked below).")
 
 
 def render(current: str) -> str:

@@ -57,7 +57,21 @@ def load() -> dict[str, dict[str, Any]]:
 
 
 def store(new: dict[str, dict[str, Any]]) -> None:
-    """Merge ``new`` into ``results.json`` (ids in register order)."""
-    merged = {**load(), **new}
+    """Merge ``new`` into ``results.json`` (ids in register order; a claim's recorded mutant
+    runs are kept when its own run is stored again)."""
+    old = load()
+    merged = {**old, **{k: {**v, **_mutants_of(old.get(k, {}))} for k, v in new.items()}}
     ordered = dict(sorted(merged.items(), key=lambda kv: int(kv[0].split("-")[1])))
+    RESULTS.write_text(json.dumps(ordered, indent=1) + "\n", encoding="utf-8")
+
+
+def _mutants_of(run: dict[str, Any]) -> dict[str, Any]:
+    return {"mutants": run["mutants"]} if "mutants" in run else {}
+
+
+def store_mutants(claim_id: str, runs: dict[str, dict[str, Any]]) -> None:
+    """Record the planted wrong encodings' runs of one claim (``{name: {outcome, seconds}}``)."""
+    data = load()
+    data.setdefault(claim_id, {})["mutants"] = runs
+    ordered = dict(sorted(data.items(), key=lambda kv: int(kv[0].split("-")[1])))
     RESULTS.write_text(json.dumps(ordered, indent=1) + "\n", encoding="utf-8")
