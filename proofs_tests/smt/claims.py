@@ -276,7 +276,7 @@ CLAIMS: tuple[Claim, ...] = (
           "from its to_text with the same indices", "proven for k",
           "every DAG on the subgoals, enumerated", "enumeration",
           ch.graph_rules_for_every_dag(5, "text"), bound="n <= 5",
-          unplanted="no wrong reading of to_text is planted yet"),
+          mutants=("to-text-last-index-first",)),
     Claim("P-44", "order.md", "each decision of a control step equals the equations evaluated "
           "on Q~_i from the coefficients the step returns", "checked", "random rows, graphs "
           "and long step sequences; the order that makes it hold is P-42", "hypothesis",

@@ -222,6 +222,15 @@ def _downstream_direct_only(_: Any) -> Any:
     return wrong
 
 
+def _to_text_last_index_first(_: Any) -> Any:
+    def wrong(self: SubgoalGraph) -> str:
+        rank = {name: k for k, name in enumerate(self.subgoals)}
+        edges = sorted(self.digraph.edges, key=lambda e: -rank[e[0]])
+        return "; ".join(f"{u} -> {v}" for u, v in edges) if edges else "none"
+
+    return wrong
+
+
 MUTANTS: dict[str, Mutant] = {
     "weighted-sum-forgets-d": Mutant("(5) sums c_i Q_i, without d_i", fp, "weighted_sum",
                                      _weighted_sum_forgets_d),
@@ -270,6 +279,9 @@ MUTANTS: dict[str, Mutant] = {
                                    "update_order", _order_upstream_first),
     "downstream-direct-only": Mutant("R_i holds only the direct successors", SubgoalGraph,
                                      "downstream", _downstream_direct_only),
+    "to-text-last-index-first": Mutant("to_text writes the edges of the last-indexed subgoal "
+                                       "first", SubgoalGraph, "to_text",
+                                       _to_text_last_index_first),
 }
 """Every planted wrong encoding, by name."""
 
