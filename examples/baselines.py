@@ -26,14 +26,14 @@ import sys
 import time
 from pathlib import Path
 
-from subgoal_rl.experiments import store
 from subgoal_rl.experiments.gym_baselines.baselines import Record, run_tasks, tasks
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 from subgoal_rl.experiments.gym_baselines.report import (
     baseline_tables,
     example_sections,
     write_plots,
 )
+from subgoal_rl.gym.problems import PROBLEMS
+from subgoal_rl.trials import store
 
 
 def main() -> int:

@@ -19,7 +19,10 @@ from __future__ import annotations
 import sys
 
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments.gym_baselines.problems import (
+from subgoal_rl.experiments.gym_baselines.report import example_main
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.problems import (
     DOORKEY_ACTIONS,
     doorkey_corner,
     doorkey_door,
@@ -27,9 +30,6 @@ from subgoal_rl.experiments.gym_baselines.problems import (
     doorkey_state,
     make_doorkey,
 )
-from subgoal_rl.experiments.gym_baselines.report import example_main
-from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym.adapter import learn, shortest_episode
 
 PROBLEMS = ("doorkey5", "doorkey6")
 

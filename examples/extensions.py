@@ -23,12 +23,15 @@ from pathlib import Path
 from typing import Any
 
 from subgoal_rl.audit import Thresholds
-from subgoal_rl.audit.core import assemble, basic_provenance, execute, plan_audit
+from subgoal_rl.audit.core import basic_provenance
+from subgoal_rl.audit.evidence import assemble
+from subgoal_rl.audit.gym_trials import problem_trials
+from subgoal_rl.audit.plan import plan_audit
 from subgoal_rl.audit.rule import EVIDENCE
+from subgoal_rl.audit.trials import execute
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.gym_baselines.audit import problem_trials
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
+from subgoal_rl.gym.problems import PROBLEMS
+from subgoal_rl.trials import store
 
 JUDGEMENTS: dict[str, tuple[str, ...]] = {
     "paper": (),

@@ -25,12 +25,12 @@ from typing import Any
 
 from subgoal_rl.audit.rule import Thresholds, shared_harm
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 from subgoal_rl.extensions import harm_share
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import action_list, learn, ordered_detectors
 from subgoal_rl.gym.evaluation import greedy_return, optimal_return
+from subgoal_rl.gym.problems import PROBLEMS
+from subgoal_rl.trials import store
 
 PROBLEM = "frozenlake8"
 GAMMA = 0.9

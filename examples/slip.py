@@ -39,14 +39,14 @@ import numpy as np
 from subgoal_rl import engine
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.equations import composite_q
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.paper import TABLES
 from subgoal_rl.extensions import harm_share
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import learn
 from subgoal_rl.gym.envs import GridWorldEnv, key_detectors
 from subgoal_rl.gym.evaluation import masked_dynamics, masked_policy
 from subgoal_rl.learner import subgoal_keys
+from subgoal_rl.paper import TABLES
+from subgoal_rl.trials import store
 from subgoal_rl.worlds import load_world
 from subgoal_rl.worlds.evaluation import (
     greedy_policy,

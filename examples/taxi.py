@@ -19,14 +19,14 @@ from __future__ import annotations
 import sys
 
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments.gym_baselines.problems import (
+from subgoal_rl.experiments.gym_baselines.report import example_main
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.problems import (
     make_taxi,
     taxi_pickup,
     taxi_wrong_depot,
 )
-from subgoal_rl.experiments.gym_baselines.report import example_main
-from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym.adapter import learn, shortest_episode
 
 PROBLEMS = ("taxi", "taxi-paper")
 

@@ -261,9 +261,9 @@ def test_to_frame_without_pandas_says_how_to_get_it(monkeypatch: pytest.MonkeyPa
 
 def test_at_horizon_is_what_a_table_row_reads() -> None:
     """A table row's d (Summary.at at the table's horizon) is the same trial's at_horizon()."""
-    from subgoal_rl.experiments.backends import run_job
-    from subgoal_rl.experiments.paper import TABLE2
     from subgoal_rl.experiments.reproduce import row_jobs
+    from subgoal_rl.paper import TABLE2
+    from subgoal_rl.trials.jobs import run_job
 
     table = replace(TABLE2, horizon=40)
     row = next(r for r in table.rows if r.subgoals == "key1 -> key2 -> F")

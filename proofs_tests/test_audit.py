@@ -27,7 +27,6 @@ from subgoal_rl.audit import (
     leave_one_out,
     plan_audit,
 )
-from subgoal_rl.audit.core import execute
 from subgoal_rl.audit.rule import (
     AuditVerdict,
     SeedEvidence,
@@ -40,6 +39,7 @@ from subgoal_rl.audit.rule import (
     log10_d,
     seed_verdict,
 )
+from subgoal_rl.audit.trials import execute
 from subgoal_rl.audit.validation import (
     EXPECTATIONS,
     TABLES,
@@ -49,8 +49,8 @@ from subgoal_rl.audit.validation import (
 from subgoal_rl.cli import main
 from subgoal_rl.config import LearnConfig, default_delta
 from subgoal_rl.errors import GraphError, ParameterError
-from subgoal_rl.experiments.paper import TABLE2, TABLE5
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.paper import TABLE2, TABLE5
 
 from .conftest import budget
 from .strategies import Dag, dags

@@ -27,7 +27,17 @@ from subgoal_rl.experiments.gym_baselines.baselines import (
     run_task,
     tasks,
 )
-from subgoal_rl.experiments.gym_baselines.problems import (
+from subgoal_rl.experiments.gym_baselines.report import (
+    baseline_tables,
+    detours,
+    example_sections,
+    write_plots,
+)
+from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.gym import GridWorldEnv
+from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.envs import key_detectors
+from subgoal_rl.gym.problems import (
     DOORKEY_ACTIONS,
     IN_TAXI,
     PROBLEMS,
@@ -43,16 +53,6 @@ from subgoal_rl.experiments.gym_baselines.problems import (
     taxi_pickup,
     taxi_wrong_depot,
 )
-from subgoal_rl.experiments.gym_baselines.report import (
-    baseline_tables,
-    detours,
-    example_sections,
-    write_plots,
-)
-from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym import GridWorldEnv
-from subgoal_rl.gym.adapter import learn, shortest_episode
-from subgoal_rl.gym.envs import key_detectors
 from subgoal_rl.worlds import load_world
 
 from .conftest import budget

@@ -24,8 +24,9 @@ from hypothesis import strategies as st
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.backends import Job, run_job, run_jobs
+from subgoal_rl.trials import store
+from subgoal_rl.trials.jobs import Job, run_job
+from subgoal_rl.trials.pools import run_jobs
 
 from .conftest import budget
 

@@ -12,10 +12,10 @@ from __future__ import annotations
 from dataclasses import replace
 
 from subgoal_rl.experiments import claim_texts, claims
-from subgoal_rl.experiments.backends import Summary
-from subgoal_rl.experiments.paper import TABLES, PaperTable, ablation_tables
 from subgoal_rl.experiments.reproduce import RowResult, TableResult
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.paper import TABLES, PaperTable, ablation_tables
+from subgoal_rl.trials.jobs import Summary
 
 PINNED_THRESHOLDS = {
     "SPEEDUP": 10.0,

@@ -384,9 +384,9 @@ def test_world_names_carry_the_reading() -> None:
     """``NAME@READING`` loads the reading; another ``@`` suffix stays part of the path."""
     from subgoal_rl.config import LearnConfig
     from subgoal_rl.errors import ParameterError
-    from subgoal_rl.experiments import store
-    from subgoal_rl.experiments.backends import Job
     from subgoal_rl.experiments.reproduce import selected_tables
+    from subgoal_rl.trials import store
+    from subgoal_rl.trials.jobs import Job
     from subgoal_rl.worlds.dynamics import READINGS, split_reading, with_reading
 
     assert READINGS == ("accumulate", "one-key", "keys-stay")

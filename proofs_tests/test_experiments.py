@@ -18,19 +18,13 @@ from hypothesis import strategies as st
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.experiments import claims, report
-from subgoal_rl.experiments.backends import (
-    Job,
-    Summary,
-    decode_runs,
-    encode_runs,
-    run_job,
-    run_jobs,
-)
-from subgoal_rl.experiments.paper import TABLE2, TABLES, ablation_tables
 from subgoal_rl.experiments.reproduce import RowResult, TableResult, run_tables, selected_tables
 from subgoal_rl.experiments.stats import describe
-from subgoal_rl.experiments.store import ResultCache, atomic_write_text, job_key
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.paper import TABLE2, TABLES, ablation_tables
+from subgoal_rl.trials.jobs import Job, Summary, decode_runs, encode_runs, run_job
+from subgoal_rl.trials.pools import run_jobs
+from subgoal_rl.trials.store import ResultCache, atomic_write_text, job_key
 
 from .conftest import budget
 
@@ -465,7 +459,7 @@ def test_a_study_is_kept_with_its_command_and_reads_back(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """store.write_study: the records file of an example script (docs/extensions.md)."""
-    from subgoal_rl.experiments import store
+    from subgoal_rl.trials import store
 
     monkeypatch.setattr(sys, "argv", ["examples/x.py", "--seeds", "2"])
     rows = [{"seed": 0, "d": [0.5, 1e-300]}, {"seed": 1, "d": []}]

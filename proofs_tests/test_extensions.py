@@ -33,9 +33,9 @@ from subgoal_rl.control import ControlResult, Verdict, control_step
 from subgoal_rl.engine import resolve
 from subgoal_rl.engine import run as engine_run
 from subgoal_rl.errors import ArrayError, ParameterError
-from subgoal_rl.experiments.backends import Job
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import run_trial
+from subgoal_rl.trials.jobs import Job
 from subgoal_rl.worlds import load_world
 
 from .conftest import REPO, budget
@@ -274,8 +274,8 @@ def test_gym_adapter_identical_to_the_reference_under_e1() -> None:
 def test_taxi_as_registered_the_control_acts_only_under_e1() -> None:
     # The finding: under -1 a step (9) almost never holds, so d stays 1; E-1 acts.
     pytest.importorskip("gymnasium")
-    from subgoal_rl.audit.core import TrialRequest
-    from subgoal_rl.experiments.gym_baselines.audit import run_request
+    from subgoal_rl.audit.gym_trials import run_request
+    from subgoal_rl.audit.trials import TrialRequest
 
     d = {}
     for extensions in ((), ("E-1",)):
@@ -322,8 +322,8 @@ def test_bad_slip_is_refused(slip: object) -> None:
 
 def test_slip_needs_the_four_grid_actions() -> None:
     pytest.importorskip("gymnasium")
-    from subgoal_rl.audit.core import TrialRequest
-    from subgoal_rl.experiments.gym_baselines.audit import run_request
+    from subgoal_rl.audit.gym_trials import run_request
+    from subgoal_rl.audit.trials import TrialRequest
 
     cfg = LearnConfig(episodes=1, seed=0, slip=0.1)
     with pytest.raises(ParameterError, match="needs the 4 grid actions, not 6"):

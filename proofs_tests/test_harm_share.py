@@ -38,10 +38,10 @@ from subgoal_rl.audit.rule import (
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import ControlResult, Verdict, control_step
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.backends import Job, Summary
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import run_trial
+from subgoal_rl.trials import store
+from subgoal_rl.trials.jobs import Job, Summary
 from subgoal_rl.worlds import load_world
 
 from .conftest import budget

@@ -4,11 +4,13 @@ The layers, from the bottom (README, "Layout"):
 
 0. core: the versions (``_version``), the equations and everything they stand on
    (``errors``, ``validate``, ``equations``, ``graph``, ``rng``, ``extensions``, ``control``,
-   ``config``, ``loop``, ``records``, ``worlds/``);
+   ``config``, ``loop``, ``records``, ``worlds/``, ``paper``: the paper's tables as data);
 1. engines: ``learner`` (the reference engine), ``fast`` (numba), ``engine`` (the choice);
 2. integrations: ``gym/`` (Gymnasium), ``conformance/`` (the porting kit);
-3. studies: ``experiments/``, ``audit/``, ``benchmark/``;
-4. interface: ``commands/``, ``cli``, ``__main__``, ``api`` (``subgoal_rl.learn`` / ``audit``).
+3. trials: ``trials/`` (jobs, pools, the store of finished trials, progress, figures);
+4. studies: ``experiments/``, ``audit/``, ``benchmark/``, which import ``trials/`` and not
+   each other (an independence contract of import-linter, ``pyproject.toml``);
+5. interface: ``commands/``, ``cli``, ``__main__``, ``api`` (``subgoal_rl.learn`` / ``audit``).
 
 The package's ``__init__`` re-exports the versions (importable from every layer) and imports
 each other public name (``learn``, ``audit_subgoals``, the result types ...) from its home
@@ -18,6 +20,10 @@ module on first use, so that it imports no layer above the core.
 from __future__ import annotations
 
 import ast
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -39,13 +45,15 @@ LAYERS: dict[str, int] = {
             "loop",
             "records",
             "worlds",
+            "paper",
         ),
         0,
     ),
     **dict.fromkeys(("learner", "fast", "engine"), 1),
     **dict.fromkeys(("gym", "conformance"), 2),
-    **dict.fromkeys(("experiments", "audit", "benchmark"), 3),
-    **dict.fromkeys(("commands", "cli", "__main__", "api"), 4),
+    "trials": 3,
+    **dict.fromkeys(("experiments", "audit", "benchmark"), 4),
+    **dict.fromkeys(("commands", "cli", "__main__", "api"), 5),
 }
 METADATA = frozenset({"SPEC_VERSION", "__version__"})
 """Names of the package ``__init__`` that every layer may import."""
@@ -106,3 +114,31 @@ def test_the_checker_sees_an_upward_import(tmp_path: Path) -> None:
         encoding="utf-8",
     )
     assert imported_parts(module) == {"cli", "commands", "audit", "gym"}
+
+
+@pytest.mark.parametrize(
+    ("module", "line"),
+    [
+        ("audit/bench.py", "import subgoal_rl.experiments.claims\n"),
+        ("trials/store.py", "from subgoal_rl.audit import rule\n"),
+    ],
+    ids=["a study imports another", "trials import a study"],
+)
+def test_import_linter_breaks_on_a_planted_import(tmp_path: Path, module: str, line: str) -> None:
+    """Layers: CI's ``lint-imports`` (the contract in ``pyproject.toml``) fails on a copy of the
+    package with one planted import that ties two studies, or a lower layer to a higher one."""
+    shutil.copytree(PACKAGE, tmp_path / "subgoal_rl")
+    shutil.copy(PACKAGE.parent / "pyproject.toml", tmp_path)
+    planted = tmp_path / "subgoal_rl" / module
+    planted.write_text(planted.read_text(encoding="utf-8") + line, encoding="utf-8")
+    lint = [str(Path(sys.executable).parent / "lint-imports"), "--no-cache"]
+
+    def run(root: Path) -> subprocess.CompletedProcess[str]:
+        env = {**os.environ, "PYTHONPATH": str(root)}
+        return subprocess.run(lint, cwd=root, env=env, capture_output=True, text=True, check=False)
+
+    clean = run(PACKAGE.parent)
+    assert clean.returncode == 0, clean.stdout
+    broken = run(tmp_path)
+    assert broken.returncode == 1, broken.stdout
+    assert "BROKEN" in broken.stdout

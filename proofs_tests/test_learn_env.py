@@ -18,12 +18,12 @@ import pytest
 from subgoal_rl import engine
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym import adapter
 from subgoal_rl.gym.adapter import shortest_episode
 from subgoal_rl.gym.detectors import Becomes, Enters, InfoKey
 from subgoal_rl.gym.learn_env import choose_path, graph_detectors, learn_env, load_detectors
+from subgoal_rl.gym.problems import PROBLEMS
 
 from .conftest import REPO
 

@@ -24,7 +24,7 @@ import pytest
 
 from subgoal_rl import cli
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import store
+from subgoal_rl.trials import store
 
 from .conftest import REPO
 
@@ -37,7 +37,7 @@ def try_lock(out: Path, command: str = "second") -> subprocess.CompletedProcess[
         "import sys\n"
         "from pathlib import Path\n"
         "from subgoal_rl.errors import ParameterError\n"
-        "from subgoal_rl.experiments import store\n"
+        "from subgoal_rl.trials import store\n"
         "try:\n"
         f"    with store.output_lock(Path(sys.argv[1]), {command!r}):\n"
         "        print('locked')\n"
@@ -77,7 +77,7 @@ def test_the_lock_of_a_killed_run_is_taken_over(tmp_path: Path) -> None:
     """A run killed with SIGKILL while holding the folder: the next run takes it at once."""
     holder = subprocess.Popen(
         [sys.executable, "-c",
-         "import sys, time\nfrom pathlib import Path\nfrom subgoal_rl.experiments import store\n"
+         "import sys, time\nfrom pathlib import Path\nfrom subgoal_rl.trials import store\n"
          "with store.output_lock(Path(sys.argv[1]), 'doomed'):\n"
          "    print('held', flush=True)\n    time.sleep(3600)\n", str(tmp_path)],
         stdout=subprocess.PIPE, text=True, env=ENV,
@@ -267,7 +267,7 @@ def test_the_api_sweep_is_locked_too(tmp_path: Path) -> None:
     rows = run_sweep(SWEEP, jobs=1)
     holder = subprocess.Popen(
         [sys.executable, "-c",
-         "import sys, time\nfrom pathlib import Path\nfrom subgoal_rl.experiments import store\n"
+         "import sys, time\nfrom pathlib import Path\nfrom subgoal_rl.trials import store\n"
          "with store.output_lock(Path(sys.argv[1]), 'holder'):\n"
          "    print('held', flush=True)\n    time.sleep(3600)\n", str(tmp_path)],
         stdout=subprocess.PIPE, text=True, env=ENV,
@@ -289,16 +289,16 @@ def test_cli_main_holds_the_folder_for_the_whole_run(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """While the trials of a sweep run, its folder is held (checked from inside a trial)."""
-    from subgoal_rl.experiments import backends
+    from subgoal_rl.trials import jobs
 
-    real = backends.run_job
+    real = jobs.run_job
     checks: list[str] = []
 
     def checking(job: Any) -> Any:
         checks.append(try_lock(tmp_path).stdout.strip())
         return real(job)
 
-    monkeypatch.setattr(backends, "run_job", checking)
+    monkeypatch.setattr(jobs, "run_job", checking)
     argv = ["sweep", "--episodes", "2", "--seeds", "1", "--jobs", "1", "--out", str(tmp_path)]
     assert cli.main(argv) == 0
     assert checks and all(c.startswith(f"--out {tmp_path} is in use") for c in checks)

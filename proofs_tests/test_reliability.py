@@ -33,11 +33,12 @@ from subgoal_rl import cli, engine
 from subgoal_rl.commands import learn
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
-from subgoal_rl.experiments import backends, store
-from subgoal_rl.experiments.backends import Job, run_jobs
-from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.sweep import Sweep, run_sweep, write_results
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.trials import jobs, pools, store
+from subgoal_rl.trials.jobs import Job
+from subgoal_rl.trials.pools import run_jobs
+from subgoal_rl.trials.progress import ProgressLine
 
 from .conftest import REPO
 
@@ -282,7 +283,7 @@ def test_a_truncated_record_is_refused(cache_record: dict[str, Any]) -> None:
 def test_an_interrupted_sweep_resumes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Ctrl-C after 2 of 4 trials keeps those two; the rerun computes only the other two and
     writes exactly the files of an uninterrupted sweep."""
-    real = backends.run_job
+    real = jobs.run_job
     calls: list[Job] = []
 
     def interrupted_at_third(job: Job) -> Any:
@@ -291,16 +292,16 @@ def test_an_interrupted_sweep_resumes(tmp_path: Path, monkeypatch: pytest.Monkey
             raise KeyboardInterrupt
         return real(job)
 
-    monkeypatch.setattr(backends, "run_job", interrupted_at_third)
+    monkeypatch.setattr(jobs, "run_job", interrupted_at_third)
     code, _, err = run_cli(*SWEEP_ARGS, "--out", str(tmp_path / "a"))
     assert code == 130
     assert err.splitlines()[-1] == "subgoal-rl: interrupted"
     assert len(list((tmp_path / "a" / "cache").glob("*.json"))) == 2
     calls.clear()
-    monkeypatch.setattr(backends, "run_job", lambda job: (calls.append(job), real(job))[1])
+    monkeypatch.setattr(jobs, "run_job", lambda job: (calls.append(job), real(job))[1])
     assert run_cli(*SWEEP_ARGS, "--out", str(tmp_path / "a"))[0] == 0
     assert [job.config.seed for job in calls] == [2, 3]
-    monkeypatch.setattr(backends, "run_job", real)
+    monkeypatch.setattr(jobs, "run_job", real)
     assert run_cli(*SWEEP_ARGS, "--out", str(tmp_path / "b"))[0] == 0
     a, b = contents(tmp_path / "a"), contents(tmp_path / "b")
     assert a["sweep.csv"] == b["sweep.csv"] and a["cells.csv"] == b["cells.csv"]
@@ -313,7 +314,7 @@ def test_out_is_checked_before_any_trial(tmp_path: Path, monkeypatch: pytest.Mon
     def no_trial(job: Job) -> Any:
         raise AssertionError("a trial ran")
 
-    monkeypatch.setattr(backends, "run_job", no_trial)
+    monkeypatch.setattr(jobs, "run_job", no_trial)
     (tmp_path / "f").write_text("x")
     code, _, err = run_cli(*SWEEP_ARGS, "--out", str(tmp_path / "f"))
     assert code == 2
@@ -427,10 +428,10 @@ def test_a_worker_exits_when_its_parent_is_gone(monkeypatch: pytest.MonkeyPatch)
         exits.append(code)
         raise SystemExit(code)
 
-    monkeypatch.setattr(backends.os, "_exit", fake_exit)
-    monkeypatch.setattr(backends.signal, "signal", lambda *args: None)
+    monkeypatch.setattr(pools.os, "_exit", fake_exit)
+    monkeypatch.setattr(pools.signal, "signal", lambda *args: None)
     with pytest.raises(SystemExit):
-        backends._die_with(os.getppid() + 1_000_000)
+        pools._die_with(os.getppid() + 1_000_000)
     assert exits == [1]
 
 
@@ -595,7 +596,7 @@ def test_engine_run_refuses_wrong_config_types() -> None:
     numpy's truth value."""
     with pytest.raises(ParameterError, match=r"^control must be one of"):
         engine.run(
-            backends.load_world("gw2"),
+            jobs.load_world("gw2"),
             SubgoalGraph.parse("key1 -> F"),
             LearnConfig(episodes=1, control=np.array(["on"])),  # type: ignore[arg-type]
             engine="reference",

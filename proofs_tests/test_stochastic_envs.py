@@ -24,16 +24,9 @@ gymnasium = pytest.importorskip("gymnasium")
 
 from subgoal_rl import engine  # noqa: E402
 from subgoal_rl.audit import Thresholds, audit  # noqa: E402
+from subgoal_rl.audit.gym_trials import problem_trials  # noqa: E402
 from subgoal_rl.config import LearnConfig  # noqa: E402
 from subgoal_rl.equations import composite_q  # noqa: E402
-from subgoal_rl.experiments.gym_baselines.audit import problem_trials  # noqa: E402
-from subgoal_rl.experiments.gym_baselines.problems import (  # noqa: E402
-    FROZENLAKE_EAST,
-    PROBLEMS,
-    HolesTruncate,
-    SeedOnce,
-    cell_detector,
-)
 from subgoal_rl.graph import SubgoalGraph  # noqa: E402
 from subgoal_rl.gym.adapter import AdapterResult, action_list, learn  # noqa: E402
 from subgoal_rl.gym.envs import GridWorldEnv, key_detectors  # noqa: E402
@@ -42,6 +35,13 @@ from subgoal_rl.gym.evaluation import (  # noqa: E402
     masked_dynamics,
     masked_policy,
     optimal_return,
+)
+from subgoal_rl.gym.problems import (  # noqa: E402
+    FROZENLAKE_EAST,
+    PROBLEMS,
+    HolesTruncate,
+    SeedOnce,
+    cell_detector,
 )
 from subgoal_rl.learner import subgoal_keys  # noqa: E402
 from subgoal_rl.worlds import build_dynamics, load_world, parse_map  # noqa: E402

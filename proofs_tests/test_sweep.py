@@ -23,10 +23,11 @@ from hypothesis import strategies as st
 from subgoal_rl.cli import main
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
-from subgoal_rl.experiments.backends import Summary, run_on_dask
 from subgoal_rl.experiments.sweep import Cell, Sweep, aggregate, run_sweep, write_results
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import run_trial
+from subgoal_rl.trials.jobs import Summary
+from subgoal_rl.trials.pools import run_on_dask
 from subgoal_rl.worlds import load_world
 
 distributed = pytest.importorskip("distributed")

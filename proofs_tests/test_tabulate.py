@@ -21,12 +21,12 @@ from hypothesis import strategies as st
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, ParameterError
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS, Problem
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym import ENV_IDS, GridWorldEnv, adapter, compiled
 from subgoal_rl.gym.adapter import AdapterResult
 from subgoal_rl.gym.detectors import Enters
 from subgoal_rl.gym.envs import key_detectors
+from subgoal_rl.gym.problems import PROBLEMS, Problem
 from subgoal_rl.gym.tabulate import UNEXPLORED, shortest_length, tabulate, time_limit
 from subgoal_rl.worlds import BUILTIN, Dynamics, load_world
 

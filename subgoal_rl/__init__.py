@@ -23,7 +23,7 @@ from subgoal_rl._version import SPEC_VERSION, __version__
 
 if _typing.TYPE_CHECKING:
     from subgoal_rl.api import Reading, Trial, audit_subgoals, learn
-    from subgoal_rl.audit.core import AuditReport, SubgoalAudit
+    from subgoal_rl.audit.report import AuditReport, SubgoalAudit
     from subgoal_rl.audit.rule import Thresholds
     from subgoal_rl.config import LearnConfig
     from subgoal_rl.errors import GraphError, MapError, ParameterError, SubgoalRLError
@@ -57,8 +57,8 @@ _HOMES: dict[str, str] = {
     "audit_subgoals": "subgoal_rl.api",
     "Trial": "subgoal_rl.api",
     "Reading": "subgoal_rl.api",
-    "AuditReport": "subgoal_rl.audit.core",
-    "SubgoalAudit": "subgoal_rl.audit.core",
+    "AuditReport": "subgoal_rl.audit.report",
+    "SubgoalAudit": "subgoal_rl.audit.report",
     "Thresholds": "subgoal_rl.audit.rule",
     "LearnConfig": "subgoal_rl.config",
     "SubgoalGraph": "subgoal_rl.graph",

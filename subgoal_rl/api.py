@@ -25,7 +25,7 @@ from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.validate import FloatArray
 
 if TYPE_CHECKING:
-    from subgoal_rl.audit.core import AuditReport
+    from subgoal_rl.audit.report import AuditReport
     from subgoal_rl.audit.rule import Evidence, Thresholds
     from subgoal_rl.learner import TrialResult
 

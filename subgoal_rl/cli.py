@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 from subgoal_rl._version import __version__
 from subgoal_rl.errors import SubgoalRLError
-from subgoal_rl.experiments import progress
+from subgoal_rl.trials import progress
 
 COMMANDS: tuple[str, ...] = (
     "subgoal_rl.commands.learn",

@@ -7,21 +7,11 @@ applies the verdict rule of :mod:`subgoal_rl.audit.rule` (``docs/audit.md``);
 :func:`subgoal_rl.learn` takes, and the evidence as a keyword.
 """
 
-from subgoal_rl.audit.core import (
-    ArrayOutcome,
-    AuditPlan,
-    AuditReport,
-    SubgoalAudit,
-    TrialOutcome,
-    TrialRequest,
-    Trials,
-    audit,
-    default_horizon,
-    grid_trials,
-    leave_one_out,
-    plan_audit,
-)
+from subgoal_rl.audit.core import audit
+from subgoal_rl.audit.plan import AuditPlan, default_horizon, leave_one_out, plan_audit
+from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import VERDICTS, Agreement, AuditVerdict, Thresholds
+from subgoal_rl.audit.trials import ArrayOutcome, TrialOutcome, TrialRequest, Trials, grid_trials
 from subgoal_rl.graph import PRESETS, SubgoalGraph
 
 __all__ = [

@@ -17,24 +17,19 @@ from pathlib import Path
 from typing import Any
 
 from subgoal_rl import records
-from subgoal_rl.audit.core import (
-    AuditPlan,
-    AuditReport,
-    Distinct,
-    SubgoalAudit,
-    TrialOutcome,
-    TrialRequest,
-    assemble,
-    plan_audit,
-)
+from subgoal_rl.audit.evidence import assemble
+from subgoal_rl.audit.plan import AuditPlan, plan_audit
+from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import BOOTSTRAP_RESAMPLES, EVIDENCE, Thresholds
 from subgoal_rl.audit.tasks import FAMILIES, Task, generate_split
+from subgoal_rl.audit.trials import Distinct, TrialOutcome, TrialRequest
 from subgoal_rl.audit.truth import KeyTruth, graph_truth
 from subgoal_rl.audit.validation import seed_span
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments.backends import Cache, Job, run_jobs
-from subgoal_rl.experiments.paper import TABLE2, TABLE3, TABLE4, TABLE5
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5
+from subgoal_rl.trials.jobs import Job
+from subgoal_rl.trials.pools import Cache, run_jobs
 from subgoal_rl.worlds import load_world
 
 HORIZONS: tuple[int, ...] = (200, 500, 1000, 2000)
@@ -108,7 +103,7 @@ def paper_units() -> list[tuple[str, str, str]]:
 
 def write_maps(tasks: Sequence[Task], folder: Path) -> dict[str, str]:
     """Write each task's map to ``folder/NAME.txt``; return the paths by task name."""
-    from subgoal_rl.experiments import store
+    from subgoal_rl.trials import store
 
     folder.mkdir(parents=True, exist_ok=True)
     paths = {}

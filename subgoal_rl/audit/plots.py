@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from subgoal_rl.audit.core import AuditReport, SubgoalAudit
+from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import censored
 from subgoal_rl.equations import SMALLEST_NORMAL
-from subgoal_rl.experiments.plots import pyplot, save_png
+from subgoal_rl.trials.figures import pyplot, save_png
 
 
 def _slug(text: str) -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import statistics
 from collections.abc import Sequence
 
-from subgoal_rl.audit.core import AuditReport, SubgoalAudit
+from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import censored
 
 

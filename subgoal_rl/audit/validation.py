@@ -13,14 +13,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from subgoal_rl.audit.core import (
-    AuditReport,
-    assemble,
-    execute,
-    grid_trials,
-    plan_audit,
-    plan_jobs,
-)
+from subgoal_rl.audit.evidence import assemble
+from subgoal_rl.audit.plan import plan_audit, plan_jobs
+from subgoal_rl.audit.report import AuditReport
 from subgoal_rl.audit.rule import (
     BOOTSTRAP_RESAMPLES,
     VERDICTS,
@@ -29,10 +24,11 @@ from subgoal_rl.audit.rule import (
     decayed,
     helps,
 )
+from subgoal_rl.audit.trials import execute, grid_trials
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.backends import Cache
-from subgoal_rl.experiments.paper import TABLE2, TABLE3, TABLE4, TABLE5, PaperRow, PaperTable
+from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5, PaperRow, PaperTable
+from subgoal_rl.trials import store
+from subgoal_rl.trials.pools import Cache
 
 TABLES: tuple[PaperTable, ...] = (TABLE2, TABLE3, TABLE4, TABLE5)
 

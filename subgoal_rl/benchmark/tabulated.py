@@ -22,12 +22,12 @@ from typing import Any, TypeVar
 from subgoal_rl import fast
 from subgoal_rl.benchmark.timing import Timing
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym import GridWorldEnv, adapter
 from subgoal_rl.gym.adapter import action_list, ordered_detectors, tabular_key
 from subgoal_rl.gym.compiled import run_tables
 from subgoal_rl.gym.envs import key_detectors
+from subgoal_rl.gym.problems import PROBLEMS
 from subgoal_rl.gym.tabulate import EnvTables, tabulate
 from subgoal_rl.worlds import load_world
 

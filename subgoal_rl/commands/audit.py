@@ -15,7 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from subgoal_rl import validate
-from subgoal_rl.audit import bench, core, render, rule, validation
+from subgoal_rl.audit import bench, core, plan, render, rule, validation
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
@@ -31,8 +31,8 @@ from subgoal_rl.commands.options import (
 )
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.progress import ProgressLine
+from subgoal_rl.trials import store
+from subgoal_rl.trials.progress import ProgressLine
 
 MODES = ("run", "validate", "bench")
 
@@ -95,7 +95,7 @@ def _seeds(args: argparse.Namespace) -> tuple[int, ...] | None:
     if args.seeds is None:
         if args.mode == "bench":
             return None
-        return tuple(seed_range(str(core.DEFAULT_SEEDS), args.first_seed))
+        return tuple(seed_range(str(plan.DEFAULT_SEEDS), args.first_seed))
     return tuple(seed_range(args.seeds, args.first_seed))
 
 
@@ -149,7 +149,7 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
     config = LearnConfig(**extensions_of(args))
     trials = None
     if args.problem is not None:
-        from subgoal_rl.experiments.gym_baselines.audit import problem_trials
+        from subgoal_rl.audit.gym_trials import problem_trials
 
         trials = problem_trials(args.problem, args.jobs)
     report = core.audit(

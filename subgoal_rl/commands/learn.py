@@ -12,7 +12,7 @@ from typing import Any
 
 from subgoal_rl import engine
 from subgoal_rl.api import Trial
-from subgoal_rl.audit.core import DEFAULT_HORIZON, default_horizon
+from subgoal_rl.audit.plan import DEFAULT_HORIZON, default_horizon
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
@@ -24,11 +24,11 @@ from subgoal_rl.commands.options import (
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.backends import Job
-from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.graph import PRESETS
 from subgoal_rl.learner import TrialResult
+from subgoal_rl.paper import MAX_EPISODES
+from subgoal_rl.trials import store
+from subgoal_rl.trials.jobs import Job
 from subgoal_rl.worlds import load_world
 
 

@@ -16,7 +16,7 @@ from subgoal_rl import validate
 from subgoal_rl.config import CONTROLS, EXTENSIONS, LearnConfig
 from subgoal_rl.engine import ENGINES
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.plots import plots_available
+from subgoal_rl.trials.figures import plots_available
 
 SubParsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 """The subparsers of ``subgoal-rl``, which every command's ``register`` adds its parser to."""

@@ -19,11 +19,8 @@ from subgoal_rl.commands.options import (
     extensions_of,
     plots_wanted,
 )
-from subgoal_rl.experiments import plots, report, store
-from subgoal_rl.experiments.backends import dask_backend
+from subgoal_rl.experiments import plots, report
 from subgoal_rl.experiments.claims import check_claims, claim_tables, render_claims
-from subgoal_rl.experiments.paper import MAX_EPISODES
-from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.reproduce import (
     TARGETS,
     TableResult,
@@ -33,6 +30,10 @@ from subgoal_rl.experiments.reproduce import (
     table_jobs,
     with_earlier_results,
 )
+from subgoal_rl.paper import MAX_EPISODES
+from subgoal_rl.trials import store
+from subgoal_rl.trials.pools import dask_backend
+from subgoal_rl.trials.progress import ProgressLine
 from subgoal_rl.worlds.dynamics import DEFAULT_READING, READINGS
 
 DEFAULT_TARGET = "all"

@@ -19,10 +19,10 @@ from subgoal_rl.commands.options import (
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.experiments.sweep import Sweep, format_table, run_sweep, write_results
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.trials import store
+from subgoal_rl.trials.progress import ProgressLine
 
 
 def parse_delta(text: str) -> tuple[float, ...] | None:

@@ -24,10 +24,10 @@ from subgoal_rl.experiments.claim_texts import (
     SPEEDUP,
     TEXTS,
 )
-from subgoal_rl.experiments.paper import TABLES, PaperRow
 from subgoal_rl.experiments.reproduce import RowResult, TableResult
 from subgoal_rl.experiments.stats import describe
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.paper import TABLES, PaperRow
 
 
 @dataclass(frozen=True)

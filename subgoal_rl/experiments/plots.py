@@ -6,7 +6,6 @@ command says so instead of plotting.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -14,38 +13,10 @@ from typing import Any
 import numpy as np
 
 from subgoal_rl.experiments.reproduce import RowResult, TableResult
-from subgoal_rl.experiments.store import atomic_write_bytes
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.trials.figures import pyplot, save_png
 from subgoal_rl.worlds import load_world
 from subgoal_rl.worlds.dynamics import Dynamics
-
-
-def plots_available() -> bool:
-    """Whether matplotlib can be imported."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def pyplot() -> Any:
-    """matplotlib.pyplot on the Agg backend (imported on first use)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_png(fig: Any, path: Path) -> None:
-    """Write a figure as PNG atomically and close it."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    pyplot().close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-
 
 ROLE_COLOURS: dict[str, str] = {
     "correct": "tab:blue",

@@ -17,10 +17,11 @@ from typing import Any
 
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.backends import Backend, Cache, Job, Summary, run_jobs
-from subgoal_rl.experiments.paper import MAX_EPISODES, TABLES, PaperRow, PaperTable, ablation_tables
 from subgoal_rl.experiments.stats import Stat, describe
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.paper import MAX_EPISODES, TABLES, PaperRow, PaperTable, ablation_tables
+from subgoal_rl.trials.jobs import Job, Summary
+from subgoal_rl.trials.pools import Backend, Cache, run_jobs
 from subgoal_rl.worlds.dynamics import DEFAULT_READING, with_reading
 
 TARGETS = (*TABLES, "tables", "ablation", "all")

@@ -1,8 +1,8 @@
 """Parameter sweeps: a grid of (beta, delta, temperature) cells times seeds, locally or on Dask.
 
-Each (cell, seed) is one :class:`subgoal_rl.experiments.backends.Job`, run either in local
+Each (cell, seed) is one :class:`subgoal_rl.trials.jobs.Job`, run either in local
 worker processes or as one task of a Dask distributed cluster (the two backends of
-:mod:`subgoal_rl.experiments.backends`). A trial is a pure function of its job, so the
+:mod:`subgoal_rl.trials.jobs`). A trial is a pure function of its job, so the
 summaries are identical wherever they ran.
 """
 
@@ -21,9 +21,10 @@ from typing import Any
 from subgoal_rl import records
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments import store
-from subgoal_rl.experiments.backends import Cache, Job, Summary, dask_backend, run_jobs
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.trials import store
+from subgoal_rl.trials.jobs import Job, Summary
+from subgoal_rl.trials.pools import Cache, dask_backend, run_jobs
 from subgoal_rl.worlds import load_world
 
 Progress = Callable[[int, int], None]
@@ -204,11 +205,11 @@ def run_sweep(
         jobs: local worker processes (default: every core); ignored on Dask.
         scheduler: a Dask scheduler address.
         workers: the workers of a local Dask cluster (see
-            :func:`subgoal_rl.experiments.backends.dask_backend`).
+            :func:`subgoal_rl.trials.pools.dask_backend`).
         client: an existing ``distributed.Client``.
         progress: called with (finished, total) after each task.
         cache: finished trials are looked up here first and kept here as each one finishes
-            (see :class:`subgoal_rl.experiments.store.ResultCache`), so that an interrupted
+            (see :class:`subgoal_rl.trials.store.ResultCache`), so that an interrupted
             sweep resumes where it stopped.
 
     Returns:
@@ -229,10 +230,10 @@ def run_sweep(
 def write_results(sweep: Sweep, rows: Sequence[SweepRow], out: Path) -> list[Path]:
     """Write ``sweep.json`` (the sweep and every summary), ``sweep.csv`` and ``cells.csv``.
 
-    The three files are one result set (:func:`subgoal_rl.experiments.store.publish`): written
+    The three files are one result set (:func:`subgoal_rl.trials.store.publish`): written
     in full beside their targets, renamed, then listed in ``sweep.manifest.json``, holding
-    the folder's lock (:func:`subgoal_rl.experiments.store.output_lock`). A failure, such as
-    a full disk, keeps the files already there; :func:`subgoal_rl.experiments.store.read_published`
+    the folder's lock (:func:`subgoal_rl.trials.store.output_lock`). A failure, such as
+    a full disk, keeps the files already there; :func:`subgoal_rl.trials.store.read_published`
     reads them back checked.
 
     Returns:

@@ -29,10 +29,10 @@ from typing import Any
 from subgoal_rl import engine, records
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.backends import decode_runs, encode_runs
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS, Problem
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.problems import PROBLEMS, Problem
+from subgoal_rl.trials.jobs import decode_runs, encode_runs
 from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import load_world
 

@@ -22,10 +22,10 @@ from subgoal_rl.experiments.gym_baselines.baselines import (
     markdown_table,
     run_tasks,
 )
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
-from subgoal_rl.experiments.progress import ProgressLine
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import shortest_episode
+from subgoal_rl.gym.problems import PROBLEMS
+from subgoal_rl.trials.progress import ProgressLine
 
 EXAMPLES = ("taxi", "taxi-paper", "doorkey5", "doorkey6")
 """The problems with an example section of their own."""
@@ -226,7 +226,7 @@ def example_main(
 
     Args:
         problems: the names of the problems to run (keys of
-            :data:`subgoal_rl.experiments.gym_baselines.problems.PROBLEMS`).
+            :data:`subgoal_rl.gym.problems.PROBLEMS`).
         demo: shows the adapter in full on one seed.
         description: the script's one-line description.
         plots: the names of the PNG files that ``--plots`` writes (for the help text).

@@ -1,6 +1,6 @@
 """The subgoal audit on a Gymnasium problem: its trials run by the adapter, one process each.
 
-:func:`problem_trials` is a :data:`subgoal_rl.audit.core.Trials` function, the contract the
+:func:`problem_trials` is a :data:`subgoal_rl.audit.trials.Trials` function, the contract the
 audit takes in place of its grid-world runner: each request becomes one
 :func:`subgoal_rl.gym.adapter.learn` run on a fresh environment of the problem, reset with the
 request's seed, with the optimum found by :func:`~subgoal_rl.gym.adapter.shortest_episode`.
@@ -13,11 +13,11 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from functools import partial
 
-from subgoal_rl.audit.core import ArrayOutcome, TrialOutcome, TrialRequest, Trials
+from subgoal_rl.audit.trials import ArrayOutcome, TrialOutcome, TrialRequest, Trials
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.problems import PROBLEMS
 
 
 def run_request(problem: str, request: TrialRequest) -> ArrayOutcome:
@@ -56,7 +56,7 @@ def problem_trials(problem: str, workers: int | None = None) -> Trials:
     """The audit's trials function of a Gymnasium problem of the baseline study.
 
     Args:
-        problem: a name of :data:`~subgoal_rl.experiments.gym_baselines.problems.PROBLEMS`.
+        problem: a name of :data:`~subgoal_rl.gym.problems.PROBLEMS`.
         workers: worker processes (default: all cores; 1 runs in this process).
 
     Returns:

@@ -35,8 +35,8 @@ from typing import Any
 from subgoal_rl._version import SPEC_VERSION, __version__
 from subgoal_rl.config import TrialConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.experiments.backends import Job, Runs, Summary
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.trials.jobs import Job, Runs, Summary
 from subgoal_rl.worlds import load_map, load_world
 from subgoal_rl.worlds.dynamics import split_reading
 

@@ -1,12 +1,10 @@
-"""Run many learning trials, locally or on Dask, with results identical to serial.
+"""Run many jobs, locally or on Dask, with results identical to serial.
 
-A :class:`Job` names everything that determines a trial (world, subgoal graph, parameters,
-seed, engine) and :class:`Summary` is what is kept of it; :func:`run_jobs` runs a list of them
-on a backend and returns their summaries in order. The two backends: :func:`local_backend`
-(worker processes of this machine) and :func:`dask_backend` (tasks of a Dask distributed
-cluster, the optional extra ``dask``: a scheduler address ``tcp://HOST:PORT``, a local cluster
-of N workers, or a client the caller made). A trial is a pure function of its job, so the
-summaries are identical wherever they ran. Dask is imported only when jobs run on it.
+:func:`run_jobs` runs a list of :class:`~subgoal_rl.trials.jobs.Job` on a backend and returns
+their summaries in order. The two backends: :func:`local_backend` (worker processes of this
+machine) and :func:`dask_backend` (tasks of a Dask distributed cluster, the optional extra
+``dask``: a scheduler address ``tcp://HOST:PORT``, a local cluster of N workers, or a client
+the caller made). Dask is imported only when jobs run on it.
 """
 
 from __future__ import annotations
@@ -21,160 +19,11 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
 from typing import Any, Protocol
 
-import numpy as np
-
-from subgoal_rl import engine, records
-from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
-from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.learner import TrialResult, greedy_path, subgoal_walks
-from subgoal_rl.validate import FloatArray
-from subgoal_rl.worlds import load_world
-
-
-@dataclass(frozen=True)
-class Job:
-    """One learning trial: a world (built-in name or map path), a graph text and a config."""
-
-    world: str
-    subgoals: str
-    config: LearnConfig
-    engine: str = "auto"
-
-    def describe(self) -> dict[str, Any]:
-        """A JSON-able description of the job (used for cache keys and provenance)."""
-        return {
-            "world": self.world,
-            "subgoals": self.subgoals,
-            "engine": engine.resolve(self.engine, self.config.extensions),
-            "config": records.to_json(self.config),
-        }
-
-
-Runs = tuple[tuple[Any, int], ...]
-"""A run-length encoded sequence: ((value, count), ...)."""
-
-
-def encode_runs(values: Sequence[Any]) -> Runs:
-    """Run-length encode a sequence (values compared with ==; floats keep their exact bits)."""
-    runs: list[tuple[Any, int]] = []
-    for v in values:
-        if runs and runs[-1][0] == v:
-            runs[-1] = (v, runs[-1][1] + 1)
-        else:
-            runs.append((v, 1))
-    return tuple(runs)
-
-
-def decode_runs(runs: Runs) -> list[Any]:
-    """The inverse of :func:`encode_runs`."""
-    out: list[Any] = []
-    for value, count in runs:
-        out.extend([value] * count)
-    return out
-
-
-@dataclass(frozen=True)
-class Summary:
-    """What an experiment keeps of a trial: measurements, histories (run-length encoded, so
-    that 200000-episode runs stay small) and the final greedy path.
-
-    Attributes:
-        first_arrival, first_optimal, optimal_length, steps: as in TrialResult.
-        episodes: the number of episodes run.
-        lengths: greedy rollout length after each episode (None: failed), encoded.
-        c, d: one encoded history per subgoal (the value after each episode).
-        path: the states of the final greedy path from the start.
-        verdicts: per subgoal, the control's (redundant, harmful) verdicts over the trial
-            (``TrialResult.verdicts``, E-3).
-        walks: per subgoal, the steps of the walk through it after the trial
-            (:func:`~subgoal_rl.learner.subgoal_walks`; None: the walk failed).
-    """
-
-    first_arrival: int | None
-    first_optimal: int | None
-    optimal_length: int
-    steps: int
-    episodes: int
-    lengths: Runs
-    c: tuple[Runs, ...]
-    d: tuple[Runs, ...]
-    path: tuple[int, ...]
-    verdicts: tuple[tuple[int, int], ...] = ()
-    walks: tuple[int | None, ...] = ()
-
-    @classmethod
-    def of(
-        cls,
-        result: TrialResult,
-        path: Sequence[int] = (),
-        walks: Sequence[int | None] = (),
-    ) -> Summary:
-        """Summarise a trial result (``path``: its final greedy path, ``walks``: the walk
-        through each subgoal, if wanted)."""
-        return cls(
-            first_arrival=result.first_arrival,
-            first_optimal=result.first_optimal,
-            optimal_length=result.optimal_length,
-            steps=result.steps,
-            episodes=result.episodes,
-            lengths=encode_runs(result.greedy_lengths),
-            c=tuple(encode_runs(col) for col in result.c.T.tolist()),
-            d=tuple(encode_runs(col) for col in result.d.T.tolist()),
-            path=tuple(path),
-            verdicts=tuple((int(r), int(h)) for r, h in result.verdicts.tolist()),
-            walks=tuple(walks),
-        )
-
-    def greedy_lengths(self) -> list[int | None]:
-        """The greedy rollout length after each episode."""
-        return decode_runs(self.lengths)
-
-    def history(self, kind: str) -> FloatArray:
-        """The history of ``kind`` ("c" or "d"), shape (episodes, n)."""
-        cols = self.c if kind == "c" else self.d
-        if not cols:
-            return np.zeros((self.episodes, 0))
-        return np.array([decode_runs(col) for col in cols], dtype=np.float64).T
-
-    def at(self, kind: str, episode: int) -> tuple[float, ...]:
-        """The coefficients ``kind`` after the 1-based ``episode`` (clamped to the last)."""
-        k = min(episode, self.episodes)
-        values = []
-        for col in self.c if kind == "c" else self.d:
-            seen = 0
-            for value, count in col:
-                seen += count
-                if seen >= k:
-                    values.append(float(value))
-                    break
-        return tuple(values)
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-able dict (floats round-trip exactly through ``json``)."""
-        data: dict[str, Any] = records.to_json(self)
-        return data
-
-    @classmethod
-    def from_json(cls, data: dict[str, Any]) -> Summary:
-        """The inverse of :meth:`to_json`."""
-        return records.from_json(cls, data)
-
-
-def run_job(job: Job) -> Summary:
-    """Run one job in this process."""
-    dynamics = load_world(job.world)
-    graph = SubgoalGraph.parse(job.subgoals)
-    result = engine.run(dynamics, graph, job.config, engine=job.engine)
-    c, d = np.ones(graph.n), np.ones(graph.n)
-    if result.episodes:
-        c, d = result.c[-1], result.d[-1]
-    path, _ = greedy_path(dynamics, result.q, result.q_sub, c, d, job.config.max_steps)
-    walks = subgoal_walks(dynamics, graph, result.q, result.q_sub, c, d, job.config.max_steps)
-    return Summary.of(result, path, walks)
+from subgoal_rl.trials import jobs as _jobs
+from subgoal_rl.trials.jobs import Job, Summary
 
 
 def default_jobs() -> int:
@@ -183,7 +32,7 @@ def default_jobs() -> int:
 
 
 class Cache(Protocol):
-    """Where finished jobs are kept (see :class:`subgoal_rl.experiments.store.ResultCache`)."""
+    """Where finished jobs are kept (see :class:`subgoal_rl.trials.store.ResultCache`)."""
 
     def get(self, job: Job) -> Summary | None:
         """The summary of a finished job, or None."""
@@ -258,13 +107,13 @@ def local_backend(workers: int | None = None) -> Backend:
         n = default_jobs() if workers is None else workers
         if n <= 1 or len(jobs) <= 1:
             for k, job in enumerate(jobs):
-                yield k, run_job(job)
+                yield k, _jobs.run_job(job)
             return
         pool = ProcessPoolExecutor(
             max_workers=min(n, len(jobs)), initializer=_die_with, initargs=(os.getpid(),)
         )
         try:
-            futures = {pool.submit(run_job, job): k for k, job in enumerate(jobs)}
+            futures = {pool.submit(_jobs.run_job, job): k for k, job in enumerate(jobs)}
             for future in as_completed(futures):
                 yield futures[future], future.result()
         except BaseException:
@@ -314,7 +163,7 @@ def dask_backend(
         elif scheduler is not None:
             own = connect(distributed, scheduler)
         try:
-            futures = own.map(run_job, list(jobs), pure=False)
+            futures = own.map(_jobs.run_job, list(jobs), pure=False)
             position = {future.key: k for k, future in enumerate(futures)}
             for future in distributed.as_completed(futures):
                 yield position[future.key], future.result()

@@ -1,0 +1,274 @@
+"""From the outcomes of a plan's trials to the report: the rule applied to each subgoal.
+
+:class:`FullTrials` is what the full-graph trials measured over the seeds; :func:`assemble`
+reads it and the leave-one-out trials and applies the verdict rule
+(:mod:`subgoal_rl.audit.rule`) to each subgoal.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any, TypeVar
+
+import numpy as np
+
+from subgoal_rl import validate
+from subgoal_rl.audit.plan import AuditPlan
+from subgoal_rl.audit.report import AuditReport, SubgoalAudit
+from subgoal_rl.audit.rule import (
+    BOOTSTRAP_RESAMPLES,
+    SeedEvidence,
+    Thresholds,
+    agreement,
+    bootstrap_median,
+    censored,
+    combine,
+    combined_verdict,
+    decayed,
+    log10_d,
+    seed_verdict,
+    votes,
+)
+from subgoal_rl.audit.trials import TrialOutcome, TrialRequest
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.extensions import harm_share
+from subgoal_rl.trials.jobs import encode_runs
+from subgoal_rl.validate import FloatArray, IntArray
+
+_T = TypeVar("_T")
+
+
+def _d_at(outcome: TrialOutcome, horizon: int, n: int) -> FloatArray:
+    """The d history of a full trial, checked to hold ``horizon`` episodes of n columns."""
+    hist = np.asarray(outcome.history("d"), dtype=np.float64)
+    if hist.ndim != 2 or hist.shape[0] < horizon or hist.shape[1] != n:
+        raise ParameterError(
+            f"a full trial must return a d history of shape ({horizon}, {n}), got {hist.shape}"
+        )
+    return hist[:horizon]
+
+
+def _verdict_counts(outcome: TrialOutcome, n: int) -> IntArray | None:
+    """The (redundant, harmful) counts of a full trial, shape (n, 2), or None if it kept none.
+
+    Raises:
+        ParameterError: counts of another shape, or negative.
+    """
+    raw = getattr(outcome, "verdicts", None)
+    counts = None if raw is None else np.asarray(raw)
+    if counts is None or counts.size == 0:
+        return None
+    if counts.shape != (n, 2) or counts.dtype.kind not in "iu" or (counts < 0).any():
+        raise ParameterError(
+            f"a full trial's verdicts must be {n} pairs of counts >= 0, got {validate.shown(raw)}"
+        )
+    return counts.astype(np.int64)
+
+
+def _detours(outcome: TrialOutcome, n: int) -> tuple[int | None, ...] | None:
+    """The learnt detour of each subgoal in a full trial: the walk through it minus the greedy
+    walk on Q_A (None where either failed); None if the trial measured no walks.
+
+    Raises:
+        ParameterError: walks of another length.
+    """
+    walks = getattr(outcome, "walks", None)
+    if walks is None or (not walks and n):
+        return None
+    if len(walks) != n:
+        raise ParameterError(f"a full trial's walks must be {n} lengths, got {len(walks)}")
+    final = getattr(outcome, "final_length", None)
+    lengths = getattr(outcome, "greedy_lengths", None)
+    if final is None and lengths is not None:
+        final = lengths()[-1]
+    return tuple(None if w is None or final is None else int(w) - int(final) for w in walks)
+
+
+@dataclass(frozen=True)
+class FullTrials:
+    """What the full-graph trials of an audit measured, one entry per seed.
+
+    Attributes:
+        horizon: the episodes of each trial (d_i is read after the last).
+        finals: d at the horizon, shape (seeds, n).
+        histories: d after each episode, shape (horizon, n) per seed.
+        optimal_with: the first optimal episode (None: not within the horizon).
+        counts: the (redundant, harmful) verdict counts, shape (n, 2) per seed, or None if
+            some trial kept none.
+        walks: the learnt detour of each subgoal per seed (:func:`_detours`), or None if some
+            trial measured no walks.
+    """
+
+    horizon: int
+    finals: FloatArray
+    histories: tuple[FloatArray, ...]
+    optimal_with: tuple[int | None, ...]
+    counts: tuple[IntArray, ...] | None
+    walks: tuple[tuple[int | None, ...], ...] | None
+
+    @classmethod
+    def of(cls, outcomes: Sequence[TrialOutcome], horizon: int, n: int) -> FullTrials:
+        """The measurements of the full-graph outcomes, checked.
+
+        Raises:
+            ParameterError: an outcome of the wrong shape.
+        """
+        histories = tuple(_d_at(o, horizon, n) for o in outcomes)
+        tallies = [_verdict_counts(o, n) for o in outcomes]
+        measured = [_detours(o, n) for o in outcomes]
+        return cls(
+            horizon=horizon,
+            finals=np.array([h[-1] for h in histories]).reshape(len(histories), n),
+            histories=histories,
+            optimal_with=tuple(o.first_optimal for o in outcomes),
+            counts=_all_or_none(tallies),
+            walks=_all_or_none(measured),
+        )
+
+
+def _all_or_none(values: Sequence[_T | None]) -> tuple[_T, ...] | None:
+    """The values, or None if any of them is None."""
+    kept = tuple(v for v in values if v is not None)
+    return kept if len(kept) == len(values) else None
+
+
+def _subgoal_audit(
+    name: str,
+    i: int,
+    requests: Sequence[TrialRequest],
+    without: Sequence[TrialOutcome],
+    full: FullTrials,
+    rule: Thresholds,
+    bootstrap: Mapping[str, int],
+) -> SubgoalAudit:
+    """The rule applied to subgoal i: the full trials' measurements (column i) and the trials
+    without it."""
+    finals, horizon, counts, walks = full.finals, full.horizon, full.counts, full.walks
+    n = finals.shape[1]
+    others = [[float(x) for k, x in enumerate(row) if k != i] for row in finals]
+    shares = () if counts is None else tuple(harm_share(int(c[i, 0]), int(c[i, 1])) for c in counts)
+    evidence = [
+        SeedEvidence(
+            float(finals[s, i]),
+            tuple(others[s]),
+            full.optimal_with[s],
+            w.first_optimal,
+            horizon,
+            shares[s] if shares else None,
+            None if walks is None else walks[s][i],
+        )
+        for s, w in enumerate(without)
+    ]
+    labels = tuple(seed_verdict(e, rule) for e in evidence)
+    paper = replace(rule, evidence="d")
+    d_verdict = combine([seed_verdict(e, paper) for e in evidence])
+    counted = counts is not None
+    tally = votes(evidence, rule, counted=counted)
+    verdict = (
+        combined_verdict(evidence, rule, counted=counted) if rule.evidence == "combined" else None
+    )
+    d_final = tuple(float(x) for x in finals[:, i])
+    effect = tuple(
+        censored(e.without_optimal, horizon) - censored(e.with_optimal, horizon) for e in evidence
+    )
+    q25, _, q75 = (
+        statistics.quantiles(d_final, n=4, method="inclusive")
+        if len(d_final) > 1
+        else (d_final[0],) * 3
+    )
+    seed, resamples = bootstrap["seed"], bootstrap["resamples"]
+    log_low, log_high = bootstrap_median(
+        [log10_d(d) for d in d_final], seed=seed, resamples=resamples
+    )
+    eff_low, eff_high = bootstrap_median([float(e) for e in effect], seed=seed, resamples=resamples)
+    return SubgoalAudit(
+        name=name,
+        without=requests[0].subgoals,
+        d_final=d_final,
+        d_history=tuple(encode_runs(h[:, i].tolist()) for h in full.histories),
+        d_median=float(statistics.median(d_final)),
+        d_q25=float(q25),
+        d_q75=float(q75),
+        d_min=min(d_final),
+        d_max=max(d_final),
+        log10_median_low=log_low,
+        log10_median_high=log_high,
+        relative_log10=None
+        if n == 1
+        else tuple(log10_d(d) - log10_d(max(o)) for d, o in zip(d_final, others, strict=True)),
+        decayed=tuple(decayed(e.d, e.d_others, rule) for e in evidence),
+        arrival_without=tuple(w.first_arrival for w in without),
+        optimal_without=tuple(w.first_optimal for w in without),
+        effect=effect,
+        effect_median=float(statistics.median(effect)),
+        effect_low=eff_low,
+        effect_high=eff_high,
+        labels=labels,
+        agreement=agreement(labels, seed=seed, resamples=resamples, verdict=verdict),
+        votes=tally,
+        judged=() if counts is None else tuple(int(c[i].sum()) for c in counts),
+        harm_share=shares,
+        detour=() if walks is None else tuple(w[i] for w in walks),
+        d_verdict=d_verdict,
+    )
+
+
+def assemble(
+    plan: AuditPlan,
+    outcome: Callable[[TrialRequest], TrialOutcome],
+    *,
+    thresholds: Thresholds | None = None,
+    bootstrap_seed: int = 0,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    provenance: Mapping[str, Any] | None = None,
+) -> AuditReport:
+    """Apply the verdict rule to the outcomes of a plan's trials.
+
+    Args:
+        plan: the audit's trials.
+        outcome: the outcome of each request of the plan (see :func:`execute`).
+        thresholds: the thresholds of the rule (default :class:`Thresholds`).
+        bootstrap_seed: the seed of the bootstrap's numpy Generator.
+        resamples: the bootstrap resamples.
+        provenance: where the trials came from.
+
+    Returns:
+        The report.
+
+    Raises:
+        ParameterError: invalid thresholds, or an outcome of the wrong shape.
+    """
+    rule = (thresholds or Thresholds()).checked()
+    full_outcomes = [outcome(r) for r in plan.full]
+    full = FullTrials.of(full_outcomes, plan.horizon, plan.graph.n)
+    if rule.evidence == "share" and full.counts is None:
+        raise ParameterError(
+            "the rule's evidence 'share' needs the verdict counts of every full-graph trial "
+            "(an outcome's verdicts, shape (n, 2)); these trials kept none"
+        )
+    bootstrap = {"seed": bootstrap_seed, "resamples": resamples}
+    audits = [
+        _subgoal_audit(
+            name, i, plan.without[i], [outcome(r) for r in plan.without[i]], full, rule, bootstrap
+        )
+        for i, name in enumerate(plan.graph.subgoals)
+    ]
+    none = [outcome(r) for r in plan.none]
+    return AuditReport(
+        world=plan.world,
+        subgoals=plan.subgoals,
+        seeds=plan.seeds,
+        horizon=plan.horizon,
+        config=plan.config,
+        thresholds=rule,
+        bootstrap_seed=bootstrap_seed,
+        resamples=resamples,
+        arrival_with=tuple(o.first_arrival for o in full_outcomes),
+        optimal_with=full.optimal_with,
+        arrival_none=tuple(o.first_arrival for o in none),
+        optimal_none=tuple(o.first_optimal for o in none),
+        subgoal_audits=tuple(audits),
+        provenance=dict(provenance or {}),
+    )
