@@ -46,6 +46,7 @@ def assert_same(a: AdapterResult, b: AdapterResult) -> None:
     assert a.greedy_lengths == b.greedy_lengths
     assert a.steps == b.steps
     assert a.returns == b.returns
+    assert a.walks == b.walks  # the walk through each subgoal after the trial
     assert a.q_states == b.q_states
     assert a.q_sub_states == b.q_sub_states
     for x, y in [(a.c, b.c), (a.d, b.d), (a.q, b.q), (a.verdicts, b.verdicts)]:

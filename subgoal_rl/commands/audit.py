@@ -15,16 +15,19 @@ from dataclasses import replace
 from pathlib import Path
 
 from subgoal_rl import validate
+from subgoal_rl.api import ENGINE_PATHS
 from subgoal_rl.audit import bench, core, render, rule, validation
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
+    add_env,
     add_extension,
     add_jobs,
     add_results,
     add_seed_range,
     check_at_least,
     check_counts,
+    env_options_of,
     extensions_of,
     plots_wanted,
     seed_range,
@@ -57,6 +60,7 @@ def register(sub: SubParsers) -> None:
         help="a Gymnasium problem of the baseline study instead of a world, e.g. taxi "
         "(mode run; needs the gym extra; see docs/ecosystem.md)",
     )
+    add_env(where, p)
     p.add_argument("--subgoals", help='subgoal graph, e.g. "key1 -> key2 -> F" (mode run)')
     add_seed_range(p, None, "the seeds (default 10 for run and validate, the split's for bench)")
     p.add_argument(
@@ -116,8 +120,8 @@ def _check_args(args: argparse.Namespace) -> None:
     check_counts(args, "episodes")
     check_at_least(args, 0, "bootstrap_seed")
     if args.mode == "run":
-        if args.world is None and args.problem is None:
-            raise ParameterError("audit needs --world or --problem (or the mode validate)")
+        if args.world is None and args.problem is None and args.env is None:
+            raise ParameterError("audit needs --world, --problem or --env (or the mode validate)")
         if args.subgoals is None:
             raise ParameterError("audit needs --subgoals (or the mode validate)")
 
@@ -147,13 +151,20 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
     from subgoal_rl.audit.plots import write_plots
 
     config = LearnConfig(**extensions_of(args))
+    env_options = env_options_of(args)
     trials = None
     if args.problem is not None:
         from subgoal_rl.experiments.gym_baselines.audit import problem_trials
 
         trials = problem_trials(args.problem, args.jobs)
+    elif args.env is not None:
+        from subgoal_rl.audit.env_trials import EnvTask, env_trials
+
+        task = EnvTask(args.env, env_options.detectors or {}, env_options.state_key,
+                       path=ENGINE_PATHS[args.engine])  # fmt: skip
+        trials = env_trials(task, workers=args.jobs or 1, progress=ProgressLine("audit"))
     report = core.audit(
-        args.world or args.problem,
+        args.world or args.problem or args.env,
         args.subgoals,
         args.seed_list,
         args.episodes,

@@ -11,24 +11,27 @@ from pathlib import Path
 from typing import Any
 
 from subgoal_rl import engine
-from subgoal_rl.api import Trial
+from subgoal_rl.api import Trial, learn_on_env
 from subgoal_rl.audit.core import DEFAULT_HORIZON, default_horizon
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
+    add_env,
     add_extension,
     add_learning,
     add_world,
     check_at_least,
+    env_options_of,
     extensions_of,
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments import store
 from subgoal_rl.experiments.backends import Job
 from subgoal_rl.experiments.paper import MAX_EPISODES
 from subgoal_rl.graph import PRESETS
-from subgoal_rl.learner import TrialResult
+from subgoal_rl.loop import Episodes
 from subgoal_rl.worlds import load_world
 
 
@@ -42,7 +45,9 @@ def register(sub: SubParsers) -> None:
         f"greedy path is optimal, at most --max-episodes ({MAX_EPISODES}); d_i is read after "
         "the horizon. A row of a table is `learn` with its world, graph, delta and a seed.",
     )
-    add_world(p)
+    where = p.add_mutually_exclusive_group()
+    add_world(where)
+    add_env(where, p)
     p.add_argument(
         "--subgoals",
         default="none",
@@ -102,7 +107,7 @@ def register(sub: SubParsers) -> None:
     p.set_defaults(func=run)
 
 
-def result_json(result: TrialResult) -> dict[str, Any]:
+def result_json(result: Episodes) -> dict[str, Any]:
     """The JSON object of a trial (floats round-trip exactly through ``json``)."""
     return {
         "first_arrival": result.first_arrival,
@@ -170,10 +175,12 @@ def run_files(trial: Trial, job: Job, folder: Path) -> dict[Path, bytes]:
 def run(args: argparse.Namespace) -> int:
     """Run the trial and print it (and write its run folder with ``--out``)."""
     check_at_least(args, 1, "max_episodes")
+    env_options = env_options_of(args)
+    if args.env is not None and args.out is not None:
+        raise ParameterError("--out writes the run folder of a --world run; not with --env")
     folder = None if args.out is None else store.ensure_writable(args.out)
-    dynamics = load_world(args.world)
     graph = engine.as_graph(args.subgoals)
-    episodes = default_horizon(args.world) if args.episodes is None else args.episodes
+    episodes = default_horizon(args.env or args.world) if args.episodes is None else args.episodes
     config = LearnConfig(
         episodes=episodes,
         max_episodes=max(args.max_episodes, episodes),
@@ -186,8 +193,12 @@ def run(args: argparse.Namespace) -> int:
         control=args.control,
         **extensions_of(args),
     )
-    result = engine.run(dynamics, graph, config, engine=args.engine)
-    trial = Trial(dynamics.grid.name, graph, config, result)
+    if args.env is not None:
+        trial = learn_on_env(args.env, graph, config, engine=args.engine, options=env_options)
+    else:
+        dynamics = load_world(args.world)
+        result = engine.run(dynamics, graph, config, engine=args.engine)
+        trial = Trial(dynamics.grid.name, graph, config, result)
     if folder is not None:
         job = Job(args.world, graph.to_text(), config, args.engine)
         try:
@@ -195,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise store.cannot_write(folder, exc) from None
     if args.json:
-        json.dump(result_json(result), sys.stdout)
+        json.dump(result_json(trial.result), sys.stdout)
         sys.stdout.write("\n")
     else:
         print(trial)

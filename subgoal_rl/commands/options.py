@@ -13,6 +13,7 @@ import sys
 from typing import Any, TypeAlias
 
 from subgoal_rl import validate
+from subgoal_rl.api import EnvOptions
 from subgoal_rl.config import CONTROLS, EXTENSIONS, LearnConfig
 from subgoal_rl.engine import ENGINES
 from subgoal_rl.errors import ParameterError
@@ -169,11 +170,52 @@ def add_seed_range(parser: argparse.ArgumentParser, default: int | None, what: s
     )
 
 
-def add_world(parser: argparse.ArgumentParser) -> None:
+def add_world(parser: Group) -> None:
     """Add ``--world``: a built-in world name or a map file (default ``gw2``)."""
     parser.add_argument(
         "--world", default="gw2", help="built-in world name or map file (default gw2)"
     )
+
+
+def add_env(where: Group, parser: argparse.ArgumentParser) -> None:
+    """Add ``--env ID`` (to ``where``, e.g. a group exclusive with ``--world``), and
+    ``--detectors`` and ``--state-key`` (read them with :func:`env_options_of`)."""
+    where.add_argument(
+        "--env",
+        help="a registered Gymnasium environment id instead of a world, e.g. FrozenLake-v1 or "
+        "module:MyEnv-v0 (needs the gym extra; docs/ecosystem.md)",
+    )
+    parser.add_argument(
+        "--detectors",
+        help="with --env: the detectors, module:object or file.py:object naming a mapping of "
+        "subgoal names to detectors (subgoal_rl.gym.detectors); a file is run once, so it may "
+        "register its environment too",
+    )
+    parser.add_argument(
+        "--state-key",
+        help="with --env: the state key (obs, env) -> x, module:object or file.py:object "
+        "(needed when the observation space is not Discrete)",
+    )
+
+
+def env_options_of(args: argparse.Namespace) -> EnvOptions:
+    """The detectors and state key of ``--detectors`` and ``--state-key`` (loaded now, the
+    detectors first: their module may register the environment).
+
+    Raises:
+        ParameterError: either given without ``--env``, or one that cannot be loaded.
+    """
+    if args.env is None:
+        given = [o for o, v in (("--detectors", args.detectors), ("--state-key", args.state_key))
+                 if v is not None]  # fmt: skip
+        if given:
+            raise ParameterError(f"{' and '.join(given)} need --env (a Gymnasium environment)")
+        return EnvOptions()
+    from subgoal_rl.gym.learn_env import load_detectors, load_state_key  # imports gymnasium
+
+    detectors = None if args.detectors is None else load_detectors(args.detectors)
+    state_key = None if args.state_key is None else load_state_key(args.state_key)
+    return EnvOptions(detectors=detectors, state_key=state_key)
 
 
 def add_engine(parser: argparse.ArgumentParser) -> None:
@@ -183,7 +225,8 @@ def add_engine(parser: argparse.ArgumentParser) -> None:
         choices=ENGINES,
         default="auto",
         help="reference (readable), fast (numba) or auto (fast when numba imports); the "
-        "results are identical (default %(default)s)",
+        "results are identical; with --env: the adapter, the tabulated path or auto (the "
+        "tabulated path unless the config needs the adapter) (default %(default)s)",
     )
 
 

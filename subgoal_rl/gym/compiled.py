@@ -24,6 +24,7 @@ import hashlib
 import math
 import sys
 from collections.abc import Callable, Hashable, Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -50,14 +51,22 @@ from subgoal_rl.gym.adapter import (
     AdapterResult,
     Detector,
     Env,
+    EnvState,
     StateKey,
+    Tables,
     action_list,
     ordered_detectors,
     shaping_bonus,
     tabular_key,
 )
-from subgoal_rl.gym.tabulate import DEFAULT_MAX_STATES, EnvTables, shortest_length, tabulate
-from subgoal_rl.loop import Progress
+from subgoal_rl.gym.tabulate import (
+    DEFAULT_MAX_STATES,
+    UNEXPLORED,
+    EnvTables,
+    shortest_length,
+    tabulate,
+)
+from subgoal_rl.loop import Progress, Transition, subgoal_walk
 from subgoal_rl.rng import MASK64
 from subgoal_rl.validate import FloatArray, IntArray
 
@@ -632,6 +641,76 @@ def learn(
     seed = cfg.seed if reset_seed is None else reset_seed
     tables = tabulate(env, graph.subgoals, detect, key, acts, seed, cfg.max_steps, max_states)
     optimum = shortest_length(tables) if optimal_length == "shortest" else optimal_length
-    return run_tables(
+    result = run_tables(
         tables, graph, cfg, optimal_length=optimum, shaping=shaping, progress=progress
     )
+    return replace(result, walks=table_walks(tables, result, cfg.max_steps))
+
+
+class TableWorld:
+    """An environment's tables as a :class:`~subgoal_rl.loop.World` over states (x, mask).
+
+    For the walks after a trial (:func:`table_walks`): each step is read from the tables, and
+    the environment's time limit truncates the episode as its ``step`` does.
+    """
+
+    def __init__(self, tables: EnvTables) -> None:
+        """The world of ``tables``, at its reset state."""
+        self._tables = tables
+        self._s, self._t = tables.start, 0
+
+    def reset(self) -> EnvState:
+        """Back to the reset's state; no step taken yet."""
+        self._s, self._t = self._tables.start, 0
+        return self._tables.states[self._s]
+
+    def step(self, action: int) -> Transition[EnvState]:
+        """The tabulated transition of action column ``action``.
+
+        Raises:
+            RuntimeError: a transition past the tabulated horizon (never within it).
+        """
+        t, s, a = self._tables, self._s, action
+        s2 = int(t.next_state[s, a])
+        if s2 == UNEXPLORED:
+            raise RuntimeError(f"state {t.states[s]} was not tabulated past step {self._t}")
+        self._s, self._t = s2, self._t + 1
+        reward = float(t.step_reward[self._t] if t.timed[s, a] else t.reward[s, a])
+        limit = t.time_limit is not None and self._t >= t.time_limit
+        truncated = bool(t.truncated[s, a]) or limit
+        return Transition(t.states[s2], reward, reward, bool(t.terminated[s, a]), truncated,
+                          int(t.hits[s, a]))  # fmt: skip
+
+
+def learnt_tables(result: AdapterResult) -> Tables:
+    """The adapter's :class:`~subgoal_rl.gym.adapter.Tables` holding a result's Q and Q_i."""
+    n_actions = result.q.shape[1]
+    tables = Tables(len(result.q_sub), n_actions, shaping=False)
+    pairs = [(tables.q, result.q_states, result.q)]
+    pairs += list(zip(tables.q_sub, result.q_sub_states, result.q_sub, strict=True))
+    for table, keys, values in pairs:
+        for key, row in zip(keys, values, strict=True):
+            r = table.row(key)
+            table.values[r] = row
+    return tables
+
+
+def table_walks(tables: EnvTables, result: AdapterResult, max_steps: int) -> tuple[int | None, ...]:
+    """The walk through each subgoal after a trial (:func:`~subgoal_rl.loop.subgoal_walk`),
+    on the tables, with the final c and d: the adapter's ``walks``, which step the env.
+
+    Args:
+        tables: the environment's tables.
+        result: the trial learnt on them (no walks for the shaping baseline: n = 0).
+        max_steps: the most steps of one walk (``config.max_steps``).
+
+    Returns:
+        Per subgoal, the walk's steps (None: it failed).
+    """
+    n = result.c.shape[1]
+    if n == 0:
+        return ()
+    c = result.c[-1] if len(result.c) else np.ones(n)
+    d = result.d[-1] if len(result.d) else np.ones(n)
+    world, learnt = TableWorld(tables), learnt_tables(result)
+    return tuple(subgoal_walk(world, learnt, c, d, i, max_steps) for i in range(n))

@@ -16,6 +16,7 @@ one-line :class:`~subgoal_rl.errors.ParameterError`; it never falls back silentl
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 from collections.abc import Mapping, Sequence
@@ -33,6 +34,7 @@ from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym import adapter
 from subgoal_rl.gym.adapter import AdapterResult, Detector, Env, StateKey
 from subgoal_rl.gym.tabulate import DEFAULT_MAX_STATES
+from subgoal_rl.loop import Progress
 from subgoal_rl.validate import FloatArray
 
 Route = Literal["auto", "tabulated", "adapter"]
@@ -80,29 +82,30 @@ def make_env(env_or_id: Env | str) -> Env:
     return env
 
 
+def env_name(env: Env) -> str:
+    """The name of an environment for labels: its registered id, else its class's name."""
+    spec = env.spec
+    return spec.id if spec is not None else type(env.unwrapped).__name__
+
+
 def load_detectors(spec: str) -> Mapping[str, Detector]:
     """The mapping of detectors named by ``spec``: ``module:object`` or ``path/file.py:object``.
 
-    For a command line's ``--detectors``: the module is imported (the file run as a module),
-    and its ``object`` must be a mapping of subgoal names to callables.
+    For a command line's ``--detectors``: the module is imported (a file is run as a module,
+    once however many objects are loaded from it), and its ``object`` must be a mapping of
+    subgoal names to callables.
+
+    Args:
+        spec: ``module:object`` or ``path/file.py:object``.
+
+    Returns:
+        The mapping, as the module holds it.
 
     Raises:
         ParameterError: a spec without ``:``, a module or file that cannot be loaded (or has a
             syntax error), or an object that is missing or not a mapping of names to callables.
     """
-    where, sep, name = spec.rpartition(":")
-    if not sep or not where or not name:
-        raise ParameterError(
-            f"detectors must be given as module:object or file.py:object, got {spec!r}"
-        )
-    try:
-        if where.endswith(".py"):
-            module = _module_of_file(Path(where))
-        else:
-            module = importlib.import_module(where)
-    except (ImportError, OSError, SyntaxError) as err:
-        raise ParameterError(f"cannot load the detectors' module {where!r}: {err}") from None
-    found = getattr(module, name, None)
+    found = _loaded(spec, "detectors", "detectors'")
     if not isinstance(found, Mapping) or not all(
         isinstance(k, str) and callable(v) for k, v in found.items()
     ):
@@ -113,14 +116,65 @@ def load_detectors(spec: str) -> Mapping[str, Detector]:
     return found
 
 
-def _module_of_file(path: Path) -> ModuleType:
-    """Run a Python file as a module (not added to ``sys.modules``).
+def load_state_key(spec: str) -> StateKey:
+    """The state key named by ``spec`` (``module:object`` or ``path/file.py:object``).
+
+    For a command line's ``--state-key``: the object must be a callable ``(obs, env) -> x``.
+
+    Args:
+        spec: ``module:object`` or ``path/file.py:object``.
+
+    Returns:
+        The callable.
+
+    Raises:
+        ParameterError: as :func:`load_detectors`, or an object that is not callable.
+    """
+    found = _loaded(spec, "a state key", "state key's")
+    if not callable(found):
+        raise ParameterError(
+            f"{spec!r} must name a state key (obs, env) -> x, got {type(found).__name__}"
+        )
+    key: StateKey = found
+    return key
+
+
+def _loaded(spec: str, what: str, whose: str) -> object:
+    """The object ``spec`` names (None if the module has no such name); ``what`` and
+    ``whose`` name it in the messages.
+
+    Raises:
+        ParameterError: a spec without ``:``, or a module or file that cannot be loaded.
+    """
+    where, sep, name = spec.rpartition(":")
+    if not sep or not where or not name:
+        raise ParameterError(
+            f"{what} must be given as module:object or file.py:object, got {spec!r}"
+        )
+    try:
+        if where.endswith(".py"):
+            path = Path(where).resolve()
+            module = _module_of_file(str(path), path.stat().st_mtime_ns)
+        else:
+            module = importlib.import_module(where)
+    except (ImportError, OSError, SyntaxError) as err:
+        raise ParameterError(f"cannot load the {whose} module {where!r}: {err}") from None
+    return getattr(module, name, None)
+
+
+@functools.cache
+def _module_of_file(path: str, mtime_ns: int) -> ModuleType:
+    """Run a Python file as a module, once per version of the file (not in ``sys.modules``).
+
+    Once, so that a file that registers its environment with Gymnasium and holds its
+    detectors and state key is run once when all three are loaded from it; a file changed
+    since (another ``mtime_ns``) is run again.
 
     Raises:
         OSError: the file cannot be read.
         ImportError: it is not a Python file.
     """
-    spec = importlib.util.spec_from_file_location(path.stem, path)
+    spec = importlib.util.spec_from_file_location(Path(path).stem, path)
     if spec is None or spec.loader is None:
         raise ImportError(f"not a Python file: {path}")
     module = importlib.util.module_from_spec(spec)
@@ -179,6 +233,7 @@ def learn_env(
     optimal_length: int | Literal["shortest"] | None = None,
     path: Route = "auto",
     max_states: int = DEFAULT_MAX_STATES,
+    progress: Progress | None = None,
 ) -> EnvTrial:
     """Run one trial of controlled subgoal use on a Gymnasium environment.
 
@@ -196,6 +251,7 @@ def learn_env(
             :func:`~subgoal_rl.gym.adapter.shortest_episode` (deterministic envs only).
         path: ``"auto"``, ``"tabulated"`` or ``"adapter"`` (see the module's text).
         max_states: the tabulated path's cap on states (x, mask).
+        progress: called with the 1-based episode number after each episode.
 
     Returns:
         The trial, with the path it ran on.
@@ -216,11 +272,12 @@ def learn_env(
             optimal_length = adapter.shortest_episode(env, seed, state_key=state_key,
                                                       actions=actions)  # fmt: skip
         result = adapter.learn(env, graph, given, cfg, state_key=state_key, actions=actions,
-                               reset_seed=reset_seed, optimal_length=optimal_length)  # fmt: skip
+                               reset_seed=reset_seed, optimal_length=optimal_length,
+                               progress=progress)  # fmt: skip
     else:
         from subgoal_rl.gym import compiled  # imports numba
 
         result = compiled.learn(env, graph, given, cfg, state_key=state_key, actions=actions,
                                 reset_seed=reset_seed, optimal_length=optimal_length,
-                                max_states=max_states)  # fmt: skip
+                                max_states=max_states, progress=progress)  # fmt: skip
     return EnvTrial(graph, chosen, result)

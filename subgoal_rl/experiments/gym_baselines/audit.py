@@ -1,9 +1,12 @@
-"""The subgoal audit on a Gymnasium problem: its trials run by the adapter, one process each.
+"""The subgoal audit on a Gymnasium problem: its trials run on the tabulated path, one process each.
 
 :func:`problem_trials` is a :data:`subgoal_rl.audit.core.Trials` function, the contract the
 audit takes in place of its grid-world runner: each request becomes one
-:func:`subgoal_rl.gym.adapter.learn` run on a fresh environment of the problem, reset with the
-request's seed, with the optimum found by :func:`~subgoal_rl.gym.adapter.shortest_episode`.
+:func:`subgoal_rl.gym.learn_env.learn_env` run on a fresh environment of the problem, reset
+with the request's seed, with the optimum found by
+:func:`~subgoal_rl.gym.adapter.shortest_episode`. It runs on the tabulated path (the adapter's
+results bit for bit, faster), or on the adapter (``path="adapter"``, and always for a
+stochastic problem or a config only the adapter runs).
 """
 
 from __future__ import annotations
@@ -17,11 +20,22 @@ from subgoal_rl.audit.core import ArrayOutcome, TrialOutcome, TrialRequest, Tria
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.experiments.gym_baselines.problems import PROBLEMS
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym.adapter import shortest_episode
+from subgoal_rl.gym.learn_env import Route, learn_env
 
 
-def run_request(problem: str, request: TrialRequest) -> ArrayOutcome:
+def run_request(problem: str, request: TrialRequest, path: Route = "auto") -> ArrayOutcome:
     """One audit trial on a fresh environment of ``problem`` (seed = the request's seed).
+
+    Args:
+        problem: a name of :data:`~subgoal_rl.experiments.gym_baselines.problems.PROBLEMS`.
+        request: the trial.
+        path: ``"auto"`` (the tabulated path), ``"tabulated"`` or ``"adapter"``
+            (:func:`~subgoal_rl.gym.learn_env.learn_env`); a stochastic problem runs on the
+            adapter.
+
+    Returns:
+        The trial's outcome.
 
     Raises:
         ParameterError: an unknown problem, or invalid parameters.
@@ -38,26 +52,28 @@ def run_request(problem: str, request: TrialRequest) -> ArrayOutcome:
             config = replace(config, episodes=config.checked(graph).max_episodes)
         else:
             optimal = shortest_episode(env, seed, state_key=spec.state_key, actions=spec.actions)
-        result = learn(
+        trial = learn_env(
             env,
             graph,
-            {name: spec.detectors[name] for name in graph.subgoals if name in spec.detectors},
+            spec.detectors,
             config,
             state_key=spec.state_key,
             actions=spec.actions,
             optimal_length=optimal,
+            path="adapter" if spec.stochastic else path,
         )
     finally:
         env.close()
-    return ArrayOutcome.of(result)
+    return ArrayOutcome.of(trial.result)
 
 
-def problem_trials(problem: str, workers: int | None = None) -> Trials:
+def problem_trials(problem: str, workers: int | None = None, path: Route = "auto") -> Trials:
     """The audit's trials function of a Gymnasium problem of the baseline study.
 
     Args:
         problem: a name of :data:`~subgoal_rl.experiments.gym_baselines.problems.PROBLEMS`.
         workers: worker processes (default: all cores; 1 runs in this process).
+        path: the path of the trials (:func:`run_request`).
 
     Returns:
         The function running a batch of requests, outcomes in request order.
@@ -71,7 +87,7 @@ def problem_trials(problem: str, workers: int | None = None) -> Trials:
         raise ParameterError(f"workers must be at least 1, got {workers}")
 
     def run(requests: Sequence[TrialRequest]) -> Sequence[TrialOutcome]:
-        one = partial(run_request, problem)
+        one = partial(run_request, problem, path=path)
         if workers == 1:
             return [one(r) for r in requests]
         with ProcessPoolExecutor(workers) as pool:
