@@ -179,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
     if args.env is not None and args.out is not None:
         raise ParameterError("--out writes the run folder of a --world run; not with --env")
     folder = None if args.out is None else store.ensure_writable(args.out)
+    dynamics = None if args.env is not None else load_world(args.world)
     graph = engine.as_graph(args.subgoals)
     episodes = default_horizon(args.env or args.world) if args.episodes is None else args.episodes
     config = LearnConfig(
@@ -193,10 +194,9 @@ def run(args: argparse.Namespace) -> int:
         control=args.control,
         **extensions_of(args),
     )
-    if args.env is not None:
+    if dynamics is None:
         trial = learn_on_env(args.env, graph, config, engine=args.engine, options=env_options)
     else:
-        dynamics = load_world(args.world)
         result = engine.run(dynamics, graph, config, engine=args.engine)
         trial = Trial(dynamics.grid.name, graph, config, result)
     if folder is not None:
