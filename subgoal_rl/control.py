@@ -43,6 +43,26 @@ class ControlResult:
     decisions: tuple[Decision, ...]
 
 
+def _checked_rows(
+    q_s: FloatArray, q_sub_s: FloatArray, c: FloatArray, d: FloatArray, graph: SubgoalGraph
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The rows of a control step, checked against each other and the graph.
+
+    Raises:
+        GraphError: ``graph`` is not a :class:`SubgoalGraph`.
+        ArrayError: shapes that do not match each other or the graph; non-finite values.
+    """
+    if not isinstance(graph, SubgoalGraph):
+        raise GraphError(
+            f"graph must be a SubgoalGraph, got {validate.shown(graph)} of type "
+            f"{type(graph).__name__} (build one with SubgoalGraph.parse)"
+        )
+    q_s, q_sub_s, c, d = validate.rows(q_s, q_sub_s, c, d, ("q_s", "q_sub_s"))
+    if q_sub_s.shape[0] != graph.n:
+        raise ArrayError(f"q_sub_s has {q_sub_s.shape[0]} rows but the graph {graph.n} subgoals")
+    return q_s, q_sub_s, c, d
+
+
 def control_step(
     q_s: FloatArray,
     q_sub_s: FloatArray,
@@ -91,16 +111,7 @@ def control_step(
         GraphError: ``graph`` is not a :class:`SubgoalGraph`.
     """
     if check:
-        if not isinstance(graph, SubgoalGraph):
-            raise GraphError(
-                f"graph must be a SubgoalGraph, got {validate.shown(graph)} of type "
-                f"{type(graph).__name__} (build one with SubgoalGraph.parse)"
-            )
-        q_s, q_sub_s, c, d = validate.rows(q_s, q_sub_s, c, d, ("q_s", "q_sub_s"))
-        if q_sub_s.shape[0] != graph.n:
-            raise ArrayError(
-                f"q_sub_s has {q_sub_s.shape[0]} rows but the graph {graph.n} subgoals"
-            )
+        q_s, q_sub_s, c, d = _checked_rows(q_s, q_sub_s, c, d, graph)
         beta = validate.beta(beta)
         delta = validate.deltas(delta, graph.n)
         q_f_s = _checked_goal_row(judgement, q_f_s, q_s)

@@ -156,8 +156,13 @@ def dask_backend(
         cluster = None
         own = client
         if workers is not None:
+            # Port 0: the scheduler's HTTP server (started even without a dashboard) takes a
+            # free port, so that two clusters on one machine do not collide on 8787.
             cluster = distributed.LocalCluster(
-                n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+                n_workers=workers,
+                threads_per_worker=1,
+                host="127.0.0.1",
+                dashboard_address="127.0.0.1:0",
             )
             own = distributed.Client(cluster)
         elif scheduler is not None:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 SUITES: tuple[str, ...] = (
@@ -187,3 +187,14 @@ def spec_link(name: str) -> str:
     """``spec/FILE.md`` or ``spec/FILE.md#ANCHOR`` for ``FILE`` or ``FILE#ANCHOR``."""
     file, _, anchor = name.partition("#")
     return f"spec/{file}.md" + (f"#{anchor}" if anchor else "")
+
+
+def moved_into(
+    suite: str, cases: list[Case], spec: tuple[str, ...], equations: tuple[str, ...]
+) -> list[Case]:
+    """Cases of another suite's function (``control_step``, ``trial``) moved into ``suite``,
+    with the spec sections that state them (and ``equations`` where a case names none)."""
+    return [
+        replace(case, in_suite=suite, spec=spec, equations=case.equations or equations)
+        for case in cases
+    ]
