@@ -435,6 +435,22 @@ MAPS = [
         map_file("#S1AG#\n!door\u00a0A 1\n"),
         input="`!door` and `A` separated by a non-breaking space",
     ),
+    Case(
+        "map-file-too-large",
+        MapError,
+        "bad.txt: the map file has 8388609 bytes, more than the 8388608 a map may have "
+        "(MAX_MAP_BYTES, 8 MiB); it was not read",
+        map_file("S" + "." * (8 * 2**20 - 2) + "G\n"),
+        input="a map file of 8 MiB + 1 byte, a valid one-row map but for its size",
+    ),
+    Case(
+        "map-text-too-large",
+        MapError,
+        "<map>: the map text has 8388609 characters, more than the 8388608 a map may have "
+        "(MAX_MAP_BYTES, 8 MiB)",
+        lambda: parse_map("S" + "." * (8 * 2**20 - 2) + "G\n"),
+        input="`parse_map` of a text of 8 MiB + 1 characters",
+    ),
 ]
 
 GRAPHS = [

@@ -40,6 +40,12 @@ _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 
 _DIRECTIVE = "'!door LETTER KEY [KEY ...]'"
 
+MAX_MAP_BYTES = 8 * 2**20
+"""The largest map file (8 MiB), checked before it is read: the largest map the default state
+budget allows, 2048 x 2048 cells without keys, is 4 198 400 bytes with its line ends; the cap
+leaves room for comments and CRLF. A map text given to :func:`parse_map` is held to the same
+number of characters."""
+
 
 @dataclass(frozen=True)
 class GridMap:
@@ -178,6 +184,11 @@ def parse_map(text: str, name: str = "<map>") -> GridMap:
             names the file, line and column.
     """
     shown = display_name(name)
+    if len(text) > MAX_MAP_BYTES:
+        raise MapError(
+            f"{shown}: the map text has {len(text)} characters, more than the {MAX_MAP_BYTES} "
+            "a map may have (MAX_MAP_BYTES, 8 MiB)"
+        )
     rows: list[str] = []
     row_lines: list[int] = []
     doors_spec: dict[str, tuple[frozenset[int], int]] = {}
@@ -223,8 +234,11 @@ def _assemble(
     shown = display_name(name)
     found: dict[str, list[tuple[int, int]]] = {}
     for y, row in enumerate(rows):
+        if not row.strip("#."):
+            continue  # walls and floor only: nothing to locate
         for x, ch in enumerate(row):
-            found.setdefault(ch, []).append((x, y))
+            if ch not in "#.":
+                found.setdefault(ch, []).append((x, y))
 
     def places(cells: list[tuple[int, int]]) -> str:
         return ", ".join(f"line {row_lines[y]} column {x + 1}" for x, y in cells)
@@ -288,6 +302,14 @@ def _decode(data: bytes, shown: str) -> str:
         ) from None
 
 
+def _too_large(shown: str, size: int) -> str:
+    """The message of a map file over :data:`MAX_MAP_BYTES` (``size`` bytes, or more)."""
+    return (
+        f"{shown}: the map file has {size} bytes, more than the {MAX_MAP_BYTES} a map may have "
+        "(MAX_MAP_BYTES, 8 MiB); it was not read"
+    )
+
+
 def _file_kind(mode: int) -> str:
     """What a file that is not a regular file is, in words (``FIFO``, ``device`` ...)."""
     if stat.S_ISFIFO(mode):
@@ -321,7 +343,8 @@ def load_map(source: str | Path) -> GridMap:
         raise MapError(f"{shown}: no map file or world name given (built-in: {', '.join(BUILTIN)})")
     path = Path(source)
     try:
-        mode = path.stat().st_mode
+        info = path.stat()
+        mode = info.st_mode
         if stat.S_ISDIR(mode):
             raise MapError(
                 f"{shown}: is a directory, not a map file (built-in: {', '.join(BUILTIN)})"
@@ -331,7 +354,12 @@ def load_map(source: str | Path) -> GridMap:
                 f"{shown}: is not a regular file (a {_file_kind(mode)}); give a map file "
                 f"or a built-in world (built-in: {', '.join(BUILTIN)})"
             )
-        data = path.read_bytes()
+        if info.st_size > MAX_MAP_BYTES:
+            raise MapError(_too_large(shown, info.st_size))
+        with path.open("rb") as file:
+            data = file.read(MAX_MAP_BYTES + 1)  # the file may have grown since
+        if len(data) > MAX_MAP_BYTES:
+            raise MapError(_too_large(shown, len(data)))
     except MapError:
         raise
     except FileNotFoundError:
