@@ -664,6 +664,83 @@ def interval_cases(name: str, domain: str, bad: list[float]) -> list[Case]:
     return cases
 
 
+
+def api_cases() -> list[Case]:
+    """The calls of the public API that used to end in a bare exception (issue 29, point 11)."""
+    from subgoal_rl import api
+    from subgoal_rl.benchmark.suite import Plan
+    from subgoal_rl.trials.pools import local_backend
+
+    def audit(**kw: object) -> Callable[[], object]:
+        args: dict[str, object] = {"seeds": 1, "episodes": 1, **kw}
+        return lambda: api.audit_subgoals("gw2", "key1 -> F", **args)  # type: ignore[arg-type]
+
+    def ftz(x: object) -> Callable[[], object]:
+        return lambda: eq.flush_to_zero(x)  # type: ignore[arg-type]
+
+    number = "flush_to_zero: x must be one real number (a float), got"
+    return [
+        Case("api-learn-extensions-none", ParameterError,
+             "extensions must be a tuple of names, got None",
+             lambda: api.learn("gw2", "key1 -> F", extensions=None, episodes=1),
+             "`learn('gw2', 'key1 -> F', extensions=None)`"),
+        Case("api-learn-progress", ParameterError, "progress must be a callable or None, got int",
+             lambda: api.learn("gw2", "key1 -> F", progress=3, episodes=1),
+             "`learn(..., progress=3)`"),
+        Case("api-audit-seeds-none", ParameterError,
+             "seeds must be a count or a list of seeds, got NoneType", audit(seeds=None),
+             "`audit_subgoals('gw2', 'key1 -> F', seeds=None)`"),
+        Case("api-audit-seeds-float", ParameterError,
+             "seeds must be a count or a list of seeds, got float", audit(seeds=1.5),
+             "`audit_subgoals(..., seeds=1.5)`"),
+        Case("api-audit-seeds-huge", ParameterError, "seeds must be <= 1000000, got 10000000000",
+             audit(seeds=10**10), "`audit_subgoals(..., seeds=10**10)` (the list is built first)"),
+        Case("api-audit-bootstrap-negative", ParameterError,
+             "bootstrap_seed must be an integer >= 0, got -1", audit(bootstrap_seed=-1),
+             "`audit_subgoals(..., bootstrap_seed=-1)` (checked before any trial runs)"),
+        Case("api-audit-bootstrap-text", ParameterError,
+             "bootstrap_seed must be an integer >= 0, got 'x'", audit(bootstrap_seed="x"),
+             "`audit_subgoals(..., bootstrap_seed='x')`"),
+        Case("api-audit-resamples-zero", ParameterError,
+             "resamples must be an integer 1..1000000, got 0", audit(resamples=0),
+             "`audit_subgoals(..., resamples=0)`"),
+        Case("api-audit-thresholds-text", ParameterError,
+             "thresholds must be a Thresholds (subgoal_rl.audit.rule), got str",
+             audit(thresholds="x"), "`audit_subgoals(..., thresholds='x')`"),
+        Case("api-audit-config-text", ParameterError,
+             "config must be a LearnConfig (subgoal_rl.config), got str", audit(config="x"),
+             "`audit_subgoals(..., config='x')`"),
+        Case("api-audit-workers-text", ParameterError,
+             "workers must be an integer >= 1, got str", audit(workers="x"),
+             "`audit_subgoals(..., workers='x')`"),
+        Case("api-audit-workers-huge", ParameterError, "workers must be <= 256, got 1000000000",
+             audit(workers=10**9), "`audit_subgoals(..., workers=10**9)`"),
+        Case("api-audit-progress", ParameterError, "progress must be a callable or None, got int",
+             audit(progress=3), "`audit_subgoals(..., progress=3)`"),
+        Case("api-audit-unknown-option", ParameterError,
+             "unknown option(s) foo of audit_subgoals; it takes bootstrap_seed, cache, config, "
+             "engine, progress, resamples, thresholds, trials, workers",
+             audit(foo=3), "`audit_subgoals(..., foo=3)`"),
+        Case("api-local-workers-huge", ParameterError, "workers must be <= 256, got 99999",
+             lambda: local_backend(99999), "`trials.pools.local_backend(99999)`"),
+        Case("api-bench-repeats-huge", ParameterError, "repeats must be <= 100, got 1000",
+             lambda: Plan(repeats=1000), "`benchmark.suite.Plan(repeats=1000)`"),
+        Case("api-bench-max-keys-huge", ParameterError, "max_keys must be <= 12, got 13",
+             lambda: Plan(max_keys=13), "`benchmark.suite.Plan(max_keys=13)`"),
+        Case("api-flush-none", ParameterError, f"{number} NoneType", ftz(None),
+             "`equations.flush_to_zero(None)`"),
+        Case("api-flush-text", ParameterError, f"{number} str", ftz("x"),
+             "`equations.flush_to_zero('x')`"),
+        Case("api-flush-ragged", ParameterError, f"{number} list", ftz([[1.0], [1.0, 2.0]]),
+             "`equations.flush_to_zero([[1.0], [1.0, 2.0]])`, a ragged list"),
+        Case("api-flush-empty", ParameterError, f"{number} list", ftz([]),
+             "`equations.flush_to_zero([])`"),
+        Case("api-flush-3d", ParameterError, f"{number} an array of shape (2, 2, 2)",
+             ftz(np.zeros((2, 2, 2))), "`equations.flush_to_zero(np.zeros((2, 2, 2)))`"),
+        Case("api-flush-bool", ParameterError, f"{number} bool", ftz(True),
+             "`equations.flush_to_zero(True)`"),
+    ]  # fmt: skip
+
 PARAMETERS = [
     *interval_cases("alpha", "(0.0, 1.0]", [0.0, -0.5, 1.5]),
     *interval_cases("gamma", "[0.0, 1.0)", [-0.5, 1.0]),
@@ -952,6 +1029,7 @@ PARAMETERS = [
         config(selector=["softmax"]),
         input='`selector=["softmax"]`',
     ),
+    *api_cases(),
 ]
 
 # The arrays of one state's rows: q (A,), q_sub (n, A), c and d (n,), all fine.
@@ -1610,6 +1688,30 @@ SWEEP_CASES = [
         f"{ERR}--out must name a folder, got ''",
     ),
     CliCase(
+        "cli-sweep-jobs-huge",
+        ("sweep", "--episodes", "1", "--seeds", "1", "--jobs", "99999"),
+        f"{ERR}--jobs must be <= 256, got 99999",
+    ),
+    CliCase(
+        "cli-sweep-dask-workers-huge",
+        ("sweep", "--episodes", "1", "--seeds", "1", "--dask-workers", "99999999999"),
+        f"{ERR}--dask-workers must be <= 256, got 99999999999",
+        note="(it used to start the cluster: MemoryError at 5.5 GB)",
+    ),
+    CliCase(
+        "cli-sweep-out-dangling-link",
+        (*SWEEP, "--out", "link"),
+        f"{ERR}--out link: a symbolic link to a folder that does not exist (nosuch); make "
+        "that folder or choose another --out",
+        note="(`link` is a symbolic link to `nosuch`, which does not exist)",
+    ),
+    CliCase(
+        "cli-sweep-out-newline",
+        (*SWEEP, "--out", "bad.txt/\nx"),
+        f"{ERR}--out 'bad.txt/\\nx': cannot write there (Not a directory)",
+        note="(a newline in the name: quoted, so the message stays on one line)",
+    ),
+    CliCase(
         "cli-sweep-delta-underflow",
         (*SWEEP, "--delta", "1e-400"),
         f"{ERR}--delta: 1e-400 underflows to 0.0 in binary64 (the smallest positive double is "
@@ -1630,7 +1732,33 @@ AUDIT_CASES = [
         f"{ERR}--out must name a folder, got ''",
     ),
 ]
-CLI_CASES = LEARN_CASES + REPRODUCE_CASES + SWEEP_CASES + AUDIT_CASES
+BENCH_CASES = [
+    CliCase(
+        "cli-bench-max-keys-huge",
+        ("bench", "--max-keys", "99999", "--scaling", "--quick"),
+        f"{ERR}--max-keys must be <= 12, got 99999",
+        note="(it used to run the scaling study on and on)",
+    ),
+    CliCase(
+        "cli-bench-repeats-huge",
+        ("bench", "--repeats", "99999999999999999999", "--quick"),
+        f"{ERR}--repeats must be <= 100, got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-bench-reproduce-0",
+        ("bench", "--reproduce", "0", "--quick"),
+        f"{ERR}--reproduce seed counts must be 1..1000000, got 0",
+    ),
+]
+VECTORS_CASES = [
+    CliCase(
+        "cli-vectors-out-is-a-file",
+        ("vectors", "generate", "--out", "bad.txt"),
+        f"{ERR}--out bad.txt: cannot write there (File exists)",
+        note="(it used to be a FileExistsError traceback)",
+    ),
+]
+CLI_CASES = LEARN_CASES + REPRODUCE_CASES + SWEEP_CASES + AUDIT_CASES + BENCH_CASES + VECTORS_CASES
 
 
 def run_cli(argv: tuple[str, ...]) -> tuple[int, str, str]:
@@ -1649,6 +1777,7 @@ def test_cli_entry(case: CliCase, tmp_path: Path, monkeypatch: pytest.MonkeyPatc
     """Exit code 2, no traceback, the documented error as the (only, or last) stderr line."""
     monkeypatch.chdir(tmp_path)
     Path("bad.txt").write_text("#S.G#\n#..#\n", encoding="utf-8")
+    Path("link").symlink_to("nosuch")
     code, out, err = run_cli(case.argv)
     assert code == 2
     assert out == ""
@@ -1706,7 +1835,11 @@ def case_input(case: Case) -> str:
 
 def cli_command(case: CliCase) -> str:
     """The "command" cell of a command-line entry: the command as a shell would take it."""
-    command = f"`subgoal-rl {shlex.join(case.argv)}`"
+    words = [
+        shlex.quote(a) if a.isprintable() else "$'" + a.encode("unicode_escape").decode() + "'"
+        for a in case.argv
+    ]
+    command = f"`subgoal-rl {' '.join(words)}`"
     return f"{command} {case.note}" if case.note else command
 
 

@@ -426,6 +426,7 @@ def learn(
             environment) a subgoal without a detector.
         MapError: an unknown world or an invalid map file.
     """
+    _check_progress(progress)
     config = _config(params)
     graph = as_graph(subgoals)
     options = EnvOptions(detectors, state_key, actions, reset_seed, optimal_length)
@@ -484,6 +485,16 @@ def learn_on_env(
     )
     name = world if isinstance(world, str) else env_name(env)
     return Trial(name, graph, config, trial.result, path=trial.path)
+
+
+def _check_progress(progress: object) -> None:
+    """Check a ``progress`` callback: None or callable.
+
+    Raises:
+        ParameterError: anything else.
+    """
+    if progress is not None and not callable(progress):
+        raise ParameterError(f"progress must be a callable or None, got {type(progress).__name__}")
 
 
 def _config(params: dict[str, Any]) -> LearnConfig:
@@ -546,10 +557,28 @@ def audit_subgoals(
             option with a grid world; an env that cannot be tabulated.
         MapError: an invalid map file.
     """
+    import inspect
+
     from subgoal_rl.audit import subgoals_text
     from subgoal_rl.audit.core import audit
-    from subgoal_rl.audit.rule import Thresholds
+    from subgoal_rl.audit.evidence import check_arguments
+    from subgoal_rl.audit.rule import BOOTSTRAP_RESAMPLES, Thresholds
+    from subgoal_rl.trials.pools import check_workers
 
+    known = set(inspect.signature(audit).parameters) - {"world", "subgoals", "seeds", "episodes"}
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise ParameterError(
+            f"unknown option(s) {', '.join(unknown)} of audit_subgoals; it takes "
+            f"{', '.join(sorted(known))}"
+        )
+    check_arguments(
+        thresholds,
+        options.get("bootstrap_seed", 0),
+        options.get("resamples", BOOTSTRAP_RESAMPLES),
+    )
+    _check_progress(options.get("progress"))
+    check_workers(options.get("workers"))
     if evidence is not None:
         thresholds = replace(thresholds or Thresholds(), evidence=evidence).checked()
     text = subgoals_text(subgoals)

@@ -24,7 +24,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
-from subgoal_rl.config import LearnConfig, TrialConfig
+from subgoal_rl.config import LearnConfig, TrialConfig, checked_extensions
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import PRESETS, SubgoalGraph
 from subgoal_rl.learner import TrialResult, run_trial
@@ -218,7 +218,7 @@ def resolve(engine: str, extensions: Sequence[str] = ()) -> str:
     """
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}, got {engine!r}")
-    reference_only = [e for e in extensions if e not in FAST_EXTENSIONS]
+    reference_only = [e for e in checked_extensions(extensions) if e not in FAST_EXTENSIONS]
     if engine == "fast" and reference_only:
         raise ParameterError(
             f"the extension {', '.join(reference_only)} runs on the reference engine only: "

@@ -21,7 +21,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from subgoal_rl import validate
-from subgoal_rl.errors import ArrayError
+from subgoal_rl.errors import ArrayError, ParameterError
 from subgoal_rl.validate import FloatArray
 
 SMALLEST_NORMAL = 2.2250738585072014e-308
@@ -36,8 +36,22 @@ def flush_to_zero(x: float) -> float:
 
     Returns:
         0.0 if ``x < 2.2250738585072014e-308``, else ``x``.
+
+    Raises:
+        ParameterError: ``x`` not one real number (None, a string, a list, an array, a bool).
     """
+    if type(x) is not float and (
+        isinstance(x, bool) or not isinstance(x, int | float | np.integer | np.floating)
+    ):
+        raise ParameterError(f"flush_to_zero: x must be one real number (a float), got {_kind(x)}")
     return 0.0 if x < SMALLEST_NORMAL else x
+
+
+def _kind(value: object) -> str:
+    """What a value that is not a number is, for a message: its type, an array's shape."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape}"
+    return type(value).__name__
 
 
 def q_learning_update(

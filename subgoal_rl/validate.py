@@ -6,8 +6,9 @@ names the parameter, its value and what would be valid (the catalogue is ``docs/
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any, TypeGuard
 
 import numpy as np
@@ -220,6 +221,11 @@ def seed(value: object) -> int:
     return int(value)
 
 
+MAX_SEEDS = 1_000_000
+"""The most seeds one run takes (``--seeds``, an audit's ``seeds``): their list is built
+before the first trial."""
+
+
 def seeds(value: int | Sequence[int]) -> tuple[int, ...]:
     """Seeds given as a count n (seeds 0..n-1) or as a non-empty list of distinct seeds."""
     if isinstance(value, bool):
@@ -227,10 +233,21 @@ def seeds(value: int | Sequence[int]) -> tuple[int, ...]:
     if isinstance(value, int):
         if value < 1:
             raise ParameterError(f"seeds must be >= 1, got {value}")
+        if value > MAX_SEEDS:
+            raise ParameterError(f"seeds must be <= {MAX_SEEDS}, got {value}")
         return tuple(range(value))
-    values = tuple(value)
+    if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+        raise ParameterError(
+            f"seeds must be a count or a list of seeds, got {type(value).__name__}"
+        )
+    values = tuple(itertools.islice(value, MAX_SEEDS + 1))
+    if len(values) > MAX_SEEDS:
+        raise ParameterError(f"seeds must be at most {MAX_SEEDS} seeds, got more")
+    for item in values:
+        seed(item)
     if not values or len(set(values)) != len(values):
-        raise ParameterError(f"seeds must be a non-empty list of distinct seeds, got {values!r}")
+        shown = repr(values) if len(values) <= 20 else f"{len(values)} seeds"
+        raise ParameterError(f"seeds must be a non-empty list of distinct seeds, got {shown}")
     return values
 
 

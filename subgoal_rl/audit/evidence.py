@@ -215,6 +215,36 @@ def _subgoal_audit(
     )
 
 
+MAX_RESAMPLES = 1_000_000
+"""The most bootstrap resamples of an audit (each draws one mean per seed)."""
+
+
+def check_arguments(thresholds: object, seed: object, resamples: object) -> None:
+    """Check the arguments of :func:`assemble` that are not the trials: ``thresholds`` None or
+    a :class:`Thresholds`, the bootstrap's seed an integer >= 0 (as numpy's SeedSequence
+    takes) and its resamples 1..:data:`MAX_RESAMPLES`. :func:`subgoal_rl.api.audit_subgoals`
+    calls it before any trial runs.
+
+    Raises:
+        ParameterError: one outside its domain.
+    """
+    if thresholds is not None and not isinstance(thresholds, Thresholds):
+        raise ParameterError(
+            "thresholds must be a Thresholds (subgoal_rl.audit.rule), got "
+            f"{type(thresholds).__name__}"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ParameterError(f"bootstrap_seed must be an integer >= 0, got {validate.shown(seed)}")
+    if (
+        isinstance(resamples, bool)
+        or not isinstance(resamples, int | np.integer)
+        or not 1 <= resamples <= MAX_RESAMPLES
+    ):
+        raise ParameterError(
+            f"resamples must be an integer 1..{MAX_RESAMPLES}, got {validate.shown(resamples)}"
+        )
+
+
 def assemble(
     plan: AuditPlan,
     outcome: Callable[[TrialRequest], TrialOutcome],
@@ -238,8 +268,10 @@ def assemble(
         The report.
 
     Raises:
-        ParameterError: invalid thresholds, or an outcome of the wrong shape.
+        ParameterError: invalid thresholds, a bootstrap seed that is not an integer >= 0,
+            resamples outside 1..:data:`MAX_RESAMPLES`, or an outcome of the wrong shape.
     """
+    check_arguments(thresholds, bootstrap_seed, resamples)
     rule = (thresholds or Thresholds()).checked()
     full_outcomes = [outcome(r) for r in plan.full]
     full = FullTrials.of(full_outcomes, plan.horizon, plan.graph.n)

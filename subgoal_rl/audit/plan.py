@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 from subgoal_rl import validate
 from subgoal_rl.audit.trials import TrialRequest
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.trials.jobs import Job
 
@@ -117,10 +118,14 @@ def plan_audit(
 
     Raises:
         GraphError: an invalid or empty graph.
-        ParameterError: invalid seeds, horizon or parameters.
+        ParameterError: invalid seeds, horizon or parameters, or ``config`` not a LearnConfig.
     """
     graph = SubgoalGraph.parse(subgoals)
     validate.require_subgoals(graph.n, "the audit")
+    if config is not None and not isinstance(config, LearnConfig):
+        raise ParameterError(
+            f"config must be a LearnConfig (subgoal_rl.config), got {type(config).__name__}"
+        )
     seed_list = validate.seeds(seeds)
     horizon = default_horizon(world) if episodes is None else episodes
     base = replace(config or LearnConfig(), episodes=horizon, max_episodes=None)

@@ -18,12 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from subgoal_rl import engine
+from subgoal_rl import engine, validate
 from subgoal_rl.benchmark.c_loop import build_c_loop
 from subgoal_rl.benchmark.scaling import scaling_episodes, scaling_grid, scaling_subgoals
 from subgoal_rl.benchmark.system import machine, peak_rss_mib, time_reproduce
 from subgoal_rl.benchmark.timing import CASES, bench_case, compile_times, quick_cases
 from subgoal_rl.config import LearnConfig
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.worlds import load_world
 
@@ -32,6 +33,13 @@ Out = Callable[[str], None]
 
 GRID_SIZES = (10, 20, 50, 100, 200)
 """The sides of the open rooms of the scaling study."""
+
+MAX_REPEATS = 100
+"""The most runs per figure (``--repeats``): a median over more adds nothing measurable."""
+
+MAX_SCALING_KEYS = 12
+"""The longest corridor of the scaling study (``--max-keys``): K = 12 takes 447 MiB of tables,
+and each key more doubles them (docs/performance.md)."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +63,24 @@ class Plan:
     scaling: bool = False
     max_keys: int = 10
     reproduce: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        """Check the counts, before anything is measured.
+
+        Raises:
+            ParameterError: ``repeats`` outside 1..:data:`MAX_REPEATS`, ``max_keys`` outside
+                1..:data:`MAX_SCALING_KEYS`, or a ``reproduce`` seed count outside
+                1..:data:`subgoal_rl.validate.MAX_SEEDS`.
+        """
+        for name, value, most in (
+            ("repeats", self.repeats, MAX_REPEATS),
+            ("max_keys", self.max_keys, MAX_SCALING_KEYS),
+            *(("reproduce", n, validate.MAX_SEEDS) for n in self.reproduce),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
+            if value > most:
+                raise ParameterError(f"{name} must be <= {most}, got {value}")
 
 
 def run_suite(plan: Plan, out: Out) -> dict[str, Any]:

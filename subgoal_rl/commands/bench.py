@@ -10,19 +10,30 @@ import argparse
 import json
 from pathlib import Path
 
-from subgoal_rl.benchmark.suite import Plan, run_suite
-from subgoal_rl.commands.options import SubParsers, check_at_least
+from subgoal_rl.benchmark.suite import MAX_REPEATS, MAX_SCALING_KEYS, Plan, run_suite
+from subgoal_rl.commands.options import MAX_SEEDS, SubParsers, check_at_least
+from subgoal_rl.errors import ParameterError
 
 
 def register(sub: SubParsers) -> None:
     """Add the ``bench`` subcommand."""
     p = sub.add_parser("bench", help="benchmark the engines (and the scaling study)")
-    p.add_argument("--repeats", type=int, default=5, help="runs per figure (median; default 5)")
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=5,
+        help=f"runs per figure (median; default 5, at most {MAX_REPEATS})",
+    )
     p.add_argument("--quick", action="store_true", help="fewer episodes (a smoke run)")
     p.add_argument("--no-c", action="store_true", help="skip the C loop")
     p.add_argument("--compile", action="store_true", help="also time the JIT compile cold/cached")
     p.add_argument("--scaling", action="store_true", help="also run the scaling study")
-    p.add_argument("--max-keys", type=int, default=10, help="scaling: up to K keys (default 10)")
+    p.add_argument(
+        "--max-keys",
+        type=int,
+        default=10,
+        help=f"scaling: up to K keys (default 10, at most {MAX_SCALING_KEYS})",
+    )
     p.add_argument(
         "--reproduce",
         type=int,
@@ -36,7 +47,11 @@ def register(sub: SubParsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark, print its figures, and write them to ``--json`` if given."""
-    check_at_least(args, 1, "repeats", "max_keys")
+    check_at_least(args, 1, "repeats", at_most=MAX_REPEATS)
+    check_at_least(args, 1, "max_keys", at_most=MAX_SCALING_KEYS)
+    for count in args.reproduce or ():
+        if not 1 <= count <= MAX_SEEDS:
+            raise ParameterError(f"--reproduce seed counts must be 1..{MAX_SEEDS}, got {count}")
     plan = Plan(
         repeats=args.repeats,
         quick=args.quick,

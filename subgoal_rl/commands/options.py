@@ -17,6 +17,7 @@ from subgoal_rl.api import EnvOptions
 from subgoal_rl.config import CONTROLS, EXTENSIONS, LearnConfig
 from subgoal_rl.engine import ENGINES
 from subgoal_rl.errors import ParameterError
+from subgoal_rl.trials import pools
 from subgoal_rl.trials.figures import plots_available
 
 SubParsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
@@ -26,8 +27,11 @@ Group: TypeAlias = argparse._ActionsContainer
 """Where an option is added: a parser, or a group of options that exclude each other."""
 
 
-MAX_SEEDS = 1_000_000
+MAX_SEEDS = validate.MAX_SEEDS
 """The most seeds a command runs (``--seeds``): their list is built before the first trial."""
+
+MAX_WORKERS = pools.MAX_WORKERS
+"""The most worker processes of ``--jobs`` and ``--dask-workers``."""
 
 
 def parse_floats(name: str, text: str) -> tuple[float, ...]:

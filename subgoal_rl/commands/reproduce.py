@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from subgoal_rl.commands.options import (
+    MAX_WORKERS,
     SubParsers,
     add_dask,
     add_engine,
@@ -88,7 +89,7 @@ def register(sub: SubParsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the experiments, print the tables and claims, write the result files."""
-    check_at_least(args, 1, "jobs", "dask_workers")
+    check_at_least(args, 1, "jobs", "dask_workers", at_most=MAX_WORKERS)
     check_counts(args, "horizon", "max_episodes")
     seeds = list(check_seeds(args.seeds))
     out = store.ensure_writable(args.out)

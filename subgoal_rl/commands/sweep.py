@@ -7,6 +7,7 @@ import json
 import sys
 
 from subgoal_rl.commands.options import (
+    MAX_WORKERS,
     SubParsers,
     add_dask,
     add_engine,
@@ -97,7 +98,7 @@ def build_sweep(args: argparse.Namespace) -> Sweep:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep, print its table, write the files (``--out`` is checked and locked first)."""
-    check_at_least(args, 1, "jobs", "dask_workers")
+    check_at_least(args, 1, "jobs", "dask_workers", at_most=MAX_WORKERS)
     check_counts(args, "episodes", "max_episodes")
     sweep = build_sweep(args)
     out = None if args.out is None else store.ensure_writable(args.out)
@@ -113,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         )
         if out is not None:
             for path in write_results(sweep, rows, out):
-                print(f"wrote {path}", file=sys.stderr)
+                print(f"wrote {store.shown_path(path)}", file=sys.stderr)
     if args.json:
         data = {
             "sweep": sweep.describe(),

@@ -8,6 +8,8 @@ from pathlib import Path
 
 from subgoal_rl.commands.options import SubParsers
 from subgoal_rl.conformance import generate
+from subgoal_rl.errors import ParameterError
+from subgoal_rl.trials import store
 
 
 def vectors_dir() -> Path:
@@ -38,13 +40,26 @@ def register(sub: SubParsers) -> None:
 
 
 def run_generate(args: argparse.Namespace) -> int:
-    """Write every vector file and print what was written."""
+    """Write every vector file and print what was written.
+
+    Raises:
+        ParameterError: ``--out`` is not a folder that can be written, or a write fails
+            (a full disk): one line.
+    """
     out = args.out or vectors_dir()
+    if args.out is not None:
+        store.ensure_writable(out)
     files = generate.build()
     changed = set(generate.stale(out, files))
-    for path in generate.write(out, files):
+    try:
+        written = generate.write(out, files)
+    except OSError as exc:
+        raise ParameterError(
+            f"--out {store.shown_path(out)}: cannot write the vectors ({exc.strerror})"
+        ) from None
+    for path in written:
         state = "updated" if path.name in changed else "unchanged"
-        print(f"{path} ({state})")
+        print(f"{store.shown_path(path)} ({state})")
     return 0
 
 

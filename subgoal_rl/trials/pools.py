@@ -96,12 +96,38 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+MAX_WORKERS = 256
+"""The most worker processes of a local pool or a local Dask cluster (``--jobs``,
+``--dask-workers``): each is a Python process of about 160 MiB, so 256 of them need 40 GiB; a
+larger cluster is given by its scheduler's address."""
+
+
+def check_workers(workers: object, name: str = "workers") -> None:
+    """Check a number of worker processes: None (the default) or an integer 1..MAX_WORKERS.
+
+    Raises:
+        ParameterError: not an integer, below 1 or above :data:`MAX_WORKERS`.
+    """
+    if workers is None:
+        return
+    if isinstance(workers, bool) or not isinstance(workers, int):
+        raise ParameterError(f"{name} must be an integer >= 1, got {type(workers).__name__}")
+    if workers < 1:
+        raise ParameterError(f"{name} must be >= 1, got {workers}")
+    if workers > MAX_WORKERS:
+        raise ParameterError(f"{name} must be <= {MAX_WORKERS}, got {workers}")
+
+
 def local_backend(workers: int | None = None) -> Backend:
     """Run jobs in ``workers`` local processes (default: all cores; 1: in this process).
 
     The worker processes end when this process dies, even by kill -9 (see :func:`_die_with`);
     on any exception here (Ctrl-C, SIGTERM made one by the command line) they are killed.
+
+    Raises:
+        ParameterError: ``workers`` not None nor an integer 1..:data:`MAX_WORKERS`.
     """
+    check_workers(workers)
 
     def run_local(jobs: Sequence[Job]) -> Iterator[tuple[int, Summary]]:
         n = default_jobs() if workers is None else workers
@@ -138,12 +164,12 @@ def dask_backend(
     started here is closed when the jobs are done.
 
     Raises:
-        ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
+        ParameterError: not exactly one of them, ``workers`` outside 1..:data:`MAX_WORKERS`,
+            or Dask not installed.
     """
     if sum(x is not None for x in (scheduler, workers, client)) != 1:
         raise ParameterError("give exactly one of a Dask scheduler address, workers or a client")
-    if workers is not None and workers < 1:
-        raise ParameterError(f"workers must be >= 1, got {workers}")
+    check_workers(workers)
     try:
         distributed: Any = importlib.import_module("distributed")
     except ImportError:
@@ -265,7 +291,8 @@ def run_on_dask(
     See :func:`dask_backend` for ``scheduler``, ``workers`` and ``client``.
 
     Raises:
-        ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
+        ParameterError: not exactly one of them, ``workers`` outside 1..:data:`MAX_WORKERS`,
+            or Dask not installed.
     """
     backend = dask_backend(scheduler=scheduler, workers=workers, client=client)
     return run_jobs(jobs, progress=progress, backend=backend)

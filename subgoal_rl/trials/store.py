@@ -449,6 +449,13 @@ def read_records(path: Path) -> Any:
     return json.loads(gzip.decompress(raw) if path.suffix == ".gz" else raw)
 
 
+def shown_path(path: Path | str) -> str:
+    """A path as messages print it: as is, or quoted with ``repr`` if unprintable (a newline in
+    it would break the one-line message)."""
+    text = str(path)
+    return text if text and text.isprintable() else repr(text)
+
+
 def ensure_writable(folder: Path | str) -> Path:
     """Create ``folder`` if needed and check that files can be written in it.
 
@@ -459,18 +466,25 @@ def ensure_writable(folder: Path | str) -> Path:
         The folder as a path.
 
     Raises:
-        ParameterError: an empty name, or the folder cannot be created or written.
+        ParameterError: an empty name, a symbolic link to nothing, or the folder cannot be
+            created or written.
     """
     if str(folder) == "":
         raise ParameterError("--out must name a folder, got ''")
     folder = Path(folder)
+    shown = shown_path(folder)
+    if folder.is_symlink() and not folder.exists():
+        raise ParameterError(
+            f"--out {shown}: a symbolic link to a folder that does not exist "
+            f"({shown_path(os.readlink(folder))}); make that folder or choose another --out"
+        )
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(dir=folder, prefix=".write-test.")
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise ParameterError(f"--out {folder}: cannot write there ({exc.strerror})") from None
+        raise ParameterError(f"--out {shown}: cannot write there ({exc.strerror})") from None
     return folder
 
 
