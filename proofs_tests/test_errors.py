@@ -1688,6 +1688,17 @@ SWEEP_CASES = [
         f"{ERR}--out must name a folder, got ''",
     ),
     CliCase(
+        "cli-sweep-beta-twice",
+        ("sweep", "--episodes", "1", "--seeds", "1", "--beta", "0.5", "0.5"),
+        f"{ERR}--beta 0.5 is given twice; give each value of an axis once",
+        note="(it used to run each of those cells twice; `0.5 0.50` is the same value)",
+    ),
+    CliCase(
+        "cli-sweep-delta-twice",
+        ("sweep", "--episodes", "1", "--seeds", "1", "--delta", "default", "default"),
+        f"{ERR}--delta default is given twice; give each value of an axis once",
+    ),
+    CliCase(
         "cli-sweep-jobs-huge",
         ("sweep", "--episodes", "1", "--seeds", "1", "--jobs", "99999"),
         f"{ERR}--jobs must be <= 256, got 99999",

@@ -44,6 +44,13 @@ class Cell:
         return f"beta={self.beta!r} delta={delta} T={self.temperature!r}"
 
 
+def _axis_value(value: object) -> str:
+    """A value of a sweep axis as the command line writes it (a delta as ``0.1,0.2``)."""
+    if isinstance(value, tuple):
+        return ",".join(repr(v) for v in value)
+    return repr(value)
+
+
 @dataclass(frozen=True)
 class Sweep:
     """A sweep: a world, a subgoal graph, the grid of each parameter, the seeds.
@@ -66,6 +73,29 @@ class Sweep:
     seeds: tuple[int, ...] = (0,)
     base: LearnConfig = field(default_factory=LearnConfig)
     engine: str = "auto"
+
+    def __post_init__(self) -> None:
+        """Refuse a value given twice on an axis: its cells would run twice and count twice in
+        the table (``sweep --beta 0.5 0.5`` used to). Seeds given twice are refused by
+        :meth:`tasks`, as before.
+
+        Raises:
+            ParameterError: ``--beta 0.5 is given twice; give each value of an axis once``.
+        """
+        axes = (
+            ("--beta", self.betas),
+            ("--delta", self.deltas),
+            ("--temperature", self.temperatures),
+        )
+        for option, values in axes:
+            seen: list[object] = []
+            for value in values:
+                if value in seen:
+                    shown = "default" if value is None else _axis_value(value)
+                    raise ParameterError(
+                        f"{option} {shown} is given twice; give each value of an axis once"
+                    )
+                seen.append(value)
 
     def cells(self) -> list[Cell]:
         """The grid cells in order (beta slowest, then delta, then temperature)."""
