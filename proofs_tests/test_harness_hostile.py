@@ -415,3 +415,20 @@ def _no_leftovers() -> Iterator[None]:
     before = every_carrier()
     yield
     assert every_carrier() - before == set()
+
+
+def test_a_vector_file_over_the_cap_is_refused_before_it_is_read(tmp_path: Path) -> None:
+    """A vector file of MAX_VECTOR_FILE + 1 bytes (sparse: no disk used) is one line, unread."""
+    from subgoal_rl.conformance import harness as _harness
+
+    suite = _harness.SUITES[0]
+    path = tmp_path / f"{suite}.json"
+    with path.open("wb") as file:
+        file.truncate(_harness.MAX_VECTOR_FILE + 1)
+    with pytest.raises(_harness.VectorError) as info:
+        _harness.load(tmp_path, [suite])
+    assert str(info.value) == (
+        f"{path}: not a vector file: {_harness.MAX_VECTOR_FILE + 1} bytes, more than the "
+        f"{_harness.MAX_VECTOR_FILE} the harness reads (MAX_VECTOR_FILE)"
+    )
+    assert "\n" not in str(info.value)

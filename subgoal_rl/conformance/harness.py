@@ -107,11 +107,17 @@ def load(
     return records
 
 
+MAX_VECTOR_FILE = 64 * 1024 * 1024
+"""The largest vector file the harness reads (64 MiB; the largest written today, the
+extensions suite, is about 0.75 MB), checked before it is read."""
+
+
 def _read_suite(path: Path) -> list[dict[str, Any]]:
     """The cases of one vector file, each checked to be a case (not decoded).
 
     Raises:
-        VectorError: a missing or unreadable file, not JSON, no ``cases`` list, or a case
+        VectorError: a missing or unreadable file, one over :data:`MAX_VECTOR_FILE` bytes,
+            not JSON, no ``cases`` list, or a case
             without ``manifest.case``, ``manifest.function``, ``manifest.suite``, ``input``
             and one of ``output`` or ``error``.
     """
@@ -121,7 +127,15 @@ def _read_suite(path: Path) -> list[dict[str, Any]]:
             "with `subgoal-rl vectors generate`)"
         )
     try:
+        size = path.stat().st_size
+        if size > MAX_VECTOR_FILE:
+            raise VectorError(
+                f"{path}: not a vector file: {size} bytes, more than the {MAX_VECTOR_FILE} "
+                "the harness reads (MAX_VECTOR_FILE)"
+            )
         data = json.loads(path.read_text(encoding="utf-8"))
+    except VectorError:
+        raise
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise VectorError(f"{path}: not a vector file: {str(exc)[:_SHOW]}") from None
     cases = data.get("cases") if isinstance(data, dict) else None
