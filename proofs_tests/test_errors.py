@@ -18,6 +18,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 import pytest
@@ -1920,6 +1921,39 @@ def test_cli_process_prints_one_line(tmp_path: Path) -> None:
     assert done.stderr.splitlines() == [
         f"{ERR}nosuch: no such map file, and not a built-in world {BUILT_IN}"
     ]
+
+
+def _learn_with_stdout(tmp_path: Path, stdout: IO[str] | None) -> subprocess.CompletedProcess[str]:
+    """``learn`` as a process whose stdout is ``stdout`` (a file object, or None: closed)."""
+    argv = [sys.executable, "-m", "subgoal_rl", "learn", "--world", "gw2", "--episodes", "2"]
+    if stdout is None:  # fd 1 closed in the child, as a shell's ``>&-`` does
+        argv = ["sh", "-c", 'exec "$@" >&-', "sh", *argv]
+    return subprocess.run(
+        argv,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL if stdout is None else stdout,
+        stderr=subprocess.PIPE,
+        text=True,
+        check=False,
+    )
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+def test_cli_stdout_full_is_one_line(tmp_path: Path) -> None:
+    """stdout on ``/dev/full`` (every write fails with ENOSPC): exit 1, one line, no traceback."""
+    with open("/dev/full", "w") as full:
+        done = _learn_with_stdout(tmp_path, full)
+    assert done.returncode == 1
+    assert done.stderr.splitlines() == [
+        f"{ERR}cannot write to standard output: No space left on device"
+    ]
+
+
+def test_cli_stdout_closed_is_one_line(tmp_path: Path) -> None:
+    """stdout closed before the start (``>&-``): exit 2, one line, nothing run."""
+    done = _learn_with_stdout(tmp_path, None)
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [f"{ERR}standard output is closed"]
 
 
 def test_cli_bug_keeps_its_traceback(monkeypatch: pytest.MonkeyPatch) -> None:

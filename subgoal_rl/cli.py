@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import importlib
 import os
 import signal
@@ -58,6 +59,10 @@ def _terminate(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+_OUTPUT_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EBADF})
+"""The errors of an output that cannot be written, reported in one line (others propagate)."""
+
+
 def _quiet_broken_pipe() -> int:
     """Exit quietly when the reader of stdout went away (``subgoal-rl learn ... | head -1``).
 
@@ -72,12 +77,28 @@ def _quiet_broken_pipe() -> int:
     return 141
 
 
+def _output_failed(exc: OSError) -> int:
+    """One line for an output that cannot be written (a full disk, stdout on ``/dev/full``).
+
+    Returns:
+        The exit code 1; stdout is pointed at the null device so that the interpreter's final
+        flush cannot fail again.
+    """
+    where = f" {exc.filename}" if exc.filename else " to standard output"
+    print(f"subgoal-rl: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+    _quiet_broken_pipe()
+    return 1
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 success, 1 failure, 2 input error).
 
     SIGTERM is handled as Ctrl-C (one line, exit code 130); a closed stdout pipe ends the
     command quietly (exit code 141).
     """
+    if sys.stdout is None:  # started with stdout closed (``>&-``)
+        print("subgoal-rl: error: standard output is closed", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
@@ -98,6 +119,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return _quiet_broken_pipe()
+    except OSError as exc:
+        if exc.errno not in _OUTPUT_ERRNOS:
+            raise
+        return _output_failed(exc)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
