@@ -1923,6 +1923,16 @@ def test_cli_process_prints_one_line(tmp_path: Path) -> None:
     ]
 
 
+def test_audit_refuses_a_cache_that_is_not_one() -> None:
+    """audit_subgoals(cache=3) is a ParameterError before any trial, not an AttributeError from
+    inside the runner."""
+    import subgoal_rl
+
+    message = r"^cache must have get\(job\) and put\(job, summary\)"
+    with pytest.raises(ParameterError, match=message):
+        subgoal_rl.audit_subgoals("gw2", "key1 -> F", seeds=1, episodes=2, cache=3)
+
+
 def _learn_with_stdout(tmp_path: Path, stdout: IO[str] | None) -> subprocess.CompletedProcess[str]:
     """``learn`` as a process whose stdout is ``stdout`` (a file object, or None: closed)."""
     argv = [sys.executable, "-m", "subgoal_rl", "learn", "--world", "gw2", "--episodes", "2"]

@@ -254,7 +254,15 @@ def run_jobs(
 
     Returns:
         One summary per job, in order; identical whatever the backend and number of workers.
+
+    Raises:
+        ParameterError: a ``cache`` without ``get`` and ``put`` (checked before any job runs).
     """
+    if cache is not None and not all(callable(getattr(cache, m, None)) for m in ("get", "put")):
+        raise ParameterError(
+            "cache must have get(job) and put(job, summary), as a ResultCache "
+            f"(subgoal_rl.trials.store) has; got {type(cache).__name__}"
+        )
     backend = local_backend(workers) if backend is None else backend
     results: list[Summary | None] = [None] * len(jobs)
     if cache is not None:
