@@ -1923,6 +1923,19 @@ def test_cli_process_prints_one_line(tmp_path: Path) -> None:
     ]
 
 
+def test_cli_interrupt_while_starting_exits_130(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Ctrl-C while the commands are imported (the first moments of a run): one line, 130."""
+
+    def interrupted(name: str) -> object:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli.importlib, "import_module", interrupted)
+    assert cli.main(["learn", "--world", "gw2"]) == 130
+    assert capsys.readouterr().err.splitlines() == ["subgoal-rl: interrupted"]
+
+
 def test_audit_refuses_a_cache_that_is_not_one() -> None:
     """audit_subgoals(cache=3) is a ParameterError before any trial, not an AttributeError from
     inside the runner."""

@@ -99,7 +99,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if sys.stdout is None:  # started with stdout closed (``>&-``)
         print("subgoal-rl: error: standard output is closed", file=sys.stderr)
         return 2
-    parser = build_parser()
+    try:  # the commands' imports (numpy, networkx ...) take a moment: Ctrl-C may come then
+        parser = build_parser()
+    except KeyboardInterrupt:
+        print("subgoal-rl: interrupted", file=sys.stderr)
+        return 130
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
