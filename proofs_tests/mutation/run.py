@@ -115,6 +115,17 @@ _AUDIT_RULE = [
         "test_bootstrap_median_interval_brackets_the_sample_range",
     )
 ]
+_AUDIT_SHARE_RULE = [
+    f"{_HARM_SHARE}::{name}"
+    for name in (
+        "test_the_share_rule_reads_the_share_and_never_d",
+        "test_the_share_threshold_is_inclusive",
+        "test_the_d_rule_ignores_the_share",
+        "test_share_thresholds_are_checked",
+        "test_the_default_thresholds_write_no_share_fields",
+    )
+]
+"""The share rule's tests of ``test_harm_share.py`` (no trial runs)."""
 
 SELECTION: dict[str, list[str]] = {
     # The module's own proof file first (fast, most direct), then the argument checks, then the
@@ -154,7 +165,7 @@ SELECTION: dict[str, list[str]] = {
     "slip": ["proofs_tests/test_slip.py", _EXTENSIONS],
     # The audit's rule and ground truth: their property tests, without the trial-running
     # tests of those files (each runs dozens of learning trials per mutant).
-    "audit_rule": [_AUDIT_BENCH_RULE, *_AUDIT_RULE],
+    "audit_rule": [_AUDIT_BENCH_RULE, *_AUDIT_RULE, *_AUDIT_SHARE_RULE],
     "audit_truth": [_AUDIT_BENCH_TRUTH],
 }
 
