@@ -128,10 +128,10 @@ def key_truth(dynamics: Dynamics, key: int) -> KeyTruth:
     to_goal = distances_to_goal(dynamics)
     shortest = shortest_to_goal(dynamics, start)
     picks = dynamics.picked == key
+    # Never empty: the tables hold every cell in every layer, so some step enters the key's
+    # cell and picks it; via is inf when no such step is reachable from the start.
     s_idx, a_idx = np.nonzero(picks)
-    via = UNREACHABLE
-    if s_idx.size:
-        via = float(np.min(start[s_idx] + 1.0 + to_goal[dynamics.next_state[s_idx, a_idx]]))
+    via = float(np.min(start[s_idx] + 1.0 + to_goal[dynamics.next_state[s_idx, a_idx]]))
     if via > shortest:
         on_paths: OnPaths = "none"
     else:
