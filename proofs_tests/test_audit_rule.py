@@ -6,10 +6,11 @@ verdict milder; the sign test; contradicting evidence disagrees; the documented 
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from subgoal_rl.audit import rule
@@ -111,7 +112,12 @@ def test_the_documented_defaults() -> None:
 
 @pytest.mark.parametrize(
     "value",
-    [Thresholds(), SeedEvidence(1.0, (), 1, 1, 1), rule.Votes(None, None, None, None, False)],
+    [
+        Thresholds(),
+        SeedEvidence(1.0, (), 1, 1, 1),
+        rule.Votes(None, None, None, None, False),
+        rule.Agreement("helpful", 1, 1, 1.0, 1.0, 1.0, 1, 1.0, 1.0),
+    ],
 )
 def test_the_rules_records_are_frozen(value: object) -> None:
     import dataclasses
@@ -156,3 +162,227 @@ def test_the_default_agreement_uses_2000_resamples() -> None:
     labels = ["harmful", "helpful", "harmful", "redundant-but-harmless", "harmful"]
     assert rule.agreement(labels) == rule.agreement(labels, resamples=2000)
     assert rule.agreement(labels) != rule.agreement(labels, resamples=1999)
+
+
+# --- the tests written for the survivors of the mutation run (docs/mutation.md) ----------------
+
+
+def _seed(
+    effect: int = 0, *, d: float = 1.0, share: float | None = None, detour: int | None = None
+) -> SeedEvidence:
+    """A seed whose optimal path comes ``effect`` episodes later without the subgoal."""
+    return SeedEvidence(
+        d=d, d_others=(), with_optimal=20, without_optimal=20 + effect, horizon=HORIZON,
+        harm_share=share, detour=detour,
+    )
+
+
+def test_the_thresholds_accept_the_closed_ends_of_their_domains() -> None:
+    """Thresholds.checked: 0 < decayed <= soft <= 1 and gap >= 1, each end included."""
+    for t in (Thresholds(1.0, 1.0, 1.0), Thresholds(1e-3, 1e-3, 1.0)):
+        assert t.checked() == t
+
+
+def test_each_threshold_outside_its_domain_is_refused_with_the_domain() -> None:
+    """Each message names the threshold and its domain as Thresholds.checked documents it."""
+    with pytest.raises(ParameterError, match=r"^decayed must lie in \(0\.0, 1\.0\], got 1\.5$"):
+        Thresholds(decayed=1.5, soft=1.0).checked()
+    with pytest.raises(ParameterError, match=r"^soft must lie in \[0\.001, 1\.0\], got 1\.5$"):
+        Thresholds(soft=1.5).checked()
+    with pytest.raises(ParameterError, match=r"^gap must lie in \[1\.0, inf\), got 0\.5$"):
+        Thresholds(gap=0.5).checked()
+
+
+def test_d_equal_to_soft_decays_when_gap_times_below_another() -> None:
+    """rule.decayed: ``d <= soft`` and ``d * gap <= max(d_others)``, both inclusive."""
+    t = Thresholds(evidence="d")
+    assert rule.decayed(t.soft, [t.soft * t.gap], t)
+    assert not rule.decayed(t.soft, [t.soft * t.gap * (1 - 1e-9)], t)
+
+
+def test_the_rules_records_round_trip_through_the_audits_json() -> None:
+    """records.from_json rebuilds the rule's records from their field types (the audit's JSON
+    holds the thresholds and the votes), so every type their annotations name must resolve."""
+    from subgoal_rl import records
+
+    values: list[object] = [
+        Thresholds(decayed=1e-4, soft=1e-2, gap=10.0, evidence="share", share=0.25, level=0.01),
+        rule.Votes(effect="harm", detour=None, share="clear", d="clear", witnessed=True),
+        SeedEvidence(0.5, (0.1, 0.2), 3, None, 10, 0.25, -1),
+    ]
+    for value in values:
+        assert records.from_json(type(value), records.to_json(value)) == value
+
+
+@given(seed_evidence())
+@example(_seed(0, detour=3))
+def test_the_combined_seed_verdict_is_the_combined_rule_on_that_seed_alone(
+    evidence: SeedEvidence,
+) -> None:
+    """seed_verdict with the default evidence: what combined_verdict says of this seed alone
+    (a seed whose walk is longer than the learnt path is harmful, rule 2, whatever its d)."""
+    assert rule.seed_verdict(evidence, COMBINED) == rule.combined_verdict([evidence], COMBINED)
+    if evidence.detour is not None and evidence.detour > 0:
+        assert rule.seed_verdict(evidence, COMBINED) == "harmful"
+
+
+@pytest.mark.parametrize("n", range(1, 11))
+def test_the_effect_vote_needs_the_documented_counts_of_seeds(n: int) -> None:
+    """docs/audit.md: of the seeds with a nonzero effect, all of 5, 6 or 7, 7 of 8, 8 of 9 or
+    9 of 10 must share the sign; fewer than 5 never suffice; seeds with effect 0 (here 20 of
+    them) are left out. Faster without the subgoal votes harm, slower votes clear."""
+    needed = {5: 5, 6: 6, 7: 7, 8: 7, 9: 8, 10: 9}.get(n)
+    ties = [_seed(0)] * 20
+    for k in range(n + 1):
+        for sign, vote in ((-1, "harm"), (1, "clear")):
+            seeds = [_seed(sign)] * k + [_seed(-sign)] * (n - k) + ties
+            other = "clear" if vote == "harm" else "harm"
+            expected = (
+                vote if needed is not None and k >= needed
+                else other if needed is not None and n - k >= needed
+                else None
+            )
+            assert rule.votes(seeds, COMBINED).effect == expected, (n, k, sign)
+            assert rule.votes(seeds[::-1], COMBINED).effect == expected
+
+
+def test_the_sign_test_rejects_at_its_level() -> None:
+    """A one-sided test at level alpha rejects when p <= alpha: five seeds of five (p = 1/32)
+    suffice at level 1/32, not below it, for either sign."""
+    for sign, vote in ((-1, "harm"), (1, "clear")):
+        five = [_seed(sign)] * 5
+        assert rule.votes(five, Thresholds(level=1 / 32).checked()).effect == vote
+        assert rule.votes(five, Thresholds(level=1 / 33).checked()).effect is None
+
+
+@given(st.lists(st.tuples(st.booleans(), st.booleans()), min_size=1, max_size=12))
+@example([(True, True), (False, False)])
+@example([(True, True), (True, True), (False, False)])
+@example([(True, True), (False, False), (False, False)])
+def test_the_share_and_d_votes_are_strict_majorities(flags: list[tuple[bool, bool]]) -> None:
+    """docs/audit.md: the share votes harm if the share reaches 1/3 in more than half of the
+    seeds, d if d decayed in more than half, else each votes clear; no share vote when the
+    trials kept no verdict counts (``counted=False``; counted is the default)."""
+    seeds = [_seed(0, d=1e-4 if low else 1.0, share=0.5 if high else 0.1) for low, high in flags]
+    n = len(flags)
+    decays, shares = sum(low for low, _ in flags), sum(high for _, high in flags)
+    v = rule.votes(seeds, COMBINED)
+    assert v.d == ("harm" if decays > n / 2 else "clear")
+    assert v.share == ("harm" if shares > n / 2 else "clear")
+    assert v == rule.votes(seeds, COMBINED, counted=True)
+    assert rule.votes(seeds, COMBINED, counted=False).share is None
+
+
+@given(st.lists(st.none() | st.integers(-2, 2), min_size=1, max_size=12))
+@example([0])
+@example([1])
+@example([1, 0])
+@example([None, None])
+@example([2, 1, 0, -1, 0])  # 2 longer of 5: clear (more than a third is not enough)
+def test_the_walk_vote_counts_positive_detours_against_the_others(
+    detours: list[int | None],
+) -> None:
+    """docs/audit.md: the walk votes harm if more seeds have a positive learnt detour than a
+    detour <= 0, clear if fewer, nothing on a tie or when no walk succeeded (None); a seed with
+    detour <= 0 witnesses the subgoal."""
+    seeds = [_seed(0, detour=x) for x in detours]
+    longer = sum(x is not None and x > 0 for x in detours)
+    shorter = sum(x is not None and x <= 0 for x in detours)
+    v = rule.votes(seeds, COMBINED)
+    assert v.detour == ("harm" if longer > shorter else "clear" if longer < shorter else None)
+    assert v.witnessed == (shorter > 0)
+
+
+WALK_LONGER = [_seed(0, detour=2), _seed(0, detour=2), _seed(0, detour=0)]
+DECAYED_UNWITNESSED = [_seed(0, d=1e-4)] * 3
+DECAYED_WITNESSED = [_seed(0, d=1e-4, detour=0)] * 3
+SHARE_UNWITNESSED = [_seed(0, share=0.5)] * 3
+
+
+@pytest.mark.parametrize(
+    "seeds, counted, verdict",
+    [
+        (WALK_LONGER, True, "harmful"),  # 2. the walk votes harm (a seed witnesses: no matter)
+        (DECAYED_UNWITNESSED, True, "harmful"),  # 3. no witness, d votes harm
+        (DECAYED_WITNESSED, True, "redundant-but-harmless"),  # 3. a witness: d does not decide
+        (SHARE_UNWITNESSED, True, "harmful"),  # 3. no witness, the share votes harm
+        (SHARE_UNWITNESSED, False, "redundant-but-harmless"),  # no counts: no share vote
+        ([_seed(1), _seed(1), _seed(0)], True, "helpful"),  # 4. helps in 2 of 3 seeds
+        ([_seed(1), _seed(0)], True, "redundant-but-harmless"),  # 4. 1 of 2 is not more than half
+        ([_seed(1)], True, "helpful"),  # removing it delays learning by one episode
+        ([_seed(0)], True, "redundant-but-harmless"),  # no delay: no help
+        ([_seed(-1)], True, "redundant-but-harmless"),  # faster without, one seed: no vote
+    ],
+)
+def test_the_combined_verdict_takes_the_documented_steps(
+    seeds: list[SeedEvidence], counted: bool, verdict: str
+) -> None:
+    """docs/audit.md, "The combined rule": 1. harmful if the effect votes harm; 2. harmful if
+    the walk votes harm; 3. harmful if no seed witnesses the subgoal and the share or d votes
+    harm; 4. else helpful if removing it delays learning in more than half of the seeds, else
+    redundant-but-harmless. The trials keep their verdict counts by default."""
+    assert rule.combined_verdict(seeds, COMBINED, counted=counted) == verdict
+    if counted:
+        assert rule.combined_verdict(seeds, COMBINED) == verdict
+
+
+@given(
+    st.lists(st.sampled_from(rule.VERDICTS), min_size=1, max_size=9),
+    st.integers(0, 2**32 - 1),
+    st.none() | st.sampled_from(rule.VERDICTS),
+)
+@example(["harmful", "harmful", "helpful", "redundant-but-harmless"], 0, None)
+def test_agreement_is_that_of_combine_on_each_resample(
+    labels: list[rule.AuditVerdict], seed: int, given_verdict: rule.AuditVerdict | None
+) -> None:
+    """rule.agreement against an independent computation: the seeds are resampled by
+    ``default_rng(seed).integers(0, n, (resamples, n))``; the stability is the fraction of
+    resamples whose :func:`combine` is the verdict; the intervals are the 2.5 and 97.5
+    percentiles of the fractions agreeing (with the verdict, and with "harmful or not")."""
+    import numpy as np
+
+    resamples, n = 60, len(labels)
+    verdict = rule.combine(labels) if given_verdict is None else given_verdict
+    a = rule.agreement(labels, seed=seed, resamples=resamples, verdict=given_verdict)
+    picks = np.random.default_rng(seed).integers(0, n, size=(resamples, n))
+    resampled = [[labels[k] for k in row] for row in picks]
+    same = [rule.combine(r) == verdict for r in resampled]
+    agree = [r.count(verdict) / n for r in resampled]
+    harm = [(r.count("harmful") if verdict == "harmful" else n - r.count("harmful")) / n
+            for r in resampled]
+    assert a.verdict == verdict and a.seeds == n and a.agree == labels.count(verdict)
+    assert a.stability == sum(same) / resamples
+    assert (a.low, a.high) == pytest.approx(np.percentile(agree, [2.5, 97.5]), abs=1e-12)
+    harmful = labels.count("harmful")
+    assert a.harm_agree == (harmful if verdict == "harmful" else n - harmful)
+    assert (a.harm_low, a.harm_high) == pytest.approx(np.percentile(harm, [2.5, 97.5]), abs=1e-12)
+
+
+def test_the_interval_is_the_2_5_and_97_5_percentiles() -> None:
+    """On 0, 1, ..., 1000 the 2.5 and 97.5 percentiles are 25 and 975 (values without ties,
+    which the resampled fractions of the other tests always have; (1 - 0.95) / 2 * 100 is
+    2.5 only up to rounding)."""
+    import numpy as np
+
+    assert rule._interval(np.arange(1001.0)) == pytest.approx((25.0, 975.0), abs=1e-9)
+
+
+def test_one_resample_is_enough_and_the_default_seed_is_0() -> None:
+    """resamples >= 1 (ParameterError below it); the default seed of the resamples is 0."""
+    labels = ["harmful", "helpful", "harmful", "redundant-but-harmless", "harmful"]
+    assert rule.agreement(labels, resamples=1).seeds == 5
+    low, high = rule.bootstrap_median([1.0, 2.0, 4.0], resamples=1)
+    assert low == high
+    assert rule.agreement(labels) == rule.agreement(labels, seed=0)
+    assert rule.agreement(labels) != rule.agreement(labels, seed=1)
+    values = [math.sqrt(k) for k in range(101)]  # enough distinct medians for seeds to differ
+    assert rule.bootstrap_median(values) == rule.bootstrap_median(values, seed=0)
+    assert rule.bootstrap_median(values) != rule.bootstrap_median(values, seed=1)
+
+
+def test_confidence_needs_a_lower_end_strictly_above_one_half() -> None:
+    """Agreement.confident and harm_confident: the lower end of the interval is above 1/2."""
+    a = rule.Agreement("harmful", 3, 5, 0.5, 0.9, 0.8, 3, 0.5, 0.9)
+    assert not a.confident and not a.harm_confident
+    b = replace(a, low=0.5000001, harm_low=0.5000001)
+    assert b.confident and b.harm_confident

@@ -128,3 +128,47 @@ def test_the_splits_share_neither_tasks_nor_trial_seeds() -> None:
     for a, b in itertools.combinations(splits, 2):
         assert not set(a.task_seeds) & set(b.task_seeds)
         assert not set(a.trial_seeds) & set(b.trial_seeds)
+
+
+# --- the tests written for the survivors of the mutation run (docs/mutation.md) ----------------
+
+
+def test_a_key_truth_is_frozen() -> None:
+    """KeyTruth is a frozen record: the benchmark keeps the truth of its subgoals by name."""
+    import dataclasses
+
+    from subgoal_rl.worlds import load_world
+
+    t = truth.key_truth(load_world("gw2"), 1)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        t.via = 0.0  # type: ignore[misc]
+
+
+def test_a_key_that_cannot_be_picked_up_has_an_infinite_detour() -> None:
+    """The module's definition: the detour is infinite when the key cannot be picked up on the
+    way to the goal (here key 2 is walled in); such a key lies on no shortest path."""
+    text = "#########\n#S.1.G#2#\n#########\n"
+    dynamics = build_dynamics(parse_map(text))
+    t = truth.key_truth(dynamics, 2)
+    assert t.shortest == dynamics.optimal_length == 4
+    assert t.via == truth.UNREACHABLE == float("inf")
+    assert t.detour == float("inf") and t.on_paths == "none" and t.wrong
+    assert truth.key_truth(dynamics, 1).on_paths == "every"
+
+
+def test_the_truth_of_a_graph_is_that_of_each_of_its_keys_by_name() -> None:
+    """graph_truth: key_truth of each subgoal keyK, by name; a subgoal that is not a key of the
+    map is a GraphError."""
+    from subgoal_rl.errors import GraphError
+    from subgoal_rl.graph import SubgoalGraph
+    from subgoal_rl.worlds import load_world
+
+    gw2 = load_world("gw2")
+    graph = SubgoalGraph.parse("key2 -> key1 -> F")
+    assert truth.graph_truth(gw2, graph) == {
+        "key2": truth.key_truth(gw2, 2), "key1": truth.key_truth(gw2, 1),
+    }
+    assert list(truth.graph_truth(gw2, graph)) == ["key2", "key1"]
+    for bad in ("key3 -> F", "door -> F"):
+        with pytest.raises(GraphError):
+            truth.graph_truth(gw2, SubgoalGraph.parse(bad))
