@@ -29,7 +29,7 @@ from subgoal_rl.config import LearnConfig
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5
 from subgoal_rl.trials.jobs import Job
-from subgoal_rl.trials.pools import Cache, run_jobs
+from subgoal_rl.trials.pools import Backend, Cache, run_jobs
 from subgoal_rl.worlds import load_world
 
 HORIZONS: tuple[int, ...] = (200, 500, 1000, 2000)
@@ -137,6 +137,7 @@ def _run_plans(
     workers: int | None,
     cache: Cache | None,
     progress: Callable[[int, int], None] | None,
+    backend: Backend | None = None,
 ) -> list[Callable[[TrialRequest], TrialOutcome]]:
     """Run the trials of every plan in one pool, each distinct trial of a world once."""
     by_world: dict[str, list[int]] = {}
@@ -147,7 +148,7 @@ def _run_plans(
         for world, ks in by_world.items()
     }
     jobs = [Job(w, r.subgoals, r.config, engine) for w, d in distinct.items() for r in d.todo]
-    summaries = run_jobs(jobs, workers=workers, cache=cache, progress=progress)
+    summaries = run_jobs(jobs, workers=workers, cache=cache, progress=progress, backend=backend)
     lookups, start = {}, 0
     for world, d in distinct.items():
         lookups[world] = d.lookup(summaries[start : start + len(d.todo)])
@@ -167,6 +168,7 @@ def run_split(
     progress: Callable[[int, int], None] | None = None,
     bootstrap_seed: int = 0,
     resamples: int = BOOTSTRAP_RESAMPLES,
+    backend: Backend | None = None,
 ) -> list[Audited]:
     """Audit every graph of a split at every horizon.
 
@@ -175,7 +177,7 @@ def run_split(
         maps: the folder the generated maps are written to.
         horizons: the horizons.
         config: the base parameters (default: the paper's).
-        engine, workers, cache, progress: as for :func:`subgoal_rl.audit.core.audit`.
+        engine, workers, cache, progress, backend: as for :func:`subgoal_rl.audit.core.audit`.
         bootstrap_seed, resamples: the bootstrap of every audit.
 
     Returns:
@@ -184,7 +186,7 @@ def run_split(
     units = _units(split, maps)
     keyed = [(u, h) for u in units for h in horizons]
     plans = [plan_audit(u.world, u.graph, split.trial_seeds, h, config) for u, h in keyed]
-    lookups = _run_plans(plans, engine, workers, cache, progress)
+    lookups = _run_plans(plans, engine, workers, cache, progress, backend)
     truths = {u.world: load_world(u.world) for u in units}
     out = []
     for (unit, horizon), plan, lookup in zip(keyed, plans, lookups, strict=True):

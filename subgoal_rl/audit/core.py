@@ -19,10 +19,11 @@ from subgoal_rl.audit.rule import (
 from subgoal_rl.audit.trials import Trials, execute, grid_trials
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.engine import resolve
+from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import subgoal_keys
 from subgoal_rl.trials import store
-from subgoal_rl.trials.pools import Cache
+from subgoal_rl.trials.pools import Backend, Cache
 from subgoal_rl.worlds import load_world
 
 
@@ -46,6 +47,7 @@ def audit(
     workers: int | None = None,
     cache: Cache | None = None,
     progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
     thresholds: Thresholds | None = None,
     bootstrap_seed: int = 0,
     resamples: int = BOOTSTRAP_RESAMPLES,
@@ -59,7 +61,9 @@ def audit(
         episodes: the horizon (default :func:`default_horizon` of the world).
         config: the base parameters (default: the paper's; see :func:`plan_audit`).
         trials: the function running the trials (default :func:`grid_trials` of ``world``).
-        engine, workers, cache, progress: passed to :func:`grid_trials`.
+        engine, workers, cache, progress, backend: passed to :func:`grid_trials` (``backend``,
+            e.g. :func:`~subgoal_rl.trials.pools.dask_backend`: where the trials run; the
+            report is the same wherever they run).
         thresholds: the thresholds of the rule.
         bootstrap_seed: the seed of the bootstrap's numpy Generator.
         resamples: the bootstrap resamples.
@@ -69,13 +73,18 @@ def audit(
 
     Raises:
         GraphError: an invalid or empty graph, or a subgoal not on the map.
-        ParameterError: invalid seeds, horizon, parameters or thresholds.
+        ParameterError: invalid seeds, horizon, parameters or thresholds, or ``backend``
+            with ``trials`` (a trials function says itself where it runs).
         MapError: an invalid map file.
     """
+    if trials is not None and backend is not None:
+        raise ParameterError("give a backend or a trials function, not both")
     plan = plan_audit(world, subgoals, seeds, episodes, config)
     if trials is None:
         subgoal_keys(SubgoalGraph.parse(subgoals), load_world(world))
-        run = grid_trials(world, engine=engine, workers=workers, cache=cache, progress=progress)
+        run = grid_trials(
+            world, engine=engine, workers=workers, cache=cache, progress=progress, backend=backend
+        )
         prov = store.provenance(plan_jobs(plan, engine))
     else:
         run, prov = trials, basic_provenance()

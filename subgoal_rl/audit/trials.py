@@ -19,7 +19,7 @@ from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.loop import Episodes
 from subgoal_rl.trials.jobs import Job
-from subgoal_rl.trials.pools import Cache, run_jobs
+from subgoal_rl.trials.pools import Backend, Cache, run_jobs
 from subgoal_rl.validate import FloatArray, IntArray
 
 
@@ -121,15 +121,18 @@ def grid_trials(
     workers: int | None = None,
     cache: Cache | None = None,
     progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
 ) -> Trials:
     """The trials function of a grid world: each request becomes a runner :class:`Job`.
 
     Args:
         world: a built-in world name or a map path.
         engine: the learning engine.
-        workers: worker processes (default: all cores).
+        workers: worker processes (default: all cores); ignored with ``backend``.
         cache: where finished trials are looked up and kept.
         progress: called with (finished, total).
+        backend: where the jobs run (default: local worker processes), e.g.
+            :func:`~subgoal_rl.trials.pools.dask_backend`; the outcomes are the same.
 
     Returns:
         A :data:`Trials` function running the requests with :func:`run_jobs`.
@@ -137,7 +140,7 @@ def grid_trials(
 
     def run(requests: Sequence[TrialRequest]) -> Sequence[TrialOutcome]:
         jobs = [Job(world, r.subgoals, r.config, engine) for r in requests]
-        return run_jobs(jobs, workers=workers, progress=progress, cache=cache)
+        return run_jobs(jobs, workers=workers, progress=progress, cache=cache, backend=backend)
 
     return run
 

@@ -28,7 +28,7 @@ from subgoal_rl.audit.trials import execute, grid_trials
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5, PaperRow, PaperTable
 from subgoal_rl.trials import store
-from subgoal_rl.trials.pools import Cache
+from subgoal_rl.trials.pools import Backend, Cache
 
 TABLES: tuple[PaperTable, ...] = (TABLE2, TABLE3, TABLE4, TABLE5)
 
@@ -266,6 +266,7 @@ def validate(
     workers: int | None = None,
     cache: Cache | None = None,
     progress: Callable[[str, int, int], None] | None = None,
+    backend: Backend | None = None,
     thresholds: Thresholds | None = None,
     bootstrap_seed: int = 0,
     resamples: int = BOOTSTRAP_RESAMPLES,
@@ -276,7 +277,7 @@ def validate(
         seeds: N (seeds 0..N-1) or the seeds, for every audit.
         horizon: the horizon (default: each table's, 1000).
         tables: the tables (default Tables 2-5).
-        engine, workers, cache: how trials are run (:func:`grid_trials`).
+        engine, workers, cache, backend: how trials are run (:func:`grid_trials`).
         progress: called with (table name, finished, total).
         thresholds, bootstrap_seed, resamples: as in :func:`subgoal_rl.audit.audit`.
 
@@ -302,7 +303,14 @@ def validate(
         seed_list = plans[0].seeds
         requests = [q for p in plans for q in p.requests()]
         tick = None if progress is None else _tick(progress, table.name)
-        run = grid_trials(table.world, engine=engine, workers=workers, cache=cache, progress=tick)
+        run = grid_trials(
+            table.world,
+            engine=engine,
+            workers=workers,
+            cache=cache,
+            progress=tick,
+            backend=backend,
+        )
         lookup = execute(requests, run)
         reports = []
         for plan, row in zip(plans, paper_rows, strict=True):

@@ -19,6 +19,7 @@ from subgoal_rl.api import ENGINE_PATHS
 from subgoal_rl.audit import bench, core, plan, render, rule, validation
 from subgoal_rl.commands.options import (
     SubParsers,
+    add_dask,
     add_engine,
     add_env,
     add_extension,
@@ -35,6 +36,7 @@ from subgoal_rl.commands.options import (
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.trials import store
+from subgoal_rl.trials.pools import Backend, dask_backend
 from subgoal_rl.trials.progress import ProgressLine
 
 MODES = ("run", "validate", "bench")
@@ -49,7 +51,9 @@ def register(sub: SubParsers) -> None:
             "Audit a subgoal graph over seeds (mode run, the default), validate the verdict "
             "rule on the paper's Tables 2-5 (mode validate), or score every rule on the audit "
             "benchmark of generated tasks with a known answer (mode bench). The rule is in "
-            "docs/audit.md."
+            "docs/audit.md. The trials of a grid world or map file (every mode) run in local "
+            "worker processes (--jobs) or as Dask tasks (--scheduler or --dask-workers; extra "
+            "'dask'); the reports are identical wherever they run."
         ),
     )
     p.add_argument("mode", nargs="?", default="run", choices=MODES)
@@ -78,7 +82,9 @@ def register(sub: SubParsers) -> None:
         help="mode bench: comma-separated horizons (default 200,500,1000,2000)",
     )
     p.add_argument("--out", default="audit", help="output folder (audit)")
-    add_jobs(p)
+    place = p.add_mutually_exclusive_group()
+    add_jobs(place)
+    add_dask(place)
     add_engine(p)
     add_extension(p)
     p.add_argument(
@@ -115,7 +121,7 @@ def _horizons(text: str) -> tuple[int, ...]:
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    check_at_least(args, 1, "jobs")
+    check_at_least(args, 1, "jobs", "dask_workers")
     args.seed_list = _seeds(args)
     check_counts(args, "episodes")
     check_at_least(args, 0, "bootstrap_seed")
@@ -124,6 +130,22 @@ def _check_args(args: argparse.Namespace) -> None:
             raise ParameterError("audit needs --world, --problem or --env (or the mode validate)")
         if args.subgoals is None:
             raise ParameterError("audit needs --subgoals (or the mode validate)")
+        if _on_dask(args) and args.world is None:
+            raise ParameterError(
+                "--scheduler and --dask-workers run the trials of a grid world (--world), "
+                "not of --problem or --env"
+            )
+
+
+def _on_dask(args: argparse.Namespace) -> bool:
+    return args.scheduler is not None or args.dask_workers is not None
+
+
+def _backend(args: argparse.Namespace) -> Backend | None:
+    """Where the grid trials run: Dask for ``--scheduler`` / ``--dask-workers``, else None."""
+    if not _on_dask(args):
+        return None
+    return dask_backend(scheduler=args.scheduler, workers=args.dask_workers)
 
 
 def _slug(text: str) -> str:
@@ -174,6 +196,7 @@ def _audit(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
         workers=args.jobs,
         cache=cache,
         progress=ProgressLine("audit"),
+        backend=_backend(args),
         thresholds=rule.Thresholds(evidence=args.evidence),
         bootstrap_seed=args.bootstrap_seed,
     )
@@ -200,6 +223,7 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
         workers=args.jobs,
         cache=cache,
         progress=progress,
+        backend=_backend(args),
         thresholds=rule.Thresholds(evidence=args.evidence),
         bootstrap_seed=args.bootstrap_seed,
     )
@@ -242,6 +266,7 @@ def _bench(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
         cache=cache,
         progress=ProgressLine(f"audit bench {split.name}"),
         bootstrap_seed=args.bootstrap_seed,
+        backend=_backend(args),
     )
     items = bench.score(audited)
     command = f"subgoal-rl audit bench --split {split.name}"

@@ -134,8 +134,8 @@ def dask_backend(
 
     Exactly one of ``client`` (an existing ``distributed.Client``), ``scheduler`` (an address
     such as ``tcp://HOST:PORT``) or ``workers`` (start a local cluster of that many worker
-    processes, one thread each, on the loopback interface) says where. A cluster or client
-    started here is closed when the jobs are done.
+    processes, one thread each, on the loopback interface, without a dashboard) says where.
+    A cluster or client started here is closed when the jobs are done.
 
     Raises:
         ParameterError: not exactly one of them, ``workers`` < 1, or Dask not installed.
@@ -157,7 +157,13 @@ def dask_backend(
         own = client
         if workers is not None:
             cluster = distributed.LocalCluster(
-                n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+                n_workers=workers,
+                threads_per_worker=1,
+                host="127.0.0.1",
+                dashboard_address=None,
+                # No dashboard; the scheduler's own HTTP server (health, metrics) on a free
+                # loopback port, not on 8787, which another cluster may hold.
+                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
             )
             own = distributed.Client(cluster)
         elif scheduler is not None:
