@@ -2,15 +2,16 @@
 
 For every problem and judgement (the paper's, E-1 and E-1's rejected candidates), audits the
 problem's correct and wrong subgoal structures over seeds 0..N-1 with the audit's rule
-(docs/audit.md), once with each evidence of its harm test (d at the horizon, and the harm
-share of E-3) on the same trials, and prints, per subgoal, how many seeds call it harmful,
-how many have a decayed d (the rule's first test), the median d at the horizon and the median
-harm share:
+(docs/audit.md), once with each evidence of its harm test (every measurement, the default; d
+at the horizon; and the harm share of E-3) on the same trials, and prints, per subgoal, how
+many seeds call it harmful, how many have a decayed d (the rule's first test), the median d at
+the horizon and the median harm share:
 
     python examples/extensions.py --seeds 10 --out docs/extensions/audits.json.gz
     python examples/extensions.py --problems taxi --judgements paper E-1 --seeds 20 --out F
 
-Needs the extra ``gym``. The trials run on the Gymnasium adapter (``problem_trials``).
+Needs the extra ``gym``. The trials run through ``problem_trials``: on the tabulated path for a
+deterministic problem (the adapter's results bit for bit), on the adapter for a stochastic one.
 """
 
 from __future__ import annotations
