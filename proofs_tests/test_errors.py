@@ -719,7 +719,7 @@ def api_cases() -> list[Case]:
         Case("api-audit-progress", ParameterError, "progress must be a callable or None, got int",
              audit(progress=3), "`audit_subgoals(..., progress=3)`"),
         Case("api-audit-unknown-option", ParameterError,
-             "unknown option(s) foo of audit_subgoals; it takes bootstrap_seed, cache, config, "
+             "unknown option(s) foo of audit_subgoals; it takes backend, bootstrap_seed, cache, config, "
              "engine, progress, resamples, thresholds, trials, workers",
              audit(foo=3), "`audit_subgoals(..., foo=3)`"),
         Case("api-local-workers-huge", ParameterError, "workers must be <= 256, got 99999",
@@ -1737,6 +1737,12 @@ AUDIT_CASES = [
         "cli-audit-seeds-huge",
         (*AUDIT, "--seeds", "99999999999999999999"),
         f"{ERR}--seeds must be <= 1000000, got 99999999999999999999",
+    ),
+    CliCase(
+        "cli-audit-jobs-huge",
+        (*AUDIT, "--seeds", "1", "--jobs", "99999"),
+        f"{ERR}--jobs must be <= 256, got 99999",
+        note="(it used to say `workers must be <= 256`, naming no option)",
     ),
     CliCase(
         "cli-audit-out-empty",

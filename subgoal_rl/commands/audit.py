@@ -18,6 +18,7 @@ from subgoal_rl import validate
 from subgoal_rl.api import ENGINE_PATHS
 from subgoal_rl.audit import bench, core, plan, render, rule, validation
 from subgoal_rl.commands.options import (
+    MAX_WORKERS,
     SubParsers,
     add_dask,
     add_engine,
@@ -121,7 +122,7 @@ def _horizons(text: str) -> tuple[int, ...]:
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    check_at_least(args, 1, "jobs", "dask_workers")
+    check_at_least(args, 1, "jobs", "dask_workers", at_most=MAX_WORKERS)
     args.seed_list = _seeds(args)
     check_counts(args, "episodes")
     check_at_least(args, 0, "bootstrap_seed")
