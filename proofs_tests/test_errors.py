@@ -25,6 +25,7 @@ import pytest
 
 from subgoal_rl import cli, engine, validate
 from subgoal_rl import equations as eq
+from subgoal_rl.commands import bench as bench_command
 from subgoal_rl.commands import learn
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import control_step
@@ -719,8 +720,8 @@ def api_cases() -> list[Case]:
         Case("api-audit-progress", ParameterError, "progress must be a callable or None, got int",
              audit(progress=3), "`audit_subgoals(..., progress=3)`"),
         Case("api-audit-unknown-option", ParameterError,
-             "unknown option(s) foo of audit_subgoals; it takes backend, bootstrap_seed, cache, config, "
-             "engine, progress, resamples, thresholds, trials, workers",
+             "unknown option(s) foo of audit_subgoals; it takes backend, bootstrap_seed, cache, "
+             "config, engine, progress, resamples, thresholds, trials, workers",
              audit(foo=3), "`audit_subgoals(..., foo=3)`"),
         Case("api-local-workers-huge", ParameterError, "workers must be <= 256, got 99999",
              lambda: local_backend(99999), "`trials.pools.local_backend(99999)`"),
@@ -1767,6 +1768,12 @@ BENCH_CASES = [
         ("bench", "--reproduce", "0", "--quick"),
         f"{ERR}--reproduce seed counts must be 1..1000000, got 0",
     ),
+    CliCase(
+        "cli-bench-json-no-folder",
+        ("bench", "--quick", "--json", "nosuch/figures.json"),
+        f"{ERR}--json nosuch/figures.json: no such folder",
+        note="(it used to run the whole benchmark first, then end in a traceback)",
+    ),
 ]
 VECTORS_CASES = [
     CliCase(
@@ -1975,6 +1982,17 @@ def test_cli_stdout_full_is_one_line(tmp_path: Path) -> None:
     assert done.returncode == 1
     assert done.stderr.splitlines() == [
         f"{ERR}cannot write to standard output: No space left on device"
+    ]
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+def test_cli_bench_json_full_is_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``bench --json /dev/full``: the JSON file, not standard output, named in one line."""
+    monkeypatch.setattr(bench_command, "run_suite", lambda plan, emit: {"figures": []})
+    code, out, err = run_cli(("bench", "--quick", "--json", "/dev/full"))
+    assert (code, out) == (2, "")
+    assert err.splitlines() == [
+        f"{ERR}--json /dev/full: cannot write there (No space left on device)"
     ]
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from subgoal_rl.benchmark.suite import MAX_REPEATS, MAX_SCALING_KEYS, Plan, run_suite
 from subgoal_rl.commands.options import MAX_SEEDS, SubParsers, check_at_least
 from subgoal_rl.errors import ParameterError
+from subgoal_rl.trials.store import shown_path
 
 
 def register(sub: SubParsers) -> None:
@@ -61,7 +62,14 @@ def run(args: argparse.Namespace) -> int:
         max_keys=args.max_keys,
         reproduce=tuple(args.reproduce or ()),
     )
+    if args.json and not args.json.parent.is_dir():
+        raise ParameterError(f"--json {shown_path(args.json)}: no such folder")
     report = run_suite(plan, lambda line: print(line, flush=True))
     if args.json:
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        try:
+            args.json.write_text(json.dumps(report, indent=2) + "\n")
+        except OSError as exc:
+            raise ParameterError(
+                f"--json {shown_path(args.json)}: cannot write there ({exc.strerror})"
+            ) from None
     return 0
