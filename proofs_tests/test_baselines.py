@@ -105,6 +105,32 @@ def test_taxi_runs_with_the_seed_as_layout_and_record_round_trips() -> None:
     assert [e for e, _, _ in rec.history["depot"]] == [1, 2, 3, 4, 5]
 
 
+@pytest.mark.parametrize("method", ["controlled", "controlled-e1", "shaping"])
+def test_gymnasium_tasks_are_the_adapter_runs(method: str) -> None:
+    """A Gymnasium problem's task runs on the tabulated path: the adapter's run, bit for bit."""
+    problem = PROBLEMS["taxi-paper"]()
+    structure = "wrong-correct"
+    graph = SubgoalGraph.parse(problem.structures[structure])
+    env = problem.make_env()
+    optimal = shortest_episode(env, 4, state_key=problem.state_key, actions=problem.actions)
+    ref = learn(
+        env,
+        graph,
+        {name: problem.detectors[name] for name in graph.subgoals},
+        LearnConfig(6, seed=4, extensions=("E-1",) if method == "controlled-e1" else ()),
+        state_key=problem.state_key,
+        actions=problem.actions,
+        optimal_length=optimal,
+        shaping=method == "shaping",
+    )
+    rec = run_task(Task("taxi-paper", method, structure, 4), episodes=6, max_episodes=6)
+    assert rec.lengths == ref.greedy_lengths and rec.steps == ref.steps
+    assert (rec.first_arrival, rec.first_optimal) == (ref.first_arrival, ref.first_optimal)
+    names = () if method == "shaping" else graph.subgoals
+    assert rec.d == {n: float(ref.d[-1, i]) for i, n in enumerate(names)}
+    assert rec.c == {n: float(ref.c[-1, i]) for i, n in enumerate(names)}
+
+
 def test_task_list_and_aggregate() -> None:
     todo = tasks(["gw2", "gw1"], [0, 1])
     assert len(todo) == 2 * (1 + 4 * 3) + 2 * (1 + 4 * 1)

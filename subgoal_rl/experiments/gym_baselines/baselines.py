@@ -13,7 +13,9 @@ Methods (:data:`METHODS`):
 
 On the built-in worlds every method but ``shaping`` runs on the reference engine API
 (:func:`subgoal_rl.engine.run`, the fast engine when there is one), which the adapter matches
-bit for bit there; ``shaping`` and everything on the Gymnasium examples runs on the adapter.
+bit for bit there; ``shaping`` and everything on the Gymnasium examples runs on the tabulated
+path (:func:`subgoal_rl.gym.compiled.learn`, the adapter's results bit for bit), a stochastic
+problem (FrozenLake slippery) on the adapter.
 All methods use the paper's parameters and the same seeds (one seed = one layout and one
 stream of splitmix64 draws).
 """
@@ -30,7 +32,8 @@ from subgoal_rl import engine, records
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.gym.adapter import learn, shortest_episode
+from subgoal_rl.gym import adapter
+from subgoal_rl.gym.adapter import shortest_episode
 from subgoal_rl.gym.problems import PROBLEMS, Problem
 from subgoal_rl.trials.jobs import decode_runs, encode_runs
 from subgoal_rl.validate import FloatArray
@@ -139,7 +142,8 @@ def run_task(task: Task, episodes: int | None = None, max_episodes: int | None =
         optimal = shortest_episode(
             env, task.seed, state_key=problem.state_key, actions=problem.actions
         )
-        result = learn(
+        run = adapter.learn if problem.stochastic else _compiled_learn()
+        result = run(
             env,
             graph,
             {name: problem.detectors[name] for name in graph.subgoals},
@@ -167,6 +171,13 @@ def run_task(task: Task, episodes: int | None = None, max_episodes: int | None =
         lengths=list(result.greedy_lengths),
         history=_history(names, c, d) if task.method in CONTROLLED else {},
     )
+
+
+def _compiled_learn() -> Callable[..., Any]:
+    """:func:`subgoal_rl.gym.compiled.learn`, imported when first needed (it imports numba)."""
+    from subgoal_rl.gym import compiled
+
+    return compiled.learn
 
 
 def _history(
