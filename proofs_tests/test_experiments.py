@@ -6,6 +6,7 @@ identical serial and parallel, and the claims report deciding on the numbers it 
 
 from __future__ import annotations
 
+import csv
 import itertools
 import json
 import sys
@@ -326,6 +327,48 @@ def test_learn_out_writes_a_run_folder(tmp_path: Path, capsys: pytest.CaptureFix
     assert main([*argv, "--out", str(tmp_path / "file")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--out" in err[0] and "cannot write there" in err[0]
+
+
+def _csv_number(cell: str) -> float:
+    """A cell of episodes.csv as a number: True/False as 1/0."""
+    booleans = {"True": 1.0, "False": 0.0}
+    return booleans[cell] if cell in booleans else float(cell)
+
+
+def test_learn_out_writes_tensorboard_scalars(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`learn --out DIR` with tensorboard installed: DIR/tensorboard holds one point per episode
+    of each episodes.csv column (as float32), read back by tensorboard's own reader; without
+    tensorboard, no such folder and the last line does not name it."""
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from subgoal_rl.cli import main
+    from subgoal_rl.commands import tensorboard
+
+    argv = ["learn", "--world", "gw2", "--subgoals", "key1 -> key2 -> F", "--seed", "3"]
+    argv += ["--episodes", "30", "--max-episodes", "200", "--engine", "reference"]
+    assert main([*argv, "--out", str(tmp_path / "run")]) == 0
+    assert capsys.readouterr().err.rstrip().endswith("summary.txt, tensorboard/)")
+    with (tmp_path / "run" / "episodes.csv").open(encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    board = EventAccumulator(str(tmp_path / "run" / "tensorboard"))
+    board.Reload()
+    tags = ["greedy_length", "arrived", "optimal", "c/key1", "c/key2", "d/key1", "d/key2"]
+    assert sorted(board.Tags()["scalars"]) == sorted(tags)
+    for tag in tags:
+        column = tag.replace("/", ":")
+        expected = [
+            (int(r["episode"]), float(np.float32(_csv_number(r[column]))))
+            for r in rows
+            if r[column] != ""
+        ]
+        assert [(e.step, e.value) for e in board.Scalars(tag)] == expected, tag
+    monkeypatch.setattr(tensorboard, "installed", lambda: False)
+    assert main([*argv, "--out", str(tmp_path / "bare")]) == 0
+    assert capsys.readouterr().err.rstrip().endswith("(episodes.csv, run.json, summary.txt)")
+    assert not (tmp_path / "bare" / "tensorboard").exists()
 
 
 def test_reproduce_without_plots_names_no_png(

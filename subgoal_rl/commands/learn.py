@@ -13,6 +13,7 @@ from typing import Any
 from subgoal_rl import engine
 from subgoal_rl.api import Trial, learn_on_env
 from subgoal_rl.audit.plan import DEFAULT_HORIZON, default_horizon
+from subgoal_rl.commands import tensorboard
 from subgoal_rl.commands.options import (
     SubParsers,
     add_engine,
@@ -102,7 +103,8 @@ def register(sub: SubParsers) -> None:
         "--out",
         help="also write a run folder: episodes.csv (one row per episode: the greedy rollout's "
         "length, arrival and optimality, c and d of each subgoal), run.json (the config, the "
-        "results and the provenance) and summary.txt (default: none)",
+        "results and the provenance), summary.txt and, when tensorboard is installed, "
+        "TensorBoard scalars in tensorboard/ (default: none)",
     )
     p.set_defaults(func=run)
 
@@ -199,10 +201,12 @@ def run(args: argparse.Namespace) -> int:
     else:
         result = engine.run(dynamics, graph, config, engine=args.engine)
         trial = Trial(dynamics.grid.name, graph, config, result)
+    board: Path | None = None
     if folder is not None:
         job = Job(args.world, graph.to_text(), config, args.engine)
         try:
             store.atomic_write_many(run_files(trial, job, folder))
+            board = tensorboard.write_scalars(trial, folder)
         except OSError as exc:
             raise store.cannot_write(folder, exc) from None
     if args.json:
@@ -211,5 +215,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(trial)
     if folder is not None:
-        print(f"run written to {folder}/ (episodes.csv, run.json, summary.txt)", file=sys.stderr)
+        files = "episodes.csv, run.json, summary.txt" + (", tensorboard/" if board else "")
+        print(f"run written to {folder}/ ({files})", file=sys.stderr)
     return 0
