@@ -46,7 +46,10 @@ from .conftest import REPO
 DOC = REPO / "docs" / "errors.md"
 NAN = math.nan
 INF = math.inf
-BUILT_IN = "(built-in: gw1, gw2, gw2x, gw3, gw2two)"
+BUILT_IN = (
+    "(built-in: gw1, gw2, gw2x, gw3, gw2two; with a step cost: gw1-cost, gw2-cost, gw2x-cost, "
+    "gw3-cost, gw2two-cost)"
+)
 ONE = SubgoalGraph.parse("key1 -> F")
 """A graph of one subgoal, for the parameter entries."""
 
@@ -128,9 +131,10 @@ def config(**kwargs: object) -> Callable[[], object]:
 
 MAP_VALID = "(valid: # . S G, digits 1-9 for keys, A-Z for doors)"
 EMPTY = (
-    "bad.txt: the map is empty: no grid rows, only blank, ';' comment or '!door' lines "
+    "bad.txt: the map is empty: no grid rows, only blank, ';' comment or directive lines "
     "(a map needs rows of # . S G 1-9 A-Z cells with one S and one G)"
 )
+COST_FORM = "digits, optionally a point and more digits, as 0.01 or 2; no sign, no exponent"
 NOT_DOOR = "is not a door letter (doors are A-Z except S, the start, and G, the goal)"
 
 MAPS = [
@@ -229,8 +233,8 @@ MAPS = [
     Case(
         "map-directive-unknown",
         MapError,
-        "bad.txt:1:1: unknown directive '!wall'; the only directive is "
-        "'!door LETTER KEY [KEY ...]'",
+        "bad.txt:1:1: unknown directive '!wall'; the only directives are "
+        "'!door LETTER KEY [KEY ...]' and '!cost C'",
         map_file("!wall A 1\n#S1AG#\n"),
     ),
     Case(
@@ -436,6 +440,85 @@ MAPS = [
         "'!door LETTER KEY [KEY ...]' with ASCII spaces",
         map_file("#S1AG#\n!door\u00a0A 1\n"),
         input="`!door` and `A` separated by a non-breaking space",
+    ),
+    Case(
+        "map-cost-missing",
+        MapError,
+        f"bad.txt:1: expected '!cost C' with one cost C ({COST_FORM}), got '!cost'",
+        map_file("!cost\n#SG#\n"),
+        input="`!cost` without a cost",
+    ),
+    Case(
+        "map-cost-two-fields",
+        MapError,
+        f"bad.txt:2: expected '!cost C' with one cost C ({COST_FORM}), got '!cost 0.01 0.02'",
+        map_file("#SG#\n!cost 0.01 0.02\n"),
+        input="`!cost 0.01 0.02`, two costs",
+    ),
+    Case(
+        "map-cost-negative",
+        MapError,
+        f"bad.txt:1:7: step cost '-0.01' is not a plain decimal ({COST_FORM})",
+        map_file("!cost -0.01\n#SG#\n"),
+        input="`!cost -0.01`, a sign",
+    ),
+    Case(
+        "map-cost-exponent",
+        MapError,
+        f"bad.txt:1:7: step cost '1e-2' is not a plain decimal ({COST_FORM})",
+        map_file("!cost 1e-2\n#SG#\n"),
+        input="`!cost 1e-2`, an exponent",
+    ),
+    Case(
+        "map-cost-no-leading-digit",
+        MapError,
+        f"bad.txt:1:7: step cost '.5' is not a plain decimal ({COST_FORM})",
+        map_file("!cost .5\n#SG#\n"),
+        input="`!cost .5`, no digit before the point",
+    ),
+    Case(
+        "map-cost-trailing-point",
+        MapError,
+        f"bad.txt:1:7: step cost '5.' is not a plain decimal ({COST_FORM})",
+        map_file("!cost 5.\n#SG#\n"),
+        input="`!cost 5.`, no digit after the point",
+    ),
+    Case(
+        "map-cost-inf",
+        MapError,
+        f"bad.txt:1:7: step cost 'inf' is not a plain decimal ({COST_FORM})",
+        map_file("!cost inf\n#SG#\n"),
+        input="`!cost inf`",
+    ),
+    Case(
+        "map-cost-unicode-digit",
+        MapError,
+        f"bad.txt:1:7: step cost '\u0661' is not a plain decimal ({COST_FORM})",
+        map_file("!cost \u0661\n#SG#\n"),
+        input="`!cost` and U+0661, an Arabic-Indic digit one",
+    ),
+    Case(
+        "map-cost-overflow",
+        MapError,
+        "bad.txt:1:7: step cost of 310 digits before the point is not finite in binary64 "
+        "(it rounds to inf); a cost must be below 1.8e308",
+        map_file("!cost 2" + "0" * 309 + "\n#SG#\n"),
+        input="`!cost 2000...0` (2 then 309 zeros)",
+    ),
+    Case(
+        "map-cost-twice",
+        MapError,
+        "bad.txt:3: '!cost' is given twice (first on line 1); a map has one step cost",
+        map_file("!cost 0.01\n#SG#\n!cost 0.01\n"),
+        input="two `!cost 0.01` lines",
+    ),
+    Case(
+        "map-cost-nbsp",
+        MapError,
+        "bad.txt:1:6: '\\xa0' (U+00A0) is not a field separator; separate the fields of "
+        "'!cost C' with ASCII spaces",
+        map_file("!cost\u00a00.01\n#SG#\n"),
+        input="`!cost` and `0.01` separated by a non-breaking space",
     ),
     Case(
         "map-file-too-large",

@@ -31,7 +31,7 @@ from subgoal_rl.errors import ParameterError
 from subgoal_rl.extensions import harm_share
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.validate import FloatArray
-from subgoal_rl.worlds import BUILTIN, Dynamics
+from subgoal_rl.worlds import BUILTIN_NAMES, Dynamics
 
 if TYPE_CHECKING:
     from subgoal_rl.audit.report import AuditReport
@@ -339,7 +339,7 @@ def is_env(world: object) -> bool:
         return False
     if isinstance(world, str):
         return (
-            world not in BUILTIN
+            world not in BUILTIN_NAMES
             and _ENV_ID.fullmatch(world) is not None
             and not Path(world).exists()
         )

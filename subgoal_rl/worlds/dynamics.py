@@ -6,6 +6,8 @@ State = (x, y, set of keys held), indexed ``s = (mask * height + y) * width + x`
 picked up"). A door is passable while holding a key that opens it; keys are not consumed.
 A move into a wall, the boundary or a closed door leaves the agent in place with reward -1.0.
 Entering the goal gives +1.0 and ends the episode (terminal). Otherwise the reward is 0.0.
+A map's step cost C (``!cost C``, 0 by default) is taken from every one of those rewards, in
+binary64: the real reward is ``r - C`` (``spec/worlds.md``), so C = 0 leaves every table as is.
 
 That is the reading "accumulate" of I-10, the default. Two other readings of the paper's "which
 key the agent has" are options (``spec/worlds.md``, section "Readings of I-10"): "one-key" (one
@@ -45,7 +47,7 @@ class Dynamics:
     Attributes:
         grid: the map.
         next_state: the state after taking action a in state s.
-        reward: the real reward of that transition.
+        reward: the real reward of that transition (the map's step cost taken from it).
         terminal: whether the transition enters the goal (the episode ends, no bootstrap).
         picked: the key id picked up on that transition, 0 if none.
         start: the start state (start cell, no keys).
@@ -241,7 +243,7 @@ def _tables(
 
     Layer j holds the keys ``helds[j]`` (they open doors); ``enter(j, cell)`` gives the layer
     after stepping onto a key cell and the key picked there (0: none). A wall or a closed door
-    is a bump: stay, WALL_REWARD.
+    is a bump: stay, WALL_REWARD. The map's step cost is then taken from every reward.
     """
     key_cells = set(grid.keys.values())
     n_states = len(helds) * grid.width * grid.height
@@ -265,6 +267,7 @@ def _tables(
                     nxt[s, a] = (after * grid.height + ty) * grid.width + tx
                     if (tx, ty) == grid.goal:
                         rew[s, a], term[s, a] = GOAL_REWARD, True
+    rew -= np.float64(grid.step_cost)  # binary64 r - C, as float(r) - C; C = 0 changes nothing
     return nxt, rew, term, picked
 
 

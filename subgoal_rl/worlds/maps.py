@@ -2,7 +2,9 @@
 
 ``#`` wall, ``.`` floor, ``S`` start, ``G`` goal (the paper's F), a digit ``k`` the cell of key
 k (1-9), an uppercase letter a door (``A`` opens with key 1, ``B`` with key 2, ...). A line
-``!door A 1 2`` sets which keys open a door. Lines starting with ``;`` are comments. Cells
+``!door A 1 2`` sets which keys open a door; a line ``!cost 0.01`` sets the step cost, taken
+from the reward of every transition (at most one such line; 0 without one). Lines starting
+with ``;`` are comments. Cells
 outside the map are walls (the boundary). Lines end with ``\\n``, ``\\r\\n`` or ``\\r``.
 
 A key that opens no door is allowed (it is a wrong key, like key 2 of ``gw2``); a door that no
@@ -14,6 +16,7 @@ to blame) and says what would be valid; the catalogue is ``docs/errors.md``.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import re
 import stat
@@ -25,6 +28,14 @@ from subgoal_rl.errors import MapError
 
 BUILTIN = ("gw1", "gw2", "gw2x", "gw3", "gw2two")
 """The built-in worlds, reconstructions of the paper's Figs. 4, 6 and 8 (``spec/worlds.md``)."""
+
+COST_WORLDS = tuple(f"{world}-cost" for world in BUILTIN)
+"""The built-in worlds with a step cost of 0.01 (``!cost 0.01``), for extension E-1: each is
+the map of the world without ``-cost`` plus that line. Not among :data:`BUILTIN`, the paper's
+worlds."""
+
+BUILTIN_NAMES = BUILTIN + COST_WORLDS
+"""Every name :func:`load_map` loads as a built-in world."""
 
 _CELLS = frozenset("#.123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ")
 """Valid cells: S and G are start and goal, every other uppercase letter a door."""
@@ -39,6 +50,16 @@ _VALID_CELLS = "valid: # . S G, digits 1-9 for keys, A-Z for doors"
 _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 
 _DIRECTIVE = "'!door LETTER KEY [KEY ...]'"
+
+_COST_DIRECTIVE = "'!cost C'"
+
+_DIRECTIVES = f"{_DIRECTIVE} and {_COST_DIRECTIVE}"
+
+_COST = re.compile(r"[0-9]+(\.[0-9]+)?")
+"""A step cost: a plain decimal, no sign, no exponent (Python's float() and JavaScript's
+Number() read it as the same binary64, the nearest one)."""
+
+_COST_FORM = "digits, optionally a point and more digits, as 0.01 or 2; no sign, no exponent"
 
 MAX_MAP_BYTES = 8 * 2**20
 """The largest map file (8 MiB), checked before it is read: the largest map the default state
@@ -61,6 +82,8 @@ class GridMap:
     keys: dict[int, tuple[int, int]]
     doors: dict[tuple[int, int], frozenset[int]]
     text: str = field(repr=False, compare=False)
+    step_cost: float = 0.0
+    """The cost C of a step, taken from the reward of every transition (``!cost C``; 0.0)."""
 
     @property
     def width(self) -> int:
@@ -125,28 +148,92 @@ def _tokens(line: str) -> list[tuple[int, str]]:
     return [(m.start() + 1, m.group()) for m in re.finditer(r"[^ \t]+", line)]
 
 
-def _parse_door_line(
-    line: str, where: str, number: int, doors_spec: dict[str, tuple[frozenset[int], int]]
+@dataclass
+class _Directives:
+    """What the directive lines of a map set: the doors' keys and the step cost."""
+
+    doors: dict[str, tuple[frozenset[int], int]] = field(default_factory=dict)
+    """Door letter -> (the keys that open it, the line of its ``!door``)."""
+    cost: tuple[float, int] | None = None
+    """(the step cost, the line of its ``!cost``), or None without a ``!cost`` line."""
+
+
+def _parse_directive(line: str, where: str, number: int, directives: _Directives) -> None:
+    """Parse one ``!door`` or ``!cost`` line into ``directives``.
+
+    Raises:
+        MapError: an unknown directive, a separator other than ASCII spaces and tabs, or a
+            malformed ``!door`` or ``!cost`` line.
+    """
+    for col, ch in enumerate(line, start=1):
+        if ch.isspace() and ch not in " \t":
+            shown = (
+                _COST_DIRECTIVE
+                if line.startswith("!cost")
+                else _DIRECTIVE
+                if line.startswith("!door")
+                else f"{_DIRECTIVE} or {_COST_DIRECTIVE}"
+            )
+            raise MapError(
+                f"{where}:{col}: {ch!r} (U+{ord(ch):04X}) is not a field separator; separate "
+                f"the fields of {shown} with ASCII spaces"
+            )
+    tokens = _tokens(line)
+    col, word = tokens[0]
+    if word == "!cost":
+        _parse_cost(line, tokens, where, number, directives)
+    elif word == "!door":
+        _parse_door(line, tokens, where, number, directives.doors)
+    else:
+        raise MapError(
+            f"{where}:{col}: unknown directive {word!r}; the only directives are {_DIRECTIVES}"
+        )
+
+
+def _parse_cost(
+    line: str, tokens: list[tuple[int, str]], where: str, number: int, directives: _Directives
+) -> None:
+    """Parse one ``!cost C`` line into ``directives.cost``.
+
+    Raises:
+        MapError: no cost or more than one field after ``!cost``, a cost that is not a plain
+            decimal, one too large to be finite in binary64, or a second ``!cost`` line.
+    """
+    if len(tokens) != 2:
+        raise MapError(
+            f"{where}: expected {_COST_DIRECTIVE} with one cost C ({_COST_FORM}), got {line!r}"
+        )
+    col, token = tokens[1]
+    if _COST.fullmatch(token) is None:
+        raise MapError(f"{where}:{col}: step cost {token!r} is not a plain decimal ({_COST_FORM})")
+    cost = float(token)
+    if cost == math.inf:
+        digits = len(token.partition(".")[0])
+        raise MapError(
+            f"{where}:{col}: step cost of {digits} digits before the point is not finite in "
+            "binary64 (it rounds to inf); a cost must be below 1.8e308"
+        )
+    if directives.cost is not None:
+        first = directives.cost[1]
+        raise MapError(
+            f"{where}: '!cost' is given twice (first on line {first}); a map has one step cost"
+        )
+    directives.cost = (cost, number)
+
+
+def _parse_door(
+    line: str,
+    tokens: list[tuple[int, str]],
+    where: str,
+    number: int,
+    doors_spec: dict[str, tuple[frozenset[int], int]],
 ) -> None:
     """Parse one ``!door LETTER KEY [KEY ...]`` line into ``doors_spec`` (letter -> keys, line).
 
     Raises:
-        MapError: an unknown directive, missing fields, a separator other than ASCII spaces
-            and tabs, a letter that is not a door, a key id that is not a digit 1-9, a key id
-            given twice, or a door given twice.
+        MapError: missing fields, a letter that is not a door, a key id that is not a digit
+            1-9, a key id given twice, or a door given twice.
     """
-    for col, ch in enumerate(line, start=1):
-        if ch.isspace() and ch not in " \t":
-            raise MapError(
-                f"{where}:{col}: {ch!r} (U+{ord(ch):04X}) is not a field separator; separate "
-                f"the fields of {_DIRECTIVE} with ASCII spaces"
-            )
-    tokens = _tokens(line)
-    col, word = tokens[0]
-    if word != "!door":
-        raise MapError(
-            f"{where}:{col}: unknown directive {word!r}; the only directive is {_DIRECTIVE}"
-        )
     if len(tokens) < 3:
         raise MapError(f"{where}: expected {_DIRECTIVE} with at least one key, got {line!r}")
     col, letter = tokens[1]
@@ -180,7 +267,8 @@ def parse_map(text: str, name: str = "<map>") -> GridMap:
 
     Raises:
         MapError: empty map, ragged rows, unknown character, no or several starts or goals,
-            a key twice, a door that no key opens, or a malformed ``!door`` line; the message
+            a key twice, a door that no key opens, or a malformed ``!door`` or ``!cost`` line
+            (a second ``!cost`` line, a cost not a plain decimal or not finite); the message
             names the file, line and column.
     """
     shown = display_name(name)
@@ -191,13 +279,13 @@ def parse_map(text: str, name: str = "<map>") -> GridMap:
         )
     rows: list[str] = []
     row_lines: list[int] = []
-    doors_spec: dict[str, tuple[frozenset[int], int]] = {}
+    directives = _Directives()
     for number, line in enumerate(split_lines(text), start=1):
         where = f"{shown}:{number}"
         if line.startswith(";") or not line.strip():
             continue
         if line.startswith("!"):
-            _parse_door_line(line, where, number, doors_spec)
+            _parse_directive(line, where, number, directives)
             continue
         for col, ch in enumerate(line, start=1):
             if ch not in _CELLS:
@@ -217,10 +305,11 @@ def parse_map(text: str, name: str = "<map>") -> GridMap:
         row_lines.append(number)
     if not rows:
         raise MapError(
-            f"{shown}: the map is empty: no grid rows, only blank, ';' comment or '!door' lines "
+            f"{shown}: the map is empty: no grid rows, only blank, ';' comment or directive lines "
             "(a map needs rows of # . S G 1-9 A-Z cells with one S and one G)"
         )
-    return _assemble(name, tuple(rows), row_lines, doors_spec, text)
+    cost = 0.0 if directives.cost is None else directives.cost[0]
+    return _assemble(name, tuple(rows), row_lines, directives.doors, text, cost)
 
 
 def _assemble(
@@ -229,6 +318,7 @@ def _assemble(
     row_lines: list[int],
     doors_spec: dict[str, tuple[frozenset[int], int]],
     text: str,
+    step_cost: float,
 ) -> GridMap:
     """Locate start, goal, keys and doors in the rows and check them against each other."""
     shown = display_name(name)
@@ -282,7 +372,7 @@ def _assemble(
             f"{shown}:{number}: '!door' line for door {letter}, which is not on the map "
             "(remove the line or put the door on the map)"
         )
-    return GridMap(name, rows, found["S"][0], found["G"][0], keys, doors, text)
+    return GridMap(name, rows, found["S"][0], found["G"][0], keys, doors, text, step_cost)
 
 
 def _decode(data: bytes, shown: str) -> str:
@@ -321,11 +411,15 @@ def _file_kind(mode: int) -> str:
     return "special file"
 
 
+_BUILTIN_LIST = f"{', '.join(BUILTIN)}; with a step cost: {', '.join(COST_WORLDS)}"
+"""The built-in world names, as error messages list them."""
+
+
 def load_map(source: str | Path) -> GridMap:
     """Load a built-in world by name (``gw1`` ...) or a map file by path.
 
     Args:
-        source: a name in :data:`BUILTIN` or the path of a map file.
+        source: a name in :data:`BUILTIN` or :data:`COST_WORLDS`, or the path of a map file.
 
     Returns:
         The parsed map, named ``source``.
@@ -333,26 +427,24 @@ def load_map(source: str | Path) -> GridMap:
     Raises:
         MapError: unknown world name, unreadable file, non-UTF-8 bytes, or an invalid map.
     """
-    if isinstance(source, str) and source in BUILTIN:
+    if isinstance(source, str) and source in BUILTIN_NAMES:
         text = (
             resources.files("subgoal_rl.worlds").joinpath(f"maps/{source}.txt").read_text("utf-8")
         )
         return parse_map(text, source)
     shown = display_name(str(source))
     if not str(source):
-        raise MapError(f"{shown}: no map file or world name given (built-in: {', '.join(BUILTIN)})")
+        raise MapError(f"{shown}: no map file or world name given (built-in: {_BUILTIN_LIST})")
     path = Path(source)
     try:
         info = path.stat()
         mode = info.st_mode
         if stat.S_ISDIR(mode):
-            raise MapError(
-                f"{shown}: is a directory, not a map file (built-in: {', '.join(BUILTIN)})"
-            )
+            raise MapError(f"{shown}: is a directory, not a map file (built-in: {_BUILTIN_LIST})")
         if not stat.S_ISREG(mode):
             raise MapError(
                 f"{shown}: is not a regular file (a {_file_kind(mode)}); give a map file "
-                f"or a built-in world (built-in: {', '.join(BUILTIN)})"
+                f"or a built-in world (built-in: {_BUILTIN_LIST})"
             )
         if info.st_size > MAX_MAP_BYTES:
             raise MapError(_too_large(shown, info.st_size))
@@ -369,7 +461,7 @@ def load_map(source: str | Path) -> GridMap:
                 f"({display_name(os.readlink(path))})"
             ) from None
         raise MapError(
-            f"{shown}: no such map file, and not a built-in world (built-in: {', '.join(BUILTIN)})"
+            f"{shown}: no such map file, and not a built-in world (built-in: {_BUILTIN_LIST})"
         ) from None
     except OSError as exc:
         raise MapError(f"{shown}: cannot read the map file: {exc.strerror}") from None
