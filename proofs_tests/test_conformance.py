@@ -21,6 +21,7 @@ program that dies or hangs fails its cases.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import math
@@ -178,6 +179,18 @@ def _space_line_is_row(mp: pytest.MonkeyPatch) -> None:
         if any(line and not line.strip() for line in lines):
             raise MapError("map:1: ragged rows (a line of spaces read as a grid row)")
         return honest(lines, max_states)
+
+    mp.setattr(functions, "_world", world)
+
+
+def _cost_spares_bumps(mp: pytest.MonkeyPatch) -> None:
+    honest = functions._world
+
+    def world(lines: Any, max_states: int = functions.DEFAULT_MAX_STATES) -> Any:
+        dyn = honest(lines, max_states)
+        bump = dyn.next_state == np.arange(dyn.n_states)[:, None]
+        reward = np.where(bump & ~dyn.terminal, -1.0, dyn.reward)
+        return dataclasses.replace(dyn, reward=reward)
 
     mp.setattr(functions, "_world", world)
 
@@ -487,6 +500,7 @@ BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "stop-while-optimal": _stop_while_optimal,
     "flush-by-magnitude": _flush_by_magnitude,
     "space-line-is-row": _space_line_is_row,
+    "cost-spares-bumps": _cost_spares_bumps,
     "goal-chain-refused": _goal_chain_refused,
     "cr-splits-chains": _cr_splits_chains,
     "draws-unchecked": _draws_unchecked,

@@ -2,6 +2,7 @@
 // State s = (mask * H + y) * W + x, bit b of mask = key keyIds[b] held (keys accumulate, I-10).
 // Actions 0 north (y-1), 1 east, 2 south, 3 west. A wall, the boundary or a closed door:
 // stay, reward -1. A door opened by a held key is entered (I-16). The goal: +1, terminal.
+// A map's '!cost C' (0 without one) is then taken from every reward.
 import { MapError } from "./equations.js";
 
 export const ACTIONS = [[0, -1], [1, 0], [0, 1], [-1, 0]];
@@ -13,10 +14,20 @@ const KEYS = "123456789";
 export function parseMap(lines) {
   const rows = [];
   const doorSpec = new Map();
+  let stepCost = null;
   for (const line of lines.flatMap((l) => l.split(/\r\n|\r|\n/))) {
     if (line.startsWith(";") || !line.trim()) continue;
     if (line.startsWith("!")) {
-      const [word, letter, ...ids] = line.trim().split(/\s+/);
+      if (/[^\S \t]/.test(line)) throw new MapError(`a separator other than space or tab in ${line}`);
+      const [word, letter, ...ids] = line.trim().split(/[ \t]+/);
+      if (word === "!cost") {
+        if (letter === undefined || ids.length) throw new MapError(`expected '!cost C' in ${line}`);
+        if (!/^[0-9]+(\.[0-9]+)?$/.test(letter)) throw new MapError(`bad step cost ${letter}`);
+        if (stepCost !== null) throw new MapError("'!cost' given twice");
+        stepCost = Number(letter); // the nearest binary64, as spec/worlds.md asks
+        if (!Number.isFinite(stepCost)) throw new MapError(`step cost ${letter} is not finite`);
+        continue;
+      }
       if (word !== "!door" || ids.length === 0) throw new MapError(`bad directive ${line}`);
       if (letter.length !== 1 || !DOORS.includes(letter)) throw new MapError(`bad door ${letter}`);
       if (!ids.every((k) => k.length === 1 && KEYS.includes(k))) throw new MapError("bad key id");
@@ -55,7 +66,8 @@ export function parseMap(lines) {
   }
   const [start] = found.get("S");
   const [goal] = found.get("G");
-  return { rows, width: rows[0].length, height: rows.length, start, goal, keys, doors };
+  const cost = stepCost ?? 0;
+  return { rows, width: rows[0].length, height: rows.length, start, goal, keys, doors, cost };
 }
 
 /** The transition tables and the shortest path length of a parsed map. */
@@ -99,6 +111,7 @@ export function buildDynamics(grid, maxStates = 1 << 22) {
       }
     }
   }
+  for (let k = 0; k < reward.length; k++) reward[k] -= grid.cost; // rule 5: r - C, every step
   const start = grid.start[1] * W + grid.start[0];
   return { grid, keyIds, nStates, next, reward, terminal, picked, start, optimalLength: bfs(next, terminal, start) };
 }

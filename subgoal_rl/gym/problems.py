@@ -15,7 +15,10 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
 - ``taxi-paper``: the same, its rewards mapped to the paper's convention (+1 the delivery,
   -1 an illegal action, 0 otherwise: the goal is the only positive reward).
 - ``gw1-cost`` ... ``gw2two-cost``: those worlds with a step cost of 0.01 taken from every
-  reward (run on the adapter), for extension E-1 (``spec/extensions.md``).
+  reward, for extension E-1 (``spec/extensions.md``). The environment is the world's
+  :class:`~subgoal_rl.gym.envs.GridWorldEnv` in a ``TransformReward``; ``world`` names the
+  built-in map of the same name (``!cost 0.01``), so the engines run every method but
+  shaping from its tables, proven identical to the adapter on the environment.
 - ``frozenlake8``: Gymnasium's ``FrozenLake-v1`` 8x8, slippery (each move goes the intended
   way or to either side, 1/3 each), with two wrappers (:func:`make_frozenlake`): a hole ends
   the episode as a truncation, and only the first reset takes the seed. Subgoal ``east``
@@ -218,7 +221,8 @@ def _world_problem(world: str) -> Problem:
 
 
 STEP_COST = 0.01
-"""The step cost of the ``-cost`` variants of the built-in worlds (subtracted from every reward)."""
+"""The step cost of the ``-cost`` variants of the built-in worlds (subtracted from every reward;
+the ``!cost 0.01`` of their maps ``gw1-cost.txt`` ...)."""
 
 
 def make_costly_world(world: str) -> Env:
@@ -242,7 +246,7 @@ def _costly_problem(world: str) -> Problem:
         name=f"{world}-cost",
         title=f"{plain.title}, {STEP_COST} a step",
         make_env=partial(make_costly_world, world),
-        world=None,
+        world=f"{world}-cost",
     )
 
 

@@ -4,22 +4,32 @@ from __future__ import annotations
 
 from subgoal_rl.conformance.cases.maps import (
     CORRIDOR,
+    COST,
     KEY_DOOR,
     NO_BORDER,
     PICKUP,
     SERIES,
+    SERIES_COST,
     TWO_KEYS,
     builtin_lines,
 )
 from subgoal_rl.conformance.cases.model import Case
-from subgoal_rl.conformance.cases.table import MAP, SPACE_ROW, Bad, Row, Table, build
+from subgoal_rl.conformance.cases.table import (
+    COST_BUMPS,
+    MAP,
+    SPACE_ROW,
+    Bad,
+    Row,
+    Table,
+    build,
+)
 
 BIG = 1 << 22
 """A ``max_states`` no valid map of the suite reaches."""
 
 
 def _maps() -> list[Row]:
-    """Valid maps: doors, '!door' lines, no border, keys in series, a built-in world."""
+    """Valid maps: doors, '!door' lines, no border, keys in series, built-in worlds, costs."""
     return [
         Row(name, {"map": lines}, text)
         for name, lines, text in (
@@ -30,8 +40,52 @@ def _maps() -> list[Row]:
             ("keys_in_series", SERIES, "two keys on the way: picked once each, kept"),
             ("adjacent_keys", PICKUP, "keys side by side: each picked on entering its cell"),
             ("gw2", builtin_lines("gw2"), "the built-in world gw2"),
+            (
+                "step_cost_zero",
+                ["!cost 0.000", *CORRIDOR],
+                "'!cost 0.000': a cost of 0, the tables of the corridor without a '!cost' line",
+            ),
         )
     ] + [
+        *(
+            Row(name, {"map": lines}, text, COST_BUMPS)
+            for name, lines, text in (
+                (
+                    "step_cost_keys",
+                    SERIES_COST,
+                    "'!cost 0.25' between grid rows: -1.25 a bump, -0.25 a move or pickup, 0.75 "
+                    "into the goal; next states, pickups and the optimal length unchanged",
+                ),
+                (
+                    "step_cost_halfway",
+                    ["!cost 2.0000000000000002220446049250313080847263336181640625", *CORRIDOR],
+                    "a cost of 55 significant digits exactly halfway between 2 and the next "
+                    "binary64: read correctly rounded, ties to even, it is 2.0 (not 2 + 2^-51)",
+                ),
+                (
+                    "step_cost_nearest",
+                    [
+                        "!cost 0.1000000000000000124900090270330110797658562660217285156251",
+                        *CORRIDOR,
+                    ],
+                    "a cost 10^-58 above halfway between 0.1 and the binary64 above it: correctly "
+                    "rounded it is that binary64, 0.10000000000000002 (rounding past 20 "
+                    "significant digits, as ECMAScript allows, gives 0.1)",
+                ),
+                (
+                    "step_cost_gw2",
+                    builtin_lines("gw2-cost"),
+                    "the built-in world gw2-cost: gw2 with '!cost 0.01'",
+                ),
+            )
+        ),
+        Row(
+            "step_cost",
+            {"map": COST},
+            "'!cost 0.01': every reward less 0.01 in binary64: -1.01 a bump, -0.01 a move, "
+            "0.99 into the goal",
+            COST_BUMPS,
+        ),
         Row(
             "blank_lines_of_spaces_and_tabs",
             {"map": ["   ", "#####", "#S.G#", " \t ", "\t", "#####", "  "]},
@@ -62,6 +116,31 @@ ERRORS: tuple[Bad, ...] = (
         ["!door B 1", "######", "#S1.G#", "######"],
         MAP,
         "a '!door' line for a door not on the map",
+    ),
+    Bad(
+        "cost_signed",
+        "map",
+        ["!cost -0.01", *CORRIDOR],
+        MAP,
+        "a '!cost' with a sign (a cost is a plain decimal)",
+    ),
+    Bad("cost_exponent", "map", ["!cost 1e-2", *CORRIDOR], MAP, "a '!cost' with an exponent"),
+    Bad("cost_point_first", "map", ["!cost .5", *CORRIDOR], MAP, "a '!cost' of '.5'"),
+    Bad("cost_missing", "map", ["!cost", *CORRIDOR], MAP, "a '!cost' line without a cost"),
+    Bad("cost_two", "map", ["!cost 0.1 0.2", *CORRIDOR], MAP, "a '!cost' line with two costs"),
+    Bad(
+        "cost_twice",
+        "map",
+        ["!cost 0.01", *CORRIDOR, "!cost 0.01"],
+        MAP,
+        "two '!cost' lines, even of one value",
+    ),
+    Bad(
+        "cost_overflow",
+        "map",
+        ["!cost 2" + "0" * 308, *CORRIDOR],
+        MAP,
+        "a cost of 2e308, which rounds to inf in binary64",
     ),
     Bad("unreachable_goal", "map", ["#####", "#S#G#", "#####"], MAP, "the goal is unreachable"),
     Bad(

@@ -26,6 +26,7 @@ VARIANTS: tuple[str, ...] = (
     "stop-while-optimal",
     "flush-by-magnitude",
     "space-line-is-row",
+    "cost-spares-bumps",
     "goal-chain-refused",
     "cr-splits-chains",
     "draws-unchecked",
