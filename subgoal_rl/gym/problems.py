@@ -18,7 +18,7 @@ its subgoal graphs use, the tabular state and actions, and its subgoal structure
   reward, for extension E-1 (``spec/extensions.md``). The environment is the world's
   :class:`~subgoal_rl.gym.envs.GridWorldEnv` in a ``TransformReward``; ``world`` names the
   built-in map of the same name (``!cost 0.01``), so the engines run every method but
-  shaping from its tables, proven identical to the adapter on the environment.
+  shaping from its tables, checked identical to the adapter on the environment.
 - ``frozenlake8``: Gymnasium's ``FrozenLake-v1`` 8x8, slippery (each move goes the intended
   way or to either side, 1/3 each), with two wrappers (:func:`make_frozenlake`): a hole ends
   the episode as a truncation, and only the first reset takes the seed. Subgoal ``east``
@@ -70,7 +70,7 @@ class Problem:
         episodes: the fixed horizon (c and d are reported after it).
         max_episodes: learning goes on past ``episodes`` until optimal, up to this many.
         world: the built-in world name, if it is one (then the reference engine runs every
-            method but shaping; the adapter is proven identical to it there).
+            method but shaping; the adapter is checked identical to it there).
         stochastic: the environment's moves are random: no optimal episode length, every
             trial runs its ``episodes``.
     """
