@@ -562,7 +562,8 @@ def audit_subgoals(
     from subgoal_rl.audit import subgoals_text
     from subgoal_rl.audit.core import audit
     from subgoal_rl.audit.evidence import check_arguments
-    from subgoal_rl.audit.rule import BOOTSTRAP_RESAMPLES, Thresholds
+    from subgoal_rl.audit.rule import Thresholds
+    from subgoal_rl.trials.bootstrap import BOOTSTRAP_RESAMPLES
     from subgoal_rl.trials.pools import check_workers
 
     known = set(inspect.signature(audit).parameters) - {"world", "subgoals", "seeds", "episodes"}

@@ -20,7 +20,7 @@ from subgoal_rl import records
 from subgoal_rl.audit.evidence import assemble
 from subgoal_rl.audit.plan import AuditPlan, plan_audit
 from subgoal_rl.audit.report import AuditReport, SubgoalAudit
-from subgoal_rl.audit.rule import BOOTSTRAP_RESAMPLES, EVIDENCE, Thresholds
+from subgoal_rl.audit.rule import EVIDENCE, Thresholds
 from subgoal_rl.audit.tasks import FAMILIES, Task, generate_split
 from subgoal_rl.audit.trials import Distinct, TrialOutcome, TrialRequest
 from subgoal_rl.audit.truth import KeyTruth, graph_truth
@@ -28,6 +28,7 @@ from subgoal_rl.audit.validation import seed_span
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5
+from subgoal_rl.trials.bootstrap import BOOTSTRAP_RESAMPLES
 from subgoal_rl.trials.jobs import Job
 from subgoal_rl.trials.pools import Backend, Cache, run_jobs
 from subgoal_rl.worlds import load_world

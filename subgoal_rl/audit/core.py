@@ -13,7 +13,6 @@ from subgoal_rl.audit.evidence import assemble
 from subgoal_rl.audit.plan import DEFAULT_SEEDS, plan_audit, plan_jobs
 from subgoal_rl.audit.report import AuditReport
 from subgoal_rl.audit.rule import (
-    BOOTSTRAP_RESAMPLES,
     Thresholds,
 )
 from subgoal_rl.audit.trials import Trials, execute, grid_trials
@@ -23,6 +22,7 @@ from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import subgoal_keys
 from subgoal_rl.trials import store
+from subgoal_rl.trials.bootstrap import BOOTSTRAP_RESAMPLES
 from subgoal_rl.trials.pools import Backend, Cache
 from subgoal_rl.worlds import load_world
 

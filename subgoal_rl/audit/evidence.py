@@ -18,7 +18,6 @@ from subgoal_rl import validate
 from subgoal_rl.audit.plan import AuditPlan
 from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import (
-    BOOTSTRAP_RESAMPLES,
     SeedEvidence,
     Thresholds,
     agreement,
@@ -34,6 +33,7 @@ from subgoal_rl.audit.rule import (
 from subgoal_rl.audit.trials import TrialOutcome, TrialRequest
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.extensions import harm_share
+from subgoal_rl.trials.bootstrap import BOOTSTRAP_RESAMPLES
 from subgoal_rl.trials.jobs import encode_runs
 from subgoal_rl.validate import FloatArray, IntArray
 

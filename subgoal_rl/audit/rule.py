@@ -33,6 +33,12 @@ from subgoal_rl import validate
 from subgoal_rl.config import OMIT_WHEN_DEFAULT
 from subgoal_rl.equations import SMALLEST_NORMAL
 from subgoal_rl.errors import ParameterError
+from subgoal_rl.trials.bootstrap import (
+    BOOTSTRAP_RESAMPLES,
+    percentile_interval,
+    resample,
+    tails,
+)
 from subgoal_rl.validate import FloatArray
 
 AuditVerdict = Literal["harmful", "redundant-but-harmless", "helpful"]
@@ -44,7 +50,6 @@ EVIDENCE: tuple[Evidence, ...] = ("combined", "d", "share")
 """What the rule reads: every measurement together (the default, :func:`combined_verdict`),
 d_i at the horizon (the paper's signal) or the harm share (E-3)."""
 
-BOOTSTRAP_RESAMPLES = 2000
 CONFIDENCE_LEVEL = 0.95
 SIGN_LEVEL = 0.05
 """The level of the one-sided sign tests of the combined rule on the leave-one-out effects."""
@@ -410,10 +415,8 @@ class Agreement:
         return self.harm_low > 0.5
 
 
-def _interval(fractions: FloatArray) -> tuple[float, float]:
-    tail = (1.0 - CONFIDENCE_LEVEL) / 2.0 * 100.0
-    low, high = np.percentile(fractions, [tail, 100.0 - tail])
-    return float(low), float(high)
+def _interval(statistics: FloatArray) -> tuple[float, float]:
+    return percentile_interval(statistics, tails(CONFIDENCE_LEVEL))
 
 
 def agreement(
@@ -442,12 +445,9 @@ def agreement(
         ParameterError: no labels, or resamples < 1.
     """
     verdict = combine(labels) if verdict is None else verdict
-    if resamples < 1:
-        raise ParameterError(f"resamples must be >= 1, got {resamples}")
     n = len(labels)
     codes = np.array([VERDICTS.index(v) for v in labels])
-    rng = np.random.default_rng(seed)
-    draws = codes[rng.integers(0, n, size=(resamples, n))]
+    draws = resample(codes, seed=seed, resamples=resamples)
     harmful, redundant, helpful = ((draws == k).sum(axis=1) for k in range(len(VERDICTS)))
     winners = np.where(2 * harmful > n, 0, np.where(helpful > redundant, 2, 1))
     target = VERDICTS.index(verdict)
@@ -479,8 +479,5 @@ def bootstrap_median(
     """
     if not values:
         raise ParameterError("a median needs at least one value")
-    if resamples < 1:
-        raise ParameterError(f"resamples must be >= 1, got {resamples}")
     xs = np.asarray(values, dtype=np.float64)
-    rng = np.random.default_rng(seed)
-    return _interval(np.median(xs[rng.integers(0, xs.size, size=(resamples, xs.size))], axis=1))
+    return _interval(np.median(resample(xs, seed=seed, resamples=resamples), axis=1))

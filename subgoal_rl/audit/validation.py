@@ -17,7 +17,6 @@ from subgoal_rl.audit.evidence import assemble
 from subgoal_rl.audit.plan import plan_audit, plan_jobs
 from subgoal_rl.audit.report import AuditReport
 from subgoal_rl.audit.rule import (
-    BOOTSTRAP_RESAMPLES,
     VERDICTS,
     AuditVerdict,
     Thresholds,
@@ -28,6 +27,7 @@ from subgoal_rl.audit.trials import execute, grid_trials
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5, PaperRow, PaperTable
 from subgoal_rl.trials import store
+from subgoal_rl.trials.bootstrap import BOOTSTRAP_RESAMPLES
 from subgoal_rl.trials.pools import Backend, Cache
 
 TABLES: tuple[PaperTable, ...] = (TABLE2, TABLE3, TABLE4, TABLE5)

@@ -25,14 +25,13 @@ from subgoal_rl.conformance.cases.graph import random_dag
 from subgoal_rl.conformance.cases.model import FUNCTIONS, Case
 from subgoal_rl.conformance.codec import U64
 from subgoal_rl.conformance.reference import answer
+from subgoal_rl.equations import SMALLEST_NORMAL
 from subgoal_rl.errors import SubgoalRLError
 from subgoal_rl.worlds.dynamics import build_dynamics
 from subgoal_rl.worlds.maps import parse_map
 
 Rnd = random.Random
 Input = dict[str, Any]
-
-SMALLEST_NORMAL = 2.2250738585072014e-308
 
 
 def value(rnd: Rnd) -> float:

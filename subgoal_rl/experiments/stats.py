@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-BOOTSTRAP_RESAMPLES = 2000
+from subgoal_rl.trials.bootstrap import mean_interval
+
 BOOTSTRAP_SEED = 0
 
 
@@ -50,9 +51,5 @@ def describe(values: Sequence[float | None]) -> Stat:
     xs = np.array([v for v in values if v is not None], dtype=np.float64)
     if xs.size == 0:
         return Stat(len(values), 0, None, None, None, None)
-    rng = np.random.default_rng(BOOTSTRAP_SEED)
-    means = rng.choice(xs, size=(BOOTSTRAP_RESAMPLES, xs.size), replace=True).mean(axis=1)
-    low, high = np.percentile(means, [2.5, 97.5])
-    return Stat(
-        len(values), int(xs.size), float(xs.mean()), float(np.median(xs)), float(low), float(high)
-    )
+    low, high = mean_interval(xs.tolist(), seed=BOOTSTRAP_SEED)
+    return Stat(len(values), int(xs.size), float(xs.mean()), float(np.median(xs)), low, high)

@@ -29,6 +29,7 @@ from subgoal_rl import equations as eq
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.gym.adapter import AdapterResult, Detector, EnvState, achieved
 from subgoal_rl.worlds.dynamics import Dynamics
+from subgoal_rl.worlds.evaluation import linear_fixed_point
 
 Outcomes = Sequence[tuple[float, Any, float, bool]]
 """``P[x][a]``: the outcomes (probability, x_next, reward, terminated) of action a in x."""
@@ -115,7 +116,7 @@ def greedy_return(
     chain = np.zeros((m, m))
     for i, j, prob in edges:
         chain[i, j] += prob
-    values = np.linalg.solve(np.eye(m) - gamma * chain, np.array(rewards))
+    values = linear_fixed_point(gamma * chain, np.array(rewards, dtype=np.float64))
     return float(values[0])
 
 

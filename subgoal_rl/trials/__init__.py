@@ -8,6 +8,7 @@ as data and how they run and are kept.
   trials and provenance;
 - :mod:`~subgoal_rl.trials.progress` and :mod:`~subgoal_rl.trials.figures`: the progress line
   and PNG figures.
+- :mod:`~subgoal_rl.trials.bootstrap`: the percentile bootstrap over seeds of both studies.
 
 The studies import this package and not each other (import-linter's contracts in
 ``pyproject.toml``).

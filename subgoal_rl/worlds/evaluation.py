@@ -155,8 +155,24 @@ def _prepare(
     return tables, _chain(tables, pi, reachable_states(tables, pi), max_states)
 
 
-def _solve(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
-    """x with (I - matrix) x = rhs."""
+def linear_fixed_point(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
+    """The fixed point x = rhs + matrix x of a Markov chain's value equations, by one solve.
+
+    x = (I - matrix)^-1 rhs, by ``numpy.linalg.solve`` (LU with partial pivoting); with
+    matrix = gamma P_pi and rhs = r_pi it is the policy's value v = r_pi + gamma P_pi v.
+    Every exact value of this package and of :mod:`subgoal_rl.gym.evaluation` is one call.
+
+    Args:
+        matrix: an m x m float64 matrix with I - matrix invertible (a discounted or
+            substochastic-and-absorbing chain).
+        rhs: the m values of the right-hand side.
+
+    Returns:
+        x, float64, shape (m,).
+
+    Raises:
+        numpy.linalg.LinAlgError: I - matrix is singular.
+    """
     return np.asarray(np.linalg.solve(np.eye(rhs.size) - matrix, rhs), dtype=np.float64)
 
 
@@ -201,7 +217,7 @@ def policy_return(
     """
     gamma = validate.gamma(gamma)
     _, chain = _prepare(dynamics, policy, p, max_states)
-    values = _solve(gamma * chain.continuation, chain.reward)
+    values = linear_fixed_point(gamma * chain.continuation, chain.reward)
     return float(values[chain.start])
 
 
@@ -233,7 +249,7 @@ def policy_goal_probability(
     if not can[chain.start]:
         return 0.0
     sub = np.flatnonzero(can)
-    h = _solve(chain.continuation[np.ix_(sub, sub)], chain.termination[sub])
+    h = linear_fixed_point(chain.continuation[np.ix_(sub, sub)], chain.termination[sub])
     h_start = float(h[int(np.searchsorted(sub, chain.start))])
     return min(1.0, max(0.0, h_start))
 
@@ -263,7 +279,7 @@ def policy_expected_steps(
     _, chain = _prepare(dynamics, policy, p, max_states)
     if not _can_terminate(chain).all():
         return math.inf
-    n = _solve(chain.continuation, np.ones(chain.states.size, dtype=np.float64))
+    n = linear_fixed_point(chain.continuation, np.ones(chain.states.size, dtype=np.float64))
     return float(n[chain.start])
 
 
@@ -413,7 +429,7 @@ def _improve(
     """
     chain = _chain(tables, policy, states, max_states)
     values = np.full(tables.n_states, np.nan)
-    values[states] = _solve(gamma * chain.continuation, chain.reward)
+    values[states] = linear_fixed_point(gamma * chain.continuation, chain.reward)
     q = action_values(tables, values, gamma)[states]
     best = q.max(axis=1)
     current = policy[states]
