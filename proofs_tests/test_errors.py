@@ -1687,13 +1687,13 @@ REPRODUCE_CASES = [
     CliCase(
         "cli-reproduce-out-under-a-file",
         ("reproduce", "table2", "--out", "bad.txt/results", *QUICK),
-        f"{ERR}--out bad.txt/results: cannot write there (Not a directory)",
+        f"{ERR}--out bad.txt/results: bad.txt is a file, not a folder; --out names a folder (made if missing)",
         note="(`bad.txt` is a file)",
     ),
     CliCase(
         "cli-reproduce-out-is-a-file",
         ("reproduce", "table2", "--out", "bad.txt", *QUICK),
-        f"{ERR}--out bad.txt: cannot write there (File exists)",
+        f"{ERR}--out bad.txt: a file, not a folder; --out names a folder (made if missing)",
         note="(`bad.txt` is a file)",
     ),
 ]
@@ -1723,7 +1723,7 @@ REPRODUCE_CASES += [
     CliCase(
         "cli-reproduce-out-dev-null",
         ("reproduce", "table2", "--out", "/dev/null", *QUICK),
-        f"{ERR}--out /dev/null: cannot write there (File exists)",
+        f"{ERR}--out /dev/null: a file, not a folder; --out names a folder (made if missing)",
     ),
 ]  # fmt: skip
 SWEEP = ("sweep", "--episodes", "1", "--seeds", "1", "--jobs", "1")
@@ -1754,13 +1754,13 @@ SWEEP_CASES = [
     CliCase(
         "cli-sweep-out-is-a-file",
         (*SWEEP, "--out", "bad.txt"),
-        f"{ERR}--out bad.txt: cannot write there (File exists)",
+        f"{ERR}--out bad.txt: a file, not a folder; --out names a folder (made if missing)",
         note="(`bad.txt` is a file; checked before any trial runs)",
     ),
     CliCase(
         "cli-sweep-out-dev-null",
         (*SWEEP, "--out", "/dev/null"),
-        f"{ERR}--out /dev/null: cannot write there (File exists)",
+        f"{ERR}--out /dev/null: a file, not a folder; --out names a folder (made if missing)",
     ),
     CliCase(
         "cli-sweep-out-in-proc",
@@ -1804,7 +1804,7 @@ SWEEP_CASES = [
     CliCase(
         "cli-sweep-out-newline",
         (*SWEEP, "--out", "bad.txt/\nx"),
-        f"{ERR}--out 'bad.txt/\\nx': cannot write there (Not a directory)",
+        f"{ERR}--out 'bad.txt/\\nx': bad.txt is a file, not a folder; --out names a folder (made if missing)",
         note="(a newline in the name: quoted, so the message stays on one line)",
     ),
     CliCase(
@@ -1862,7 +1862,7 @@ VECTORS_CASES = [
     CliCase(
         "cli-vectors-out-is-a-file",
         ("vectors", "generate", "--out", "bad.txt"),
-        f"{ERR}--out bad.txt: cannot write there (File exists)",
+        f"{ERR}--out bad.txt: a file, not a folder; --out names a folder (made if missing)",
         note="(it used to be a FileExistsError traceback)",
     ),
 ]

@@ -466,8 +466,8 @@ def ensure_writable(folder: Path | str) -> Path:
         The folder as a path.
 
     Raises:
-        ParameterError: an empty name, a symbolic link to nothing, or the folder cannot be
-            created or written.
+        ParameterError: an empty name, a symbolic link to nothing, a file (or a path under
+            one), or the folder cannot be created or written.
     """
     if str(folder) == "":
         raise ParameterError("--out must name a folder, got ''")
@@ -478,6 +478,12 @@ def ensure_writable(folder: Path | str) -> Path:
             f"--out {shown}: a symbolic link to a folder that does not exist "
             f"({shown_path(os.readlink(folder))}); make that folder or choose another --out"
         )
+    for path in (folder, *folder.parents):
+        if path.exists() and not path.is_dir():
+            what = "a file" if path == folder else f"{shown_path(path)} is a file"
+            raise ParameterError(
+                f"--out {shown}: {what}, not a folder; --out names a folder (made if missing)"
+            )
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(dir=folder, prefix=".write-test.")
