@@ -1687,7 +1687,8 @@ REPRODUCE_CASES = [
     CliCase(
         "cli-reproduce-out-under-a-file",
         ("reproduce", "table2", "--out", "bad.txt/results", *QUICK),
-        f"{ERR}--out bad.txt/results: bad.txt is a file, not a folder; --out names a folder (made if missing)",
+        f"{ERR}--out bad.txt/results: bad.txt is a file, not a folder; --out names a folder "
+        "(made if missing)",
         note="(`bad.txt` is a file)",
     ),
     CliCase(
@@ -1804,7 +1805,8 @@ SWEEP_CASES = [
     CliCase(
         "cli-sweep-out-newline",
         (*SWEEP, "--out", "bad.txt/\nx"),
-        f"{ERR}--out 'bad.txt/\\nx': bad.txt is a file, not a folder; --out names a folder (made if missing)",
+        f"{ERR}--out 'bad.txt/\\nx': bad.txt is a file, not a folder; --out names a folder "
+        "(made if missing)",
         note="(a newline in the name: quoted, so the message stays on one line)",
     ),
     CliCase(
