@@ -87,6 +87,7 @@ def test_audit_subgoals_is_the_audit_of_any_form_of_world_and_subgoals() -> None
     assert by_name.verdicts() == direct.verdicts()
 
 
+@pytest.mark.slow
 def test_audit_takes_the_evidence_as_a_keyword() -> None:
     """evidence= is thresholds=Thresholds(evidence=...) (and sets the evidence of given
     thresholds); a value outside EVIDENCE is a ParameterError naming the valid ones."""
@@ -219,6 +220,7 @@ def test_at_horizon_reads_c_and_d_where_the_tables_do() -> None:
             trial.at_horizon(bad)  # type: ignore[arg-type]
 
 
+@pytest.mark.slow
 def test_print_trial_is_the_command_lines_summary(capsys: pytest.CaptureFixture[str]) -> None:
     """str(trial) is what `subgoal-rl learn` prints for the same trial; repr is one line."""
     from subgoal_rl.cli import main
@@ -259,6 +261,7 @@ def test_to_frame_without_pandas_says_how_to_get_it(monkeypatch: pytest.MonkeyPa
     assert trial.episode_columns()["d:key1"] == trial.d_of("key1").tolist()
 
 
+@pytest.mark.slow
 def test_at_horizon_is_what_a_table_row_reads() -> None:
     """A table row's d (Summary.at at the table's horizon) is the same trial's at_horizon()."""
     from subgoal_rl.experiments.reproduce import row_jobs

@@ -630,6 +630,7 @@ def test_validate_runs_table_2_on_a_tiny_budget() -> None:
 # --- the command line -----------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_cli_audit_writes_json_table_and_plots(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -650,6 +651,7 @@ def test_cli_audit_writes_json_table_and_plots(
     assert not list(out.glob("*.tmp"))
 
 
+@pytest.mark.slow
 def test_cli_audit_validate_no_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "val"
     argv = ["audit", "validate", "--seeds", "1", "--episodes", "20", "--out", str(out)]
@@ -678,6 +680,7 @@ def test_cli_audit_input_errors(
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_gymnasium_adapter_trials_function_plugs_in_and_agrees_with_the_grid() -> None:
     pytest.importorskip("gymnasium")
     from subgoal_rl.gym import adapter
@@ -706,6 +709,7 @@ def test_a_gymnasium_adapter_trials_function_plugs_in_and_agrees_with_the_grid()
     assert all(len(s.harm_share) == 2 for s in via_grid.subgoal_audits)
 
 
+@pytest.mark.slow
 def test_the_gymnasium_snippet_of_docs_audit_runs_as_written() -> None:
     """docs/audit.md, "Another environment": the Python block runs and its equality holds."""
     pytest.importorskip("gymnasium")

@@ -68,3 +68,25 @@ def test_the_default_audit_calls_a_useless_key_upstream_of_the_needed_one_harmfu
     assert report.thresholds.evidence == "combined"
     assert report.verdicts()["key2"] == "harmful"
     assert report.verdicts()["key1"] != "harmful"
+
+
+# --- the step-cost rows ------------------------------------------------------------------------
+
+
+def test_the_step_cost_rows_are_the_paper_rows_on_the_cost_maps_with_their_truth(
+    tmp_path: Path,
+) -> None:
+    from subgoal_rl.audit import bench
+    from subgoal_rl.graph import SubgoalGraph
+    from subgoal_rl.worlds import load_world
+
+    units = bench._units(bench.SPLITS["test"], tmp_path)
+    paper = [(u.task, u.world, u.graph) for u in units if u.family == bench.PAPER]
+    costly = [(u.task, u.world, u.graph) for u in units if u.family == bench.STEP_COST]
+    assert len(paper) == 20
+    assert costly == [(f"{t}-cost", f"{w}-cost", g) for t, w, g in paper]
+    for _, world, graph in paper:
+        parsed = SubgoalGraph.parse(graph)
+        plain = truth.graph_truth(load_world(world), parsed)
+        assert truth.graph_truth(load_world(f"{world}-cost"), parsed) == plain
+    assert bench.FAMILY_ORDER[-2:] == (bench.PAPER, bench.STEP_COST)

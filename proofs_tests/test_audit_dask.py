@@ -69,6 +69,7 @@ def _without_provenance(data: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in data.items() if k != "provenance"}
 
 
+@pytest.mark.slow
 def test_an_audit_on_the_cluster_is_the_local_one(cluster: Any) -> None:
     local = audit("gw2", GRAPH, seeds=2, episodes=EPISODES, engine="reference", workers=1)
     with distributed.Client(cluster) as client:
@@ -98,6 +99,7 @@ def test_an_audit_on_the_cluster_is_the_local_one(cluster: Any) -> None:
     assert _without_provenance(by_address.to_json()) == expected
 
 
+@pytest.mark.slow
 def test_the_audit_command_on_the_cluster_writes_the_local_report(
     cluster: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -121,6 +123,7 @@ def test_the_audit_command_on_the_cluster_writes_the_local_report(
         assert reports[0]["seeds"] == [0, 1]
 
 
+@pytest.mark.slow
 def test_validate_on_the_cluster_is_the_local_validation(cluster: Any) -> None:
     local = validate(1, horizon=20, tables=(TABLE2,), engine="reference", workers=1)
     seen: list[Job] = []

@@ -107,6 +107,7 @@ INTENT = {
 
 
 @pytest.mark.parametrize("family", tasks.FAMILIES)
+@pytest.mark.slow
 def test_every_generated_task_meets_its_familys_intent(family: str) -> None:
     """Generator seeds 0..9 and the test splits' 1000..1004 and 2000..2004: 20 per family."""
     test_seeds = (*bench.SPLITS["test-1"].task_seeds, *bench.SPLITS["test"].task_seeds)

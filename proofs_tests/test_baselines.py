@@ -226,6 +226,7 @@ def test_every_problem_has_its_detectors_and_structures() -> None:
         assert "correct" in problem.structures
 
 
+@pytest.mark.slow
 def test_report_tables_and_plots(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     todo = tasks(["taxi-paper"], [0, 1])
@@ -247,5 +248,6 @@ def test_detour_of_the_wrong_key_on_the_worlds() -> None:
     assert detours("gw1", 0) == {}
 
 
+@pytest.mark.slow
 def test_the_doorkey_corner_is_off_every_shortest_path_of_the_first_layouts() -> None:
     assert all(detours("doorkey5", seed)["corner"] > 0 for seed in range(3))

@@ -76,6 +76,7 @@ def failures(outcomes: list[harness.Outcome]) -> dict[str, str]:
 # --- the reference and the port pass everything ------------------------------------------------
 
 
+@pytest.mark.slow
 def test_reference_program_passes_every_case(records: list[dict[str, Any]]) -> None:
     program = harness.Subprocess(REFERENCE, timeout=600.0, cwd=REPO)
     try:
@@ -87,6 +88,7 @@ def test_reference_program_passes_every_case(records: list[dict[str, Any]]) -> N
 
 
 @pytest.mark.skipif(NODE is None, reason="node is not installed")
+@pytest.mark.slow
 def test_javascript_port_passes_every_case(records: list[dict[str, Any]]) -> None:
     program = harness.Subprocess(f"{NODE} ports/js/main.js", timeout=600.0, cwd=REPO)
     try:
@@ -719,6 +721,7 @@ def test_conformance_works_from_any_directory(
     assert capsys.readouterr().out.splitlines()[-1] == "10 passed, 0 failed"
 
 
+@pytest.mark.slow
 def test_vectors_check_elsewhere_says_where_it_looked(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -744,6 +747,7 @@ def test_random_mode_is_deterministic_and_covers_every_function() -> None:
     ]  # without a function of the extensions suite, the paper's random cases only
 
 
+@pytest.mark.slow
 def test_random_mode_passes_the_reference_and_catches_a_variant(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -763,6 +767,7 @@ def test_cli_random_mode(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 @pytest.mark.skipif(NODE is None, reason="node is not installed")
+@pytest.mark.slow
 def test_javascript_port_passes_random_cases() -> None:
     program = harness.Subprocess(f"{NODE} ports/js/main.js", timeout=600.0, cwd=REPO)
     try:
@@ -828,6 +833,7 @@ def test_output_that_is_not_utf8_fails_one_case_quickly(records: list[dict[str, 
     )
 
 
+@pytest.mark.slow
 def test_a_background_child_holding_stdout_does_not_hang(records: list[dict[str, Any]]) -> None:
     program = harness.Subprocess("sh -c 'sleep 300 & exit 0'", timeout=120.0)
     start = time.monotonic()
@@ -893,6 +899,7 @@ tagged = st.one_of(
 
 
 @given(st.one_of(json_values, tagged, st.lists(tagged, max_size=3)))
+@pytest.mark.slow
 def test_the_decoder_answers_or_raises_codec_error(value: Any) -> None:
     try:
         decoded = codec.decode(value)

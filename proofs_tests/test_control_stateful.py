@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 from hypothesis import event, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import (
@@ -341,6 +342,7 @@ class ControlMachine(RuleBasedStateMachine):
 
 
 TestControl = ControlMachine.TestCase
+TestControl.pytestmark = [pytest.mark.slow]
 TestControl.settings = settings(
     max_examples=max(10, settings.default.max_examples // 5), stateful_step_count=50
 )

@@ -155,6 +155,7 @@ def test_the_docstrings_roles_become_optional_autorefs() -> None:
     assert not raw, raw[:1]
 
 
+@pytest.mark.slow
 def test_the_built_site_has_no_dead_link_and_no_raw_role(tmp_path: Path) -> None:
     """``mkdocs build --strict`` (as .ci/run runs it), then tools.site_check: no dead link or
     anchor, no raw role, and every module of the package has its entry (an id) in the site."""

@@ -58,6 +58,7 @@ def assert_same_trial(a: Trial, b: Trial) -> None:
 
 
 @pytest.mark.parametrize(("engine", "path"), [("auto", "tabulated"), ("reference", "adapter")])
+@pytest.mark.slow
 def test_gw2_through_gymnasium_is_the_built_in_worlds_trial(engine: str, path: str) -> None:
     params: dict[str, Any] = {"seed": 3, "episodes": 40, "max_episodes": 400}
     grid = subgoal_rl.learn("gw2", GRAPH, **params)
@@ -89,6 +90,7 @@ def test_the_audit_on_gw2_through_gymnasium_is_the_built_in_worlds_audit() -> No
     ("problem", "subgoals"),
     [("taxi-paper", "depot -> pickup -> F"), ("gw2", "key2 -> key1 -> F")],
 )
+@pytest.mark.slow
 def test_the_problems_audit_on_the_tabulated_path_is_the_adapters(
     problem: str, subgoals: str
 ) -> None:
@@ -155,6 +157,7 @@ def _example() -> Any:
     return _module_of_file(str(EXAMPLE), EXAMPLE.stat().st_mtime_ns)
 
 
+@pytest.mark.slow
 def test_the_example_from_the_command_line_is_the_python_run(tmp_path: Path) -> None:
     module = _example()
     trial = subgoal_rl.learn(module.ENV_ID, "door -> button -> F", detectors=module.DETECTORS,
@@ -200,6 +203,7 @@ def _block(heading: str) -> str:
     return match.group(1)
 
 
+@pytest.mark.slow
 def test_the_top_level_example_of_the_docs_runs_as_written() -> None:
     namespace: dict[str, Any] = {}
     for heading in ("### Your own environment in one call", "### Your own environment at the top"):

@@ -2060,6 +2060,7 @@ def _learn_with_stdout(tmp_path: Path, stdout: IO[str] | None) -> subprocess.Com
 
 
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+@pytest.mark.slow
 def test_cli_stdout_full_is_one_line(tmp_path: Path) -> None:
     """stdout on ``/dev/full`` (every write fails with ENOSPC): exit 1, one line, no traceback."""
     with open("/dev/full", "w") as full:

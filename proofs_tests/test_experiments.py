@@ -99,6 +99,7 @@ def test_tables_cover_the_paper() -> None:
     assert {t.horizon for t in selected_tables("table2", horizon=7)} == {7}
 
 
+@pytest.mark.slow
 def test_run_tables_reads_d_at_the_horizon() -> None:
     table = selected_tables("table2", horizon=30)[0]
     (result,) = run_tables([table], [0, 1], engine="reference", max_episodes=30, workers=1)
@@ -244,6 +245,7 @@ def test_smoke_runs_say_so_and_c6_gives_numbers() -> None:
     assert "d read after episode 1000" in report.render_table(fake)
 
 
+@pytest.mark.slow
 def test_learn_runs_the_protocol_of_reproduce(capsys: pytest.CaptureFixture[str]) -> None:
     """`learn` defaults to the world's horizon and then goes on to the optimal path, as a table
     row does (`reproduce`'s jobs); every option's help names its default."""
@@ -290,6 +292,7 @@ def test_reproduce_help_explains_the_target_and_every_default(
     assert "(default 3, a smoke run" in " ".join(capsys.readouterr().out.split())
 
 
+@pytest.mark.slow
 def test_learn_out_writes_a_run_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`learn --out DIR`: episodes.csv (one row per episode, exact floats, pandas-readable),
     run.json (config, results, provenance) and summary.txt (the printed summary); an --out
@@ -335,6 +338,7 @@ def _csv_number(cell: str) -> float:
     return booleans[cell] if cell in booleans else float(cell)
 
 
+@pytest.mark.slow
 def test_learn_out_writes_tensorboard_scalars(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:

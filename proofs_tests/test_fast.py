@@ -183,6 +183,7 @@ LONG_RUNS = [
     LONG_RUNS,
     ids=[f"{w}-{s}-{c.episodes}-{c.control}-{c.selector}" for w, s, c, _ in LONG_RUNS],
 )
+@pytest.mark.slow
 def test_long_runs_on_builtin_worlds(
     world: str, subgoals: str, config: LearnConfig, flushed: tuple[int, ...]
 ) -> None:
@@ -197,6 +198,7 @@ def test_long_runs_on_builtin_worlds(
         assert 0.0 < got.c[first - 1, i] < 1e-300 if first > 0 else True
 
 
+@pytest.mark.slow
 def test_flush_regime_reaches_zero_weights_in_the_sums() -> None:
     # With c flushed, the zero terms of Eq. (5)(6) are still added: bit-identical, and the
     # trial goes on for hundreds of episodes after the flush.
@@ -443,6 +445,7 @@ def test_choose_numba_cache_falls_back_to_a_temporary_folder_with_a_notice(
     ]
 
 
+@pytest.mark.slow
 def test_the_compiled_engine_caches_outside_the_package(tmp_path: Path) -> None:
     """A fresh process compiles into $XDG_CACHE_HOME/subgoal_rl/numba, so nothing is written
     into an installed package (where pip's uninstall would leave it)."""

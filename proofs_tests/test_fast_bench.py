@@ -121,6 +121,7 @@ def test_run_with_keys_on_ten_keys_runs_the_chain() -> None:
     assert np.isfinite(result.q_sub).all()
 
 
+@pytest.mark.slow
 def test_bench_command_quick_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "bench.json"
     assert cli.main(["bench", "--quick", "--repeats", "1", "--no-c", "--json", str(out)]) == 0

@@ -77,6 +77,7 @@ CASES = [
 
 
 @pytest.mark.parametrize(("world", "subgoals", "seed", "episodes"), CASES)
+@pytest.mark.slow
 def test_adapter_on_registered_env_equals_reference_engine(
     world: str, subgoals: str, seed: int, episodes: int
 ) -> None:
@@ -88,6 +89,7 @@ def test_adapter_on_registered_env_equals_reference_engine(
     assert len(got.returns) == episodes
 
 
+@pytest.mark.slow
 def test_equality_covers_control_variants_and_epsilon_greedy() -> None:
     dyn = WORLDS["gw2"]
     graph = SubgoalGraph.parse("key1 -> key2 -> F")

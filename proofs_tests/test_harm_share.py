@@ -109,6 +109,7 @@ def test_the_counts_are_the_control_steps_decisions(case: TrialCase) -> None:
         assert not result.verdicts.any()
 
 
+@pytest.mark.slow
 def test_the_counts_on_gw2_separate_the_keys() -> None:
     """E-3 on Table 2's `key2 -> key1 -> F`, seed 0, 300 episodes: both keys are judged, and
     the wrong key2 is judged harmful in a larger share of its judgements than key1."""

@@ -126,6 +126,7 @@ def assert_one_line(outcomes: list[harness.Outcome]) -> None:
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 
 
+@pytest.mark.slow
 def test_yes_never_reads_and_writes_forever() -> None:
     outcomes, took, sub = run_hostile("yes", [record(k) for k in range(3)])
     assert took < BOUND
@@ -134,6 +135,7 @@ def test_yes_never_reads_and_writes_forever() -> None:
     assert_clean(sub)
 
 
+@pytest.mark.slow
 def test_cat_dev_zero_writes_one_endless_line() -> None:
     outcomes, took, sub = run_hostile("cat /dev/zero", [record(k) for k in range(3)])
     assert took < BOUND
@@ -145,6 +147,7 @@ def test_cat_dev_zero_writes_one_endless_line() -> None:
     assert_clean(sub)
 
 
+@pytest.mark.slow
 def test_a_program_that_neither_reads_nor_writes_is_stopped_in_time() -> None:
     big = {**record(), "input": {"x": "a" * 1_000_000}}  # more than a pipe holds
     outcomes, took, sub = run_hostile(program("import time; time.sleep(3600)"), [big, big])
@@ -203,6 +206,7 @@ def test_a_detached_orphan_without_the_token_is_found_by_tracking(tmp_path: Path
     assert_clean(sub, int(pid_file.read_text()))
 
 
+@pytest.mark.slow
 def test_a_detached_child_of_a_running_program_is_found_by_its_parent(tmp_path: Path) -> None:
     """A child in a new session without the token, its parent alive until close()."""
     pid_file = tmp_path / "child.pid"
@@ -307,6 +311,7 @@ def test_an_early_exit_is_noticed_and_reported_with_its_stderr() -> None:
     assert_clean(sub)
 
 
+@pytest.mark.slow
 def test_a_flood_of_stderr_neither_hangs_nor_fills_memory() -> None:
     outcomes, took, sub = run_hostile("sh -c 'yes flood >&2'", [record(0), record(1)])
     assert took < BOUND
@@ -382,6 +387,7 @@ def test_the_codec_keeps_the_floats_it_should() -> None:
     assert math.isnan(codec.parse_float("nan"))
 
 
+@pytest.mark.slow
 def test_the_cli_ends_a_hostile_program_with_one_line_per_case(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

@@ -248,6 +248,7 @@ def race(out: Path, betas: tuple[str, str]) -> bool:
     return codes == [0, 2]
 
 
+@pytest.mark.slow
 def test_two_sweeps_on_one_folder_never_mix(tmp_path: Path) -> None:
     """The attack of the issue, ROUNDS times: sweeps with betas 0.9 and 0.5 started together
     on a fresh folder. Each time the folder holds one run's whole set; a run that overlaps

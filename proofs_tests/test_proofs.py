@@ -115,6 +115,7 @@ def test_ci_claims_decide_in_a_small_fraction_of_the_timeout() -> None:
     assert not slow, f"mark these ci=False: {slow}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("claim", CI_CLAIMS, ids=[c.id for c in CI_CLAIMS])
 def test_ci_claims_hold(claim: claims.Claim) -> None:
     """Each claim marked for CI is decided again, and agrees with the register."""
@@ -146,6 +147,7 @@ def test_every_planted_wrong_encoding_was_refuted() -> None:
 CI_MUTANTS = [(c, name) for c in CI_CLAIMS for name in c.mutants]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("claim, name", CI_MUTANTS, ids=[f"{c.id}-{m}" for c, m in CI_MUTANTS])
 def test_ci_claims_refute_their_planted_wrong_encodings(claim: claims.Claim, name: str) -> None:
     """The query of each CI claim, rerun with a planted wrong encoding, finds it wrong."""

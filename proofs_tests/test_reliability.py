@@ -521,6 +521,7 @@ def _readable_by_nobody(*argv: str) -> bool:
 
 @pytest.mark.skipif(os.geteuid() != 0 or not Path("/usr/bin/setpriv").exists(),
                     reason="needs root and setpriv to run as another user")  # fmt: skip
+@pytest.mark.slow
 def test_numba_without_a_writable_cache_falls_back() -> None:
     """A user who can write neither the package's __pycache__ nor $HOME: the compiled engine
     still runs (cache in a temporary folder), with a one-line notice.

@@ -12,6 +12,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 ARGS = [
     "reproduce",
     "table2",
@@ -60,6 +62,7 @@ def _results(out: Path) -> tuple[Any, str, str]:
     return data, csv_rows, (out / "summary.txt").read_text()
 
 
+@pytest.mark.slow
 def test_kill_and_resume_gives_identical_results(tmp_path: Path) -> None:
     killed, clean = tmp_path / "killed", tmp_path / "clean"
     proc = subprocess.Popen(

@@ -181,6 +181,7 @@ def test_softmax_draw_is_monotone_in_u(
 
 
 @given(action_values, temperatures)
+@pytest.mark.slow
 def test_softmax_draw_frequencies_are_the_boltzmann_probabilities(
     values: list[float], temperature: float
 ) -> None:

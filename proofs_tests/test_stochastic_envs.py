@@ -206,6 +206,7 @@ def test_the_masked_world_keeps_the_keys_picked_so_far_in_its_mask(
     ("world", "text"),
     [("gw2", "key2 -> key1 -> F"), ("gw2two", "key1 -> F; key2 -> F"), ("gw3", "key1 -> F")],
 )
+@pytest.mark.slow
 def test_an_adapter_trial_under_slip_has_the_reference_trials_exact_value(
     world: str, text: str
 ) -> None:

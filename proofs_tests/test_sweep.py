@@ -183,6 +183,7 @@ def test_dask_needs_exactly_one_place(cluster: Any) -> None:
     assert main(["sweep", "--dask-workers", "0", "--seeds", "1", "--episodes", "1"]) == 2
 
 
+@pytest.mark.slow
 def test_reproduce_on_the_cluster_writes_the_local_results(
     cluster: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

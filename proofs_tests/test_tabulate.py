@@ -85,6 +85,7 @@ def test_identical_up_to_the_first_optimal_episode() -> None:
 
 
 @pytest.mark.parametrize("structure", ["wrong", "wrong-correct"])
+@pytest.mark.slow
 def test_gw2_wrong_subgoals_and_variants(structure: str) -> None:
     problem = PROBLEMS["gw2"]()
     for cfg in [
@@ -334,6 +335,7 @@ def test_messages_are_one_line_and_tables_check_their_config() -> None:
         compiled.run_tables(tables, graph, LearnConfig(max_steps=20, slip=0.1))
 
 
+@pytest.mark.slow
 def test_the_benchmark_of_the_tabulated_path_reports_its_ratios() -> None:
     from subgoal_rl.benchmark import tabulated
 

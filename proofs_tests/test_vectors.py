@@ -51,6 +51,7 @@ def records(built: dict[str, str]) -> list[dict[str, Any]]:
     return [case for suite in cases.SUITES for case in json.loads(built[f"{suite}.json"])["cases"]]
 
 
+@pytest.mark.slow
 def test_committed_vectors_are_not_stale(built: dict[str, str]) -> None:
     stale = generate.stale(VECTORS, built)
     assert not stale, f"stale vectors {stale}: run `subgoal-rl vectors generate` and commit"

@@ -39,6 +39,10 @@ HORIZONS: tuple[int, ...] = (200, 500, 1000, 2000)
 PAPER = "paper"
 """The family name of the Tables 2-5 rows."""
 
+STEP_COST = "step-cost"
+"""The family name of the Tables 2-5 rows on the worlds with a step cost (``gw2-cost`` ...:
+the same maps with ``!cost 0.01``, so the same shortest paths and the same truth)."""
+
 RULES: tuple[str, ...] = (*EVIDENCE, "never")
 """The rules scored: the audit's evidences (:data:`subgoal_rl.audit.rule.EVIDENCE`) and the
 trivial baseline that never says harmful."""
@@ -75,7 +79,7 @@ class Audited:
 
     Attributes:
         task: the task's name (``table2``... for the paper's rows).
-        family: the task's family, or :data:`PAPER`.
+        family: the task's family, :data:`PAPER` or :data:`STEP_COST`.
         world: the world's name or map path.
         graph: the graph text.
         horizon: the horizon.
@@ -129,6 +133,7 @@ def _units(split: Split, maps: Path) -> list[_Unit]:
     paths = write_maps(tasks, maps)
     units = [_Unit(t.name, t.family, paths[t.name], g) for t in tasks for g in t.graphs]
     units += [_Unit(name, PAPER, world, g) for name, world, g in paper_units()]
+    units += [_Unit(f"{name}-cost", STEP_COST, f"{w}-cost", g) for name, w, g in paper_units()]
     return units
 
 
@@ -226,8 +231,9 @@ def wilson(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[f
     return max(0.0, (centre - half) / scale), min(1.0, (centre + half) / scale)
 
 
-FAMILY_ORDER: tuple[str, ...] = (*FAMILIES, PAPER)
-"""The families in report order: the generated ones, then the paper's rows."""
+FAMILY_ORDER: tuple[str, ...] = (*FAMILIES, PAPER, STEP_COST)
+"""The families in report order: the generated ones, then the paper's rows, then those rows
+with a step cost."""
 
 
 @dataclass(frozen=True)
