@@ -329,7 +329,7 @@ def test_learn_out_writes_a_run_folder(tmp_path: Path, capsys: pytest.CaptureFix
     (tmp_path / "file").write_text("x", encoding="utf-8")
     assert main([*argv, "--out", str(tmp_path / "file")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--out" in err[0] and "cannot write there" in err[0]
+    assert len(err) == 1 and "--out" in err[0] and "a file, not a folder" in err[0]
 
 
 def _csv_number(cell: str) -> float:

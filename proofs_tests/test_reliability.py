@@ -318,8 +318,8 @@ def test_out_is_checked_before_any_trial(tmp_path: Path, monkeypatch: pytest.Mon
     (tmp_path / "f").write_text("x")
     code, _, err = run_cli(*SWEEP_ARGS, "--out", str(tmp_path / "f"))
     assert code == 2
-    assert err.splitlines() == [f"subgoal-rl: error: --out {tmp_path / 'f'}: cannot write there "
-                                "(File exists)"]  # fmt: skip
+    assert err.splitlines() == [f"subgoal-rl: error: --out {tmp_path / 'f'}: a file, not a "
+                                "folder; --out names a folder (made if missing)"]  # fmt: skip
 
 
 def test_sweep_progress_in_a_log_is_plain_lines(tmp_path: Path) -> None:
