@@ -602,3 +602,34 @@ def test_engine_run_refuses_wrong_config_types() -> None:
             LearnConfig(episodes=1, control=np.array(["on"])),  # type: ignore[arg-type]
             engine="reference",
         )
+
+
+@pytest.mark.parametrize(
+    ("done", "total", "elapsed", "shown"),
+    [
+        (0, 10, 5.0, ""),
+        (3, 10, 0.5, ""),
+        (3, 12, 2.0, ", 1.5 trials/s, about 6 s left"),
+        (12, 12, 4.0, ", 3 trials/s"),
+        (7320, 7320, 184.0, ", 39.8 trials/s"),
+        (732, 7320, 27.0, ", 27.1 trials/s, about 243 s left"),
+    ],
+)
+def test_progress_shows_the_rate_and_the_time_left(
+    done: int, total: int, elapsed: float, shown: str
+) -> None:
+    """The progress line's rate and time left (issue 28: "a rate and an ETA")."""
+    from subgoal_rl.trials.progress import pace
+
+    assert pace(done, total, elapsed) == shown
+
+
+def test_a_progress_line_in_a_log_ends_with_its_rate(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from subgoal_rl.trials import progress
+
+    clock = iter([100.0, 104.0])
+    monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
+    progress.ProgressLine("audit")(2, 8)
+    assert capsys.readouterr().err == "audit: 2/8 trials done, 4 s, 0.5 trials/s, about 12 s left\n"

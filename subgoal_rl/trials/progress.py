@@ -16,9 +16,23 @@ def end_line() -> None:
         _open[0] = False
 
 
+def pace(done: int, total: int, elapsed: float) -> str:
+    """The rate and the time left of a batch, as ``", 27.1 trials/s, about 243 s left"``.
+
+    Empty before the first second or the first finished trial (no rate to speak of); without
+    the time left once the batch is done. The time left assumes the rate so far holds.
+    """
+    if elapsed < 1.0 or done <= 0:
+        return ""
+    rate = done / elapsed
+    left = "" if done >= total else f", about {(total - done) / rate:.0f} s left"
+    return f", {rate:.3g} trials/s{left}"
+
+
 class ProgressLine:
     """Progress of a batch of trials: one status line on stderr, rewritten in place (``\\r``)
-    on a terminal; elsewhere (a log file, a pipe) plain lines, one at every tenth of the batch.
+    on a terminal; elsewhere (a log file, a pipe) plain lines, one at every tenth of the batch;
+    each with the trials done, the seconds so far, the rate and the time left (:func:`pace`).
     Call it with (done, total)."""
 
     def __init__(self, label: str) -> None:
@@ -31,7 +45,8 @@ class ProgressLine:
     def __call__(self, done: int, total: int) -> None:
         """Report that ``done`` of ``total`` trials are finished."""
         elapsed = time.monotonic() - self.start
-        line = f"{self.label}: {done}/{total} trials done, {elapsed:.0f} s"
+        counts = f"{self.label}: {done}/{total} trials done"
+        line = f"{counts}, {elapsed:.0f} s{pace(done, total, elapsed)}"
         if self.tty:
             finished = done == total
             print(f"\r{line}", end="\n" if finished else "", file=sys.stderr, flush=True)
