@@ -253,6 +253,21 @@ def test_to_frame_is_one_row_per_episode() -> None:
     assert frame["c:key1"].tolist() == trial.c_of("key1").tolist()
 
 
+def test_an_audit_to_frame_is_one_row_per_subgoal_and_seed() -> None:
+    """AuditReport.to_frame (issue 28): tidy rows of the per-seed evidence and verdicts."""
+    pytest.importorskip("pandas")
+    report = subgoal_rl.audit_subgoals("gw2", "key1 -> key2 -> F", seeds=3, episodes=60)
+    frame = report.to_frame()
+    assert len(frame) == 2 * 3 and frame["seed"].tolist() == [0, 1, 2, 0, 1, 2]
+    for sub in report.subgoal_audits:
+        rows = frame[frame["subgoal"] == sub.name]
+        assert rows["d"].tolist() == list(sub.d_final)
+        assert rows["label"].tolist() == list(sub.labels)
+        assert rows["effect"].tolist() == list(sub.effect)
+        assert set(rows["verdict"]) == {sub.verdict}
+    assert report.seed_rows()[0]["subgoal"] == "key1"
+
+
 def test_to_frame_without_pandas_says_how_to_get_it(monkeypatch: pytest.MonkeyPatch) -> None:
     trial = subgoal_rl.learn("gw2", "key1 -> F", **QUICK)
     monkeypatch.setitem(sys.modules, "pandas", None)  # makes `import pandas` fail

@@ -222,6 +222,22 @@ def test_csvs_load_with_plain_pandas_read_csv(tmp_path: Path) -> None:
     assert len(d_wrong) > 0 and (d_wrong.value == d_wrong.d_b).all()
 
 
+def test_table_frame_is_the_long_csv_read_back(tmp_path: Path) -> None:
+    """report.table_frame: the tidy long table as a DataFrame, equal to the long CSV read back
+    (issue 28: results that export as researchers expect)."""
+    pd = pytest.importorskip("pandas")
+    result = _table2_result()
+    frame = report.table_frame(result)
+    (tmp_path / "t_long.csv").write_text(report.table_long_csv(result), encoding="utf-8")
+    read = pd.read_csv(tmp_path / "t_long.csv", keep_default_na=False, na_values=[""])
+    assert list(frame.columns) == list(report.LONG_COLUMNS) and len(frame) == len(read)
+    values = pd.to_numeric(frame["value"])
+    assert values.isna().tolist() == read["value"].isna().tolist()
+    assert (values.dropna() == read["value"].dropna()).all()
+    for column in ("table", "row", "measure", "role", "subgoal"):
+        assert frame[column].fillna("").tolist() == read[column].fillna("").tolist()
+
+
 def test_report_links_only_the_figures_written() -> None:
     """report.md links a PNG only when it was written, and says so when none were."""
     result = _table2_result()

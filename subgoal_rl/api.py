@@ -17,7 +17,6 @@ a :class:`Trial` and an :class:`~subgoal_rl.audit.report.AuditReport`.
 
 from __future__ import annotations
 
-import importlib
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -25,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 from subgoal_rl import engine as engines
+from subgoal_rl import records
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.engine import Subgoals, World, as_dynamics, as_graph
 from subgoal_rl.errors import ParameterError
@@ -245,14 +245,11 @@ class Trial:
         Raises:
             ModuleNotFoundError: pandas is not installed (it is optional).
         """
-        try:
-            pandas = importlib.import_module("pandas")
-        except ModuleNotFoundError:
-            raise ModuleNotFoundError(
-                "Trial.to_frame needs pandas, which is not installed: pip install pandas "
-                "(or the extra test); Trial.episode_columns() gives the same columns as lists"
-            ) from None
-        frame = pandas.DataFrame(self.episode_columns())
+        frame = records.data_frame(
+            "Trial.to_frame",
+            self.episode_columns(),
+            instead="Trial.episode_columns() gives the same columns as lists",
+        )
         return frame.astype({"greedy_length": "Int64"})
 
     def __str__(self) -> str:

@@ -102,3 +102,32 @@ def _decode(hint: Any, value: Any) -> Any:
     if origin is dict:
         return {k: _decode(args[1], v) for k, v in value.items()} if args else dict(value)
     return value
+
+
+def data_frame(
+    owner: str, rows: Any, columns: typing.Sequence[str] | None = None, instead: str = ""
+) -> Any:
+    """A pandas DataFrame of ``rows`` (pandas is optional: imported here, when asked for).
+
+    Args:
+        owner: the method asking, as ``"Trial.to_frame"``, named in the error.
+        rows: what ``pandas.DataFrame`` takes: a dict of columns, or a list of rows.
+        columns: the column names of a list of rows.
+        instead: what gives the same data without pandas, added to the error.
+
+    Returns:
+        The DataFrame.
+
+    Raises:
+        ModuleNotFoundError: pandas is not installed.
+    """
+    import importlib
+
+    try:
+        pandas = importlib.import_module("pandas")
+    except ModuleNotFoundError:
+        raise ModuleNotFoundError(
+            f"{owner} needs pandas, which is not installed: pip install pandas (or the extra "
+            f"test){'; ' + instead if instead else ''}"
+        ) from None
+    return pandas.DataFrame(rows, columns=columns)

@@ -175,6 +175,44 @@ class AuditReport:
         data["subgoal_audits"] = [s.to_json() for s in self.subgoal_audits]
         return data
 
+    def seed_rows(self) -> list[dict[str, Any]]:
+        """One dict per (subgoal, seed), in graph and seed order: the rows of :meth:`to_frame`.
+
+        Keys: ``subgoal``, ``seed``, ``d`` (d_i at the horizon), ``decayed``,
+        ``optimal_without``, ``effect``, ``label`` (the seed's verdict), ``harm_share`` and
+        ``detour`` (None where not measured), and ``verdict``, the verdict over the seeds.
+        """
+        rows = []
+        for sub in self.subgoal_audits:
+            for k, seed in enumerate(self.seeds):
+                rows.append(
+                    {
+                        "subgoal": sub.name,
+                        "seed": seed,
+                        "d": sub.d_final[k],
+                        "decayed": sub.decayed[k],
+                        "optimal_without": sub.optimal_without[k],
+                        "effect": sub.effect[k],
+                        "label": sub.labels[k],
+                        "harm_share": sub.harm_share[k] if sub.harm_share else None,
+                        "detour": sub.detour[k] if sub.detour else None,
+                        "verdict": sub.verdict,
+                    }
+                )
+        return rows
+
+    def to_frame(self) -> Any:
+        """The audit as a pandas DataFrame, one row per (subgoal, seed) (:meth:`seed_rows`).
+
+        Raises:
+            ModuleNotFoundError: pandas is not installed (it is optional).
+        """
+        return records.data_frame(
+            "AuditReport.to_frame",
+            self.seed_rows(),
+            instead="AuditReport.seed_rows() gives the same rows as dicts",
+        )
+
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> AuditReport:
         """The inverse of :meth:`to_json`."""

@@ -8,6 +8,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from subgoal_rl import records
 from subgoal_rl.experiments.claims import FULL_SEEDS
 from subgoal_rl.experiments.reproduce import RowResult, TableResult, seed_counts
 from subgoal_rl.experiments.stats import Stat
@@ -246,21 +247,39 @@ def table_long_csv(result: TableResult) -> str:
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(LONG_COLUMNS)
+    for *head, value in table_long_rows(result):
+        shown = "" if value is None else repr(value) if head[4] == "d" else value
+        writer.writerow([*head, shown])
+    return out.getvalue()
+
+
+def table_long_rows(result: TableResult) -> list[tuple[Any, ...]]:
+    """The rows of :func:`table_long_csv` as values (None where never reached), its columns
+    :data:`LONG_COLUMNS`; ``role`` and ``subgoal`` are ``""`` but for ``d``."""
+    rows: list[tuple[Any, ...]] = []
     t = result.table
     for row in result.rows:
         roles = dict(row.row.roles)
         d_values = {role: row.d_of(role) for role in t.role_names if role in roles}
         for k, (seed, s) in enumerate(zip(row.seeds, row.summaries, strict=True)):
-            head = [t.name, row.row.label, row.row.subgoals, seed]
-            for measure in LONG_MEASURES:
-                value = getattr(s, measure)
-                writer.writerow([*head, measure, "", "", "" if value is None else value])
-            for role, values in d_values.items():
-                value = values[k]
-                writer.writerow(
-                    [*head, "d", role, roles[role], "" if value is None else repr(value)]
-                )
-    return out.getvalue()
+            head = (t.name, row.row.label, row.row.subgoals, seed)
+            rows += [(*head, measure, "", "", getattr(s, measure)) for measure in LONG_MEASURES]
+            rows += [(*head, "d", role, roles[role], v[k]) for role, v in d_values.items()]
+    return rows
+
+
+def table_frame(result: TableResult) -> Any:
+    """The table in tidy long format as a pandas DataFrame (:func:`table_long_rows`).
+
+    Raises:
+        ModuleNotFoundError: pandas is not installed (it is optional).
+    """
+    return records.data_frame(
+        "table_frame",
+        table_long_rows(result),
+        LONG_COLUMNS,
+        instead="table_long_rows() gives the same rows as tuples",
+    )
 
 
 def smoke_note(seeds: int) -> str:
