@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import secrets
 import shlex
 import subprocess
 import sys
@@ -400,23 +401,42 @@ def test_the_cli_ends_a_hostile_program_with_one_line_per_case(
     assert problems and all("the response is not JSON" in line for line in problems)
 
 
+RUN_VARIABLE = "SUBGOAL_RL_TEST_RUN"
+"""Set to a fresh token in this test process's environment, so that the processes its
+harnesses start carry it and those of another test run on the machine (a second CI) do not."""
+
+
 def every_carrier() -> set[int]:
-    """The live processes started by any harness (their environment has TREE_VARIABLE)."""
+    """The live processes started by a harness of this test run (their environment has
+    TREE_VARIABLE, and RUN_VARIABLE with this run's token)."""
     found = set()
+    run = f"\0{RUN_VARIABLE}={os.environ[RUN_VARIABLE]}\0".encode()
     for name in os.listdir("/proc"):
         if not name.isdigit():
             continue
         try:
-            env = Path(f"/proc/{name}/environ").read_bytes()
+            env = b"\0" + Path(f"/proc/{name}/environ").read_bytes()
         except OSError:
             continue
-        if f"\0{harness.TREE_VARIABLE}=".encode() in b"\0" + env and alive(int(name)):
+        if f"\0{harness.TREE_VARIABLE}=".encode() in env and run in env and alive(int(name)):
             found.add(int(name))
     return found
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _this_run() -> Iterator[None]:
+    """Mark the processes this module's tests start (:data:`RUN_VARIABLE`)."""
+    previous = os.environ.get(RUN_VARIABLE)
+    os.environ[RUN_VARIABLE] = secrets.token_hex(8)
+    yield
+    if previous is None:
+        del os.environ[RUN_VARIABLE]
+    else:
+        os.environ[RUN_VARIABLE] = previous
+
+
 @pytest.fixture(autouse=True)
-def _no_leftovers() -> Iterator[None]:
+def _no_leftovers(_this_run: None) -> Iterator[None]:
     """No test here leaves a process started by a harness running."""
     before = every_carrier()
     yield
