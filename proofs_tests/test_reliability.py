@@ -372,6 +372,14 @@ LONG_REPRODUCE = [
 """A reproduce run with two workers busy for far longer than any test waits."""
 
 
+def _interruptible() -> None:
+    """In the child before exec: SIGINT as a terminal gives it (default), whatever this test
+    process inherited. A shell starts a background job (``.ci/run &``) with SIGINT ignored,
+    every child inherits that, and a Python started so never sees Ctrl-C: the Ctrl-C test
+    then waited its 120 s in such a run."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @contextlib.contextmanager
 def reproduce_with_workers(tmp_path: Path) -> Iterator[tuple[subprocess.Popen[str], set[int]]]:
     """A long reproduce in a session of its own, once its two workers run; on leaving, only
@@ -379,7 +387,7 @@ def reproduce_with_workers(tmp_path: Path) -> Iterator[tuple[subprocess.Popen[st
     proc = subprocess.Popen(
         [*LONG_REPRODUCE, "--out", str(tmp_path / "out")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-        cwd=tmp_path,
+        cwd=tmp_path, preexec_fn=_interruptible,
     )  # fmt: skip
     workers: set[int] = set()
     try:
