@@ -621,6 +621,7 @@ def test_engine_run_refuses_wrong_config_types() -> None:
         (12, 12, 4.0, ", 3 trials/s"),
         (7320, 7320, 184.0, ", 39.8 trials/s"),
         (732, 7320, 27.0, ", 27.1 trials/s, about 243 s left"),
+        (5000, 9000, 2.0, ", 2500 trials/s, about 2 s left"),
     ],
 )
 def test_progress_shows_the_rate_and_the_time_left(
@@ -641,3 +642,23 @@ def test_a_progress_line_in_a_log_ends_with_its_rate(
     monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
     progress.ProgressLine("audit")(2, 8)
     assert capsys.readouterr().err == "audit: 2/8 trials done, 4 s, 0.5 trials/s, about 12 s left\n"
+
+
+def test_a_shorter_progress_line_on_a_terminal_blanks_the_longer_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from subgoal_rl.trials import progress
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    err = Terminal()
+    monkeypatch.setattr(sys, "stderr", err)
+    clock = iter([0.0, 20.0, 21.0])
+    monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
+    line = progress.ProgressLine("x")
+    line(1, 1000)  # "x: 1/1000 trials done, 20 s, 0.05 trials/s, about 19980 s left"
+    line(999, 1000)  # shorter: "..., about 0 s left", padded to the first line's width
+    first, second = err.getvalue().split("\r")[1:]
+    assert len(second) == len(first) and second.rstrip().endswith("about 0 s left")

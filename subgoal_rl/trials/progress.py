@@ -25,8 +25,9 @@ def pace(done: int, total: int, elapsed: float) -> str:
     if elapsed < 1.0 or done <= 0:
         return ""
     rate = done / elapsed
+    shown = f"{rate:.3g}" if rate < 1000 else f"{rate:.0f}"
     left = "" if done >= total else f", about {(total - done) / rate:.0f} s left"
-    return f", {rate:.3g} trials/s{left}"
+    return f", {shown} trials/s{left}"
 
 
 class ProgressLine:
@@ -41,6 +42,7 @@ class ProgressLine:
         self.start = time.monotonic()
         self.tty = sys.stderr.isatty()
         self.last_decile = -1
+        self.width = 0
 
     def __call__(self, done: int, total: int) -> None:
         """Report that ``done`` of ``total`` trials are finished."""
@@ -49,7 +51,9 @@ class ProgressLine:
         line = f"{counts}, {elapsed:.0f} s{pace(done, total, elapsed)}"
         if self.tty:
             finished = done == total
-            print(f"\r{line}", end="\n" if finished else "", file=sys.stderr, flush=True)
+            padded = line.ljust(self.width)  # a shorter line blanks the end of the last one
+            self.width = len(line)
+            print(f"\r{padded}", end="\n" if finished else "", file=sys.stderr, flush=True)
             _open[0] = not finished
         elif done * 10 // total != self.last_decile or done == total:
             self.last_decile = done * 10 // total
