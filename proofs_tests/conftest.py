@@ -10,8 +10,11 @@ properties run a fraction of the profile's examples through :func:`budget`, neve
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile("dev", max_examples=100, deadline=None)
@@ -52,3 +55,19 @@ def budget(fraction: float) -> settings:
 DATA = Path(__file__).parent / "data"
 GOLDEN = DATA / "golden"
 REPO = Path(__file__).parent.parent
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[Any]:
+    """A two-worker Dask cluster in this process, on the loopback interface only (the tests of
+    Dask in ``test_sweep.py`` and ``test_audit_dask.py``; skipped without distributed)."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+    ) as local:
+        yield local

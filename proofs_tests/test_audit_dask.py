@@ -41,20 +41,6 @@ MAP = """\
 """A map file: key 1 opens the door to the goal."""
 
 
-@pytest.fixture(scope="module")
-def cluster() -> Iterator[Any]:
-    """A two-worker Dask cluster in this process, on the loopback interface only."""
-    with distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=False,
-        protocol="tcp",
-        host="127.0.0.1",
-        dashboard_address="127.0.0.1:0",
-    ) as local:
-        yield local
-
-
 def _counting(backend: Backend, seen: list[Job]) -> Backend:
     """``backend``, keeping every job it is given in ``seen``."""
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import csv
 import json
-from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -41,20 +40,6 @@ SWEEP = Sweep(
     seeds=(0, 1),
     base=LearnConfig(episodes=25),
 )
-
-
-@pytest.fixture(scope="module")
-def cluster() -> Iterator[Any]:
-    """A two-worker Dask cluster in this process, on the loopback interface only."""
-    with distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=False,
-        protocol="tcp",
-        host="127.0.0.1",
-        dashboard_address="127.0.0.1:0",
-    ) as local:
-        yield local
 
 
 @pytest.fixture(scope="module")
