@@ -192,7 +192,6 @@ def test_the_command_line_refuses_env_options_without_env() -> None:
     from subgoal_rl.cli import main
 
     assert main(["learn", "--world", "gw2", "--detectors", "x:Y", "--episodes", "1"]) == 2
-    assert main(["learn", "--env", "subgoal_rl/GW2-v0", "--out", "o", "--episodes", "1"]) == 2
 
 
 def _block(heading: str) -> str:

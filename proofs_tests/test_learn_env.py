@@ -6,6 +6,8 @@ run as written: its asserts are the test.
 
 from __future__ import annotations
 
+import csv
+import json
 import pickle
 import re
 from operator import itemgetter
@@ -166,3 +168,41 @@ def test_detectors_are_loaded_from_a_module_or_a_file(
     bad.write_text("def (:\n")
     with pytest.raises(ParameterError, match="cannot load"):
         load_detectors(f"{bad}:X")
+
+
+def test_learn_env_out_writes_the_run_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`learn --env ID --out DIR` writes the run folder a world run writes: episodes.csv (the
+    --json trial's values), run.json (the env, the path, the detectors' spec, the results and
+    a provenance without a world hash) and summary.txt (the printed summary)."""
+    from subgoal_rl.cli import main
+
+    path = tmp_path / "my_detectors.py"
+    path.write_text(
+        "from subgoal_rl.gym.detectors import InfoKey\nDETECTORS = {'key1': InfoKey('picked', 1)}\n"
+    )
+    argv = ["learn", "--env", "subgoal_rl/GW2-v0", "--detectors", f"{path}:DETECTORS"]
+    argv += ["--subgoals", "key1 -> F", "--seed", "2", "--episodes", "6", "--max-episodes", "6"]
+    assert main([*argv, "--json"]) == 0
+    expected = json.loads(capsys.readouterr().out)
+    run = tmp_path / "run"
+    assert main([*argv, "--out", str(run)]) == 0
+    captured = capsys.readouterr()
+    assert (run / "summary.txt").read_text(encoding="utf-8") == captured.out
+    assert captured.out.startswith("env subgoal_rl/GW2-v0 (tabulated), subgoals key1 -> F")
+    with (run / "episodes.csv").open(encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["d:key1"]) for r in rows] == [d[0] for d in expected["d"]]
+    assert [r["greedy_length"] or None for r in rows] == [
+        None if v is None else str(v) for v in expected["greedy_lengths"]
+    ]
+    record = json.loads((run / "run.json").read_text(encoding="utf-8"))
+    assert record["env"] == "subgoal_rl/GW2-v0" and "world" not in record
+    assert record["path"] == record["engine"] == "tabulated"
+    assert record["detectors"] == f"{path}:DETECTORS" and record["state_key"] is None
+    assert record["config"]["seed"] == 2 and record["results"]["steps"] == expected["steps"]
+    assert record["results"]["horizon"]["d"]["key1"] == expected["d"][5][0]
+    provenance = record["provenance"]
+    assert provenance["seeds"] == [2] and provenance["engines"] == ["tabulated"]
+    assert provenance["parameters"][0]["episodes"] == 6 and provenance["world_sha256"] == {}

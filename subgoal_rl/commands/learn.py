@@ -7,6 +7,7 @@ import csv
 import io
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,6 @@ from subgoal_rl.commands.options import (
     parse_floats,
 )
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import PRESETS
 from subgoal_rl.loop import Episodes
 from subgoal_rl.paper import MAX_EPISODES
@@ -138,21 +138,27 @@ def episodes_csv(trial: Trial) -> str:
     return out.getvalue()
 
 
-def run_files(trial: Trial, job: Job, folder: Path) -> dict[Path, bytes]:
+def run_files(trial: Trial, job: Job, folder: Path, env: EnvRun | None = None) -> dict[Path, bytes]:
     """The files of a run folder (``learn --out``), by path.
 
     Args:
         trial: the trial.
-        job: the trial as a job (world as given, graph text, config, engine name).
+        job: the trial as a job (world as given, or the env's id; graph text, config, engine
+            name).
         folder: the run folder.
+        env: on a Gymnasium environment, what else determines the trial (None: a world run).
 
     Returns:
         ``episodes.csv``, ``run.json`` and ``summary.txt``.
     """
     reading = trial.at_horizon()
     described = job.describe()
-    record = {
-        "world": trial.world,
+    where: dict[str, Any] = {"world": trial.world}
+    if env is not None:
+        where = {"env": trial.world, "path": trial.path, "detectors": env.detectors,
+                 "state_key": env.state_key}  # fmt: skip
+        described["engine"] = trial.path
+    record = where | {
         "subgoals": trial.graph.to_text(),
         "engine": described["engine"],
         "config": described["config"],
@@ -165,7 +171,7 @@ def run_files(trial: Trial, job: Job, folder: Path) -> dict[Path, bytes]:
             "horizon": {"episode": reading.episode, "c": reading.c, "d": reading.d},
             "final": {"c": trial.final("c"), "d": trial.final("d")},
         },
-        "provenance": store.provenance([job]),
+        "provenance": store.provenance([job]) if env is None else env_provenance(described),
     }
     return {
         folder / "episodes.csv": episodes_csv(trial).encode("utf-8"),
@@ -174,12 +180,37 @@ def run_files(trial: Trial, job: Job, folder: Path) -> dict[Path, bytes]:
     }
 
 
+@dataclass(frozen=True)
+class EnvRun:
+    """What determines a ``learn --env`` trial beyond its job: ``--detectors`` and
+    ``--state-key`` as given (None: not given)."""
+
+    detectors: str | None
+    state_key: str | None
+
+
+def env_provenance(described: dict[str, Any]) -> dict[str, Any]:
+    """The provenance of an env run: a world run's fields, of this one trial, with no world
+    hash (an environment has no map text; its id is in the record).
+
+    Args:
+        described: the job's description (:meth:`Job.describe`), its engine the path run.
+
+    Returns:
+        The provenance (:func:`~subgoal_rl.trials.store.provenance`'s keys).
+    """
+    config = described["config"]
+    return store.provenance([]) | {
+        "engines": [described["engine"]],
+        "seeds": [config["seed"]],
+        "parameters": [config | {"seed": None}],
+    }
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the trial and print it (and write its run folder with ``--out``)."""
     check_at_least(args, 1, "max_episodes")
     env_options = env_options_of(args)
-    if args.env is not None and args.out is not None:
-        raise ParameterError("--out writes the run folder of a --world run; not with --env")
     folder = None if args.out is None else store.ensure_writable(args.out)
     dynamics = None if args.env is not None else load_world(args.world)
     graph = engine.as_graph(args.subgoals)
@@ -203,9 +234,10 @@ def run(args: argparse.Namespace) -> int:
         trial = Trial(dynamics.grid.name, graph, config, result)
     board: Path | None = None
     if folder is not None:
-        job = Job(args.world, graph.to_text(), config, args.engine)
+        job = Job(args.env or args.world, graph.to_text(), config, args.engine)
+        env = None if args.env is None else EnvRun(args.detectors, args.state_key)
         try:
-            store.atomic_write_many(run_files(trial, job, folder))
+            store.atomic_write_many(run_files(trial, job, folder, env))
             board = tensorboard.write_scalars(trial, folder)
         except OSError as exc:
             raise store.cannot_write(folder, exc) from None
