@@ -493,6 +493,30 @@ def _verdicts_count_unjudged(mp: pytest.MonkeyPatch) -> None:
     mp.setattr(loop, "control_step", counted)
 
 
+def _outcome_as(mp: pytest.MonkeyPatch, inclusive: bool, listed: bool) -> None:
+    # (E-2.3) with u <= S_k for u < S_k, or the last listed outcome as the fallback.
+    honest = rng.outcome_draw
+
+    def draw(probabilities: Any, u: Any, *, check: bool = True) -> int:
+        honest(probabilities, u, check=check)  # the same checks
+        total = 0.0
+        for k, p in enumerate(probabilities):
+            total += p
+            if (u <= total) if inclusive else (u < total):
+                return k
+        return len(probabilities) - 1 if listed else honest(probabilities, u)
+
+    mp.setattr(rng, "outcome_draw", draw)
+
+
+def _outcome_draw_inclusive(mp: pytest.MonkeyPatch) -> None:
+    _outcome_as(mp, inclusive=True, listed=False)
+
+
+def _outcome_fallback_listed(mp: pytest.MonkeyPatch) -> None:
+    _outcome_as(mp, inclusive=False, listed=True)
+
+
 BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "highest-index-ties": _highest_index_ties,
     "preconditions-skipped": _preconditions_skipped,
@@ -522,6 +546,8 @@ BREAK: dict[str, Callable[[pytest.MonkeyPatch], None]] = {
     "slip-thresholds-inclusive": _slip_thresholds_inclusive,
     "slip-threshold-sum": _slip_threshold_sum,
     "slip-interval-low": _slip_interval_low,
+    "outcome-draw-inclusive": _outcome_draw_inclusive,
+    "outcome-fallback-listed": _outcome_fallback_listed,
     "share-unjudged-zero": _share_unjudged_zero,
     "verdicts-count-unjudged": _verdicts_count_unjudged,
 }

@@ -35,6 +35,7 @@ EQUATIONS: tuple[str, ...] = (
     "E-1.4",
     "E-2.1",
     "E-2.2",
+    "E-2.3",
     "E-3.1",
 )
 """The paper's Eqs. (3)-(16), then the equations of the extensions (``spec/extensions.md``)."""

@@ -128,10 +128,9 @@ def test_env_options_are_refused_with_a_grid_world() -> None:
         subgoal_rl.learn("subgoal_rl/GW2-v0", GRAPH, episodes=1)
 
 
-def test_frozenlake_gets_the_tabulators_line_not_a_map_error() -> None:
+def test_frozenlake_runs_on_the_tabulated_path_not_a_map_error() -> None:
     env = gymnasium.make("FrozenLake-v1")
-    with pytest.raises(ParameterError, match=r"^cannot tabulate 'FrozenLake-v1': it is stoch"):
-        subgoal_rl.learn(env, "none", episodes=2)
+    assert subgoal_rl.learn(env, "none", episodes=2).path == "tabulated"  # its P, E-2.3
     trial = subgoal_rl.learn(env, "none", engine="reference", optimal_length=None, episodes=2)
     assert trial.path == "adapter" and trial.episodes == 2 and trial.first_optimal is None
     assert not any(trial.episode_columns()["optimal"])

@@ -25,7 +25,7 @@ from subgoal_rl.gym import adapter
 from subgoal_rl.gym.adapter import shortest_episode
 from subgoal_rl.gym.detectors import Becomes, Enters, InfoKey
 from subgoal_rl.gym.learn_env import choose_path, graph_detectors, learn_env, load_detectors
-from subgoal_rl.gym.problems import PROBLEMS
+from subgoal_rl.gym.problems import PROBLEMS, HolesTruncate
 
 from .conftest import REPO
 
@@ -131,13 +131,14 @@ def test_the_tabulated_path_without_numba_is_an_error(monkeypatch: pytest.Monkey
 
 
 def test_an_env_that_cannot_be_tabulated_is_an_error_unless_the_adapter_is_asked() -> None:
-    env_id = "FrozenLake-v1"
     detectors = {"east": Enters(7)}
     cfg = LearnConfig(seed=0, episodes=3)
-    with pytest.raises(ParameterError, match=r"it is stochastic \(its transition table P has 3"):
-        learn_env(env_id, "east -> F", detectors, cfg)
-    trial = learn_env(env_id, "east -> F", detectors, cfg, path="adapter")
+    with pytest.raises(ParameterError, match=r"it is stochastic and wrapped in HolesTruncate"):
+        learn_env(HolesTruncate(gymnasium.make("FrozenLake-v1")), "east -> F", detectors, cfg)
+    env = HolesTruncate(gymnasium.make("FrozenLake-v1"))
+    trial = learn_env(env, "east -> F", detectors, cfg, path="adapter")
     assert trial.path == "adapter" and trial.result.episodes == 3
+    assert learn_env("FrozenLake-v1", "east -> F", detectors, cfg).path == "tabulated"
     with pytest.raises(ParameterError, match="no Gymnasium environment 'NoSuchEnv-v0'"):
         learn_env("NoSuchEnv-v0", "east -> F", detectors, cfg)
 

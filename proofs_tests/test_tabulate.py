@@ -26,7 +26,7 @@ from subgoal_rl.gym import ENV_IDS, GridWorldEnv, adapter, compiled
 from subgoal_rl.gym.adapter import AdapterResult
 from subgoal_rl.gym.detectors import Enters
 from subgoal_rl.gym.envs import key_detectors
-from subgoal_rl.gym.problems import PROBLEMS, Problem
+from subgoal_rl.gym.problems import PROBLEMS, HolesTruncate, Problem
 from subgoal_rl.gym.tabulate import UNEXPLORED, shortest_length, tabulate, time_limit
 from subgoal_rl.worlds import BUILTIN, Dynamics, load_world
 
@@ -263,9 +263,14 @@ def _learn(env: Any, **kwargs: Any) -> AdapterResult:
     return compiled.learn(env, graph, detectors, LearnConfig(seed=0, episodes=2), **kwargs)
 
 
-def test_a_stochastic_transition_table_is_refused() -> None:
-    env = gymnasium.make("FrozenLake-v1", is_slippery=True)
-    with pytest.raises(ParameterError, match=r"cannot tabulate 'FrozenLake-v1': it is stochastic"):
+def test_a_stochastic_transition_table_behind_a_wrapper_is_refused() -> None:
+    """A stochastic P is tabulated (``test_stochastic_tables.py``) unless a wrapper other than
+    gymnasium.make's may change what it says."""
+    env = HolesTruncate(gymnasium.make("FrozenLake-v1", is_slippery=True))
+    with pytest.raises(
+        ParameterError,
+        match=r"cannot tabulate 'FrozenLake-v1': it is stochastic and wrapped in HolesTruncate",
+    ):
         _learn(env)
 
 

@@ -101,12 +101,12 @@ def test_every_interpretation_is_exercised(records: list[dict[str, Any]]) -> Non
 def test_the_extensions_suite_holds_e1(records: list[dict[str, Any]]) -> None:
     """E-1's cases: the three functions of (E-1.2)-(E-1.4), control steps under every
     judgement, trials under every extension with Q_F in the tables, and none elsewhere
-    (E-2's ``slipped_action`` and slip trials, and E-3's ``harm_share``, are in this suite
-    too)."""
+    (E-2's ``slipped_action``, ``outcome_draw`` and slip trials, and E-3's ``harm_share``, are
+    in this suite too)."""
     ext = [r for r in records if r["manifest"]["suite"] == "extensions"]
     assert {r["manifest"]["function"] for r in ext} == {
         "goal_q_tilde", "informed_preconditions_hold", "moved_preconditions_hold",
-        "control_step", "trial", "slipped_action", "harm_share",
+        "control_step", "trial", "slipped_action", "outcome_draw", "harm_share",
     }  # fmt: skip
     steps = [codec.decode(r["input"]) for r in ext if r["manifest"]["function"] == "control_step"]
     assert {s["judgement"] for s in steps} >= {"paper", "goal", "informed", "moved"}

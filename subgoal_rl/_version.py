@@ -3,5 +3,5 @@
 __version__ = "0.1.0"
 """The version of this package (``pyproject.toml`` reads it from here)."""
 
-SPEC_VERSION = "0.6.0"
+SPEC_VERSION = "0.7.0"
 """The version of ``spec/`` that this code implements; test vectors carry it."""

@@ -1,4 +1,5 @@
-"""Randomness a port can reproduce bit for bit: splitmix64, its uniforms, the softmax draw."""
+"""Randomness a port can reproduce bit for bit: splitmix64, its uniforms, the softmax draw
+and the outcome draw of a stochastic transition table (E-2.3)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import math
 from collections.abc import Sequence
 
 from subgoal_rl import validate
-from subgoal_rl.errors import ParameterError
+from subgoal_rl.errors import ArrayError, ParameterError
 
 MASK64 = (1 << 64) - 1
 GOLDEN_GAMMA = 0x9E3779B97F4A7C15
@@ -164,3 +165,55 @@ def epsilon_greedy_draw(
         if values[a] > values[best]:
             best = a
     return best
+
+
+def outcome_probabilities(probabilities: Sequence[float]) -> list[float]:
+    """The probabilities of an outcome draw as Python floats, checked (N-7).
+
+    Raises:
+        ArrayError: not a non-empty 1-d list of finite numbers, one outside [0, 1], or none
+            positive.
+    """
+    p = [float(x) for x in validate.values("probabilities", probabilities, 1)]
+    for k, x in enumerate(p):
+        if not 0.0 <= x <= 1.0:
+            raise ArrayError(f"probabilities must lie in [0.0, 1.0], got {x!r} at index {k}")
+    if not any(x > 0.0 for x in p):
+        raise ArrayError(f"probabilities must hold a positive one, got {p!r}")
+    return p
+
+
+def outcome_draw(probabilities: Sequence[float], u: float, *, check: bool = True) -> int:
+    """The outcome of a stochastic transition drawn with one uniform, Eq. (E-2.3).
+
+    S_0 = p_0, S_k = fl(S_{k-1} + p_k), the running sums in the order the outcomes are
+    listed; the result is the lowest k with u < S_k (strict), or, if there is none (the sum
+    rounds to at most u), the last k with p_k > 0. An outcome of probability 0 is never
+    drawn: it leaves the sum as it is, so u < S_k would have held one outcome earlier.
+
+    Args:
+        probabilities: p_0 .. p_{K-1} of the K >= 1 outcomes, in their listed order, each in
+            [0, 1], at least one positive; their sum is not checked.
+        u: a uniform in [0, 1).
+        check: validate the arguments (N-7).
+
+    Returns:
+        The index k of the drawn outcome, with p_k > 0.
+
+    Raises:
+        ArrayError: ``probabilities`` empty, not 1-d, not finite, one outside [0, 1], or none
+            positive (with ``check``).
+        ParameterError: ``u`` not in [0, 1) (with ``check``).
+    """
+    if check:
+        probabilities = outcome_probabilities(probabilities)
+        u = uniform_value(u)
+    total = 0.0
+    last = 0
+    for k, p in enumerate(probabilities):
+        total += p
+        if u < total:
+            return k
+        if p > 0.0:
+            last = k
+    return last

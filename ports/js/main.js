@@ -5,7 +5,7 @@ import * as eq from "./equations.js";
 import { controlStep } from "./control.js";
 import * as ext from "./extensions.js";
 import { SubgoalGraph } from "./graph.js";
-import { SplitMix64, epsilonGreedyDraw, softmaxDraw, toUniform } from "./rng.js";
+import { SplitMix64, epsilonGreedyDraw, outcomeDraw, softmaxDraw, toUniform } from "./rng.js";
 import { buildDynamics, parseMap } from "./worlds.js";
 import { Table, greedyRollout, runTrial, seedValue } from "./learner.js";
 
@@ -180,6 +180,7 @@ const HANDLERS = {
   informed_preconditions_hold: (i) => ext.informedPreconditionsHold(i.q_i, i.q_f_tilde_i),
   moved_preconditions_hold: (i) => ext.movedPreconditionsHold(i.q_i, i.q_tilde_i),
   slipped_action: (i) => ext.slippedAction(i.action, i.p, i.u),
+  outcome_draw: (i) => outcomeDraw(i.probabilities, i.u),
   harm_share: (i) => {
     const h = ext.harmShare(i.redundant, i.harmful);
     return h === null ? null : f(h);

@@ -1,6 +1,7 @@
-// Randomness reproducible bit for bit (spec/randomness.md, I-11, I-15).
+// Randomness reproducible bit for bit (spec/randomness.md, I-11, I-15), and the outcome draw of
+// a stochastic transition table (spec/extensions.md, E-2.3).
 import { exp } from "./exp.js";
-import { argmax, checkTemperature, interval, max, vector } from "./equations.js";
+import { ArrayError, argmax, checkTemperature, interval, max, vector } from "./equations.js";
 
 const MASK = (1n << 64n) - 1n;
 
@@ -62,4 +63,27 @@ export function epsilonGreedyDraw(values, epsilon, u, check = true) {
   }
   const n = values.length;
   return u < epsilon ? Math.min(n - 1, Math.floor((u / epsilon) * n)) : argmax(values);
+}
+
+/**
+ * Eq. (E-2.3): the lowest k with u < S_k, S_k = fl(S_{k-1} + p_k) the running sums in listed
+ * order; if there is none, the last k with p_k > 0. An outcome of probability 0 is never drawn.
+ */
+export function outcomeDraw(probabilities, u, check = true) {
+  if (check) {
+    vector("probabilities", probabilities);
+    if (!probabilities.every((p) => p >= 0 && p <= 1)) {
+      throw new ArrayError("probabilities must lie in [0, 1]");
+    }
+    if (!probabilities.some((p) => p > 0)) throw new ArrayError("probabilities must hold a positive one");
+    checkUniform(u);
+  }
+  let total = 0;
+  let last = 0;
+  for (let k = 0; k < probabilities.length; k++) {
+    total += probabilities[k];
+    if (u < total) return k;
+    if (probabilities[k] > 0) last = k;
+  }
+  return last;
 }

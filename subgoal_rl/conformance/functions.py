@@ -15,6 +15,7 @@ import numpy as np
 
 from subgoal_rl import equations as eq
 from subgoal_rl import extensions as ext
+from subgoal_rl import rng
 from subgoal_rl.config import LearnConfig, default_delta
 from subgoal_rl.conformance.codec import U64, Runs
 from subgoal_rl.control import control_step
@@ -353,6 +354,11 @@ def slipped_action(inp: Input) -> int:
     return slip.slipped_action(inp["action"], inp["p"], inp["u"])
 
 
+def outcome_draw(inp: Input) -> int:
+    """Eq. (E-2.3): ``{probabilities, u}``, the outcome drawn."""
+    return rng.outcome_draw(inp["probabilities"], inp["u"])
+
+
 def harm_share(inp: Input) -> float | None:
     """Eq. (E-3.1): ``{redundant, harmful}``, the share of harmful verdicts (null: none)."""
     return ext.harm_share(
@@ -387,6 +393,7 @@ HANDLERS: dict[str, Handler] = {
     "informed_preconditions_hold": informed_preconditions_hold,
     "moved_preconditions_hold": moved_preconditions_hold,
     "slipped_action": slipped_action,
+    "outcome_draw": outcome_draw,
     "harm_share": harm_share,
 }
 """The function name of a request -> its handler."""

@@ -355,6 +355,27 @@ def _slipped_action(rnd: Rnd) -> Input:
     return {"action": rnd.randint(0, 3), "p": p, "u": u}
 
 
+def _outcome_draw(rnd: Rnd) -> Input:
+    """Eq. (E-2.3): rows with zeros and FrozenLake's thirds; u often at a running sum or one
+    ulp below it; now and then one fault (a row with no positive probability, u = 1)."""
+    probabilities = [
+        rnd.choice([0.0, 0.1, 0.5, 1.0, 1.0 / 3.0, rnd.random(), rnd.random()])
+        for _ in range(rnd.randint(1, 6))
+    ]
+    if not any(p > 0.0 for p in probabilities) and rnd.random() < 0.8:
+        probabilities[rnd.randrange(len(probabilities))] = 0.25
+    sums, total = [], 0.0
+    for p in probabilities:
+        total += p
+        sums.append(total)
+    u = rnd.choice([uniform(rnd), uniform(rnd), *sums, 1.0 - 2.0**-53, 0.0])
+    if (rnd.random() < 0.3 and u > 0.0) or u >= 1.0:
+        u = math.nextafter(u, 0.0)
+    if rnd.random() < 0.03 and any(p > 0.0 for p in probabilities):
+        u = 1.0
+    return {"probabilities": probabilities, "u": u}
+
+
 EXTENDED: dict[str, Callable[[Rnd, Input], Input]] = {
     "control_step": _with_judgement,
     "trial": _with_extension,
@@ -404,6 +425,7 @@ GENERATORS: dict[str, Callable[[Rnd], Input]] = {
     },
     "moved_preconditions_hold": _pair,
     "slipped_action": _slipped_action,
+    "outcome_draw": _outcome_draw,
     "harm_share": _harm_share,
 }
 """One input generator per function of the vectors."""

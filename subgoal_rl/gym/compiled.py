@@ -13,6 +13,8 @@ into one-row buffers (copies change no bit); the Q updates in its order; Q_A by
 :func:`_composite_at`, ``_composite`` read through the row maps (copying the rows for it
 ran gw2 at 0.48 of the fast engine's speed instead of 0.64); the softmax draw of its step
 loop (:func:`_softmax`).
+On a stochastic table each learning step draws its outcome with a second uniform by the outcome
+draw of E-2.3 (:func:`_outcome`, the inlined copy of :func:`subgoal_rl.rng.outcome_draw`).
 What the adapter adds is here too: a reward that depends on the step number (Minigrid's),
 truncation, several subgoals achieved on one transition, the real return of each episode and
 the shaping bonus.
@@ -64,10 +66,11 @@ from subgoal_rl.gym.tabulate import (
     UNEXPLORED,
     EnvTables,
     shortest_length,
+    stochastic_p,
     tabulate,
 )
 from subgoal_rl.loop import Progress, Transition, subgoal_walk
-from subgoal_rl.rng import MASK64
+from subgoal_rl.rng import MASK64, SplitMix64, outcome_draw
 from subgoal_rl.validate import FloatArray, IntArray
 
 BoolArray = npt.NDArray[np.bool_]
@@ -156,6 +159,7 @@ def _visit(
 @_jit_inline
 def _greedy_length(
     world: World,
+    drawn: Drawn,
     q: FloatArray,
     q_sub: FloatArray,
     buffers: Buffers,
@@ -163,10 +167,13 @@ def _greedy_length(
     mark: int,
     start: int,
     horizon: int,
+    stochastic: bool,
 ) -> int:
     """The greedy walk of :func:`subgoal_rl.loop.greedy_walk`; -1 when it fails (I-12).
 
-    ``seen[s] == mark`` marks the states of this walk (a new ``mark`` for every walk).
+    ``seen[s] == mark`` marks the states of this walk (a new ``mark`` for every walk). On a
+    stochastic table the outcomes are drawn by (E-2.3) with the rollout's own generator,
+    seeded with ``drawn[6][0]`` at the start of every walk.
     """
     nxt, term, trunc, q_row, x_row, mask = (
         world[0],
@@ -177,16 +184,25 @@ def _greedy_length(
         world[10],
     )
     v, w = buffers[0], buffers[2]
+    probability, o_next, o_term = drawn[0], drawn[1], drawn[3]
+    state = drawn[6][0]
     s = start
     seen[s] = mark
     for t in range(1, horizon + 1):
         _composite_at(v, q, q_sub, w, s, q_row, x_row, mask)
         a = _argmax(v)
-        if term[s, a]:
-            return t
-        if trunc[s, a]:
-            return -1
-        s = nxt[s, a]
+        if stochastic:
+            state, u = _splitmix64(state)
+            k = _outcome(probability[s, a], u)
+            if o_term[s, a, k]:
+                return t
+            s = o_next[s, a, k]
+        else:
+            if term[s, a]:
+                return t
+            if trunc[s, a]:
+                return -1
+            s = nxt[s, a]
         if seen[s] == mark:
             return -1
         seen[s] = mark
@@ -214,6 +230,21 @@ def _softmax(v: FloatArray, scratch: FloatArray, temperature: float, u: float) -
     return n_actions - 1
 
 
+@_jit_inline
+def _outcome(probability: FloatArray, u: float) -> int:
+    """The outcome draw of :func:`subgoal_rl.rng.outcome_draw` (E-2.3) on one padded row."""
+    total = 0.0
+    last = 0
+    for k in range(probability.shape[0]):
+        p = probability[k]
+        total += p
+        if u < total:
+            return k
+        if p > 0.0:
+            last = k
+    return last
+
+
 World = tuple[
     IntArray, FloatArray, BoolArray, FloatArray, FloatArray, BoolArray, BoolArray, IntArray,
     IntArray, IntArray, IntArray,
@@ -221,6 +252,12 @@ World = tuple[
 """The kernel's tables: next state, reward, timed, step reward, shaping bonus, terminated,
 truncated, hits (each (S, A) but the step reward), then Q's row, x's row and the mask of each
 state."""
+Drawn = tuple[
+    FloatArray, IntArray, FloatArray, BoolArray, IntArray, FloatArray, npt.NDArray[np.uint64]
+]
+"""A stochastic table's outcomes (:class:`~subgoal_rl.gym.tabulate.Outcomes`): probability,
+next state, reward, terminated, hits and shaping bonus, each (S, A, K), and the seed of the
+greedy rollout's generator; (1, 1, 1) zeros on a deterministic table."""
 Learnt = tuple[
     FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, npt.NDArray[np.uint64],
     IntArray, IntArray, IntArray, IntArray, IntArray, IntArray,
@@ -237,9 +274,9 @@ def _learn_step(
     s: int,
     a: int,
     r: float,
-    nxt: IntArray,
-    term: BoolArray,
-    hits: IntArray,
+    s2: int,
+    done: bool,
+    h: int,
     q_row: IntArray,
     x_row: IntArray,
     mask: IntArray,
@@ -249,18 +286,17 @@ def _learn_step(
     fparams: FloatArray,
     goal: bool,
 ) -> None:
-    """Steps 3-4 of :func:`subgoal_rl.loop.run_episodes` at (s, a), learnt reward ``r``.
+    """Steps 3-4 of :func:`subgoal_rl.loop.run_episodes` at (s, a), learnt reward ``r``, next
+    state ``s2``, terminal ``done`` and the subgoals ``h`` first achieved.
 
     Arrays are passed one by one, not in tuples: per step, taking an array out of a tuple
     costs numba a reference count increment and decrement.
     """
     alpha, gamma = fparams[0], fparams[1]
-    s2 = nxt[s, a]
-    done = term[s, a]
     qr, qr2 = q_row[s], q_row[s2]
     target = r if done else r + gamma * _row_max(q, qr2)  # (3)
     q[qr, a] = q[qr, a] + alpha * (target - q[qr, a])
-    base, base2, m, m2, h = 2 * x_row[s], 2 * x_row[s2], mask[s], mask[s2], hits[s, a]
+    base, base2, m, m2 = 2 * x_row[s], 2 * x_row[s2], mask[s], mask[s2]
     for i in range(q_sub.shape[0]):  # (4), i ascending, virtual reward I-2
         ri, ri2 = base + (m >> i & 1), base2 + (m2 >> i & 1)
         ri_reward = 1.0 if h >> i & 1 else 0.0
@@ -275,6 +311,7 @@ def _learn_step(
 @_jit_inline
 def _episode(
     world: World,
+    drawn: Drawn,
     ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
     fparams: FloatArray,
     iparams: IntArray,
@@ -282,7 +319,11 @@ def _episode(
     buffers: Buffers,
     state: np.uint64,
 ) -> tuple[np.uint64, int, float]:
-    """One learning episode (steps 1-5 until it ends); returns (rng state, steps, return)."""
+    """One learning episode (steps 1-5 until it ends); returns (rng state, steps, return).
+
+    On a stochastic table (``iparams[11]``) the outcome of (s_t, a_t) is drawn with U', the
+    next uniform after a_t's (E-2.3).
+    """
     nxt, real, timed, step_reward, bonus, term, trunc, hits, q_row, x_row, mask = world
     q, q_sub, q_f, c, d = learnt[0], learnt[1], learnt[2], learnt[3], learnt[4]
     q_order, sub_order, added, tally = learnt[8], learnt[9], learnt[10], learnt[11]
@@ -291,6 +332,10 @@ def _episode(
     temperature, beta, epsilon = fparams[2], fparams[3], fparams[4]
     softmax, update_c, update_d = iparams[5] != 0, iparams[6] != 0, iparams[7] != 0
     controlled, goal, shaping = iparams[8] != 0, iparams[9] != 0, iparams[10] != 0
+    stochastic = iparams[11] != 0
+    probability, o_next, o_real, o_term, o_hits, o_bonus = (
+        drawn[0], drawn[1], drawn[2], drawn[3], drawn[4], drawn[5]
+    )  # fmt: skip
     s = iparams[0]
     _visit(s, q_row, x_row, mask, q_order, sub_order, added)
     total = 0.0
@@ -299,12 +344,19 @@ def _episode(
         _composite_at(v, q, q_sub, w, s, q_row, x_row, mask)  # Q_A(s_t, .), Eq. (5)
         state, u = _splitmix64(state)
         a = _softmax(v, scratch, temperature, u) if softmax else _epsilon_greedy_draw(v, epsilon, u)
-        s2 = nxt[s, a]
+        if stochastic:  # U' after U, the outcome of (E-2.3)
+            state, u = _splitmix64(state)
+            k = _outcome(probability[s, a], u)
+            s2, r_real, done, h = o_next[s, a, k], o_real[s, a, k], o_term[s, a, k], o_hits[s, a, k]
+            ended = done
+            r = r_real + o_bonus[s, a, k] if shaping else r_real
+        else:
+            s2, done, h, ended = nxt[s, a], term[s, a], hits[s, a], term[s, a] or trunc[s, a]
+            r_real = step_reward[t] if timed[s, a] else real[s, a]
+            r = r_real + bonus[s, a] if shaping else r_real  # shaping: r + F
         _visit(s2, q_row, x_row, mask, q_order, sub_order, added)
-        r_real = step_reward[t] if timed[s, a] else real[s, a]
         total += r_real
-        r = r_real + bonus[s, a] if shaping else r_real  # shaping: r + F
-        _learn_step(s, a, r, nxt, term, hits, q_row, x_row, mask, q, q_sub, q_f, fparams, goal)
+        _learn_step(s, a, r, s2, done, h, q_row, x_row, mask, q, q_sub, q_f, fparams, goal)
         if controlled:  # the control at s_t (I-7), on copies of the updated rows
             _gather(s, q, q_sub, q_row, x_row, mask, gq, gsub)
             if goal:
@@ -313,7 +365,6 @@ def _episode(
             _control(0, gf if goal else gq, gsub, c, d, w, order, ds_ptr, ds_idx, beta, delta,
                      update_c, update_d, scratch, tally)  # fmt: skip
         steps += 1
-        ended = term[s, a] or trunc[s, a]
         s = s2
         if ended:
             break
@@ -323,6 +374,7 @@ def _episode(
 @_jit_inline
 def _chunk(
     world: World,
+    drawn: Drawn,
     ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
     fparams: FloatArray,
     iparams: IntArray,
@@ -333,7 +385,8 @@ def _chunk(
 
     The loop of :func:`subgoal_rl.loop.run_episodes` on tables. ``fparams`` = (alpha, gamma,
     temperature, beta, epsilon); ``iparams`` = (start, optimal_length (-1: unknown), horizon,
-    episodes, max_episodes, softmax, update_c, update_d, controlled, goal, shaping); ``out`` =
+    episodes, max_episodes, softmax, update_c, update_d, controlled, goal, shaping,
+    stochastic); ``out`` =
     c and d after each episode, its greedy length (-1: failed) and its real return.
     """
     q, q_sub, c, d, rng, counters, seen = (
@@ -352,14 +405,16 @@ def _chunk(
     while ran < c_hist.shape[0] and (
         episode < iparams[3] or (first_optimal < 0 and episode < iparams[4])
     ):
-        state, steps, total = _episode(world, ctrl, fparams, iparams, learnt, buffers, state)
+        state, steps, total = _episode(world, drawn, ctrl, fparams, iparams, learnt, buffers,
+                                       state)  # fmt: skip
         counters[1] += steps
         episode += 1
         for i in range(n):
             c_hist[ran, i] = c[i]
             d_hist[ran, i] = d[i]
         returns[ran] = total
-        length = _greedy_length(world, q, q_sub, buffers, seen, episode, start, horizon)
+        length = _greedy_length(world, drawn, q, q_sub, buffers, seen, episode, start, horizon,
+                                iparams[11] != 0)  # fmt: skip
         lengths[ran] = length
         if length >= 0 and first_arrival < 0:
             first_arrival = episode
@@ -392,6 +447,7 @@ def _entry(helpers: str) -> Callable[..., int]:
     @_jit
     def run_table_episodes(
         world: World,
+        drawn: Drawn,
         ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
         fparams: FloatArray,
         iparams: IntArray,
@@ -400,7 +456,7 @@ def _entry(helpers: str) -> Callable[..., int]:
     ) -> int:
         if helpers == "":  # never true; it makes ``helpers`` part of the cache key
             return 0
-        return _chunk(world, ctrl, fparams, iparams, learnt, out)
+        return _chunk(world, drawn, ctrl, fparams, iparams, learnt, out)
 
     return run_table_episodes
 
@@ -421,8 +477,11 @@ def run_tables(
     optimal_length: int | None = None,
     shaping: bool = False,
     progress: Callable[[int], None] | None = None,
+    rollout_seed: int | None = None,
 ) -> AdapterResult:
     """Run one trial of :func:`subgoal_rl.gym.adapter.learn` on an environment's tables.
+
+    A stochastic table's outcomes are drawn by Eq. (E-2.3) (``spec/extensions.md``).
 
     Args:
         tables: the tables of the environment (:func:`subgoal_rl.gym.tabulate.tabulate`),
@@ -432,9 +491,10 @@ def run_tables(
         optimal_length: as in :func:`subgoal_rl.gym.adapter.learn`.
         shaping: the shaping baseline instead of the controlled method.
         progress: called with the 1-based episode number after each episode (in chunks).
+        rollout_seed: the greedy rollouts' seed on a stochastic table (default: the trial's).
 
     Returns:
-        The adapter's result, bit for bit.
+        The adapter's result, bit for bit on a deterministic table.
 
     Raises:
         ParameterError: invalid parameters; a reference-only extension or slip; a horizon
@@ -445,6 +505,7 @@ def run_tables(
     horizon = _check(tables, graph, cfg, optimal_length)
     n = 0 if shaping else graph.n
     world = _world(tables, cfg.gamma, shaping)
+    drawn = _drawn(tables, cfg.gamma, shaping, cfg.seed if rollout_seed is None else rollout_seed)
     ds_ptr, ds_idx = (
         downstream_arrays(graph) if n else (np.zeros(1, np.int64), np.zeros(0, np.int64))
     )
@@ -468,6 +529,7 @@ def run_tables(
             n > 0 and cfg.controlled,
             cfg.learns_goal,
             shaping,
+            tables.outcomes is not None,
         ],
         dtype=np.int64,
     )
@@ -478,7 +540,7 @@ def run_tables(
     while (size := min(chunk, cfg.max_episodes - int(counters[0]))) > 0:
         out = (np.empty((size, n)), np.empty((size, n)), np.empty(size, np.int64), np.empty(size))
         done_before = int(counters[0])
-        ran = _run_table_episodes(world, ctrl, fparams, iparams, learnt, out)
+        ran = _run_table_episodes(world, drawn, ctrl, fparams, iparams, learnt, out)
         for part, array in zip(parts, out, strict=True):
             part.append(array[:ran])
         if progress is not None:
@@ -497,13 +559,33 @@ def _world(tables: EnvTables, gamma: float, shaping: bool) -> World:
         np.ascontiguousarray(tables.reward),
         np.ascontiguousarray(tables.timed),
         np.ascontiguousarray(tables.step_reward),
-        _bonus(tables, gamma) if shaping else np.zeros((1, 1)),
+        _bonus(tables, gamma, tables.hits, tables.terminated) if shaping else np.zeros((1, 1)),
         np.ascontiguousarray(tables.terminated),
         np.ascontiguousarray(tables.truncated),
         np.ascontiguousarray(tables.hits),
         q_row,
         np.ascontiguousarray(tables.x_row),
         np.ascontiguousarray(tables.mask),
+    )
+
+
+def _drawn(tables: EnvTables, gamma: float, shaping: bool, rollout_seed: int) -> Drawn:
+    """The kernel's outcome tables of ``tables`` ((1, 1, 1) zeros on a deterministic one)."""
+    seed = np.array([rollout_seed & MASK64], dtype=np.uint64)
+    out = tables.outcomes
+    if out is None:
+        zeros = np.zeros((1, 1, 1))
+        ints, flags = np.zeros((1, 1, 1), np.int64), np.zeros((1, 1, 1), np.bool_)
+        return zeros, ints, zeros, flags, ints, zeros, seed
+    bonus = _bonus(tables, gamma, out.hits, out.terminated) if shaping else np.zeros((1, 1, 1))
+    return (
+        np.ascontiguousarray(out.probability),
+        np.ascontiguousarray(out.next_state),
+        np.ascontiguousarray(out.reward),
+        np.ascontiguousarray(out.terminated),
+        np.ascontiguousarray(out.hits),
+        bonus,
+        seed,
     )
 
 
@@ -566,14 +648,13 @@ def _in_order(order: IntArray) -> IntArray:
     return rows
 
 
-def _bonus(tables: EnvTables, gamma: float) -> FloatArray:
-    """The shaping bonus F of every transition (:func:`subgoal_rl.gym.adapter.shaping_bonus`)."""
-    out = np.zeros(tables.next_state.shape)
-    for s in range(tables.n_states):
-        m = int(tables.mask[s])
-        for j in range(len(tables.actions)):
-            h, done = int(tables.hits[s, j]), bool(tables.terminated[s, j])
-            out[s, j] = shaping_bonus(m, m | h, done, gamma)
+def _bonus(tables: EnvTables, gamma: float, hits: IntArray, terminated: BoolArray) -> FloatArray:
+    """The shaping bonus F (:func:`subgoal_rl.gym.adapter.shaping_bonus`) of every transition
+    whose ``hits`` and ``terminated`` are given: shape (S, A), or (S, A, K) for the outcomes."""
+    out = np.zeros(hits.shape)
+    for index in np.ndindex(*hits.shape):
+        m = int(tables.mask[index[0]])
+        out[index] = shaping_bonus(m, m | int(hits[index]), bool(terminated[index]), gamma)
     return out
 
 
@@ -629,9 +710,13 @@ def learn(
     episode on the tables, :func:`~subgoal_rl.gym.tabulate.shortest_length`); so is the
     result, bit for bit, on a deterministic environment.
 
+    On a stochastic ``P`` (:func:`~subgoal_rl.gym.tabulate.stochastic_p`) the trial samples it
+    by Eq. (E-2.3), with the reset seed as the greedy rollouts' seed (:func:`run_tables`).
+
     Raises:
         ParameterError: as the adapter, or the environment cannot be tabulated (the message
-            names why), or the config needs the adapter (slip) or the reference engine.
+            names why), or the config needs the adapter (slip) or the reference engine, or a
+            ``state_key`` with a stochastic ``P``.
         GraphError: detectors that do not match the graph's subgoals.
     """
     cfg = config.checked(graph)
@@ -639,47 +724,65 @@ def learn(
     key = tabular_key(env, state_key)
     acts = action_list(env, actions)
     seed = cfg.seed if reset_seed is None else reset_seed
+    if state_key is not None and stochastic_p(env) is not None:
+        raise ParameterError(
+            "a stochastic transition table P is tabulated with x = its state: state_key is "
+            "not applied to it; leave it out, or use the adapter"
+        )
     tables = tabulate(env, graph.subgoals, detect, key, acts, seed, cfg.max_steps, max_states)
     optimum = shortest_length(tables) if optimal_length == "shortest" else optimal_length
-    result = run_tables(
-        tables, graph, cfg, optimal_length=optimum, shaping=shaping, progress=progress
-    )
-    return replace(result, walks=table_walks(tables, result, cfg.max_steps))
+    result = run_tables(tables, graph, cfg, optimal_length=optimum, shaping=shaping,
+                        progress=progress, rollout_seed=seed)  # fmt: skip
+    return replace(result, walks=table_walks(tables, result, cfg.max_steps, seed))
 
 
 class TableWorld:
     """An environment's tables as a :class:`~subgoal_rl.loop.World` over states (x, mask).
 
     For the walks after a trial (:func:`table_walks`): each step is read from the tables, and
-    the environment's time limit truncates the episode as its ``step`` does.
+    the environment's time limit truncates the episode as its ``step`` does. On a stochastic
+    table each step's outcome is drawn by Eq. (E-2.3) from the greedy rollouts' generator,
+    seeded with ``rollout_seed`` at every reset (as the kernel's greedy rollout).
     """
 
-    def __init__(self, tables: EnvTables) -> None:
+    def __init__(self, tables: EnvTables, rollout_seed: int = 0) -> None:
         """The world of ``tables``, at its reset state."""
-        self._tables = tables
+        self._tables, self._seed = tables, rollout_seed
         self._s, self._t = tables.start, 0
+        self._draws = SplitMix64(rollout_seed)
 
     def reset(self) -> EnvState:
-        """Back to the reset's state; no step taken yet."""
+        """Back to the reset's state; no step taken yet (the rollouts' generator seeded)."""
         self._s, self._t = self._tables.start, 0
+        self._draws = SplitMix64(self._seed)
         return self._tables.states[self._s]
 
     def step(self, action: int) -> Transition[EnvState]:
-        """The tabulated transition of action column ``action``.
+        """The tabulated transition of action column ``action`` (an outcome drawn for it).
 
         Raises:
             RuntimeError: a transition past the tabulated horizon (never within it).
         """
         t, s, a = self._tables, self._s, action
-        s2 = int(t.next_state[s, a])
+        s2, reward, terminated, trunc, hits = self._transition(s, a)
         if s2 == UNEXPLORED:
             raise RuntimeError(f"state {t.states[s]} was not tabulated past step {self._t}")
         self._s, self._t = s2, self._t + 1
-        reward = float(t.step_reward[self._t] if t.timed[s, a] else t.reward[s, a])
+        if t.timed[s, a]:
+            reward = float(t.step_reward[self._t])
         limit = t.time_limit is not None and self._t >= t.time_limit
-        truncated = bool(t.truncated[s, a]) or limit
-        return Transition(t.states[s2], reward, reward, bool(t.terminated[s, a]), truncated,
-                          int(t.hits[s, a]))  # fmt: skip
+        truncated = trunc or limit
+        return Transition(t.states[s2], reward, reward, terminated, truncated, hits)
+
+    def _transition(self, s: int, a: int) -> tuple[int, float, bool, bool, int]:
+        """(next state, reward, terminated, truncated, hits) of column a at state s."""
+        t, out = self._tables, self._tables.outcomes
+        if out is None:
+            return (int(t.next_state[s, a]), float(t.reward[s, a]), bool(t.terminated[s, a]),
+                    bool(t.truncated[s, a]), int(t.hits[s, a]))  # fmt: skip
+        k = outcome_draw(out.probability[s, a].tolist(), self._draws.uniform(), check=False)
+        return (int(out.next_state[s, a, k]), float(out.reward[s, a, k]),
+                bool(out.terminated[s, a, k]), False, int(out.hits[s, a, k]))  # fmt: skip
 
 
 def learnt_tables(result: AdapterResult) -> Tables:
@@ -695,7 +798,9 @@ def learnt_tables(result: AdapterResult) -> Tables:
     return tables
 
 
-def table_walks(tables: EnvTables, result: AdapterResult, max_steps: int) -> tuple[int | None, ...]:
+def table_walks(
+    tables: EnvTables, result: AdapterResult, max_steps: int, rollout_seed: int = 0
+) -> tuple[int | None, ...]:
     """The walk through each subgoal after a trial (:func:`~subgoal_rl.loop.subgoal_walk`),
     on the tables, with the final c and d: the adapter's ``walks``, which step the env.
 
@@ -703,6 +808,7 @@ def table_walks(tables: EnvTables, result: AdapterResult, max_steps: int) -> tup
         tables: the environment's tables.
         result: the trial learnt on them (no walks for the shaping baseline: n = 0).
         max_steps: the most steps of one walk (``config.max_steps``).
+        rollout_seed: the seed of the walks' generator on a stochastic table (the reset seed).
 
     Returns:
         Per subgoal, the walk's steps (None: it failed).
@@ -712,5 +818,5 @@ def table_walks(tables: EnvTables, result: AdapterResult, max_steps: int) -> tup
         return ()
     c = result.c[-1] if len(result.c) else np.ones(n)
     d = result.d[-1] if len(result.d) else np.ones(n)
-    world, learnt = TableWorld(tables), learnt_tables(result)
+    world, learnt = TableWorld(tables, rollout_seed), learnt_tables(result)
     return tuple(subgoal_walk(world, learnt, c, d, i, max_steps) for i in range(n))

@@ -1,4 +1,4 @@
-"""The tabulated path: a deterministic Gymnasium environment turned once into tables.
+"""The tabulated path: a Gymnasium environment turned once into tables.
 
 The adapter (:mod:`subgoal_rl.gym.adapter`) steps the environment at every learning step. For
 an environment whose transitions are a function of the tabular observation x and the action
@@ -9,6 +9,11 @@ that first led to it, and records per state and action the next state, the rewar
 terminated, truncated and the mask of the subgoals first achieved (each detector's bit). The
 compiled kernel (:mod:`subgoal_rl.gym.compiled`) then learns on these tables with the
 adapter's results, bit for bit.
+
+An environment with a stochastic transition table ``P`` (toy text's, FrozenLake slippery) is
+read from ``P`` instead (:func:`tabulate_p`): each (state, action) gets its list of outcomes
+(:class:`Outcomes`), which the kernel samples by the outcome draw of ``spec/extensions.md``
+(E-2.3).
 
 What may depend on the step number t of the episode is modelled, not explored:
 
@@ -23,9 +28,9 @@ Every x is stepped once per action, at the earliest step it can be reached, so a
 or a time-dependent reward that is neither of these is not seen: it must be a ``TimeLimit``.
 That x is Markov is checked by sampling (:meth:`_Explorer._check_again`), not proven. An
 environment that cannot be tabulated raises :class:`~subgoal_rl.errors.ParameterError`
-naming the reason (a stochastic transition table ``P``, a replay that does not come back to
-the same state, a step taken again that differs, an unhashable state, more states than
-``max_states``); nothing falls back to the adapter silently.
+naming the reason (a stochastic ``P`` behind a wrapper that may change it, a replay that does
+not come back to the same state, a step taken again that differs, an unhashable state, more
+states than ``max_states``); nothing falls back to the adapter silently.
 """
 
 from __future__ import annotations
@@ -33,14 +38,15 @@ from __future__ import annotations
 import sys
 from collections import deque
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import gymnasium
 import numpy as np
 import numpy.typing as npt
 
-from subgoal_rl.errors import ParameterError
+from subgoal_rl import rng
+from subgoal_rl.errors import ArrayError, ParameterError
 from subgoal_rl.gym.adapter import Detector, Env, EnvState, StateKey, achieved
 from subgoal_rl.validate import FloatArray, IntArray
 
@@ -76,6 +82,8 @@ class EnvTables:
         horizon: the most steps an episode takes: ``max_steps`` or a time limit, the least.
         time_limit: the environment's own step limit (:func:`time_limit`), None without one.
         step_reward: the reward of a timed transition at step t, shape (horizon + 1,).
+        outcomes: a stochastic table's outcomes of every (state, action) (None: the table
+            is deterministic); the (S, A) columns above then hold each row's first outcome.
     """
 
     subgoals: tuple[str, ...]
@@ -94,11 +102,33 @@ class EnvTables:
     horizon: int
     time_limit: int | None
     step_reward: FloatArray = field(repr=False)
+    outcomes: Outcomes | None = field(default=None, repr=False)
 
     @property
     def n_states(self) -> int:
         """The number of states (x, mask)."""
         return len(self.states)
+
+
+@dataclass(frozen=True)
+class Outcomes:
+    """The outcomes of every (state, action) of a stochastic table, in the order ``P`` lists
+    them, outcomes of probability 0 left out, K columns (a row with fewer is padded with
+    probability 0.0, never drawn: Eq. (E-2.3)).
+
+    Attributes:
+        probability: shape (S, A, K), float64; all 0.0 in a row past the horizon.
+        next_state: shape (S, A, K), int64 (:data:`UNEXPLORED` in the padding).
+        reward: shape (S, A, K), float64.
+        terminated: shape (S, A, K).
+        hits: the mask of the subgoals first achieved by the outcome, shape (S, A, K).
+    """
+
+    probability: FloatArray
+    next_state: IntArray
+    reward: FloatArray
+    terminated: BoolArray
+    hits: IntArray
 
 
 def time_limit(env: Env) -> int | None:
@@ -147,22 +177,89 @@ def step_rewards(env: Env, horizon: int) -> FloatArray:
     return out
 
 
-def check_deterministic_p(env: Env) -> None:
-    """Reject a toy-text environment whose transition table ``P`` has several outcomes.
+P_SUM_TOLERANCE = 1e-9
+"""How far the sum of a row of ``P`` (in binary64, left to right) may be from 1."""
+
+PASSIVE_WRAPPERS: tuple[type[Any], ...] = (
+    gymnasium.wrappers.TimeLimit,
+    gymnasium.wrappers.OrderEnforcing,
+    gymnasium.wrappers.PassiveEnvChecker,
+)
+"""The wrappers a table ``P`` may be read through: those of ``gymnasium.make`` (the time
+limit is modelled, :func:`time_limit`); another wrapper may change what ``P`` says."""
+
+PRow = list[tuple[float, int, float, bool]]
+"""One row of a stochastic ``P``: (probability, next state, reward, terminated), as listed."""
+
+
+def stochastic_p(env: Env) -> dict[Any, dict[Any, Any]] | None:
+    """The transition table ``P`` of a toy-text environment, if it is stochastic.
+
+    Stochastic: some state and action of ``P`` have two or more outcomes of positive
+    probability. Every row is checked (:func:`subgoal_rl.rng.outcome_probabilities`, and a
+    sum within :data:`P_SUM_TOLERANCE` of 1).
+
+    Args:
+        env: the environment, wrapped or not.
+
+    Returns:
+        ``env.unwrapped.P``, or None: no ``P``, or a deterministic one (the env is then
+        tabulated by stepping it).
 
     Raises:
-        ParameterError: some state and action of ``P`` have more than one outcome.
+        ParameterError: a stochastic ``P`` with a row that is not a probability distribution,
+            behind a wrapper other than :data:`PASSIVE_WRAPPERS`, or with an observation space
+            that is not Discrete.
     """
     table = getattr(env.unwrapped, "P", None)
     if not isinstance(table, dict):
-        return
+        return None
+    stochastic = False
     for s, row in table.items():
         for a, outcomes in row.items():
-            if len(outcomes) != 1:
-                raise ParameterError(
-                    f"cannot tabulate {_env_name(env)}: it is stochastic (its transition table "
-                    f"P has {len(outcomes)} outcomes for state {s}, action {a}); use the adapter"
-                )
+            probabilities = _p_row(env, s, a, outcomes)
+            stochastic = stochastic or sum(p > 0.0 for p in probabilities) > 1
+    if not stochastic:
+        return None
+    layer: Any = env
+    while isinstance(layer, gymnasium.Wrapper):
+        if not isinstance(layer, PASSIVE_WRAPPERS):
+            raise ParameterError(
+                f"cannot tabulate {_env_name(env)}: it is stochastic and wrapped in "
+                f"{type(layer).__name__}, which its transition table P does not show; use the "
+                "adapter"
+            )
+        layer = layer.env
+    if not isinstance(env.observation_space, gymnasium.spaces.Discrete):
+        raise ParameterError(
+            f"cannot tabulate {_env_name(env)}: it is stochastic and its observation space "
+            f"{env.observation_space} is not Discrete (the states of P); use the adapter"
+        )
+    return table
+
+
+def _p_row(env: Env, s: Any, a: Any, outcomes: Any) -> list[float]:
+    """The probabilities of one row of ``P``, checked.
+
+    Raises:
+        ParameterError: not a probability distribution (the message names the row).
+    """
+    try:
+        probabilities = rng.outcome_probabilities([float(o[0]) for o in outcomes])
+    except (ArrayError, TypeError, ValueError, IndexError) as err:
+        raise ParameterError(
+            f"cannot tabulate {_env_name(env)}: its transition table P for state {s}, "
+            f"action {a} is not a list of (probability, next state, reward, terminated): {err}"
+        ) from None
+    total = 0.0
+    for p in probabilities:
+        total += p
+    if abs(total - 1.0) > P_SUM_TOLERANCE:
+        raise ParameterError(
+            f"cannot tabulate {_env_name(env)}: the probabilities of its transition table P "
+            f"for state {s}, action {a} sum to {total!r}, not 1"
+        )
+    return probabilities
 
 
 def _env_name(env: Env) -> str:
@@ -287,8 +384,12 @@ def tabulate(
 ) -> EnvTables:
     """Explore the adapter's states breadth first from the reset and tabulate their transitions.
 
+    A stochastic transition table ``P`` (:func:`stochastic_p`) is read instead of stepped
+    (:func:`tabulate_p`).
+
     Args:
-        env: a deterministic environment (x Markov: the same x has the same transitions).
+        env: a deterministic environment (x Markov: the same x has the same transitions), or
+            one with a stochastic ``P``.
         subgoals: the subgoal names, in index order.
         detectors: one per subgoal, in index order.
         key: the state key (:func:`subgoal_rl.gym.adapter.tabular_key`).
@@ -303,9 +404,14 @@ def tabulate(
     Raises:
         ParameterError: the environment cannot be tabulated (the message names why).
     """
-    check_deterministic_p(env)
     limit = time_limit(env)
     horizon = max_steps if limit is None else min(max_steps, limit)
+    table = stochastic_p(env)
+    if table is not None:
+        obs, _ = env.reset(seed=reset_seed)
+        start_x = hashable(key(obs, env), env)
+        return tabulate_p(env, table, start_x, (subgoals, detectors), actions, horizon,
+                          max_states)  # fmt: skip
     replay = _Replayer(env, key, reset_seed)
     start = replay.reset()  # before step_rewards: Minigrid has a step count after a reset
     explore = _Explorer(replay, actions, horizon, step_rewards(env, horizon), _is_minigrid(env))
@@ -325,17 +431,107 @@ def tabulate(
             hits = achieved(detectors, mask, x, act, grow.observations[x2r], info)
             s2 = grow.state(x2r, mask | hits)
             row.append((s2, reward, timed, term, trunc, hits))
-            if len(grow.states) > max_states:
-                raise ParameterError(
-                    f"cannot tabulate {_env_name(env)}: more than max_states={max_states} "
-                    f"states (x, mask) within {horizon} steps of the reset; raise max_states "
-                    "or use the adapter"
-                )
+            _check_cap(env, len(grow.states), max_states, horizon)
             if not (term or trunc) and s2 not in queued and depth + 1 < horizon:
                 queued.add(s2)
                 frontier.append((s2, depth + 1))
         grow.rows[s] = row
     return _freeze(grow, tuple(subgoals), tuple(actions), horizon, limit, explore.step_reward)
+
+
+def tabulate_p(
+    env: Env,
+    table: dict[Any, dict[Any, Any]],
+    start_x: Hashable,
+    subgoals: tuple[Sequence[str], Sequence[Detector]],
+    actions: Sequence[int],
+    horizon: int,
+    max_states: int,
+) -> EnvTables:
+    """Tabulate a stochastic ``P`` over the adapter's states (x, mask), breadth first.
+
+    x is the state of ``P`` (the Discrete observation); each (state, action) gets the
+    outcomes of positive probability of ``P[x][action]``, in their order; the detectors are
+    called with ``info = {"prob": p}``, the info of toy text's ``step``.
+
+    Args:
+        env: the environment (for messages).
+        table: its ``P`` (:func:`stochastic_p`).
+        start_x: the reset's state.
+        subgoals: the subgoal names and their detectors, in index order.
+        actions: the env action of each column.
+        horizon: the most steps of an episode.
+        max_states: give up beyond this many states (x, mask).
+
+    Returns:
+        The tables, with :attr:`EnvTables.outcomes`.
+
+    Raises:
+        ParameterError: more states than ``max_states``.
+    """
+    names, detectors = subgoals
+    grow = _Growing()
+    grow.state(grow.x_row(start_x), 0)
+    frontier: deque[tuple[int, int]] = deque([(0, 0)])
+    queued = {0}
+    rows: dict[int, list[list[tuple[float, int, float, bool, int]]]] = {}
+    while frontier:
+        s, depth = frontier.popleft()
+        x, mask = grow.states[s]
+        rows[s] = []
+        for act in actions:
+            outs = []
+            for p, x2, reward, term in table[x][act]:
+                if float(p) <= 0.0:
+                    continue
+                hits = achieved(detectors, mask, x, act, int(x2), {"prob": p})
+                s2 = grow.state(grow.x_row(int(x2)), mask | hits)
+                outs.append((float(p), s2, float(reward), bool(term), hits))
+                _check_cap(env, len(grow.states), max_states, horizon)
+                if not term and s2 not in queued and depth + 1 < horizon:
+                    queued.add(s2)
+                    frontier.append((s2, depth + 1))
+            rows[s].append(outs)
+    for s, row in rows.items():
+        grow.rows[s] = [(o[0][1], o[0][2], False, o[0][3], False, o[0][4]) for o in row]
+    tables = _freeze(grow, tuple(names), tuple(actions), horizon, time_limit(env),
+                     np.zeros(horizon + 1))  # fmt: skip
+    return replace(tables, outcomes=_outcome_arrays(rows, tables.next_state.shape))
+
+
+def _outcome_arrays(
+    rows: dict[int, list[list[tuple[float, int, float, bool, int]]]], shape: tuple[int, ...]
+) -> Outcomes:
+    """The padded (S, A, K) arrays of the outcome lists of every explored state."""
+    width = max(len(outs) for row in rows.values() for outs in row)
+    full = (*shape, width)
+    out = Outcomes(
+        probability=np.zeros(full),
+        next_state=np.full(full, UNEXPLORED, dtype=np.int64),
+        reward=np.zeros(full),
+        terminated=np.zeros(full, dtype=np.bool_),
+        hits=np.zeros(full, dtype=np.int64),
+    )
+    for s, row in rows.items():
+        for j, outs in enumerate(row):
+            for k, (p, s2, reward, term, hits) in enumerate(outs):
+                out.probability[s, j, k], out.next_state[s, j, k] = p, s2
+                out.reward[s, j, k], out.terminated[s, j, k], out.hits[s, j, k] = reward, term, hits
+    return out
+
+
+def _check_cap(env: Env, n_states: int, max_states: int, horizon: int) -> None:
+    """Refuse more than ``max_states`` states.
+
+    Raises:
+        ParameterError: ``n_states`` > ``max_states``.
+    """
+    if n_states > max_states:
+        raise ParameterError(
+            f"cannot tabulate {_env_name(env)}: more than max_states={max_states} "
+            f"states (x, mask) within {horizon} steps of the reset; raise max_states "
+            "or use the adapter"
+        )
 
 
 Sample = tuple[int, float, bool, bool, bool, dict[str, Any]]
@@ -487,7 +683,8 @@ def shortest_length(tables: EnvTables) -> int | None:
     """The fewest steps from the reset to a terminating transition, within the horizon.
 
     :func:`subgoal_rl.gym.adapter.shortest_episode` on the tables: breadth first over the
-    states, through transitions that do not end the episode.
+    states, through transitions that do not end the episode (on a stochastic table, through
+    every outcome of positive probability: the shortest episode the table allows).
 
     Args:
         tables: the tables.
@@ -501,12 +698,29 @@ def shortest_length(tables: EnvTables) -> int | None:
         s, depth = frontier.popleft()
         if depth >= tables.horizon:
             continue
-        if tables.terminated[s].any():
+        steps = successors(tables, s)
+        if any(term for _, term, _ in steps):
             return depth + 1
-        for s2, trunc in zip(
-            tables.next_state[s].tolist(), tables.truncated[s].tolist(), strict=True
-        ):
+        for s2, _, trunc in steps:
             if not trunc and s2 not in seen:
                 seen.add(s2)
                 frontier.append((s2, depth + 1))
     return None
+
+
+def successors(tables: EnvTables, s: int) -> list[tuple[int, bool, bool]]:
+    """The transitions of positive probability from state s: (next state, terminated,
+    truncated), by action column (and, on a stochastic table, outcome)."""
+    out = tables.outcomes
+    if out is None:
+        return list(
+            zip(
+                tables.next_state[s].tolist(),
+                tables.terminated[s].tolist(),
+                tables.truncated[s].tolist(),
+                strict=True,
+            )
+        )
+    drawn = out.probability[s] > 0.0
+    pairs = zip(out.next_state[s][drawn].tolist(), out.terminated[s][drawn].tolist(), strict=True)
+    return [(s2, term, False) for s2, term in pairs]

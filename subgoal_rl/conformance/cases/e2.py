@@ -1,11 +1,13 @@
-"""The extensions suite, E-2: slip (``spec/extensions.md``).
+"""The extensions suite, E-2: slip and the outcome draw (``spec/extensions.md``).
 
 The executed action of (E-2.1) on its edges (u at each threshold and one ulp below, p = 0, p so
 small that fl(1 - p) = 1, p close to 1, every action) and its invalid arguments; trials with
 ``slip`` (with and without E-1, epsilon-greedy, truncation) whose outputs hold the final
 tables, and ``slip`` 0 (present, the paper's trial bit for bit). The exact return of (E-2.2)
 has no vectors: it is "exact up to the rounding of a dense linear solve", which a port cannot
-reproduce bit for bit.
+reproduce bit for bit. The outcome draw (E-2.3) on its edges: u at and one ulp below a running
+sum, outcomes of probability 0 before, between and after the others, sums that round below 1,
+a single outcome, FrozenLake's row; and its invalid arguments.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import Any
 from subgoal_rl.conformance.cases.maps import SERIES, WRONG_FIRST, builtin_lines
 from subgoal_rl.conformance.cases.model import Case, moved_into
 from subgoal_rl.conformance.cases.table import (
+    ARRAY,
     INF,
     NAN,
     PARAMETER,
@@ -51,6 +54,8 @@ EXECUTED = ("slip-updates-executed",)
 INCLUSIVE = ("slip-thresholds-inclusive",)
 SUM = ("slip-threshold-sum",)
 LOW = ("slip-interval-low",)
+OUTCOME_INCLUSIVE = ("outcome-draw-inclusive",)
+OUTCOME_LISTED = ("outcome-fallback-listed",)
 
 
 def below(x: float) -> float:
@@ -238,6 +243,143 @@ SLIP_ACTION_ERRORS: tuple[Bad, ...] = (
 """Invalid arguments of the slipped action, each one field away from action 0, p 0.1, u 0.5."""
 
 
+# --- Eq. (E-2.3): the outcome draw ---------------------------------------------------------------
+
+LAKE_ROW = [0.33333333333333337, 0.3333333333333333, 0.33333333333333337]
+"""FrozenLake's slippery row: its running sums are 0.33333333333333337, 0.6666666666666667
+and 1.0."""
+TENTHS = [0.1] * 10
+"""Ten outcomes of 0.1: the running sum ends at 0.9999999999999999 = 1 - 2^-53, below 1."""
+
+
+def _outcome_rows() -> list[Row | Bad]:
+    """The outcome draw on its edges, then its invalid arguments."""
+    return [*_outcome_rows_boundaries(), *_outcome_rows_zeros_and_sums(), *OUTCOME_ERRORS]
+
+
+def _outcome_rows_boundaries() -> list[Row]:
+    """One outcome; u at and one ulp below the running sums of two rows."""
+    s0, s1 = LAKE_ROW[0], LAKE_ROW[0] + LAKE_ROW[1]
+    return [
+        Row("single_u_zero", {"probabilities": [1.0], "u": 0.0}, "one outcome, u = 0: 0"),
+        Row(
+            "single_largest_u",
+            {"probabilities": [1.0], "u": LARGEST_U},
+            "one outcome, u = 1 - 2^-53: 0, always",
+        ),
+        Row("halves_below", {"u": below(0.5)}, "(0.5, 0.5), u one ulp below S_0 = 0.5: 0"),
+        Row("halves_at", {"u": 0.5}, "(0.5, 0.5), u = S_0 = 0.5 (strict <): 1", OUTCOME_INCLUSIVE),
+        Row(
+            "lake_below_s0",
+            {"probabilities": LAKE_ROW, "u": below(s0)},
+            "FrozenLake's row, u one ulp below S_0 = 0.33333333333333337: 0",
+        ),
+        Row(
+            "lake_at_s0",
+            {"probabilities": LAKE_ROW, "u": s0},
+            "FrozenLake's row, u = S_0: 1",
+            OUTCOME_INCLUSIVE,
+        ),
+        Row(
+            "lake_below_s1",
+            {"probabilities": LAKE_ROW, "u": below(s1)},
+            "FrozenLake's row, u one ulp below S_1 = fl(S_0 + p_1) = 0.6666666666666667: 1",
+        ),
+        Row(
+            "lake_at_s1",
+            {"probabilities": LAKE_ROW, "u": s1},
+            "FrozenLake's row, u = S_1 = 0.6666666666666667: 2",
+            OUTCOME_INCLUSIVE,
+        ),
+        Row(
+            "lake_largest_u",
+            {"probabilities": LAKE_ROW, "u": LARGEST_U},
+            "FrozenLake's row, u = 1 - 2^-53: 2 (S_2 = 1.0 exactly)",
+        ),
+        Row(
+            "running_sum_rounds_up",
+            {"probabilities": [0.1, 0.2, 0.7], "u": 0.3},
+            "(0.1, 0.2, 0.7), u = 0.3: S_1 = fl(0.1 + 0.2) = 0.30000000000000004 > u, so 1",
+        ),
+    ]
+
+
+def _outcome_rows_zeros_and_sums() -> list[Row]:
+    """Outcomes of probability 0; sums below and above 1."""
+    return [
+        Row(
+            "leading_zero",
+            {"probabilities": [0.0, 1.0], "u": 0.0},
+            "(0, 1), u = 0: 1, never the outcome of probability 0 (u < S_0 = 0 fails)",
+            OUTCOME_INCLUSIVE,
+        ),
+        Row(
+            "zeros_between",
+            {"probabilities": [0.0, 0.5, 0.0, 0.5], "u": 0.5},
+            "(0, 0.5, 0, 0.5), u = 0.5 = S_1 = S_2: 3, not the zero outcome 2",
+            OUTCOME_INCLUSIVE,
+        ),
+        Row(
+            "zeros_between_below",
+            {"probabilities": [0.0, 0.5, 0.0, 0.5], "u": below(0.5)},
+            "(0, 0.5, 0, 0.5), u one ulp below 0.5: 1",
+        ),
+        Row(
+            "tenths_largest_u",
+            {"probabilities": TENTHS, "u": LARGEST_U},
+            "ten outcomes of 0.1, u = 1 - 2^-53 = the sum (below 1): no S_k above u, the "
+            "last outcome 9",
+        ),
+        Row(
+            "tenths_then_zero",
+            {"probabilities": [*TENTHS, 0.0], "u": LARGEST_U},
+            "ten outcomes of 0.1 and one of 0, u = 1 - 2^-53: the fallback is the last "
+            "outcome of positive probability, 9, not the listed 10",
+            OUTCOME_LISTED,
+        ),
+        Row(
+            "sum_below_one_fallback",
+            {"probabilities": [0.5, 0.0], "u": 0.75},
+            "(0.5, 0), sum 0.5 (the draw does not check it), u = 0.75: the fallback 0",
+            OUTCOME_LISTED,
+        ),
+        Row(
+            "sum_above_one",
+            {"probabilities": [0.6, 0.6, 0.6], "u": 0.9},
+            "(0.6, 0.6, 0.6), sum 1.8 (not checked), u = 0.9: 1; outcome 2 is never drawn",
+        ),
+        Row(
+            "smallest_subnormal",
+            {"probabilities": [5e-324, 1.0], "u": 0.0},
+            "(5e-324, 1), u = 0: 0 (0 < 5e-324)",
+        ),
+        Row(
+            "negative_zero",
+            {"probabilities": [-0.0, 1.0], "u": -0.0},
+            "(-0.0, 1), u = -0.0: -0.0 is a probability 0, u = -0.0 is 0: 1",
+            OUTCOME_INCLUSIVE,
+        ),
+    ]
+
+
+OUTCOME_ERRORS: tuple[Bad, ...] = (
+    Bad("empty", "probabilities", [], ARRAY, "no outcome"),
+    Bad("all_zero", "probabilities", [0.0, 0.0], ARRAY, "no outcome of positive probability"),
+    Bad("negative", "probabilities", [-0.5, 1.0], ARRAY, "a negative probability"),
+    Bad("above_one", "probabilities", [1.5], ARRAY, "a probability above 1"),
+    Bad("nan", "probabilities", [NAN, 1.0], ARRAY, "a NaN probability"),
+    Bad("inf", "probabilities", [INF], ARRAY, "an infinite probability"),
+    Bad("bool", "probabilities", [True], ARRAY, "a bool for a probability"),
+    Bad("nested", "probabilities", [[1.0]], ARRAY, "a 2-d list"),
+    Bad("not_a_list", "probabilities", 1.0, ARRAY, "a number, not a list"),
+    Bad("u_one", "u", 1.0, PARAMETER, "u = 1 (the interval is [0, 1))"),
+    Bad("u_negative", "u", -5e-324, PARAMETER, "u < 0"),
+    Bad("u_nan", "u", NAN, PARAMETER, "u NaN"),
+    Bad("u_bool", "u", False, PARAMETER, "u a bool"),
+)
+"""Invalid arguments of the outcome draw, each one field away from (0.5, 0.5), u = 0.25."""
+
+
 def _slip_trial_rows() -> list[Row]:
     """Trials with a slip on small maps with walls (a slip into a wall is a bump, -1)."""
     return _slip_trial_rows_on_the_series() + _slip_trial_rows_elsewhere()
@@ -365,5 +507,8 @@ def e2_cases(suite: str) -> list[Case]:
         [Table("trial", {}, _slip_trial_rows()), Table("trial", slip_base, SLIP_ERRORS)]
     )
     return build(
-        [Table("slipped_action", {"action": 0, "p": 0.1, "u": 0.5}, _slip_rows())]
+        [
+            Table("slipped_action", {"action": 0, "p": 0.1, "u": 0.5}, _slip_rows()),
+            Table("outcome_draw", {"probabilities": [0.5, 0.5], "u": 0.25}, _outcome_rows()),
+        ]
     ) + moved_into(suite, slip_trials, SLIP_SPEC, SLIP_EQUATIONS)

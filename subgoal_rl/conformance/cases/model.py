@@ -46,6 +46,8 @@ VARIANTS: tuple[str, ...] = (
     "slip-thresholds-inclusive",
     "slip-threshold-sum",
     "slip-interval-low",
+    "outcome-draw-inclusive",
+    "outcome-fallback-listed",
     "share-unjudged-zero",
     "verdicts-count-unjudged",
 )
@@ -117,6 +119,11 @@ FUNCTIONS: dict[str, Info] = {
     ),
     "slipped_action": Info(
         "extensions", ("(E-2.1)",), ("extensions#eq-e-21", "randomness#the-uniform")
+    ),
+    "outcome_draw": Info(
+        "extensions",
+        ("(E-2.3)",),
+        ("extensions#eq-e-23", "extensions#a-known-stochastic-transition-table-the-outcome-draw"),
     ),
     "harm_share": Info("extensions", ("(E-3.1)",), ("extensions#eq-e-31",)),
 }
