@@ -360,6 +360,12 @@ def test_the_kernels_cache_key_holds_the_helpers_sources() -> None:
 
     sources = b"".join(Path(str(m.__file__)).read_bytes() for m in (fast, rng, equations))
     assert hashlib.sha256(sources).hexdigest() == compiled.HELPERS_DIGEST
-    closure = compiled._run_table_episodes.py_func.__closure__
-    assert closure is not None
-    assert [cell.cell_contents for cell in closure] == [compiled.HELPERS_DIGEST]
+    for entry, stochastic in [
+        (compiled._run_table_episodes, False),
+        (compiled._run_drawn_episodes, True),
+    ]:
+        function = entry.py_func
+        names, closure = function.__code__.co_freevars, function.__closure__
+        assert closure is not None
+        frozen = {name: cell.cell_contents for name, cell in zip(names, closure, strict=True)}
+        assert frozen == {"helpers": compiled.HELPERS_DIGEST, "stochastic": stochastic}

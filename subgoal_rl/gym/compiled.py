@@ -318,11 +318,12 @@ def _episode(
     learnt: Learnt,
     buffers: Buffers,
     state: np.uint64,
+    stochastic: bool,
 ) -> tuple[np.uint64, int, float]:
     """One learning episode (steps 1-5 until it ends); returns (rng state, steps, return).
 
-    On a stochastic table (``iparams[11]``) the outcome of (s_t, a_t) is drawn with U', the
-    next uniform after a_t's (E-2.3).
+    On a stochastic table (``stochastic``, a constant of the entry point) the outcome of
+    (s_t, a_t) is drawn with U', the next uniform after a_t's (E-2.3).
     """
     nxt, real, timed, step_reward, bonus, term, trunc, hits, q_row, x_row, mask = world
     q, q_sub, q_f, c, d = learnt[0], learnt[1], learnt[2], learnt[3], learnt[4]
@@ -332,7 +333,6 @@ def _episode(
     temperature, beta, epsilon = fparams[2], fparams[3], fparams[4]
     softmax, update_c, update_d = iparams[5] != 0, iparams[6] != 0, iparams[7] != 0
     controlled, goal, shaping = iparams[8] != 0, iparams[9] != 0, iparams[10] != 0
-    stochastic = iparams[11] != 0
     probability, o_next, o_real, o_term, o_hits, o_bonus = (
         drawn[0], drawn[1], drawn[2], drawn[3], drawn[4], drawn[5]
     )  # fmt: skip
@@ -344,17 +344,20 @@ def _episode(
         _composite_at(v, q, q_sub, w, s, q_row, x_row, mask)  # Q_A(s_t, .), Eq. (5)
         state, u = _splitmix64(state)
         a = _softmax(v, scratch, temperature, u) if softmax else _epsilon_greedy_draw(v, epsilon, u)
+        k = 0
         if stochastic:  # U' after U, the outcome of (E-2.3)
             state, u = _splitmix64(state)
             k = _outcome(probability[s, a], u)
-            s2, r_real, done, h = o_next[s, a, k], o_real[s, a, k], o_term[s, a, k], o_hits[s, a, k]
-            ended = done
+            s2, done, h = o_next[s, a, k], o_term[s, a, k], o_hits[s, a, k]
+        else:
+            s2, done, h = nxt[s, a], term[s, a], hits[s, a]
+        _visit(s2, q_row, x_row, mask, q_order, sub_order, added)
+        if stochastic:
+            r_real = o_real[s, a, k]
             r = r_real + o_bonus[s, a, k] if shaping else r_real
         else:
-            s2, done, h, ended = nxt[s, a], term[s, a], hits[s, a], term[s, a] or trunc[s, a]
             r_real = step_reward[t] if timed[s, a] else real[s, a]
             r = r_real + bonus[s, a] if shaping else r_real  # shaping: r + F
-        _visit(s2, q_row, x_row, mask, q_order, sub_order, added)
         total += r_real
         _learn_step(s, a, r, s2, done, h, q_row, x_row, mask, q, q_sub, q_f, fparams, goal)
         if controlled:  # the control at s_t (I-7), on copies of the updated rows
@@ -365,6 +368,7 @@ def _episode(
             _control(0, gf if goal else gq, gsub, c, d, w, order, ds_ptr, ds_idx, beta, delta,
                      update_c, update_d, scratch, tally)  # fmt: skip
         steps += 1
+        ended = done if stochastic else done or trunc[s, a]
         s = s2
         if ended:
             break
@@ -380,14 +384,15 @@ def _chunk(
     iparams: IntArray,
     learnt: Learnt,
     out: tuple[FloatArray, FloatArray, IntArray, FloatArray],
+    stochastic: bool,
 ) -> int:
     """Run episodes until the trial ends or the history ``out`` is full; return how many ran.
 
     The loop of :func:`subgoal_rl.loop.run_episodes` on tables. ``fparams`` = (alpha, gamma,
     temperature, beta, epsilon); ``iparams`` = (start, optimal_length (-1: unknown), horizon,
-    episodes, max_episodes, softmax, update_c, update_d, controlled, goal, shaping,
-    stochastic); ``out`` =
-    c and d after each episode, its greedy length (-1: failed) and its real return.
+    episodes, max_episodes, softmax, update_c, update_d, controlled, goal, shaping); ``out`` =
+    c and d after each episode, its greedy length (-1: failed) and its real return;
+    ``stochastic``: the table's outcomes are drawn (``drawn``, E-2.3).
     """
     q, q_sub, c, d, rng, counters, seen = (
         learnt[0], learnt[1], learnt[3], learnt[4], learnt[5], learnt[6], learnt[7]
@@ -406,7 +411,7 @@ def _chunk(
         episode < iparams[3] or (first_optimal < 0 and episode < iparams[4])
     ):
         state, steps, total = _episode(world, drawn, ctrl, fparams, iparams, learnt, buffers,
-                                       state)  # fmt: skip
+                                       state, stochastic)  # fmt: skip
         counters[1] += steps
         episode += 1
         for i in range(n):
@@ -414,7 +419,7 @@ def _chunk(
             d_hist[ran, i] = d[i]
         returns[ran] = total
         length = _greedy_length(world, drawn, q, q_sub, buffers, seen, episode, start, horizon,
-                                iparams[11] != 0)  # fmt: skip
+                                stochastic)  # fmt: skip
         lengths[ran] = length
         if length >= 0 and first_arrival < 0:
             first_arrival = episode
@@ -435,13 +440,16 @@ HELPERS_DIGEST = hashlib.sha256(
 """SHA-256 of the sources of the compiled engine's helpers (and the constants they freeze)."""
 
 
-def _entry(helpers: str) -> Callable[..., int]:
+def _entry(helpers: str, stochastic: bool) -> Callable[..., int]:
     """The kernel's compiled entry point (:func:`_chunk`), cached on disk per ``helpers``.
 
     numba keys a cached function by its own file and bytecode only, not by the files of the
     functions it inlines: without ``helpers`` (a closure variable, which numba's cache key
     does include), an edit of :mod:`subgoal_rl.fast` would leave the old helpers in the
-    cached kernel.
+    cached kernel. ``stochastic``, a closure variable too, is a constant of the compiled
+    code: a deterministic table's kernel has no branch of the outcome draw (with a run-time
+    flag, gw2 ran at 0.52 to 0.58 of the fast engine's steps per CPU second, without it at
+    0.64 and 0.66; ``benchmark.tabulated.bench_gw2(300, 7)``, a loaded machine).
     """
 
     @_jit
@@ -456,12 +464,13 @@ def _entry(helpers: str) -> Callable[..., int]:
     ) -> int:
         if helpers == "":  # never true; it makes ``helpers`` part of the cache key
             return 0
-        return _chunk(world, drawn, ctrl, fparams, iparams, learnt, out)
+        return _chunk(world, drawn, ctrl, fparams, iparams, learnt, out, stochastic)
 
     return run_table_episodes
 
 
-_run_table_episodes = _entry(HELPERS_DIGEST)
+_run_table_episodes = _entry(HELPERS_DIGEST, False)
+_run_drawn_episodes = _entry(HELPERS_DIGEST, True)
 
 
 def _history(parts: list[FloatArray], episodes: int, width: int) -> FloatArray:
@@ -529,7 +538,6 @@ def run_tables(
             n > 0 and cfg.controlled,
             cfg.learns_goal,
             shaping,
-            tables.outcomes is not None,
         ],
         dtype=np.int64,
     )
@@ -537,10 +545,11 @@ def run_tables(
     chunk = CHUNK_EPISODES if progress is None else PROGRESS_CHUNK_EPISODES
     parts: list[list[npt.NDArray[Any]]] = [[], [], [], []]
     counters = learnt[6]
+    kernel = _run_table_episodes if tables.outcomes is None else _run_drawn_episodes
     while (size := min(chunk, cfg.max_episodes - int(counters[0]))) > 0:
         out = (np.empty((size, n)), np.empty((size, n)), np.empty(size, np.int64), np.empty(size))
         done_before = int(counters[0])
-        ran = _run_table_episodes(world, drawn, ctrl, fparams, iparams, learnt, out)
+        ran = kernel(world, drawn, ctrl, fparams, iparams, learnt, out)
         for part, array in zip(parts, out, strict=True):
             part.append(array[:ran])
         if progress is not None:
