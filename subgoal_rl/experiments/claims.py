@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from subgoal_rl.experiments.claim_texts import (
 from subgoal_rl.experiments.reproduce import RowResult, TableResult
 from subgoal_rl.experiments.stats import describe
 from subgoal_rl.graph import SubgoalGraph
-from subgoal_rl.paper import TABLES, PaperRow
+from subgoal_rl.paper import PaperRow, PaperTable
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,153 @@ _WRONG_ROWS = ("key2 -> F", "key1 -> key2 -> F", "key2 -> key1 -> F", "key1 -> F
 _BOTH_ROWS = ("key1 -> key2 -> F", "key2 -> key1 -> F", "key1 -> F; key2 -> F")
 
 
+Pair = tuple[float | None, float | None]
+"""Mean first arrival and mean first optimal episode of a row."""
+
+
+class Side(Protocol):
+    """One side of a claim: our runs, or the paper's published means.
+
+    A two-sided claim is one function of a side, applied to both; where the paper prints only
+    means, a side without seeds (``seeded`` False) answers with those and shows less.
+    """
+
+    @property
+    def seeded(self) -> bool:
+        """Whether the side has per-seed numbers (ours) or only means (the paper's)."""
+
+    def has(self, table: str) -> bool:
+        """Whether the side has ``table`` (the paper's side has the tables that were run)."""
+
+    def rows(self, table: str) -> tuple[PaperRow, ...]:
+        """The rows of ``table``."""
+
+    def means(self, table: str, subgoals: str) -> Pair:
+        """Mean first arrival and mean first optimal episode of a row."""
+
+    def gap(self, table: str, subgoals: str) -> float | None:
+        """Mean (first optimal - first arrival) of a row."""
+
+    def d_mean(self, table: str, subgoals: str, role: str) -> float | None:
+        """Mean d_i after the horizon of the subgoal playing ``role`` in a row."""
+
+    def d_end(self, table: str, subgoals: str, role: str) -> float | None:
+        """Mean d_i after the last episode of the subgoal playing ``role`` in a row."""
+
+    def ratio(self, table: str, subgoals: str) -> float | None:
+        """Mean d_{role 0} / d_{role 1} after the horizon of a row (the paper's last column)."""
+
+    def left_out(self, table: str, subgoals: str) -> str:
+        """' (k of n never optimal, left out)' for a row whose mean leaves seeds out, or ''."""
+
+
+@dataclass(frozen=True)
+class _Ours:
+    """Our side: the tables as run."""
+
+    results: Results
+    seeded: bool = True
+
+    def has(self, table: str) -> bool:
+        return table in self.results
+
+    def rows(self, table: str) -> tuple[PaperRow, ...]:
+        return tuple(r.row for r in self.results[table].rows)
+
+    def row(self, table: str, subgoals: str) -> RowResult:
+        return _row(self.results[table], subgoals)
+
+    def means(self, table: str, subgoals: str) -> Pair:
+        row = self.row(table, subgoals)
+        return _mean(row.first_arrivals()), _mean(row.first_optimals())
+
+    def gap(self, table: str, subgoals: str) -> float | None:
+        row = self.row(table, subgoals)
+        runs = zip(row.first_arrivals(), row.first_optimals(), strict=True)
+        return _mean([None if a is None or o is None else o - a for a, o in runs])
+
+    def d_mean(self, table: str, subgoals: str, role: str) -> float | None:
+        return self.row(table, subgoals).stat(f"d:{role}").mean
+
+    def d_end(self, table: str, subgoals: str, role: str) -> float | None:
+        return self.row(table, subgoals).stat(f"d_end:{role}").mean
+
+    def ratio(self, table: str, subgoals: str) -> float | None:
+        return self.results[table].ratio_stat(self.row(table, subgoals)).mean
+
+    def left_out(self, table: str, subgoals: str) -> str:
+        row = self.row(table, subgoals)
+        missing = sum(x is None for x in row.first_optimals())
+        return "" if missing == 0 else f" ({missing} of {len(row.seeds)} never optimal, left out)"
+
+
+@dataclass(frozen=True)
+class _Paper:
+    """The paper's side: its means, of the tables that were run (``PaperTable`` rows)."""
+
+    tables: Mapping[str, PaperTable]
+    seeded: bool = False
+
+    def has(self, table: str) -> bool:
+        return table in self.tables
+
+    def rows(self, table: str) -> tuple[PaperRow, ...]:
+        return self.tables[table].rows
+
+    def row(self, table: str, subgoals: str) -> PaperRow:
+        return next(r for r in self.tables[table].rows if r.subgoals == subgoals)
+
+    def means(self, table: str, subgoals: str) -> Pair:
+        row = self.row(table, subgoals)
+        return row.paper_first_arrival, row.paper_optimal
+
+    def gap(self, table: str, subgoals: str) -> float | None:
+        a, o = self.means(table, subgoals)
+        return None if a is None or o is None else o - a
+
+    def d_mean(self, table: str, subgoals: str, role: str) -> float | None:
+        return dict(self.row(table, subgoals).paper_d).get(role)
+
+    def d_end(self, table: str, subgoals: str, role: str) -> float | None:
+        return self.d_mean(table, subgoals, role)
+
+    def ratio(self, table: str, subgoals: str) -> float | None:
+        return self.row(table, subgoals).paper_ratio
+
+    def left_out(self, table: str, subgoals: str) -> str:
+        return ""
+
+
+Measure = Callable[[Side], tuple[str, bool | None]]
+"""A two-sided claim's test: the numbers it shows and its verdict, on one side."""
+
+
+@dataclass(frozen=True)
+class TwoSided:
+    """A claim tested the same way on the paper's means and on our runs.
+
+    Attributes:
+        cid: the claim's id in :data:`claim_texts.TEXTS`.
+        needs: the tables of which at least one (``any``) or all must have been run.
+        measure: the test, applied to each side.
+        any_of: whether one of ``needs`` suffices.
+    """
+
+    cid: str
+    needs: tuple[str, ...]
+    measure: Measure
+    any_of: bool = False
+
+    def check(self, results: Results) -> Claim | None:
+        """The claim on ``results`` (None when its tables were not run)."""
+        found = [t in results for t in self.needs]
+        if not (any(found) if self.any_of else all(found)):
+            return None
+        paper, paper_holds = self.measure(_Paper({n: r.table for n, r in results.items()}))
+        ours, holds = self.measure(_Ours(results))
+        return _claim(self.cid, paper, paper_holds, ours, bool(holds))
+
+
 def _claim(cid: str, paper: str, paper_holds: bool | None, ours: str, holds: bool) -> Claim:
     """A :class:`Claim` with the texts of ``cid``."""
     t = TEXTS[cid]
@@ -69,10 +217,6 @@ def _claim(cid: str, paper: str, paper_holds: bool | None, ours: str, holds: boo
 
 def _row(result: TableResult, subgoals: str) -> RowResult:
     return next(r for r in result.rows if r.row.subgoals == subgoals)
-
-
-def _paper(table: str, subgoals: str) -> PaperRow:
-    return next(r for r in TABLES[table].rows if r.subgoals == subgoals)
 
 
 def _mean(values: Sequence[int | None] | Sequence[float | None]) -> float | None:
@@ -96,151 +240,82 @@ def _div(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None or b == 0.0 else a / b
 
 
-def _means(row: RowResult) -> tuple[float | None, float | None]:
-    """Mean first arrival and mean first optimal episode of a row."""
-    return _mean(row.first_arrivals()), _mean(row.first_optimals())
-
-
-def _paper_means(table: str, subgoals: str) -> tuple[float | None, float | None]:
-    p = _paper(table, subgoals)
-    return p.paper_first_arrival, p.paper_optimal
-
-
-def _left_out(row: RowResult) -> str:
-    """' (k of n seeds never reached, left out of the mean)', or ''."""
-    missing = sum(x is None for x in row.first_optimals())
-    return "" if missing == 0 else f" ({missing} of {len(row.seeds)} never optimal, left out)"
-
-
-def _speedup(results: Results) -> Claim | None:
-    if "table1" not in results:
-        return None
-    none, sub = results["table1"].rows
-    ours = [_div(a, b) for a, b in zip(_means(none), _means(sub), strict=True)]
-    paper_none, paper_sub = _paper_means("table1", "none"), _paper_means("table1", sub.row.subgoals)
-    paper = [_div(a, b) for a, b in zip(paper_none, paper_sub, strict=True)]
-    return _claim(
-        "C1",
-        "speed-up "
-        + ", ".join(f"{r:.1f}x" for r in paper if r is not None)
-        + " (first arrival, optimal)",
-        all(r is not None and r > SPEEDUP for r in paper),
-        "speed-up "
-        + ", ".join("n/a" if r is None else f"{r:.1f}x" for r in ours)
-        + " (first arrival, optimal)"
-        + _left_out(none)
-        + _left_out(sub),
-        all(r is not None and r > SPEEDUP for r in ours),
-    )
-
-
-def _both_below(a: tuple[float | None, float | None], b: tuple[float | None, float | None]) -> bool:
+def _both_below(a: Pair, b: Pair) -> bool:
     """Both measures of ``a`` below those of ``b``."""
     return _lt(a[0], b[0]) and _lt(a[1], b[1])
 
 
-def _pair(x: tuple[float | None, float | None]) -> str:
+def _pair(x: Pair) -> str:
     return f"{_fmt(x[0])}/{_fmt(x[1])}"
 
 
-def _correct_faster(results: Results) -> Claim | None:
-    names = [n for n in ("table2", "table3", "table4") if n in results]
-    if not names:
-        return None
-    ours, paper, holds, paper_holds = [], [], True, True
-    for name in names:
-        c, n = _means(_row(results[name], "key1 -> F")), _means(_row(results[name], "none"))
-        pc, pn = _paper_means(name, "key1 -> F"), _paper_means(name, "none")
+def _label(side: Side, table: str, subgoals: str) -> str:
+    return next(r.label for r in side.rows(table) if r.subgoals == subgoals)
+
+
+def _speedup(side: Side) -> tuple[str, bool]:
+    sub = side.rows("table1")[1].subgoals
+    none, with_sub = side.means("table1", "none"), side.means("table1", sub)
+    ratios = [_div(a, b) for a, b in zip(none, with_sub, strict=True)]
+    text = (
+        "speed-up "
+        + ", ".join("n/a" if r is None else f"{r:.1f}x" for r in ratios)
+        + " (first arrival, optimal)"
+        + side.left_out("table1", "none")
+        + side.left_out("table1", sub)
+    )
+    return text, all(r is not None and r > SPEEDUP for r in ratios)
+
+
+def _correct_faster(side: Side) -> tuple[str, bool]:
+    parts, holds = [], True
+    for name in (n for n in ("table2", "table3", "table4") if side.has(n)):
+        c, n = side.means(name, "key1 -> F"), side.means(name, "none")
         holds &= _both_below(c, n)
-        paper_holds &= _both_below(pc, pn)
-        ours.append(f"{name} {_pair(c)} vs {_pair(n)}")
-        paper.append(f"{name} {_pair(pc)} vs {_pair(pn)}")
-    head = "arrival/optimal, correct vs none: "
-    return _claim("C2", head + "; ".join(paper), paper_holds, head + "; ".join(ours), holds)
+        parts.append(f"{name} {_pair(c)} vs {_pair(n)}")
+    return "arrival/optimal, correct vs none: " + "; ".join(parts), holds
 
 
-def _wrong_not_fatal(results: Results) -> Claim | None:
-    names = [n for n in ("table2", "table3", "table4", "table5") if n in results]
-    if not names:
-        return None
-    found = total = 0
-    worst, where = 0.0, ""
-    paper_worst = 0.0
-    for name in names:
-        base = _mean(_row(results[name], "none").first_optimals())
-        paper_base = _paper(name, "none").paper_optimal
-        for subgoals in _WRONG_ROWS:
-            row = _row(results[name], subgoals)
-            runs = zip(row.seeds, row.first_arrivals(), row.first_optimals(), strict=True)
-            for seed, a, o in runs:
-                total += 1
-                if a is None or o is None or base is None:
-                    continue
-                found += 1
-                if o / base > worst:
-                    worst, where = o / base, f"{name} {row.row.label}, seed {seed}"
-            po = _paper(name, subgoals).paper_optimal
-            if po is not None and paper_base:
-                paper_worst = max(paper_worst, po / paper_base)
-    holds = found == total and worst <= IMPRACTICAL_FACTOR
-    return _claim(
-        "C3",
-        f"every mean is finite; largest row mean / none mean {paper_worst:.2f}",
-        paper_worst <= IMPRACTICAL_FACTOR,
-        f"{found} of {total} runs reached the goal and found the optimal path "
-        f"({', '.join(names)}); largest first optimal / none mean {worst:.2f} ({where})",
-        holds,
-    )
-
-
-def _wrong_delays(results: Results) -> Claim | None:
-    if "table2" not in results:
-        return None
-    t = results["table2"]
-    correct, paper_correct = _means(_row(t, "key1 -> F")), _paper_means("table2", "key1 -> F")
-    ours, paper, holds, paper_holds = [], [], True, True
+def _wrong_delays(side: Side) -> tuple[str, bool]:
+    correct = side.means("table2", "key1 -> F")
+    parts, holds = [], True
     for subgoals in _WRONG_ROWS:
-        m, p = _means(_row(t, subgoals)), _paper_means("table2", subgoals)
+        m = side.means("table2", subgoals)
         holds &= _both_below(correct, m)
-        paper_holds &= _both_below(paper_correct, p)
-        ours.append(f"{_row(t, subgoals).row.label} {_pair(m)}")
-        paper.append(f"{_row(t, subgoals).row.label} {_pair(p)}")
-    return _claim(
-        "C4",
-        f"arrival/optimal, correct {_pair(paper_correct)} vs " + "; ".join(paper),
-        paper_holds,
-        f"arrival/optimal, correct {_pair(correct)} vs " + "; ".join(ours),
-        holds,
+        parts.append(f"{_label(side, 'table2', subgoals)} {_pair(m)}")
+    return f"arrival/optimal, correct {_pair(correct)} vs " + "; ".join(parts), holds
+
+
+def _ratio_detail(side: Side, subgoals: str) -> str:
+    """Our per-seed account of a Table 2 row's ratio: median, smallest, seeds below the bound."""
+    if not isinstance(side, _Ours):
+        return f" {_sci(side.ratio('table2', subgoals))}"
+    t = side.results["table2"]
+    row = _row(t, subgoals)
+    ratios = [r for r in row.ratios("correct", "wrong") if r is not None]
+    stat = t.ratio_stat(row)
+    return (
+        f": mean {_sci(stat.mean)}, median {_sci(stat.median)}, "
+        f"smallest {_sci(min(ratios) if ratios else None)}, "
+        f"{sum(r <= RATIO_BOUND for r in ratios)} of {len(row.seeds)} seeds "
+        f"<= {RATIO_BOUND:.0e}, {stat.reached} with a ratio"
     )
 
 
-def _d_separates(results: Results) -> Claim | None:
-    if "table2" not in results:
-        return None
-    t = results["table2"]
-    parts, paper, holds, below, total = [], [], True, 0, 0
+def _d_separates(side: Side) -> tuple[str, bool]:
+    parts, holds = [], True
     for subgoals in _BOTH_ROWS:
-        row = _row(t, subgoals)
-        ratios = [r for r in row.ratios("correct", "wrong") if r is not None]
-        stat = t.ratio_stat(row)
-        holds &= stat.mean is not None and stat.mean > RATIO_BOUND
-        below += sum(r <= RATIO_BOUND for r in ratios)
-        total += len(row.seeds)
-        smallest = min(ratios) if ratios else None
-        parts.append(
-            f"{row.row.label}: mean {_sci(stat.mean)}, median {_sci(stat.median)}, "
-            f"smallest {_sci(smallest)}, {sum(r <= RATIO_BOUND for r in ratios)} of "
-            f"{len(row.seeds)} seeds <= {RATIO_BOUND:.0e}, {stat.reached} with a ratio"
-        )
-        paper.append(f"{row.row.label} {_sci(row.row.paper_ratio)}")
-    paper_holds = all((_paper("table2", s).paper_ratio or 0.0) > RATIO_BOUND for s in _BOTH_ROWS)
-    return _claim(
-        "C5",
-        "; ".join(paper),
-        paper_holds,
-        "; ".join(parts) + f"; in all, {below} of {total} seeds <= {RATIO_BOUND:.0e}",
-        holds,
-    )
+        ratio = side.ratio("table2", subgoals)
+        holds &= ratio is not None and ratio > RATIO_BOUND
+        parts.append(_label(side, "table2", subgoals) + _ratio_detail(side, subgoals))
+    text = "; ".join(parts)
+    if isinstance(side, _Ours):
+        rows = [side.row("table2", s) for s in _BOTH_ROWS]
+        ratios = [r for row in rows for r in row.ratios("correct", "wrong") if r is not None]
+        below = sum(r <= RATIO_BOUND for r in ratios)
+        total = sum(len(row.seeds) for row in rows)
+        text += f"; in all, {below} of {total} seeds <= {RATIO_BOUND:.0e}"
+    return text, holds
 
 
 def _compare(wrong: float | None, correct: float | None) -> str:
@@ -252,58 +327,182 @@ def _compare(wrong: float | None, correct: float | None) -> str:
     return f"{wrong:.1e} {sign} {correct:.1e}{flag}"
 
 
-def _d_marks_harmful(results: Results) -> Claim | None:
-    names = [n for n in ("table2", "table4") if n in results]
-    if not names:
-        return None
-    parts, paper, holds, paper_holds = [], [], True, True
-    for name in names:
-        t = results[name]
+def _seeds_smaller(side: Side, table: str, subgoals: str) -> str:
+    """', smaller in k of n seeds' (d_wrong < d_correct per seed) on our side, else ''."""
+    if not isinstance(side, _Ours):
+        return ""
+    row = side.row(table, subgoals)
+    pairs = zip(row.d_of("wrong"), row.d_of("correct"), strict=True)
+    return f", smaller in {sum(_lt(w, c) for w, c in pairs)} of {len(row.seeds)} seeds"
+
+
+def _d_marks_harmful(side: Side) -> tuple[str, bool]:
+    parts, holds = [], True
+    for name in (n for n in ("table2", "table4") if side.has(n)):
         for subgoals in _BOTH_ROWS:
-            row = _row(t, subgoals)
-            correct, wrong = row.stat("d:correct").mean, row.stat("d:wrong").mean
-            seeds = sum(
-                _lt(w, c) for w, c in zip(row.d_of("wrong"), row.d_of("correct"), strict=True)
-            )
+            wrong = side.d_mean(name, subgoals, "wrong")
+            correct = side.d_mean(name, subgoals, "correct")
             holds &= _lt(wrong, correct)
             parts.append(
-                f"{name} {row.row.label}: {_compare(wrong, correct)}, "
-                f"smaller in {seeds} of {len(row.seeds)} seeds"
+                f"{name} {_label(side, name, subgoals)}: {_compare(wrong, correct)}"
+                + _seeds_smaller(side, name, subgoals)
             )
-            pd = dict(row.row.paper_d)
-            paper_holds &= _lt(pd.get("wrong"), pd.get("correct"))
-            paper.append(f"{name} {row.row.label}: {_compare(pd.get('wrong'), pd.get('correct'))}")
-    head = "mean d_wrong vs d_correct: "
-    return _claim("C6", head + "; ".join(paper), paper_holds, head + "; ".join(parts), holds)
+    return "mean d_wrong vs d_correct: " + "; ".join(parts), holds
 
 
-def _wrong_not_harmful(results: Results) -> Claim | None:
-    if "table3" not in results:
-        return None
-    t = results["table3"]
-    none, wrong = _means(_row(t, "none")), _means(_row(t, "key2 -> F"))
+def _medians(side: Side) -> str:
+    """' (medians x, y)' of d_wrong on gw2x and gw2 on our side, else ''."""
+    if not isinstance(side, _Ours):
+        return ""
+    d3, d2 = (side.row(n, "key2 -> F").stat("d:wrong") for n in ("table3", "table2"))
+    return f" (medians {_sci(d3.median)}, {_sci(d2.median)})"
+
+
+def _wrong_not_harmful(side: Side) -> tuple[str, bool]:
+    none, wrong = side.means("table3", "none"), side.means("table3", "key2 -> F")
     holds = _both_below(wrong, none)
-    paper_holds = _both_below(_paper_means("table3", "key2 -> F"), _paper_means("table3", "none"))
-    ours = f"arrival/optimal {_pair(wrong)} with the wrong key vs {_pair(none)} without"
-    paper = (
-        f"arrival/optimal {_pair(_paper_means('table3', 'key2 -> F'))} vs "
-        f"{_pair(_paper_means('table3', 'none'))}"
-    )
-    d3 = _row(t, "key2 -> F").stat("d:wrong")
-    p3, p2 = (dict(_paper(n, "key2 -> F").paper_d)["wrong"] for n in ("table3", "table2"))
-    paper += f"; d_wrong {_sci(p3)} (vs {_sci(p2)} on gw2)"
-    paper_holds &= p3 > 10.0 * p2
-    if "table2" in results:
-        d2 = _row(results["table2"], "key2 -> F").stat("d:wrong")
-        holds &= d2.mean is not None and d3.mean is not None and d3.mean > 10.0 * d2.mean
-        ours += (
-            f"; mean d_wrong {_sci(d3.mean)} on gw2x vs {_sci(d2.mean)} on gw2 "
-            f"(medians {_sci(d3.median)}, {_sci(d2.median)})"
-        )
+    if isinstance(side, _Ours):
+        text = f"arrival/optimal {_pair(wrong)} with the wrong key vs {_pair(none)} without"
     else:
-        holds = False
-        ours += "; gw2 not run, so d_wrong is not compared"
-    return _claim("C7", paper, paper_holds, ours, holds)
+        text = f"arrival/optimal {_pair(wrong)} vs {_pair(none)}"
+    if not side.has("table2"):
+        return text + "; gw2 not run, so d_wrong is not compared", False
+    d3, d2 = (side.d_mean(n, "key2 -> F", "wrong") for n in ("table3", "table2"))
+    holds &= d3 is not None and d2 is not None and d3 > 10.0 * d2
+    if isinstance(side, _Ours):
+        text += f"; mean d_wrong {_sci(d3)} on gw2x vs {_sci(d2)} on gw2" + _medians(side)
+    else:
+        text += f"; d_wrong {_sci(d3)} (vs {_sci(d2)} on gw2)"
+    return text, holds
+
+
+def _wrong_not_fatal(side: Side) -> tuple[str, bool]:
+    names = [n for n in ("table2", "table3", "table4", "table5") if side.has(n)]
+    if not isinstance(side, _Ours):
+        worst = 0.0
+        for name in names:
+            base = side.means(name, "none")[1]
+            for subgoals in _WRONG_ROWS:
+                optimal = side.means(name, subgoals)[1]
+                if optimal is not None and base:
+                    worst = max(worst, optimal / base)
+        text = f"every mean is finite; largest row mean / none mean {worst:.2f}"
+        return text, worst <= IMPRACTICAL_FACTOR
+    found = total = 0
+    worst, where = 0.0, ""
+    for name in names:
+        base = side.means(name, "none")[1]
+        for subgoals in _WRONG_ROWS:
+            row = side.row(name, subgoals)
+            for seed, a, o in zip(
+                row.seeds, row.first_arrivals(), row.first_optimals(), strict=True
+            ):
+                total += 1
+                if a is None or o is None or base is None:
+                    continue
+                found += 1
+                if o / base > worst:
+                    worst, where = o / base, f"{name} {row.row.label}, seed {seed}"
+    text = (
+        f"{found} of {total} runs reached the goal and found the optimal path "
+        f"({', '.join(names)}); largest first optimal / none mean {worst:.2f} ({where})"
+    )
+    return text, found == total and worst <= IMPRACTICAL_FACTOR
+
+
+_NOT_HARMFUL: tuple[tuple[str, str], ...] = (
+    ("table1", "key 1"),
+    ("table1", "key 2"),
+    ("table2", "correct"),
+    ("table3", "correct"),
+    ("table3", "wrong"),
+    ("table4", "correct"),
+)
+_HARMFUL: tuple[tuple[str, str], ...] = (("table2", "wrong"), ("table4", "wrong"))
+
+
+def _d_large_or_zero(side: Side) -> tuple[str, bool | None]:
+    cases = [(n, r, True) for n, r in _NOT_HARMFUL if side.has(n)]
+    cases += [(n, r, False) for n, r in _HARMFUL if side.has(n)]
+    ok = total = 0
+    failures = []
+    for name, role, large in cases:
+        for row in side.rows(name):
+            if role not in dict(row.roles):
+                continue
+            d = side.d_end(name, row.subgoals, role)
+            if d is None and not side.seeded:
+                continue
+            passes = d is not None and (d >= D_LARGE if large else d <= D_ZERO)
+            total += 1
+            ok += passes
+            if not passes:
+                failures.append(f"{name} '{row.label}' {role} {_sci(d)}")
+    failing = "; ".join(failures) or "none"
+    if side.seeded:
+        return f"{ok} of {total} pass; failing (mean d after the last episode): {failing}", (
+            ok == total
+        )
+    text = f"{ok} of {total} (table, row, key) means pass; failing: {failing}"
+    return text, ok == total if total else None
+
+
+def _gap_larger(side: Side) -> tuple[str, bool]:
+    base = [side.gap("table2", s) for s in ("none", "key1 -> F")]
+    parts, holds = [], True
+    for subgoals in _WRONG_ROWS:
+        g = side.gap("table2", subgoals)
+        holds &= all(_lt(b, g) for b in base)
+        parts.append(f"{_label(side, 'table2', subgoals)} {_fmt(g)}")
+    return f"none {_fmt(base[0])}, correct {_fmt(base[1])}; " + "; ".join(parts), holds
+
+
+def _harder_world(side: Side) -> tuple[str, bool]:
+    n2, n3 = side.means("table2", "none"), side.means("table3", "none")
+    s2 = _div(n2[1], side.means("table2", "key1 -> F")[1])
+    s3 = _div(n3[1], side.means("table3", "key1 -> F")[1])
+    text = f"none {_pair(n3)} on gw2x vs {_pair(n2)} on gw2; speed-up {_fmt(s3)}x vs {_fmt(s2)}x"
+    return text, _both_below(n2, n3) and _lt(s2, s3)
+
+
+def _worse_effect(side: Side) -> tuple[str, bool]:
+    slow = {
+        n: [
+            _div(w, b)
+            for w, b in zip(side.means(n, "key2 -> F"), side.means(n, "none"), strict=True)
+        ]
+        for n in ("table2", "table4")
+    }
+    text = "wrong / none (arrival, optimal): " + "; ".join(
+        f"{'gw3' if n == 'table4' else 'gw2'} "
+        + ", ".join("n/a" if x is None else f"{x:.2f}" for x in v)
+        for n, v in slow.items()
+    )
+    return text, all(_lt(a, b) for a, b in zip(slow["table2"], slow["table4"], strict=True))
+
+
+def _subgoals_faster(side: Side) -> tuple[str, bool]:
+    none = side.means("table5", "none")[0]
+    slower = [
+        r.label
+        for r in side.rows("table5")
+        if r.roles and not _lt(side.means("table5", r.subgoals)[0], none)
+    ]
+    return f"none {_fmt(none)}; not faster: " + (", ".join(slower) or "none"), not slower
+
+
+def _parallel_worst(side: Side) -> tuple[str, bool]:
+    parallel = "key1 -> F; key2 -> F"
+    values = {r.subgoals: side.means("table5", r.subgoals)[1] for r in side.rows("table5")}
+    known = {s: v for s, v in values.items() if v is not None}
+    if not known:
+        return "no means", False
+    worst = max(known, key=known.__getitem__)
+    text = (
+        f"parallel {_fmt(values[parallel])}; "
+        f"largest {_label(side, 'table5', worst)} {_fmt(known[worst])}"
+    )
+    return text, worst == parallel
 
 
 def _c_vanishes(results: Results) -> Claim | None:
@@ -437,54 +636,6 @@ def _ablation_single(results: Results) -> Claim | None:
     )
 
 
-_NOT_HARMFUL: tuple[tuple[str, str], ...] = (
-    ("table1", "key 1"),
-    ("table1", "key 2"),
-    ("table2", "correct"),
-    ("table3", "correct"),
-    ("table3", "wrong"),
-    ("table4", "correct"),
-)
-_HARMFUL: tuple[tuple[str, str], ...] = (("table2", "wrong"), ("table4", "wrong"))
-
-
-def _d_large_or_zero(results: Results) -> Claim | None:
-    cases = [(n, r, True) for n, r in _NOT_HARMFUL if n in results]
-    cases += [(n, r, False) for n, r in _HARMFUL if n in results]
-    if not cases:
-        return None
-    ok = total = paper_ok = paper_total = 0
-    failures, paper_failures = [], []
-    for name, role, large in cases:
-        for row in results[name].rows:
-            if role not in dict(row.row.roles):
-                continue
-            stat = row.stat(f"d_end:{role}")
-            passes = stat.mean is not None and (
-                stat.mean >= D_LARGE if large else stat.mean <= D_ZERO
-            )
-            total += 1
-            ok += passes
-            if not passes:
-                failures.append(f"{name} '{row.row.label}' {role} {_sci(stat.mean)}")
-            paper_d = dict(row.row.paper_d).get(role)
-            if paper_d is not None:
-                paper_total += 1
-                p_passes = paper_d >= D_LARGE if large else paper_d <= D_ZERO
-                paper_ok += p_passes
-                if not p_passes:
-                    paper_failures.append(f"{name} '{row.row.label}' {role} {_sci(paper_d)}")
-    return _claim(
-        "C11",
-        f"{paper_ok} of {paper_total} (table, row, key) means pass; failing: "
-        + ("; ".join(paper_failures) or "none"),
-        paper_ok == paper_total if paper_total else None,
-        f"{ok} of {total} pass; failing (mean d after the last episode): "
-        + ("; ".join(failures) or "none"),
-        ok == total,
-    )
-
-
 def _decay_episode(row: RowResult, role: str) -> list[float]:
     """Per seed, the first episode after which c_i d_i <= DECAY_LEVEL (inf if never)."""
     i = SubgoalGraph.parse(row.row.subgoals).index(dict(row.row.roles)[role])
@@ -515,142 +666,27 @@ def _decays_faster(results: Results) -> Claim | None:
     )
 
 
-def _gap(row: RowResult) -> float | None:
-    """Mean (first optimal - first arrival) over the seeds that found both."""
-    return _mean(
-        [
-            None if a is None or o is None else o - a
-            for a, o in zip(row.first_arrivals(), row.first_optimals(), strict=True)
-        ]
-    )
-
-
-def _paper_gap(table: str, subgoals: str) -> float | None:
-    a, o = _paper_means(table, subgoals)
-    return None if a is None or o is None else o - a
-
-
-def _gap_larger(results: Results) -> Claim | None:
-    if "table2" not in results:
-        return None
-    t = results["table2"]
-    base = [_gap(_row(t, s)) for s in ("none", "key1 -> F")]
-    paper_base = [_paper_gap("table2", s) for s in ("none", "key1 -> F")]
-    ours, paper, holds, paper_holds = [], [], True, True
-    for subgoals in _WRONG_ROWS:
-        g, pg = _gap(_row(t, subgoals)), _paper_gap("table2", subgoals)
-        holds &= all(_lt(b, g) for b in base)
-        paper_holds &= all(_lt(b, pg) for b in paper_base)
-        ours.append(f"{_row(t, subgoals).row.label} {_fmt(g)}")
-        paper.append(f"{_row(t, subgoals).row.label} {_fmt(pg)}")
-    return _claim(
-        "C13",
-        f"none {_fmt(paper_base[0])}, correct {_fmt(paper_base[1])}; " + "; ".join(paper),
-        paper_holds,
-        f"none {_fmt(base[0])}, correct {_fmt(base[1])}; " + "; ".join(ours),
-        holds,
-    )
-
-
-def _harder_world(results: Results) -> Claim | None:
-    if "table2" not in results or "table3" not in results:
-        return None
-
-    def check(get: Callable[[str, str], tuple[float | None, float | None]]) -> tuple[str, bool]:
-        n2, n3 = get("table2", "none"), get("table3", "none")
-        s2 = _div(n2[1], get("table2", "key1 -> F")[1])
-        s3 = _div(n3[1], get("table3", "key1 -> F")[1])
-        ok = _both_below(n2, n3) and _lt(s2, s3)
-        text = (
-            f"none {_pair(n3)} on gw2x vs {_pair(n2)} on gw2; speed-up {_fmt(s3)}x vs {_fmt(s2)}x"
-        )
-        return text, ok
-
-    ours, holds = check(lambda n, s: _means(_row(results[n], s)))
-    paper, paper_holds = check(_paper_means)
-    return _claim("C14", paper, paper_holds, ours, holds)
-
-
-def _worse_effect(results: Results) -> Claim | None:
-    if "table2" not in results or "table4" not in results:
-        return None
-
-    def check(get: Callable[[str, str], tuple[float | None, float | None]]) -> tuple[str, bool]:
-        slow = {
-            n: [_div(w, b) for w, b in zip(get(n, "key2 -> F"), get(n, "none"), strict=True)]
-            for n in ("table2", "table4")
-        }
-        ok = all(_lt(a, b) for a, b in zip(slow["table2"], slow["table4"], strict=True))
-        text = "wrong / none (arrival, optimal): " + "; ".join(
-            f"{'gw3' if n == 'table4' else 'gw2'} "
-            + ", ".join("n/a" if x is None else f"{x:.2f}" for x in v)
-            for n, v in slow.items()
-        )
-        return text, ok
-
-    ours, holds = check(lambda n, s: _means(_row(results[n], s)))
-    paper, paper_holds = check(_paper_means)
-    return _claim("C15", paper, paper_holds, ours, holds)
-
-
-def _subgoals_faster(results: Results) -> Claim | None:
-    if "table5" not in results:
-        return None
-    t = results["table5"]
-
-    def check(get: Callable[[str], float | None]) -> tuple[str, bool]:
-        none = get("none")
-        slower = [r.row.label for r in t.rows if r.row.roles and not _lt(get(r.row.subgoals), none)]
-        text = f"none {_fmt(none)}; not faster: " + (
-            ", ".join(f"{label}" for label in slower) or "none"
-        )
-        return text, not slower
-
-    ours, holds = check(lambda s: _means(_row(t, s))[0])
-    paper, paper_holds = check(lambda s: _paper_means("table5", s)[0])
-    return _claim("C16", paper, paper_holds, ours, holds)
-
-
-def _parallel_worst(results: Results) -> Claim | None:
-    if "table5" not in results:
-        return None
-    t = results["table5"]
-    parallel = "key1 -> F; key2 -> F"
-
-    def check(get: Callable[[str], float | None]) -> tuple[str, bool]:
-        values = {r.row.subgoals: get(r.row.subgoals) for r in t.rows}
-        known = {s: v for s, v in values.items() if v is not None}
-        if not known:
-            return "no means", False
-        worst = max(known, key=known.__getitem__)
-        label = _row(t, worst).row.label
-        text = f"parallel {_fmt(values[parallel])}; largest {label} {_fmt(known[worst])}"
-        return text, worst == parallel
-
-    ours, holds = check(lambda s: _means(_row(t, s))[1])
-    paper, paper_holds = check(lambda s: _paper_means("table5", s)[1])
-    return _claim("C17", paper, paper_holds, ours, holds)
-
-
 CHECKS: tuple[Callable[[Results], Claim | None], ...] = (
-    _speedup,
-    _correct_faster,
-    _wrong_not_fatal,
-    _wrong_delays,
-    _d_separates,
-    _d_marks_harmful,
-    _wrong_not_harmful,
+    TwoSided("C1", ("table1",), _speedup).check,
+    TwoSided("C2", ("table2", "table3", "table4"), _correct_faster, any_of=True).check,
+    TwoSided("C3", ("table2", "table3", "table4", "table5"), _wrong_not_fatal, any_of=True).check,
+    TwoSided("C4", ("table2",), _wrong_delays).check,
+    TwoSided("C5", ("table2",), _d_separates).check,
+    TwoSided("C6", ("table2", "table4"), _d_marks_harmful, any_of=True).check,
+    TwoSided("C7", ("table3",), _wrong_not_harmful).check,
     _c_vanishes,
     _ablation_off,
     _ablation_single,
-    _d_large_or_zero,
+    TwoSided("C11", ("table1", "table2", "table3", "table4"), _d_large_or_zero, any_of=True).check,
     _decays_faster,
-    _gap_larger,
-    _harder_world,
-    _worse_effect,
-    _subgoals_faster,
-    _parallel_worst,
+    TwoSided("C13", ("table2",), _gap_larger).check,
+    TwoSided("C14", ("table2", "table3"), _harder_world).check,
+    TwoSided("C15", ("table2", "table4"), _worse_effect).check,
+    TwoSided("C16", ("table5",), _subgoals_faster).check,
+    TwoSided("C17", ("table5",), _parallel_worst).check,
 )
+"""Every claim, in id order: the two-sided ones test the paper's means and our runs with one
+function of a side (:class:`TwoSided`); C8, C9, C10 and C12 have no numbers in the paper."""
 
 
 def check_claims(results: Results) -> list[Claim]:
