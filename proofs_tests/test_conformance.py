@@ -44,7 +44,7 @@ from hypothesis import strategies as st
 from subgoal_rl import cli, control, learner, loop, rng
 from subgoal_rl import equations as eq
 from subgoal_rl import extensions as ext
-from subgoal_rl.conformance import codec, functions, fuzz, harness, reference
+from subgoal_rl.conformance import codec, functions, fuzz, harness, reference, transport
 from subgoal_rl.conformance.cases import VARIANTS
 from subgoal_rl.errors import GraphError, MapError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
@@ -78,7 +78,7 @@ def failures(outcomes: list[harness.Outcome]) -> dict[str, str]:
 
 @pytest.mark.slow
 def test_reference_program_passes_every_case(records: list[dict[str, Any]]) -> None:
-    program = harness.Subprocess(REFERENCE, timeout=600.0, cwd=REPO)
+    program = transport.Subprocess(REFERENCE, timeout=600.0, cwd=REPO)
     try:
         outcomes = harness.run(records, program)
     finally:
@@ -90,7 +90,7 @@ def test_reference_program_passes_every_case(records: list[dict[str, Any]]) -> N
 @pytest.mark.skipif(NODE is None, reason="node is not installed")
 @pytest.mark.slow
 def test_javascript_port_passes_every_case(records: list[dict[str, Any]]) -> None:
-    program = harness.Subprocess(f"{NODE} ports/js/main.js", timeout=600.0, cwd=REPO)
+    program = transport.Subprocess(f"{NODE} ports/js/main.js", timeout=600.0, cwd=REPO)
     try:
         outcomes = harness.run(records, program)
     finally:
@@ -673,7 +673,7 @@ def _program(code: str) -> str:
 
 
 def test_a_program_that_exits_fails_every_case(records: list[dict[str, Any]]) -> None:
-    program = harness.Subprocess(_program("pass"), timeout=60.0)
+    program = transport.Subprocess(_program("pass"), timeout=60.0)
     outcomes = harness.run(records[:3], program)
     program.close()
     assert len(failures(outcomes)) == 3
@@ -681,7 +681,7 @@ def test_a_program_that_exits_fails_every_case(records: list[dict[str, Any]]) ->
 
 
 def test_a_program_that_hangs_is_stopped(records: list[dict[str, Any]]) -> None:
-    program = harness.Subprocess(_program("import time; time.sleep(3600)"), timeout=0.5)
+    program = transport.Subprocess(_program("import time; time.sleep(3600)"), timeout=0.5)
     outcomes = harness.run(records[:2], program)
     program.close()
     assert "no answer" in (outcomes[0].problem or "")
@@ -689,8 +689,8 @@ def test_a_program_that_hangs_is_stopped(records: list[dict[str, Any]]) -> None:
 
 
 def test_a_program_that_cannot_start() -> None:
-    with pytest.raises(harness.ProgramError):
-        harness.Subprocess("/nonexistent/program", timeout=1.0)
+    with pytest.raises(transport.ProgramError):
+        transport.Subprocess("/nonexistent/program", timeout=1.0)
 
 
 def test_the_reference_answers_protocol_errors() -> None:
@@ -795,7 +795,7 @@ def test_cli_random_mode(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.skipif(NODE is None, reason="node is not installed")
 @pytest.mark.slow
 def test_javascript_port_passes_random_cases() -> None:
-    program = harness.Subprocess(f"{NODE} ports/js/main.js", timeout=600.0, cwd=REPO)
+    program = transport.Subprocess(f"{NODE} ports/js/main.js", timeout=600.0, cwd=REPO)
     try:
         outcomes = harness.run(fuzz.random_records(50, 1), program)
     finally:
@@ -830,7 +830,7 @@ def _answering(output: str) -> str:
 def test_hostile_answers_fail_their_case(
     records: list[dict[str, Any]], output: str, problem: str
 ) -> None:
-    program = harness.Subprocess(_answering(output), timeout=60.0)
+    program = transport.Subprocess(_answering(output), timeout=60.0)
     try:
         outcomes = harness.run(records[:2], program)
     finally:
@@ -846,7 +846,7 @@ def test_output_that_is_not_utf8_fails_one_case_quickly(records: list[dict[str, 
         "        sys.stdout.buffer.write(b'\\xff\\xfe\\n'); sys.stdout.flush(); continue\n"
         "    print(json.dumps({'id': json.loads(line)['id'], 'output': 0}), flush=True)\n"
     )
-    program = harness.Subprocess(_program(code), timeout=120.0)
+    program = transport.Subprocess(_program(code), timeout=120.0)
     start = time.monotonic()
     try:
         outcomes = harness.run(records[:2], program)
@@ -861,7 +861,7 @@ def test_output_that_is_not_utf8_fails_one_case_quickly(records: list[dict[str, 
 
 @pytest.mark.slow
 def test_a_background_child_holding_stdout_does_not_hang(records: list[dict[str, Any]]) -> None:
-    program = harness.Subprocess("sh -c 'sleep 300 & exit 0'", timeout=120.0)
+    program = transport.Subprocess("sh -c 'sleep 300 & exit 0'", timeout=120.0)
     start = time.monotonic()
     outcomes = harness.run(records[:2], program)
     assert program.close() == 0
@@ -875,7 +875,7 @@ def test_a_background_child_holding_stdout_does_not_hang(records: list[dict[str,
 
 def test_a_program_that_never_reads_is_stopped() -> None:
     big = {**_record({"output": 1}), "input": {"x": "a" * 1_000_000}}  # more than a pipe buffer
-    program = harness.Subprocess(_program("import time; time.sleep(3600)"), timeout=1.0)
+    program = transport.Subprocess(_program("import time; time.sleep(3600)"), timeout=1.0)
     outcomes = harness.run([big, big], program)
     program.close()
     assert "no answer" in (outcomes[0].problem or "")

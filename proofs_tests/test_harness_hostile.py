@@ -24,7 +24,7 @@ from typing import Any
 import pytest
 
 from subgoal_rl import cli
-from subgoal_rl.conformance import codec, harness
+from subgoal_rl.conformance import codec, harness, transport
 
 PYTHON = shlex.quote(sys.executable)
 TIMEOUT = 2.0
@@ -70,7 +70,7 @@ def alive(pid: int) -> bool:
 def carriers(token: str) -> list[int]:
     """The live processes whose environment holds the program's token (read here, not by the
     harness's own tree search)."""
-    marker = f"\0{harness.TREE_VARIABLE}={token}\0".encode()
+    marker = f"\0{transport.TREE_VARIABLE}={token}\0".encode()
     found = []
     for name in os.listdir("/proc"):
         if not name.isdigit():
@@ -98,10 +98,10 @@ def session_members(sid: int) -> list[int]:
 
 def run_hostile(
     command: str, records: list[dict[str, Any]], timeout: float = TIMEOUT
-) -> tuple[list[harness.Outcome], float, harness.Subprocess]:
+) -> tuple[list[harness.Outcome], float, transport.Subprocess]:
     """Run ``records`` against ``command`` and close it; the outcomes and the seconds taken."""
     start = time.monotonic()
-    sub = harness.Subprocess(command, timeout)
+    sub = transport.Subprocess(command, timeout)
     try:
         outcomes = harness.run(records, sub, timeout=timeout)
     finally:
@@ -109,7 +109,7 @@ def run_hostile(
     return outcomes, time.monotonic() - start, sub
 
 
-def assert_clean(sub: harness.Subprocess, *pids: int) -> None:
+def assert_clean(sub: transport.Subprocess, *pids: int) -> None:
     """Nothing of the program runs any more: its token, its session, the pids given."""
     token = sub._token
     assert carriers(token) == []
@@ -142,7 +142,7 @@ def test_cat_dev_zero_writes_one_endless_line() -> None:
     assert took < BOUND
     assert_one_line(outcomes)
     problems = [o.problem or "" for o in outcomes]
-    assert f"longer than {harness.MAX_LINE} bytes" in problems[0]
+    assert f"longer than {transport.MAX_LINE} bytes" in problems[0]
     assert problems[1].startswith(f"no answer within {TIMEOUT} s")
     assert problems[2].startswith("not run")
     assert_clean(sub)
@@ -186,17 +186,17 @@ def test_a_detached_orphan_is_found_by_its_token(tmp_path: Path) -> None:
 
 def test_a_detached_orphan_without_the_token_is_found_by_tracking(tmp_path: Path) -> None:
     """The child also empties its environment; the harness saw it in the program's tree
-    while the program ran (:data:`harness.TRACK_EVERY`), and ends it after the program has
+    while the program ran (:data:`transport.TRACK_EVERY`), and ends it after the program has
     exited."""
     pid_file = tmp_path / "child.pid"
     env = "{'PATH': os.environ['PATH']}"
     command = f"{detached(env, then='sys.stdin.readline()')} {shlex.quote(str(pid_file))}"
     start = time.monotonic()
-    sub = harness.Subprocess(command, TIMEOUT)
+    sub = transport.Subprocess(command, TIMEOUT)
     while not pid_file.exists():
         assert time.monotonic() - start < BOUND
         time.sleep(0.05)
-    time.sleep(harness.TRACK_EVERY)
+    time.sleep(transport.TRACK_EVERY)
     try:
         outcomes = harness.run([record(0), record(1)], sub, timeout=TIMEOUT)
     finally:
@@ -268,10 +268,10 @@ def test_a_60_mb_line_is_refused_unparsed_within_bounded_memory(tmp_path: Path) 
     script = tmp_path / "run.py"
     script.write_text(
         "import json, sys\n"
-        "from subgoal_rl.conformance import harness\n"
+        "from subgoal_rl.conformance import harness, transport\n"
         "from proofs_tests.test_harness_hostile import peak_kb, record\n"
         "before = peak_kb()\n"
-        f"sub = harness.Subprocess({program(code)!r}, {TIMEOUT * 10})\n"
+        f"sub = transport.Subprocess({program(code)!r}, {TIMEOUT * 10})\n"
         "outcomes = harness.run([record(0), record(1)], sub)\n"
         "sub.close()\n"
         "print(json.dumps([peak_kb() - before, [o.problem for o in outcomes]]))\n",
@@ -287,7 +287,7 @@ def test_a_60_mb_line_is_refused_unparsed_within_bounded_memory(tmp_path: Path) 
     )
     assert done.returncode == 0, done.stderr
     grown_kb, problems = json.loads(done.stdout)
-    assert problems[0] == f"a response line longer than {harness.MAX_LINE} bytes (not parsed)"
+    assert problems[0] == f"a response line longer than {transport.MAX_LINE} bytes (not parsed)"
     assert problems[1] is None  # the next line is read whole and passes
     assert grown_kb < 64 * 1024, grown_kb
 
@@ -320,7 +320,7 @@ def test_a_flood_of_stderr_neither_hangs_nor_fills_memory() -> None:
     assert outcomes[0].problem == (
         f"no answer within {TIMEOUT} s; the program was stopped; its stderr ended with 'flood'"
     )
-    assert len(sub._stderr) <= harness.STDERR_TAIL
+    assert len(sub._stderr) <= transport.STDERR_TAIL
     assert_clean(sub)
 
 
@@ -418,7 +418,7 @@ def every_carrier() -> set[int]:
             env = b"\0" + Path(f"/proc/{name}/environ").read_bytes()
         except OSError:
             continue
-        if f"\0{harness.TREE_VARIABLE}=".encode() in env and run in env and alive(int(name)):
+        if f"\0{transport.TREE_VARIABLE}=".encode() in env and run in env and alive(int(name)):
             found.add(int(name))
     return found
 

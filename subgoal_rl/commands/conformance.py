@@ -10,7 +10,7 @@ from typing import Any
 
 from subgoal_rl.commands.options import SubParsers
 from subgoal_rl.commands.vectors import vectors_dir
-from subgoal_rl.conformance import fuzz, harness
+from subgoal_rl.conformance import fuzz, harness, transport
 from subgoal_rl.conformance.cases import FUNCTIONS, SUITES
 from subgoal_rl.errors import ParameterError
 
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         records = _random_records(args)
     else:
         records = harness.load(args.vectors or vectors_dir(), args.suite, args.case)
-    program = harness.Subprocess(args.program, args.timeout)
+    program = transport.Subprocess(args.program, args.timeout)
     try:
         outcomes = harness.run(records, program, args.rel_tol, args.timeout)
     finally:
