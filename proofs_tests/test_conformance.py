@@ -44,7 +44,7 @@ from hypothesis import strategies as st
 from subgoal_rl import cli, control, learner, loop, rng
 from subgoal_rl import equations as eq
 from subgoal_rl import extensions as ext
-from subgoal_rl.conformance import codec, functions, fuzz, harness, reference, transport
+from subgoal_rl.conformance import codec, fuzz, handlers, harness, reference, transport
 from subgoal_rl.conformance.cases import VARIANTS
 from subgoal_rl.errors import GraphError, MapError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
@@ -122,7 +122,7 @@ def _preconditions_skipped(mp: pytest.MonkeyPatch) -> None:
     # (9) itself stays right; the judgements and the control no longer consult it.
     honest = eq.preconditions_hold
     mp.setitem(
-        functions.HANDLERS,
+        handlers.HANDLERS,
         "preconditions_hold",
         lambda inp: honest(inp["q_i"], inp["q_tilde_i"]),
     )
@@ -142,7 +142,7 @@ def _reciprocal_d_circ(mp: pytest.MonkeyPatch) -> None:
 
 def _upstream_first(mp: pytest.MonkeyPatch) -> None:
     honest_order = SubgoalGraph.update_order
-    honest_delta = functions.default_delta
+    honest_delta = handlers.default_delta
 
     def delta(graph: SubgoalGraph) -> tuple[float, ...]:
         with pytest.MonkeyPatch.context() as inner:
@@ -150,12 +150,12 @@ def _upstream_first(mp: pytest.MonkeyPatch) -> None:
             return honest_delta(graph)
 
     mp.setattr(SubgoalGraph, "update_order", lambda self: tuple(reversed(honest_order(self))))
-    mp.setattr(functions, "default_delta", delta)
+    mp.setattr(handlers, "default_delta", delta)
 
 
 def _greedy_cap_200(mp: pytest.MonkeyPatch) -> None:
-    honest_rollout, honest_length = functions.greedy_rollout, loop.greedy_length
-    mp.setattr(functions, "greedy_rollout", lambda dyn, q, qs, c, d, _: honest_rollout(
+    honest_rollout, honest_length = handlers.greedy_rollout, loop.greedy_length
+    mp.setattr(handlers, "greedy_rollout", lambda dyn, q, qs, c, d, _: honest_rollout(
         dyn, q, qs, c, d, 200))  # fmt: skip
     mp.setattr(loop, "greedy_length", lambda w, t, c, d, _: honest_length(w, t, c, d, 200))
 
@@ -175,32 +175,32 @@ def _flush_by_magnitude(mp: pytest.MonkeyPatch) -> None:
 
 
 def _space_line_is_row(mp: pytest.MonkeyPatch) -> None:
-    honest = functions._world
+    honest = handlers._world
 
-    def world(lines: Any, max_states: int = functions.DEFAULT_MAX_STATES) -> Any:
+    def world(lines: Any, max_states: int = handlers.DEFAULT_MAX_STATES) -> Any:
         if any(line and not line.strip() for line in lines):
             raise MapError("map:1: ragged rows (a line of spaces read as a grid row)")
         return honest(lines, max_states)
 
-    mp.setattr(functions, "_world", world)
+    mp.setattr(handlers, "_world", world)
 
 
 def _cost_spares_bumps(mp: pytest.MonkeyPatch) -> None:
-    honest = functions._world
+    honest = handlers._world
 
-    def world(lines: Any, max_states: int = functions.DEFAULT_MAX_STATES) -> Any:
+    def world(lines: Any, max_states: int = handlers.DEFAULT_MAX_STATES) -> Any:
         dyn = honest(lines, max_states)
         bump = dyn.next_state == np.arange(dyn.n_states)[:, None]
         reward = np.where(bump & ~dyn.terminal, -1.0, dyn.reward)
         return dataclasses.replace(dyn, reward=reward)
 
-    mp.setattr(functions, "_world", world)
+    mp.setattr(handlers, "_world", world)
 
 
 def _wrap(mp: pytest.MonkeyPatch, function: str, before: Callable[[Any], Any]) -> None:
     """Replace a handler by ``before`` (which may raise or rewrite the input) then the honest."""
-    honest = functions.HANDLERS[function]
-    mp.setitem(functions.HANDLERS, function, lambda inp: honest(before(inp)))
+    honest = handlers.HANDLERS[function]
+    mp.setitem(handlers.HANDLERS, function, lambda inp: honest(before(inp)))
 
 
 def _refuse(error: type[Exception], message: str, when: Callable[[Any], bool]) -> Any:
@@ -223,9 +223,9 @@ def _cr_splits_chains(mp: pytest.MonkeyPatch) -> None:
 
 
 def _draws_unchecked(mp: pytest.MonkeyPatch) -> None:
-    mp.setitem(functions.HANDLERS, "softmax_draw", lambda inp: rng.softmax_draw(
+    mp.setitem(handlers.HANDLERS, "softmax_draw", lambda inp: rng.softmax_draw(
         inp["values"], inp["temperature"], inp["u"], check=False))  # fmt: skip
-    mp.setitem(functions.HANDLERS, "epsilon_greedy_draw", lambda inp: rng.epsilon_greedy_draw(
+    mp.setitem(handlers.HANDLERS, "epsilon_greedy_draw", lambda inp: rng.epsilon_greedy_draw(
         inp["values"], inp["epsilon"], inp["u"], check=False))  # fmt: skip
 
 
@@ -237,13 +237,13 @@ def _seed_one_form(mp: pytest.MonkeyPatch) -> None:
 
 def _plain_seed_to_2_64(mp: pytest.MonkeyPatch) -> None:
     # Plain-integer seeds accepted up to 2^64 - 1, the range of the u64 tag.
-    honest = functions.seed_value
+    honest = handlers.seed_value
 
     def lenient(value: Any) -> int:
         plain = isinstance(value, int) and not isinstance(value, bool)
         return value if plain and 0 <= value < 2**64 else honest(value)
 
-    mp.setattr(functions, "seed_value", lenient)
+    mp.setattr(handlers, "seed_value", lenient)
 
 
 def _draw_u_nan_accepted(mp: pytest.MonkeyPatch) -> None:
@@ -252,7 +252,7 @@ def _draw_u_nan_accepted(mp: pytest.MonkeyPatch) -> None:
         ("softmax_draw", rng.softmax_draw, "temperature"),
         ("epsilon_greedy_draw", rng.epsilon_greedy_draw, "epsilon"),
     ):
-        honest = functions.HANDLERS[name]
+        honest = handlers.HANDLERS[name]
 
         def handler(inp: Any, honest: Any = honest, draw: Any = draw, p: str = parameter) -> Any:
             if not (isinstance(inp["u"], float) and math.isnan(inp["u"])):
@@ -260,7 +260,7 @@ def _draw_u_nan_accepted(mp: pytest.MonkeyPatch) -> None:
             honest({**inp, "u": 0.0})  # values and T or epsilon checked as usual
             return draw(inp["values"], inp[p], inp["u"], check=False)
 
-        mp.setitem(functions.HANDLERS, name, handler)
+        mp.setitem(handlers.HANDLERS, name, handler)
 
 
 def _delta_null_refused(mp: pytest.MonkeyPatch) -> None:
@@ -269,7 +269,7 @@ def _delta_null_refused(mp: pytest.MonkeyPatch) -> None:
 
 def _control_step_as(mp: pytest.MonkeyPatch, wrong: Callable[..., Any]) -> None:
     """Replace the control step where the harness and the learner call it."""
-    mp.setattr(functions, "control_step", wrong)
+    mp.setattr(handlers, "control_step", wrong)
     mp.setattr(loop, "control_step", wrong)
 
 
@@ -764,8 +764,8 @@ def test_random_mode_is_deterministic_and_covers_every_function() -> None:
     first = fuzz.random_records(3, 5)
     assert first == fuzz.random_records(3, 5)
     assert first != fuzz.random_records(3, 6)
-    assert {r["manifest"]["function"] for r in first} == set(functions.HANDLERS)
-    assert len(first) == 3 * (len(functions.HANDLERS) + len(fuzz.EXTENDED))
+    assert {r["manifest"]["function"] for r in first} == set(handlers.HANDLERS)
+    assert len(first) == 3 * (len(handlers.HANDLERS) + len(fuzz.EXTENDED))
     e1 = [r for r in first if r["manifest"]["case"].split(".")[1].startswith("random_e1_")]
     assert {r["manifest"]["suite"] for r in e1} == {"extensions"} and len(e1) == 6
     assert fuzz.random_records(3, 5, ["control_step", "trial"]) == [

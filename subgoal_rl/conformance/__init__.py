@@ -1,7 +1,7 @@
 """The porting kit: language-neutral test vectors and a conformance harness for any program.
 
 - :mod:`~subgoal_rl.conformance.codec`: the JSON encoding of floats, 64-bit integers and runs;
-- :mod:`~subgoal_rl.conformance.functions`: every function and procedure a vector names, as a
+- :mod:`~subgoal_rl.conformance.handlers`: every function and procedure a vector names, as a
   function of its decoded JSON input (the reference answers);
 - :mod:`~subgoal_rl.conformance.cases`: the inputs of every suite, with their manifests;
 - :mod:`~subgoal_rl.conformance.generate`: the vector files, built deterministically;

@@ -21,8 +21,8 @@ from typing import Any
 
 from subgoal_rl._version import SPEC_VERSION
 from subgoal_rl.conformance import codec
+from subgoal_rl.conformance.cases.catalogue import FUNCTIONS, Case
 from subgoal_rl.conformance.cases.graph import random_dag
-from subgoal_rl.conformance.cases.model import FUNCTIONS, Case
 from subgoal_rl.conformance.codec import U64
 from subgoal_rl.conformance.reference import answer
 from subgoal_rl.equations import SMALLEST_NORMAL

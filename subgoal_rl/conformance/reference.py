@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any, TextIO
 
 from subgoal_rl.conformance import codec
-from subgoal_rl.conformance.functions import HANDLERS
+from subgoal_rl.conformance.handlers import HANDLERS
 from subgoal_rl.errors import SubgoalRLError
 
 

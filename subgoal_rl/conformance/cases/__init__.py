@@ -3,19 +3,20 @@
 The cases are constructed, not sampled: each one puts a rule on its edge (a tie, an empty
 A_i(s), c_i = 0, the flush boundary, failing preconditions, an invalid parameter). Where a
 case needs numbers on which two readings of a rule differ in the last bit, a short
-deterministic search finds them (:mod:`.search`). Expected outputs are not here:
+deterministic search finds them (:mod:`.witnesses`). Expected outputs are not here:
 :mod:`~subgoal_rl.conformance.generate` computes them with the reference
-(:mod:`~subgoal_rl.conformance.functions`).
+(:mod:`~subgoal_rl.conformance.handlers`).
 
 Each suite is a module of tables, one table of rows per function under test (:mod:`.table`),
 after consensus-specs' test generators: :mod:`.equations`, :mod:`.graph`, :mod:`.control`,
 :mod:`.rng`, :mod:`.dynamics`, :mod:`.protocol`, :mod:`.trials` and :mod:`.extensions`
-(extension E-1). :mod:`.model` defines :class:`Case` and the functions' spec sections;
+(extension E-1). :mod:`.catalogue` defines :class:`Case` and the functions' spec sections;
 :mod:`.maps` the small maps.
 """
 
 from __future__ import annotations
 
+from subgoal_rl.conformance.cases.catalogue import FUNCTIONS, SUITES, VARIANTS, Case, Info
 from subgoal_rl.conformance.cases.control import control_cases
 from subgoal_rl.conformance.cases.dynamics import dynamics_cases
 from subgoal_rl.conformance.cases.equations import equation_cases
@@ -31,7 +32,6 @@ from subgoal_rl.conformance.cases.maps import (
     TWO_KEYS,
     WRONG_FIRST,
 )
-from subgoal_rl.conformance.cases.model import FUNCTIONS, SUITES, VARIANTS, Case, Info
 from subgoal_rl.conformance.cases.protocol import protocol_cases
 from subgoal_rl.conformance.cases.rng import rng_cases
 from subgoal_rl.conformance.cases.table import INF, NAN, SN

@@ -10,9 +10,8 @@ from collections.abc import Sequence
 from typing import Any
 
 from subgoal_rl.config import default_delta
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.graph import edges
-from subgoal_rl.conformance.cases.model import Case
-from subgoal_rl.conformance.cases.search import reciprocal_c
 from subgoal_rl.conformance.cases.table import (
     ARRAY,
     GRAPH,
@@ -28,6 +27,7 @@ from subgoal_rl.conformance.cases.table import (
     Table,
     build,
 )
+from subgoal_rl.conformance.cases.witnesses import reciprocal_c
 from subgoal_rl.graph import SubgoalGraph
 
 Q = [0.3, 0.1, 0.0, 0.0]

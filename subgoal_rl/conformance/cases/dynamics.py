@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.maps import (
     CORRIDOR,
     COST,
@@ -13,7 +14,6 @@ from subgoal_rl.conformance.cases.maps import (
     TWO_KEYS,
     builtin_lines,
 )
-from subgoal_rl.conformance.cases.model import Case
 from subgoal_rl.conformance.cases.table import (
     COST_BUMPS,
     MAP,

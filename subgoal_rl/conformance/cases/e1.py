@@ -12,10 +12,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from subgoal_rl.conformance.cases.catalogue import Case, moved_into
 from subgoal_rl.conformance.cases.control import HARMFUL, REDUNDANT, Q, step
 from subgoal_rl.conformance.cases.maps import KEY_DOOR, SERIES, WRONG_FIRST, builtin_lines
-from subgoal_rl.conformance.cases.model import Case, moved_into
-from subgoal_rl.conformance.cases.search import product_order, search
 from subgoal_rl.conformance.cases.table import (
     ARRAY,
     INF,
@@ -28,6 +27,7 @@ from subgoal_rl.conformance.cases.table import (
     build,
 )
 from subgoal_rl.conformance.cases.trials import trial_input
+from subgoal_rl.conformance.cases.witnesses import product_order, search
 
 GOAL_INTERPRETATIONS = ("E-I2",)
 """E-1 judges on Q~^F_i throughout: precondition, verdicts and d° (E-I2)."""

@@ -15,8 +15,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from subgoal_rl.conformance.cases.catalogue import Case, moved_into
 from subgoal_rl.conformance.cases.maps import SERIES, WRONG_FIRST, builtin_lines
-from subgoal_rl.conformance.cases.model import Case, moved_into
 from subgoal_rl.conformance.cases.table import (
     ARRAY,
     INF,

@@ -10,14 +10,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from subgoal_rl.conformance.cases.model import Case
-from subgoal_rl.conformance.cases.search import (
-    product_order,
-    q_learning_order,
-    reciprocal_c,
-    search,
-    update_d_order,
-)
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.table import (
     ARRAY,
     FLUSH_MAGNITUDE,
@@ -32,6 +25,13 @@ from subgoal_rl.conformance.cases.table import (
     Row,
     Table,
     build,
+)
+from subgoal_rl.conformance.cases.witnesses import (
+    product_order,
+    q_learning_order,
+    reciprocal_c,
+    search,
+    update_d_order,
 )
 
 PAIR: dict[str, Any] = {"q_i": [0.1, 0.2], "q_tilde_i": [0.1, 0.2]}

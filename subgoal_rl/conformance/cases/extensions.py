@@ -7,10 +7,10 @@ suite with the spec sections that state them.
 
 from __future__ import annotations
 
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.e1 import e1_cases
 from subgoal_rl.conformance.cases.e2 import e2_cases
 from subgoal_rl.conformance.cases.e3 import e3_cases
-from subgoal_rl.conformance.cases.model import Case
 
 SUITE = "extensions"
 

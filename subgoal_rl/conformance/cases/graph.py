@@ -5,7 +5,7 @@ from __future__ import annotations
 import random
 from typing import Any
 
-from subgoal_rl.conformance.cases.model import Case
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.table import (
     CR_SPLITS,
     GOAL_CHAIN,

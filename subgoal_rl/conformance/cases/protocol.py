@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.maps import CORRIDOR, SERIES
-from subgoal_rl.conformance.cases.model import Case
 from subgoal_rl.conformance.cases.table import CAP_200, TIES, Row, Table, build
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from subgoal_rl.conformance.cases.model import Case
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.table import (
     ARRAY,
     CODEC,

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from subgoal_rl import equations as eq
-from subgoal_rl.conformance.cases.model import Case
+from subgoal_rl.conformance.cases.catalogue import Case
 
 Input = Mapping[str, Any]
 """A case input, or the part of one that a row sets over its table's base."""

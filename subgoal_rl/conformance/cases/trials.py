@@ -10,6 +10,7 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from subgoal_rl.config import default_delta
+from subgoal_rl.conformance.cases.catalogue import Case
 from subgoal_rl.conformance.cases.graph import edges
 from subgoal_rl.conformance.cases.maps import (
     CORRIDOR,
@@ -21,7 +22,6 @@ from subgoal_rl.conformance.cases.maps import (
     WRONG_FIRST,
     builtin_lines,
 )
-from subgoal_rl.conformance.cases.model import Case
 from subgoal_rl.conformance.cases.table import (
     CAP_200,
     CODEC,
