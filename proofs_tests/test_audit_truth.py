@@ -109,8 +109,9 @@ INTENT = {
 @pytest.mark.parametrize("family", tasks.FAMILIES)
 @pytest.mark.slow
 def test_every_generated_task_meets_its_familys_intent(family: str) -> None:
-    """Generator seeds 0..9 and the test splits' 1000..1004 and 2000..2004: 20 per family."""
-    test_seeds = (*bench.SPLITS["test-1"].task_seeds, *bench.SPLITS["test"].task_seeds)
+    """Generator seeds 0..9 and the test splits' 1000..1004, 2000..2004 and 3200..3204: 25 per
+    family."""
+    test_seeds = tuple(s for n in ("test-1", "test", "test-2") for s in bench.SPLITS[n].task_seeds)
     for seed in (*range(10), *test_seeds):
         task = tasks.generate(family, seed)
         assert task == tasks.generate(family, seed)  # deterministic

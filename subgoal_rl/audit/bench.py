@@ -53,7 +53,7 @@ class Split:
     """A part of the benchmark: which generated tasks, and which trial seeds.
 
     Attributes:
-        name: ``calibration`` or ``test``.
+        name: ``calibration``, ``test-1``, ``test`` or ``test-2``.
         task_seeds: the generator seeds (one task per family and seed).
         trial_seeds: the seeds of the learning trials of every audit.
     """
@@ -67,10 +67,11 @@ SPLITS: dict[str, Split] = {
     "calibration": Split("calibration", tuple(range(0, 5)), tuple(range(0, 10))),
     "test-1": Split("test-1", tuple(range(1000, 1005)), tuple(range(100, 110))),
     "test": Split("test", tuple(range(2000, 2005)), tuple(range(200, 210))),
+    "test-2": Split("test-2", tuple(range(3200, 3205)), tuple(range(300, 310))),
 }
 """The splits (``docs/audit.md``, "The audit benchmark"): the rule is chosen on ``calibration``;
-``test-1`` was first run with the rule's first version and has been seen since; ``test`` was
-fixed before the current rule was run on it."""
+``test-1`` was first run with the rule's first version and ``test`` with its second, and both
+have been seen since; ``test-2`` was fixed before the current rule was run on it."""
 
 
 @dataclass(frozen=True)
