@@ -7,8 +7,9 @@ verdict milder; the sign test; contradicting evidence disagrees; the documented 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
+import numpy as np
 import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
@@ -35,10 +36,12 @@ def seed_evidence(draw: st.DrawFn) -> SeedEvidence:
         horizon=HORIZON,
         harm_share=draw(st.none() | st.floats(0.0, 1.0)),
         detour=draw(st.none() | st.integers(-6, 6)),
+        excess=draw(st.none() | st.integers(-2, 6)),
     )
 
 
 evidence_lists = st.lists(seed_evidence(), min_size=1, max_size=12)
+rival_counts = st.lists(st.integers(0, 12), max_size=2)
 
 
 @given(st.lists(seed_evidence(), min_size=5, max_size=12))
@@ -51,11 +54,16 @@ def test_a_subgoal_whose_removal_speeds_learning_in_every_seed_is_harmful(
     assert rule.combined_verdict(faster, COMBINED) == "harmful"
 
 
-@given(evidence_lists, st.integers(0, 11), st.sampled_from(["d", "share", "detour", "effect"]))
+@given(
+    evidence_lists,
+    st.integers(0, 11),
+    st.sampled_from(["d", "share", "detour", "effect", "excess"]),
+    rival_counts,
+)
 def test_more_harm_evidence_never_makes_the_verdict_milder(
-    seeds: list[SeedEvidence], k: int, kind: str
+    seeds: list[SeedEvidence], k: int, kind: str, rivals: list[int]
 ) -> None:
-    before = rule.combined_verdict(seeds, COMBINED)
+    before = rule.combined_verdict(seeds, COMBINED, rivals=rivals)
     e = seeds[k % len(seeds)]
     if kind == "d":
         worse = replace(e, d=e.d / 1e6)
@@ -63,12 +71,51 @@ def test_more_harm_evidence_never_makes_the_verdict_milder(
         worse = replace(e, harm_share=1.0)
     elif kind == "detour":
         worse = replace(e, detour=None if e.detour is None else max(e.detour, 0) + 2)
+    elif kind == "excess":
+        worse = replace(e, excess=max(e.excess or 0, 0) + 2)
     else:
         worse = replace(e, without_optimal=1, with_optimal=e.with_optimal or HORIZON)
     after = rule.combined_verdict(
-        [*seeds[: k % len(seeds)], worse, *seeds[k % len(seeds) + 1 :]], COMBINED
+        [*seeds[: k % len(seeds)], worse, *seeds[k % len(seeds) + 1 :]], COMBINED, rivals=rivals
     )
     assert SEVERITY[after] >= SEVERITY[before]
+
+
+@given(evidence_lists, rival_counts, st.integers(0, 12))
+def test_a_stronger_rival_never_makes_the_verdict_harsher(
+    seeds: list[SeedEvidence], rivals: list[int], extra: int
+) -> None:
+    """The rivals only take the blame away: another rival, or a rival faster without it in
+    more seeds, never turns a verdict harsher."""
+    before = rule.combined_verdict(seeds, COMBINED, rivals=rivals)
+    for stronger in ([*rivals, extra], [r + extra for r in rivals]):
+        after = rule.combined_verdict(seeds, COMBINED, rivals=stronger)
+        assert SEVERITY[after] <= SEVERITY[before]
+
+
+@given(
+    st.integers(1, 6).flatmap(
+        lambda n: st.lists(
+            st.lists(seed_evidence(), min_size=n, max_size=n), min_size=1, max_size=4
+        )
+    )
+)
+def test_the_blame_goes_to_at_most_one_subgoal_of_a_graph(
+    graph: list[list[SeedEvidence]],
+) -> None:
+    """Of a graph's subgoals whose walk is longer than a shortest path, the blame goes only to
+    one faster without it in strictly more seeds than every other (evidence.rivals)."""
+    from subgoal_rl.audit.evidence import rivals
+
+    blamed = [
+        k
+        for k, seeds in enumerate(graph)
+        if rule.votes(seeds, COMBINED, rivals=rivals(graph, k)).blame == "harm"
+    ]
+    assert len(blamed) <= 1
+    for k in blamed:
+        assert rule.off_shortest(graph[k])
+        assert rule.faster_without(graph[k]) > sum(rule.effect(e) > 0 for e in graph[k])
 
 
 @given(evidence_lists)
@@ -85,11 +132,37 @@ def test_sign_test_values_and_errors() -> None:
         rule.sign_test(-1, 2)
 
 
+@pytest.mark.parametrize(
+    "rivals, blame", [((), "harm"), ((1,), "harm"), ((2,), None), ((0, 3), None)]
+)
+def test_the_blame_needs_strictly_more_faster_seeds_than_every_rival(
+    rivals: tuple[int, ...], blame: str | None
+) -> None:
+    """OFF_SHORTEST is faster without the subgoal in 2 seeds: a rival with 2 or more keeps
+    the blame from it, and with it the harmful verdict (its other votes say nothing)."""
+    v = rule.votes(OFF_SHORTEST, COMBINED, rivals=rivals)
+    assert v.blame == blame
+    verdict = rule.combined_verdict(OFF_SHORTEST, COMBINED, rivals=rivals)
+    assert verdict == ("harmful" if blame else "redundant-but-harmless")
+
+
+def test_off_shortest_is_a_strict_majority_of_positive_excesses() -> None:
+    """rule.off_shortest: excess > 0 (not >= 0) in more than half of the seeds (not half)."""
+    assert rule.off_shortest([_seed(excess=1)])
+    assert not rule.off_shortest([_seed(excess=0)])
+    assert not rule.off_shortest([_seed(excess=None)])
+    assert not rule.off_shortest([_seed(excess=1), _seed(excess=0)])
+    assert rule.off_shortest([_seed(excess=1), _seed(excess=3), _seed(excess=None)])
+    assert rule.faster_without([_seed(-1), _seed(0), _seed(1), _seed(-5)]) == 2
+
+
 def test_votes_that_contradict_each_other_disagree() -> None:
     votes = rule.Votes(effect="harm", detour="clear", share=None, d="clear", witnessed=True)
     assert votes.disagree
     assert not rule.Votes("harm", "harm", None, "harm", False).disagree
     assert not rule.Votes(None, None, None, "clear", False).disagree
+    assert rule.Votes(None, None, None, "clear", False, blame="harm").disagree
+    assert not rule.Votes(None, None, None, None, False, blame="harm").disagree
 
 
 def test_the_level_is_checked() -> None:
@@ -168,12 +241,23 @@ def test_the_default_agreement_uses_2000_resamples() -> None:
 
 
 def _seed(
-    effect: int = 0, *, d: float = 1.0, share: float | None = None, detour: int | None = None
+    effect: int = 0,
+    *,
+    d: float = 1.0,
+    share: float | None = None,
+    detour: int | None = None,
+    excess: int | None = None,
 ) -> SeedEvidence:
     """A seed whose optimal path comes ``effect`` episodes later without the subgoal."""
     return SeedEvidence(
-        d=d, d_others=(), with_optimal=20, without_optimal=20 + effect, horizon=HORIZON,
-        harm_share=share, detour=detour,
+        d=d,
+        d_others=(),
+        with_optimal=20,
+        without_optimal=20 + effect,
+        horizon=HORIZON,
+        harm_share=share,
+        detour=detour,
+        excess=excess,
     )
 
 
@@ -208,7 +292,9 @@ def test_the_rules_records_round_trip_through_the_audits_json() -> None:
     values: list[object] = [
         Thresholds(decayed=1e-4, soft=1e-2, gap=10.0, evidence="share", share=0.25, level=0.01),
         rule.Votes(effect="harm", detour=None, share="clear", d="clear", witnessed=True),
+        rule.Votes(None, "clear", None, "clear", witnessed=True, blame="harm"),
         SeedEvidence(0.5, (0.1, 0.2), 3, None, 10, 0.25, -1),
+        SeedEvidence(0.5, (), None, 4, 10, None, 0, 2),
     ]
     for value in values:
         assert records.from_json(type(value), records.to_json(value)) == value
@@ -238,8 +324,10 @@ def test_the_effect_vote_needs_the_documented_counts_of_seeds(n: int) -> None:
             seeds = [_seed(sign)] * k + [_seed(-sign)] * (n - k) + ties
             other = "clear" if vote == "harm" else "harm"
             expected = (
-                vote if needed is not None and k >= needed
-                else other if needed is not None and n - k >= needed
+                vote
+                if needed is not None and k >= needed
+                else other
+                if needed is not None and n - k >= needed
                 else None
             )
             assert rule.votes(seeds, COMBINED).effect == expected, (n, k, sign)
@@ -297,6 +385,9 @@ WALK_LONGER = [_seed(0, detour=2), _seed(0, detour=2), _seed(0, detour=0)]
 DECAYED_UNWITNESSED = [_seed(0, d=1e-4)] * 3
 DECAYED_WITNESSED = [_seed(0, d=1e-4, detour=0)] * 3
 SHARE_UNWITNESSED = [_seed(0, share=0.5)] * 3
+# Walks 2 steps longer than a shortest path and on the learnt path (detour 0, a witness); 2 of
+# 3 seeds faster without the subgoal, 1 slower: too few for the sign test, enough for blame.
+OFF_SHORTEST = [_seed(-1, detour=0, excess=2), _seed(-1, detour=0, excess=2), _seed(1, excess=2)]
 
 
 @pytest.mark.parametrize(
@@ -312,15 +403,20 @@ SHARE_UNWITNESSED = [_seed(0, share=0.5)] * 3
         ([_seed(1)], True, "helpful"),  # removing it delays learning by one episode
         ([_seed(0)], True, "redundant-but-harmless"),  # no delay: no help
         ([_seed(-1)], True, "redundant-but-harmless"),  # faster without, one seed: no vote
+        (OFF_SHORTEST, True, "harmful"),  # 3. blame: off the shortest path, faster without
+        ([*OFF_SHORTEST[:2], _seed(1, excess=0)], True, "harmful"),  # excess in 2 of 3 seeds
+        ([OFF_SHORTEST[0], _seed(-1, excess=0), _seed(1)], True, "redundant-but-harmless"),
+        ([_seed(-1, excess=1), _seed(1, excess=1)], True, "redundant-but-harmless"),  # 1 vs 1
     ],
 )
 def test_the_combined_verdict_takes_the_documented_steps(
     seeds: list[SeedEvidence], counted: bool, verdict: str
 ) -> None:
     """docs/audit.md, "The combined rule": 1. harmful if the effect votes harm; 2. harmful if
-    the walk votes harm; 3. harmful if no seed witnesses the subgoal and the share or d votes
-    harm; 4. else helpful if removing it delays learning in more than half of the seeds, else
-    redundant-but-harmless. The trials keep their verdict counts by default."""
+    the walk votes harm; 3. harmful if blamed; 4. harmful if no seed witnesses the subgoal and
+    the share or d votes harm; 5. else helpful if removing it delays learning in more than half
+    of the seeds, else redundant-but-harmless. The trials keep their verdict counts by
+    default."""
     assert rule.combined_verdict(seeds, COMBINED, counted=counted) == verdict
     if counted:
         assert rule.combined_verdict(seeds, COMBINED) == verdict
@@ -348,8 +444,10 @@ def test_agreement_is_that_of_combine_on_each_resample(
     resampled = [[labels[k] for k in row] for row in picks]
     same = [rule.combine(r) == verdict for r in resampled]
     agree = [r.count(verdict) / n for r in resampled]
-    harm = [(r.count("harmful") if verdict == "harmful" else n - r.count("harmful")) / n
-            for r in resampled]
+    harm = [
+        (r.count("harmful") if verdict == "harmful" else n - r.count("harmful")) / n
+        for r in resampled
+    ]
     assert a.verdict == verdict and a.seeds == n and a.agree == labels.count(verdict)
     assert a.stability == sum(same) / resamples
     assert (a.low, a.high) == pytest.approx(np.percentile(agree, [2.5, 97.5]), abs=1e-12)
@@ -386,3 +484,34 @@ def test_confidence_needs_a_lower_end_strictly_above_one_half() -> None:
     assert not a.confident and not a.harm_confident
     b = replace(a, low=0.5000001, harm_low=0.5000001)
     assert b.confident and b.harm_confident
+
+
+# --- the evidence of the blame: the walk against a shortest path ----------------------------
+
+
+def test_the_excess_is_the_walk_minus_a_shortest_path_and_needs_both() -> None:
+    """evidence.FullTrials: per seed and subgoal, the walk through it minus the trial's shortest
+    length (optimal_length); a failed walk gives None, and a trial without a shortest length
+    (as the Gymnasium adapter's ArrayOutcome) gives no excess at all, only detours."""
+    from subgoal_rl.audit.evidence import FullTrials
+    from subgoal_rl.audit.trials import ArrayOutcome
+
+    d = np.ones((HORIZON, 2))
+    plain = ArrayOutcome(1, None, d, walks=(14, None), final_length=13)
+
+    @dataclass(frozen=True)
+    class Measured:
+        first_arrival: int | None
+        first_optimal: int | None
+        walks: tuple[int | None, ...]
+        final_length: int | None
+        optimal_length: int
+
+        def history(self, kind: str) -> np.ndarray:
+            return d
+
+    full = FullTrials.of([Measured(1, None, (14, None), 13, 12)], HORIZON, 2)
+    assert full.excess == ((2, None),)
+    assert full.walks == ((1, None),)
+    assert FullTrials.of([plain], HORIZON, 2).excess is None
+    assert FullTrials.of([plain], HORIZON, 2).walks == ((1, None),)

@@ -26,7 +26,9 @@ from subgoal_rl.audit.rule import (
     combine,
     combined_verdict,
     decayed,
+    faster_without,
     log10_d,
+    off_shortest,
     seed_verdict,
     votes,
 )
@@ -86,6 +88,22 @@ def _detours(outcome: TrialOutcome, n: int) -> tuple[int | None, ...] | None:
     return tuple(None if w is None or final is None else int(w) - int(final) for w in walks)
 
 
+def _excesses(outcome: TrialOutcome, n: int) -> tuple[int | None, ...] | None:
+    """The walk through each subgoal in a full trial minus a shortest path (None where the
+    walk failed); None if the trial measured no walks or no shortest length.
+
+    Raises:
+        ParameterError: walks of another length.
+    """
+    walks = getattr(outcome, "walks", None)
+    shortest = getattr(outcome, "optimal_length", None)
+    if walks is None or shortest is None or (not walks and n):
+        return None
+    if len(walks) != n:
+        raise ParameterError(f"a full trial's walks must be {n} lengths, got {len(walks)}")
+    return tuple(None if w is None else int(w) - int(shortest) for w in walks)
+
+
 @dataclass(frozen=True)
 class FullTrials:
     """What the full-graph trials of an audit measured, one entry per seed.
@@ -99,6 +117,8 @@ class FullTrials:
             some trial kept none.
         walks: the learnt detour of each subgoal per seed (:func:`_detours`), or None if some
             trial measured no walks.
+        excess: the walk through each subgoal minus a shortest path, per seed
+            (:func:`_excesses`), or None if some trial measured no walks or shortest length.
     """
 
     horizon: int
@@ -107,6 +127,7 @@ class FullTrials:
     optimal_with: tuple[int | None, ...]
     counts: tuple[IntArray, ...] | None
     walks: tuple[tuple[int | None, ...], ...] | None
+    excess: tuple[tuple[int | None, ...], ...] | None = None
 
     @classmethod
     def of(cls, outcomes: Sequence[TrialOutcome], horizon: int, n: int) -> FullTrials:
@@ -125,6 +146,7 @@ class FullTrials:
             optimal_with=tuple(o.first_optimal for o in outcomes),
             counts=_all_or_none(tallies),
             walks=_all_or_none(measured),
+            excess=_all_or_none([_excesses(o, n) for o in outcomes]),
         )
 
 
@@ -134,40 +156,68 @@ def _all_or_none(values: Sequence[_T | None]) -> tuple[_T, ...] | None:
     return kept if len(kept) == len(values) else None
 
 
-def _subgoal_audit(
-    name: str,
-    i: int,
-    requests: Sequence[TrialRequest],
-    without: Sequence[TrialOutcome],
-    full: FullTrials,
-    rule: Thresholds,
-    bootstrap: Mapping[str, int],
-) -> SubgoalAudit:
-    """The rule applied to subgoal i: the full trials' measurements (column i) and the trials
-    without it."""
-    finals, horizon, counts, walks = full.finals, full.horizon, full.counts, full.walks
-    n = finals.shape[1]
+def _seed_evidence(i: int, without: Sequence[TrialOutcome], full: FullTrials) -> list[SeedEvidence]:
+    """Each seed's evidence on subgoal i: the full trials' measurements (column i) and the
+    trials without it."""
+    finals, counts, walks, excess = full.finals, full.counts, full.walks, full.excess
     others = [[float(x) for k, x in enumerate(row) if k != i] for row in finals]
     shares = () if counts is None else tuple(harm_share(int(c[i, 0]), int(c[i, 1])) for c in counts)
-    evidence = [
+    return [
         SeedEvidence(
             float(finals[s, i]),
             tuple(others[s]),
             full.optimal_with[s],
             w.first_optimal,
-            horizon,
+            full.horizon,
             shares[s] if shares else None,
             None if walks is None else walks[s][i],
+            None if excess is None else excess[s][i],
         )
         for s, w in enumerate(without)
     ]
+
+
+def rivals(evidence: Sequence[Sequence[SeedEvidence]], i: int) -> tuple[int, ...]:
+    """The rivals of subgoal i for the blame (:class:`~subgoal_rl.audit.rule.Votes`):
+    :func:`~subgoal_rl.audit.rule.faster_without` of every other subgoal for which
+    :func:`~subgoal_rl.audit.rule.off_shortest` holds.
+
+    Args:
+        evidence: each subgoal's seed evidence, in subgoal order.
+        i: the subgoal's index.
+
+    Returns:
+        The rivals' counts, in subgoal order.
+    """
+    return tuple(faster_without(e) for k, e in enumerate(evidence) if k != i and off_shortest(e))
+
+
+def _subgoal_audit(
+    name: str,
+    i: int,
+    requests: Sequence[TrialRequest],
+    without: Sequence[TrialOutcome],
+    evidence: Sequence[SeedEvidence],
+    rival: Sequence[int],
+    full: FullTrials,
+    rule: Thresholds,
+    bootstrap: Mapping[str, int],
+) -> SubgoalAudit:
+    """The rule applied to subgoal i: its seed evidence, its rivals for the blame, the full
+    trials and the trials without it."""
+    finals, horizon, counts, walks = full.finals, full.horizon, full.counts, full.walks
+    n = finals.shape[1]
+    others = [e.d_others for e in evidence]
+    shares = tuple(e.harm_share for e in evidence) if counts is not None else ()
     labels = tuple(seed_verdict(e, rule) for e in evidence)
     paper = replace(rule, evidence="d")
     d_verdict = combine([seed_verdict(e, paper) for e in evidence])
     counted = counts is not None
-    tally = votes(evidence, rule, counted=counted)
+    tally = votes(evidence, rule, counted=counted, rivals=rival)
     verdict = (
-        combined_verdict(evidence, rule, counted=counted) if rule.evidence == "combined" else None
+        combined_verdict(evidence, rule, counted=counted, rivals=rival)
+        if rule.evidence == "combined"
+        else None
     )
     d_final = tuple(float(x) for x in finals[:, i])
     effect = tuple(
@@ -281,9 +331,19 @@ def assemble(
             "(an outcome's verdicts, shape (n, 2)); these trials kept none"
         )
     bootstrap = {"seed": bootstrap_seed, "resamples": resamples}
+    without = [[outcome(r) for r in plan.without[i]] for i in range(plan.graph.n)]
+    evidence = [_seed_evidence(i, w, full) for i, w in enumerate(without)]
     audits = [
         _subgoal_audit(
-            name, i, plan.without[i], [outcome(r) for r in plan.without[i]], full, rule, bootstrap
+            name,
+            i,
+            plan.without[i],
+            without[i],
+            evidence[i],
+            rivals(evidence, i),
+            full,
+            rule,
+            bootstrap,
         )
         for i, name in enumerate(plan.graph.subgoals)
     ]

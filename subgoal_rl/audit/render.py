@@ -116,6 +116,7 @@ def _doubt(audit: SubgoalAudit) -> str:
                 ("walk", audit.votes.detour),
                 ("share", audit.votes.share),
                 ("d", audit.votes.d),
+                ("blame", audit.votes.blame),
             )
             if vote is not None
         )

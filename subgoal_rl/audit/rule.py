@@ -175,6 +175,8 @@ class SeedEvidence:
             or the trial kept no verdict counts).
         detour: the learnt detour in the full-graph trial: the walk through the subgoal minus
             the greedy walk on Q_A (None: a walk failed, or no walks were measured).
+        excess: the walk through the subgoal in the full-graph trial minus a shortest path
+            (None: the walk failed, or no walk or shortest length was measured).
     """
 
     d: float
@@ -184,6 +186,7 @@ class SeedEvidence:
     horizon: int
     harm_share: float | None = None
     detour: int | None = None
+    excess: int | None = None
 
 
 def judged_harmful(evidence: SeedEvidence, thresholds: Thresholds) -> bool:
@@ -198,6 +201,18 @@ def effect(evidence: SeedEvidence) -> int:
     """Episodes to the optimal path without the subgoal minus with it (None: horizon + 1)."""
     h = evidence.horizon
     return censored(evidence.without_optimal, h) - censored(evidence.with_optimal, h)
+
+
+def faster_without(evidence: Sequence[SeedEvidence]) -> int:
+    """The number of seeds whose optimal path comes sooner without the subgoal (effect < 0)."""
+    return sum(effect(e) < 0 for e in evidence)
+
+
+def off_shortest(evidence: Sequence[SeedEvidence]) -> bool:
+    """Whether the walk through the subgoal is longer than a shortest path in more than half
+    of the seeds (``excess > 0``; an unmeasured excess counts as not longer)."""
+    longer = sum(e.excess is not None and e.excess > 0 for e in evidence)
+    return 2 * longer > len(evidence)
 
 
 def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict:
@@ -286,6 +301,10 @@ class Votes:
         d: ``harm`` if d decayed in more than half of the seeds, else ``clear``.
         witnessed: some seed's learnt detour is <= 0: following the subgoal was not longer
             than the learnt policy's own path.
+        blame: ``harm`` if the walk through the subgoal is longer than a shortest path in more
+            than half of the seeds (:func:`off_shortest`) and removing it brings the optimal
+            path sooner in more seeds than later, and in more seeds than removing any other
+            subgoal whose walk is longer than a shortest path (the rivals); else None.
     """
 
     effect: Vote
@@ -293,11 +312,12 @@ class Votes:
     share: Vote
     d: Vote
     witnessed: bool
+    blame: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def disagree(self) -> bool:
         """Whether one piece of evidence says harmful and another not harmful."""
-        said = {self.effect, self.detour, self.share, self.d} - {None}
+        said = {self.effect, self.detour, self.share, self.d, self.blame} - {None}
         return len(said) > 1
 
 
@@ -306,7 +326,11 @@ def _majority(flags: Sequence[bool]) -> Vote:
 
 
 def votes(
-    evidence: Sequence[SeedEvidence], thresholds: Thresholds, *, counted: bool = True
+    evidence: Sequence[SeedEvidence],
+    thresholds: Thresholds,
+    *,
+    counted: bool = True,
+    rivals: Sequence[int] = (),
 ) -> Votes:
     """Each piece of evidence's vote over the seeds (:class:`Votes`).
 
@@ -314,6 +338,11 @@ def votes(
         evidence: one per seed.
         thresholds: the thresholds of the rule.
         counted: whether the trials kept the control's verdict counts (else no share vote).
+        rivals: :func:`faster_without` of each other subgoal of the graph for which
+            :func:`off_shortest` holds, over the same seeds.
+
+    Returns:
+        The votes.
 
     Raises:
         ParameterError: no seeds.
@@ -332,6 +361,7 @@ def votes(
     detour_vote: Vote = None
     if 2 * longer != len(known):
         detour_vote = "harm" if 2 * longer > len(known) else "clear"
+    blamed = off_shortest(evidence) and neg > max((pos, *rivals))
     return Votes(
         effect=effect_vote,
         detour=detour_vote,
@@ -340,25 +370,34 @@ def votes(
         else None,
         d=_majority([decayed(e.d, e.d_others, thresholds) for e in evidence]),
         witnessed=longer < len(known),
+        blame="harm" if blamed else None,
     )
 
 
 def combined_verdict(
-    evidence: Sequence[SeedEvidence], thresholds: Thresholds, *, counted: bool = True
+    evidence: Sequence[SeedEvidence],
+    thresholds: Thresholds,
+    *,
+    counted: bool = True,
+    rivals: Sequence[int] = (),
 ) -> AuditVerdict:
     """The combined rule over seeds: every measurement of the audit, the strongest first.
 
     1. harmful if removing the subgoal clearly speeds learning (``Votes.effect == "harm"``);
     2. harmful if following it is longer than the learnt policy's path in most seeds with a
        walk (``Votes.detour == "harm"``);
-    3. harmful if no seed witnessed it on a path no longer than the learnt one and the share
+    3. harmful if following it is longer than a shortest path in most seeds and, of the
+       subgoals for which that holds, it is the one whose removal brings the optimal path
+       sooner in the most seeds, more than it delays it (``Votes.blame == "harm"``);
+    4. harmful if no seed witnessed it on a path no longer than the learnt one and the share
        or d says harmful in most seeds;
-    4. else helpful if it helps in more seeds than not, else redundant-but-harmless.
+    5. else helpful if it helps in more seeds than not, else redundant-but-harmless.
 
     Args:
         evidence: one per seed.
         thresholds: the thresholds (``share``, ``decayed``, ``soft``, ``gap``, ``level``).
         counted: whether the trials kept the control's verdict counts.
+        rivals: as for :func:`votes` (none: no other subgoal competes for the blame).
 
     Returns:
         One of :data:`VERDICTS`.
@@ -366,8 +405,8 @@ def combined_verdict(
     Raises:
         ParameterError: no seeds.
     """
-    v = votes(evidence, thresholds, counted=counted)
-    if v.effect == "harm" or v.detour == "harm":
+    v = votes(evidence, thresholds, counted=counted, rivals=rivals)
+    if "harm" in (v.effect, v.detour, v.blame):
         return "harmful"
     if not v.witnessed and "harm" in (v.share, v.d):
         return "harmful"
