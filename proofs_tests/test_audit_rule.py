@@ -515,3 +515,40 @@ def test_the_excess_is_the_walk_minus_a_shortest_path_and_needs_both() -> None:
     assert full.walks == ((1, None),)
     assert FullTrials.of([plain], HORIZON, 2).excess is None
     assert FullTrials.of([plain], HORIZON, 2).walks == ((1, None),)
+
+
+def test_the_rivals_are_the_other_subgoals_off_the_shortest_path() -> None:
+    """evidence.rivals: faster_without of each other subgoal whose walk is longer than a
+    shortest path in most seeds, in subgoal order; the subgoal itself is never its own rival."""
+    from subgoal_rl.audit.evidence import rivals
+
+    a = [_seed(-1, excess=2)] * 3  # off, faster without in 3 seeds
+    b = [_seed(-1, excess=2), _seed(1, excess=2), _seed(0, excess=2)]  # off, 1 faster seed
+    c = [_seed(-1, excess=0)] * 3  # on a shortest path: no rival
+    graph = [a, b, c]
+    assert rivals(graph, 0) == (1,)
+    assert rivals(graph, 1) == (3,)
+    assert rivals(graph, 2) == (3, 1)
+    assert rule.votes(a, COMBINED, rivals=rivals(graph, 0)).blame == "harm"
+    assert rule.votes(b, COMBINED, rivals=rivals(graph, 1)).blame is None
+
+
+def test_each_seeds_evidence_carries_its_walks_excess_and_detour() -> None:
+    """evidence._seed_evidence reads column i of the full trials' walks and excesses."""
+    from subgoal_rl.audit import evidence
+    from subgoal_rl.audit.trials import ArrayOutcome
+
+    d = np.full((HORIZON, 2), 0.5)
+    full = evidence.FullTrials(
+        horizon=HORIZON,
+        finals=d[-1:],
+        histories=(d,),
+        optimal_with=(7,),
+        counts=None,
+        walks=((1, None),),
+        excess=((3, None),),
+    )
+    without = [ArrayOutcome(1, 5, np.zeros((1, 1)))]
+    first, second = (evidence._seed_evidence(i, without, full)[0] for i in (0, 1))
+    assert (first.detour, first.excess, first.with_optimal, first.without_optimal) == (1, 3, 7, 5)
+    assert (second.detour, second.excess) == (None, None)
