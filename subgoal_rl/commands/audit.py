@@ -74,8 +74,9 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--split",
         choices=tuple(bench.SPLITS),
-        default="test",
-        help="mode bench: the tasks and trial seeds (default test; docs/audit.md)",
+        default="test-2",
+        help="mode bench: the tasks and trial seeds (default test-2, the unseen split; "
+        "docs/audit.md)",
     )
     p.add_argument(
         "--horizons",
