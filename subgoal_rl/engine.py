@@ -4,7 +4,7 @@
 functions; ``fast`` is :func:`subgoal_rl.fast.run_trial`, the same loop compiled by numba (the
 optional extra ``fast``); ``auto`` is ``fast`` when numba imports, else ``reference`` with a
 one-line notice on stderr, once per process. Every engine returns identical results
-(float64 bits) for identical inputs (``proofs_tests/test_fast.py``).
+(float64 bits) for identical inputs (``proofs_tests/engines/test_fast.py``).
 
 ``run`` takes the world and the subgoals as :func:`subgoal_rl.learn` does: names, paths and
 graph text (:func:`as_dynamics`, :func:`as_graph`), or the objects. numba's cache of the

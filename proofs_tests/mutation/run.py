@@ -73,24 +73,24 @@ MODULES: dict[str, str] = {
     "audit_truth": "subgoal_rl/audit/truth.py",
 }
 
-_GOLDEN = "proofs_tests/test_golden.py::test_golden_trial_bit_for_bit"
-_MUTANTS = "proofs_tests/test_mutants.py"
-_EXTENSIONS = "proofs_tests/test_extensions.py"
-_HARM_SHARE = "proofs_tests/test_harm_share.py"
+_GOLDEN = "proofs_tests/engines/test_golden.py::test_golden_trial_bit_for_bit"
+_MUTANTS = "proofs_tests/mutation/test_mutants.py"
+_EXTENSIONS = "proofs_tests/extensions/test_extensions.py"
+_HARM_SHARE = "proofs_tests/extensions/test_harm_share.py"
 _TRIAL = [
-    "proofs_tests/test_learner.py",
+    "proofs_tests/engines/test_learner.py",
     f"{_GOLDEN}[gw2_none_seed0_200-reference]",
     f"{_GOLDEN}[gw2_key1_key2_seed7_300-reference]",
-    "proofs_tests/test_errors.py",
+    "proofs_tests/reliability/test_errors.py",
     _MUTANTS,
-    "proofs_tests/test_gym_adapter.py",
+    "proofs_tests/environments/test_gym_adapter.py",
 ]
 """The selection of the three modules of the reference trial (the loop, its config, the engine);
 the adapter's tests last, since the loop also runs the adapter (its returns are read only there)."""
-_AUDIT_BENCH_RULE = "proofs_tests/test_audit_rule.py"
-_AUDIT_BENCH_TRUTH = "proofs_tests/test_audit_truth.py"
+_AUDIT_BENCH_RULE = "proofs_tests/audit/test_audit_rule.py"
+_AUDIT_BENCH_TRUTH = "proofs_tests/audit/test_audit_truth.py"
 _AUDIT_RULE = [
-    f"proofs_tests/test_audit.py::{name}"
+    f"proofs_tests/audit/test_audit.py::{name}"
     for name in (
         "test_d_at_or_below_the_decay_threshold_has_decayed_whatever_the_others",
         "test_d_between_the_thresholds_alone_has_not_decayed",
@@ -131,38 +131,38 @@ SELECTION: dict[str, list[str]] = {
     # The module's own proof file first (fast, most direct), then the argument checks, then the
     # tests added to kill survivors. No numba engine (test_fast*, golden 'fast' cases).
     "equations": [
-        "proofs_tests/test_equations.py",
-        "proofs_tests/test_refuted.py",
-        "proofs_tests/test_control.py",
-        "proofs_tests/test_errors.py",
+        "proofs_tests/equations/test_equations.py",
+        "proofs_tests/proofs/test_refuted.py",
+        "proofs_tests/equations/test_control.py",
+        "proofs_tests/reliability/test_errors.py",
         _MUTANTS,
     ],
     "control": [
-        "proofs_tests/test_control.py",
-        "proofs_tests/test_errors.py",
+        "proofs_tests/equations/test_control.py",
+        "proofs_tests/reliability/test_errors.py",
         _MUTANTS,
         _EXTENSIONS,
     ],
     "graph": [
-        "proofs_tests/test_graph.py",
-        "proofs_tests/test_errors.py",
+        "proofs_tests/equations/test_graph.py",
+        "proofs_tests/reliability/test_errors.py",
         _MUTANTS,
     ],
     "rng": [
-        "proofs_tests/test_rng.py",
-        "proofs_tests/test_golden.py::test_golden_splitmix64_seed0",
+        "proofs_tests/equations/test_rng.py",
+        "proofs_tests/engines/test_golden.py::test_golden_splitmix64_seed0",
         _MUTANTS,
     ],
     "dynamics": [
-        "proofs_tests/test_dynamics.py",
-        "proofs_tests/test_errors.py",
+        "proofs_tests/worlds/test_dynamics.py",
+        "proofs_tests/reliability/test_errors.py",
         _MUTANTS,
     ],
     "learner": _TRIAL,
     "loop": [*_TRIAL, _EXTENSIONS, _HARM_SHARE],
     "config": [*_TRIAL, _EXTENSIONS],
-    "extensions": [_EXTENSIONS, _HARM_SHARE, "proofs_tests/test_conformance.py"],
-    "slip": ["proofs_tests/test_slip.py", _EXTENSIONS],
+    "extensions": [_EXTENSIONS, _HARM_SHARE, "proofs_tests/porting/test_conformance.py"],
+    "slip": ["proofs_tests/worlds/test_slip.py", _EXTENSIONS],
     # The audit's rule and ground truth: their property tests, without the trial-running
     # tests of those files (each runs dozens of learning trials per mutant).
     "audit_rule": [_AUDIT_BENCH_RULE, *_AUDIT_RULE, *_AUDIT_SHARE_RULE],
@@ -542,7 +542,7 @@ def _self_check(tmp: Path, log: Path) -> None:
     target.write_text(pristine + "\nraise RuntimeError('deliberately broken mutant')\n",
                       encoding="utf-8")
     try:
-        status, _, code = run_tests(tmp, ["proofs_tests/test_rng.py"], 120.0, log)
+        status, _, code = run_tests(tmp, ["proofs_tests/equations/test_rng.py"], 120.0, log)
         text = log.read_text(errors="replace")
     finally:
         target.write_text(pristine, encoding="utf-8")

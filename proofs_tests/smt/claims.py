@@ -16,7 +16,7 @@ Statuses (``spec/README.md``, "Claims"):
 
 The spec cites each claim as ``**P-n** (status)`` next to its text; ``docs/proofs.md`` is
 generated from this register and the last recorded run (``results.json``), and
-``proofs_tests/test_proofs.py`` keeps the three in step.
+``proofs_tests/proofs/test_proofs.py`` keeps the three in step.
 """
 
 from __future__ import annotations
@@ -46,8 +46,8 @@ class Claim:
         tests: the regression test of a refuted claim, or the sampling tests of a checked one
             (``file.py::test``).
         ci: CI runs the check: it decides in a small fraction of the CI timeout
-            (``proofs_tests/test_proofs.py``, ``CI_FRACTION``), so that a loaded machine still
-            decides it.
+            (``proofs_tests/proofs/test_proofs.py``, ``CI_FRACTION``), so that a loaded machine
+            still decides it.
         solver: the solver of the binary64 theories (z3 decides the others).
         mutants: the planted wrong encodings (``mutants.py``) that the same query refutes;
             every ``proven`` and ``proven for k`` claim names one, or says in ``unplanted``

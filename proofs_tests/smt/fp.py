@@ -5,7 +5,7 @@ round-to-nearest-even, products before sums, sums in ascending index, the explic
 N-4. Every encoding takes z3 terms (symbolic or concrete) and returns z3 terms, so the same
 function is used to state a claim over ALL binary64 inputs and, on concrete values, to check
 against the Python function that the encoding has not drifted from the code
-(``proofs_tests/test_smt_encodings.py``).
+(``proofs_tests/proofs/test_smt_encodings.py``).
 
 Rows are Python lists of z3 terms, one per action. The arithmetic of (5)(6) is elementwise:
 each action's value is computed from that action's entries alone, so a claim proven for one

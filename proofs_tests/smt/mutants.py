@@ -3,7 +3,7 @@
 A mutant replaces one encoding (a function of ``fp``, a helper of ``checks`` or a method of the
 code an enumeration runs) by a plausible wrong one. The register names, for each proven claim,
 the mutants its query refutes (``Claim.mutants``); ``python -m proofs_tests.smt --mutants``
-runs them and ``proofs_tests/test_proofs.py`` checks that each one is refuted. A claim whose
+runs them and ``proofs_tests/proofs/test_proofs.py`` checks that each one is refuted. A claim whose
 query refutes every mutant of its encoding has a proof that carries weight; a claim "by
 construction" has none by definition (its statement is the encoding's form).
 """

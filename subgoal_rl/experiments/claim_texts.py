@@ -1,7 +1,7 @@
 """The paper's claims as data: each quoted verbatim with its section, and how it is tested.
 
 The thresholds of the tests are constants here, and every operationalisation names them, so
-that a change of either is a visible change of this file (``proofs_tests/test_claims.py``
+that a change of either is a visible change of this file (``proofs_tests/studies/test_claims.py``
 pins both). The quotes are from the chapter's text (Sections 2, 3.1-3.3).
 """
 

@@ -5,7 +5,8 @@
 (:class:`subgoal_rl.gym.adapter.Tables`): Q by x (by (x, mask) for shaping), Q_i by
 (x, bit i of mask), Q_F of extension E-1 by Q's row; rows are reported in the order the
 adapter adds them (the order first reached by learning), so the result is the adapter's
-:class:`~subgoal_rl.gym.adapter.AdapterResult`, bit for bit (``proofs_tests/test_tabulate.py``).
+:class:`~subgoal_rl.gym.adapter.AdapterResult`, bit for bit
+(``proofs_tests/environments/test_tabulate.py``).
 
 The arithmetic is the compiled engine's (:mod:`subgoal_rl.fast`): its helpers for the draws
 and the row maxima; its control step ``_control``, run on the current state's rows copied
