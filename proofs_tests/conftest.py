@@ -55,16 +55,6 @@ def budget(fraction: float) -> settings:
 DATA = Path(__file__).parent / "data"
 GOLDEN = DATA / "golden"
 REPO = Path(__file__).parent.parent
-TESTS = Path(__file__).parent
-
-
-def suite_files() -> list[Path]:
-    """Every test file of the suite (``proofs_tests/<folder>/test_*.py``), sorted by name.
-
-    Returns:
-        The paths; a file name alone, as in ``test_equations.py::test_x``, names one of them.
-    """
-    return sorted(TESTS.rglob("test_*.py"), key=lambda path: path.name)
 
 
 @pytest.fixture(scope="module")

@@ -8,140 +8,35 @@ function that does not exist; when a function's docstring does not cite its equa
 docstring; when the map in ``docs/equations.md`` is stale; when an interpretation id (I-n),
 numeric rule (N-n) or open question (OQ-n) is cited but not defined.
 
-Regenerate the map after adding or renaming a property test::
+Regenerate the map after adding or renaming a property test (:mod:`proofs_tests.tools`)::
 
-    python -m proofs_tests.docs.test_docs_sync --write
+    python -m proofs_tests.tools --write
 """
 
 from __future__ import annotations
 
 import ast
-import importlib
 import re
-import sys
-from dataclasses import dataclass
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-SPEC = REPO / "spec"
-DOC = REPO / "docs" / "equations.md"
-TESTS = REPO / "proofs_tests"
-PACKAGE = REPO / "subgoal_rl"
-EQUATIONS: tuple[str, ...] = (
-    *(str(n) for n in range(3, 17)),
-    "E-1.1",
-    "E-1.2",
-    "E-1.3",
-    "E-1.4",
-    "E-2.1",
-    "E-2.2",
-    "E-3.1",
+from ..conftest import REPO
+from ..tools import COMMAND
+from ..tools.equation_map import (
+    EQUATIONS,
+    SPEC,
+    cited,
+    documented_map,
+    property_tests,
+    render_map,
+    resolve,
+    spec_sections,
 )
-"""The paper's Eqs. (3)-(16), then the equations of the extensions (``spec/extensions.md``)."""
-_ID = r"(?:E-\d+\.)?\d+"
-BEGIN = "<!-- BEGIN GENERATED MAP: python -m proofs_tests.docs.test_docs_sync --write -->"
-END = "<!-- END GENERATED MAP -->"
 
-_HEADING = re.compile(rf"^### Eq\. \(({_ID})\)\s*$")
-_FUNCTION = re.compile(r"^Function: (.+)$")
-_NAME = re.compile(r"`([A-Za-z_][\w.]*)`")
-_CITATION = re.compile(rf"Eqs?\.\s*((?:\({_ID}\)\s*)+)")
-_TAG = re.compile(rf"^Eqs?\.\s*((?:\({_ID}\))+)")
+PACKAGE = REPO / "subgoal_rl"
 _INTERPRETATION = re.compile(r"\bI-(\d+)\b")
 _RULE = re.compile(r"\(N-(\d+)|rule N-(\d+)|N-(\d+)\)")
 """A cited numeric rule: "(N-3)", "rule N-4", "N-8)" (not the "N-1" of "0, ..., N-1")."""
 _QUESTION = re.compile(r"\bOQ-(\d+)\b")
-
-
-@dataclass(frozen=True)
-class Section:
-    """One ``### Eq. (N)`` section of the spec: its file and the functions it names."""
-
-    number: str
-    file: str
-    functions: tuple[str, ...]
-
-
-def spec_sections() -> list[Section]:
-    """Every equation section of the top-level spec files, in file and line order."""
-    sections = []
-    for path in sorted(SPEC.glob("*.md")):
-        lines = path.read_text(encoding="utf-8").splitlines()
-        for k, line in enumerate(lines):
-            heading = _HEADING.match(line)
-            if heading is None:
-                continue
-            rest = [x for x in lines[k + 1 :] if x.strip()]
-            function = _FUNCTION.match(rest[0]) if rest else None
-            names = tuple(_NAME.findall(function.group(1))) if function else ()
-            sections.append(Section(heading.group(1), path.name, names))
-    return sections
-
-
-def cited(text: str) -> set[str]:
-    """The equation ids a docstring cites as "Eq. (N)", "Eqs. (N)(M)" or "Eq. (E-1.2)"."""
-    return {n for m in _CITATION.finditer(text) for n in re.findall(rf"\(({_ID})\)", m[1])}
-
-
-def resolve(dotted: str) -> object:
-    """The object a dotted name such as ``subgoal_rl.equations.d_circ`` names."""
-    module, _, attribute = dotted.rpartition(".")
-    return getattr(importlib.import_module(module), attribute)
-
-
-@dataclass(frozen=True)
-class PropertyTest:
-    """A test function whose docstring starts with the equations it checks."""
-
-    file: str
-    name: str
-    line: int
-    equations: tuple[str, ...]
-
-    @property
-    def ref(self) -> str:
-        """``file::name``, as pytest names it."""
-        return f"{self.file}::{self.name}"
-
-
-def property_tests() -> list[PropertyTest]:
-    """Every tagged test function of ``proofs_tests/*/test_*.py``."""
-    found = []
-    for path in sorted(TESTS.rglob("test_*.py"), key=lambda path: path.name):
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node in tree.body:
-            if not isinstance(node, ast.FunctionDef) or not node.name.startswith("test_"):
-                continue
-            tag = _TAG.match(ast.get_docstring(node) or "")
-            if tag:
-                numbers = tuple(re.findall(rf"\(({_ID})\)", tag[1]))
-                found.append(PropertyTest(path.name, node.name, node.lineno, numbers))
-    return found
-
-
-def render_map() -> str:
-    """The equation -> function -> property test table of ``docs/equations.md``."""
-    sections = {s.number: s for s in spec_sections()}
-    tests = property_tests()
-    rows = [
-        "| Eq. | spec | function(s) | property tests |",
-        "|---|---|---|---|",
-    ]
-    for n in EQUATIONS:
-        section = sections.get(n)
-        spec = f"[{section.file}](../spec/{section.file})" if section else "(missing)"
-        functions = "<br>".join(f"`{f}`" for f in section.functions) if section else ""
-        refs = "<br>".join(f"`{t.ref}`" for t in tests if n in t.equations)
-        rows.append(f"| ({n}) | {spec} | {functions} | {refs} |")
-    return "\n".join([BEGIN, *rows, END])
-
-
-def documented_map() -> str:
-    """The generated block as it stands in ``docs/equations.md``."""
-    text = DOC.read_text(encoding="utf-8")
-    start, end = text.find(BEGIN), text.find(END)
-    assert start >= 0 and end > start, f"docs/equations.md lacks the {BEGIN!r} ... {END!r} block"
-    return text[start : end + len(END)]
 
 
 def test_every_equation_has_one_spec_section_naming_functions() -> None:
@@ -183,7 +78,7 @@ def test_every_equation_has_a_property_test() -> None:
 def test_docs_equation_map_is_current() -> None:
     """docs/equations.md lists the equations, functions and tests as spec/ and the tests say."""
     assert documented_map() == render_map(), (
-        "docs/equations.md is stale: run `python -m proofs_tests.docs.test_docs_sync --write`"
+        f"docs/equations.md is stale: run `{COMMAND}`"
     )
 
 
@@ -256,18 +151,3 @@ def test_the_spec_version_line_is_present() -> None:
     for path in sorted(SPEC.glob("*.md")):
         versions = re.findall(r"^spec (\d+\.\d+\.\d+)$", path.read_text(), re.MULTILINE)
         assert versions == [SPEC_VERSION], f"spec/{path.name}: version lines {versions}"
-
-
-def _write() -> None:
-    text = DOC.read_text(encoding="utf-8")
-    start, end = text.find(BEGIN), text.find(END)
-    if start < 0 or end < start:
-        raise SystemExit(f"{DOC}: no generated block to replace")
-    DOC.write_text(text[:start] + render_map() + text[end + len(END) :], encoding="utf-8")
-
-
-if __name__ == "__main__":
-    if sys.argv[1:] == ["--write"]:
-        _write()
-    else:
-        print(render_map())

@@ -1,10 +1,10 @@
 """Property checks (samples) of Eqs. (3)-(16) (``spec/learning.md`` .. ``spec/coefficients.md``).
 
 Each property test's docstring starts with the equation(s) it checks, "Eq. (N)" or
-"Eqs. (N)(M)"; ``test_docs_sync.py`` builds the equation -> test map of ``docs/equations.md``
-from those tags. Exact claims about real numbers are checked in exact rational arithmetic
-(``fractions.Fraction`` of the binary64 inputs); claims about the binary64 results are checked
-bit for bit against the normative arithmetic order.
+"Eqs. (N)(M)"; :mod:`proofs_tests.tools.equation_map` builds the equation -> test map of
+``docs/equations.md`` from those tags. Exact claims about real numbers are checked in exact
+rational arithmetic (``fractions.Fraction`` of the binary64 inputs); claims about the binary64
+results are checked bit for bit against the normative arithmetic order.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """Every option of every command is exercised by a test (issue 29, item 5).
 
 The first test walks the command line's parser and fails when an option is named by no test
-file of ``proofs_tests/``; the others exercise the options that no other test named, each by
-the effect it is meant to have (not only its exit code).
+file of ``proofs_tests/`` (nor by the error catalogue, whose command lines ``test_errors.py``
+runs); the others exercise the options that no other test named, each by the effect it is
+meant to have (not only its exit code).
 """
 
 from __future__ import annotations
@@ -23,8 +24,8 @@ from subgoal_rl.commands.learn import result_json
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.trials import jobs
 
-from ..conftest import suite_files
 from ..reliability.test_reliability import run_cli
+from ..tools import TESTS, suite_files
 
 AUDIT = ("audit", "--world", "gw2", "--subgoals", "key1 -> key2 -> F", "--seeds", "2")
 """A quick audit: two seeds of gw2 (with ``--episodes`` below)."""
@@ -41,7 +42,8 @@ def options(parser: argparse.ArgumentParser, path: str = "") -> Iterator[tuple[s
 
 
 def test_every_option_of_every_command_is_named_by_a_test() -> None:
-    text = "\n".join(p.read_text(encoding="utf-8") for p in suite_files())
+    files = [*suite_files(), TESTS / "reliability" / "catalogue.py"]
+    text = "\n".join(p.read_text(encoding="utf-8") for p in files)
     found = list(options(build_parser()))
     assert len(found) > 50
     unnamed = [(c, o) for c, o in found if not re.search(re.escape(o) + r"(?![\w-])", text)]

@@ -2,7 +2,7 @@
 
 Checks: the committed ``spec/vectors`` equal what the reference generates now (a stale file
 fails); the counts of docs/porting.md and the section of docs/errors.md on the errors of spec
-0.4.0 / 0.5.0 are generated from them (``python -m proofs_tests.porting.test_vectors --write``);
+0.4.0 / 0.5.0 are generated from them (:mod:`proofs_tests.tools.vector_docs`);
 every function of :mod:`subgoal_rl.equations` and every interpretation I-1..I-16 has
 cases; manifests name real spec files, equations and error kinds; the JSON encoding
 (``{"float"}``, ``{"u64"}``, ``{"runs"}``) is exact for every binary64 value.
@@ -16,7 +16,6 @@ import json
 import math
 import re
 import struct
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -26,12 +25,21 @@ from hypothesis import strategies as st
 
 from subgoal_rl import SPEC_VERSION, cli
 from subgoal_rl import equations as eq
-from subgoal_rl.conformance import cases, codec, fuzz, generate
+from subgoal_rl.conformance import cases, codec, generate
 from subgoal_rl.conformance.codec import U64, CodecError, Runs
 
 from ..conftest import REPO, budget
+from ..tools import COMMAND
+from ..tools.vector_docs import (
+    ERRORS,
+    PORTING,
+    VECTORS,
+    VECTORS_OF_0_5_0,
+    committed_records,
+    errors_text,
+    porting_text,
+)
 
-VECTORS = REPO / "subgoal_rl" / "conformance" / "vectors"
 SPEC_FILES = {
     "notation", "learning", "composite", "judgement", "coefficients", "order", "numerics",
     "randomness", "worlds", "learner", "protocol", "interpretations", "extensions",
@@ -340,80 +348,12 @@ def test_the_vectors_ship_in_the_package() -> None:
 
 # --- the docs generated from the vectors ---------------------------------------------------------
 
-PORTING = REPO / "docs" / "porting.md"
-ERRORS = REPO / "docs" / "errors.md"
-RANDOM_COUNT = 200
-"""The ``--random`` count that docs/porting.md quotes (seed 0)."""
-
-VECTORS_OF_0_5_0 = (
-    "splitmix64.seed_plain_2_53", "splitmix64.seed_plain_above_2_53",
-    "splitmix64.seed_plain_2_64_minus_1", "splitmix64.seed_plain_2_64",
-    "splitmix64.seed_u64_2_64", "splitmix64.integral_float_seed",
-    "splitmix64.integral_float_count", "epsilon_greedy_draw.u_nan",
-    "trial.seed_plain_2_64_minus_1", "trial.seed_u64_2_64", "trial.episodes_integral_float",
-    "trial.tables_null", "control_step.judgement_null", "trial.extensions_repeated",
-    "trial.extensions_null", "trial.verdicts_null", "trial.slip_null",
-    "slipped_action.action_integral_float", "slipped_action.action_u64_tag",
-    "harm_share.integral_float_count", "harm_share.u64_tag_count", "harm_share.count_2_53",
-)  # fmt: skip
-"""The error vectors added with spec 0.5.0 (the edges of the encoding); the other error cases
-of the extensions suite came with 0.4.0."""
-
-ERRORS_BEGIN = (
-    "<!-- BEGIN GENERATED TABLE vectors: python -m proofs_tests.porting.test_vectors --write -->"
-)
-ERRORS_END = "<!-- END GENERATED TABLE vectors -->"
-
-
-def committed_records() -> list[dict[str, Any]]:
-    """Every case of the committed vector files, in suite order."""
-    return [
-        case
-        for suite in cases.SUITES
-        for case in json.loads((VECTORS / f"{suite}.json").read_text(encoding="utf-8"))["cases"]
-    ]
-
-
-def porting_text(text: str, records: list[dict[str, Any]]) -> str:
-    """docs/porting.md with its counts set: cases, random cases and wrong readings."""
-    n_random = len(fuzz.random_cases(RANDOM_COUNT, 0))
-    substitutions = (
-        (r'(--program "node ports/js/main\.js"\n    \.\.\.\n    )\d+', len(records)),
-        (rf"(--random {RANDOM_COUNT} --seed 0\n    )\d+", n_random),
-        (r"(built to expose )\d+", len(cases.VARIANTS)),
-    )
-    for pattern, number in substitutions:
-        text, n = re.subn(pattern, rf"\g<1>{number}", text)
-        assert n == 1, f"docs/porting.md: {pattern!r} found {n} times"
-    return text
-
-
-def errors_table(records: list[dict[str, Any]]) -> str:
-    """The generated table of docs/errors.md: the error vectors of spec 0.4.0 and 0.5.0."""
-    rows = [
-        "| vector | bad input | error | spec |",
-        "|---|---|---|---|",
-    ]
-    for r in records:
-        name = r["manifest"]["case"]
-        if "error" in r and (r["manifest"]["suite"] == "extensions" or name in VECTORS_OF_0_5_0):
-            what = r["manifest"]["description"].split(": ", 1)[1].replace("|", "\\|")
-            since = "0.5.0" if name in VECTORS_OF_0_5_0 else "0.4.0"
-            rows.append(f"| `{name}` | {what} | {r['error']} | {since} |")
-    return "\n".join([ERRORS_BEGIN, *rows, ERRORS_END])
-
-
-def errors_text(text: str, records: list[dict[str, Any]]) -> str:
-    """docs/errors.md with the generated table of the vectors' errors replaced."""
-    start, end = text.index(ERRORS_BEGIN), text.index(ERRORS_END) + len(ERRORS_END)
-    return text[:start] + errors_table(records) + text[end:]
-
 
 def test_porting_counts_are_the_vectors() -> None:
     """docs/porting.md's case counts and its number of wrong readings are generated."""
     text = PORTING.read_text(encoding="utf-8")
     assert porting_text(text, committed_records()) == text, (
-        "docs/porting.md is stale: run `python -m proofs_tests.porting.test_vectors --write`"
+        f"docs/porting.md is stale: run `{COMMAND}`"
     )
 
 
@@ -425,20 +365,5 @@ def test_errors_of_0_5_0_are_the_vectors() -> None:
     assert set(VECTORS_OF_0_5_0) <= errors
     text = ERRORS.read_text(encoding="utf-8")
     assert errors_text(text, records) == text, (
-        "docs/errors.md is stale: run `python -m proofs_tests.porting.test_vectors --write`"
+        f"docs/errors.md is stale: run `{COMMAND}`"
     )
-
-
-def main(argv: list[str]) -> int:
-    """``--write`` regenerates the counts of docs/porting.md and the table of docs/errors.md."""
-    if argv != ["--write"]:
-        print("usage: python -m proofs_tests.porting.test_vectors --write", file=sys.stderr)
-        return 2
-    records = committed_records()
-    for path, render in ((PORTING, porting_text), (ERRORS, errors_text)):
-        path.write_text(render(path.read_text(encoding="utf-8"), records), encoding="utf-8")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

@@ -25,7 +25,8 @@ pytest.importorskip("bitwuzla")
 
 from proofs_tests.smt import claims, mutants, report, results
 
-from ..conftest import REPO, suite_files
+from ..conftest import REPO
+from ..tools import suite_files
 
 SPEC = REPO / "spec"
 CI_TIMEOUT = 300.0
