@@ -119,7 +119,7 @@ def _highest_index_ties(mp: pytest.MonkeyPatch) -> None:
 
 
 def _preconditions_skipped(mp: pytest.MonkeyPatch) -> None:
-    # (9) itself stays right; the judgements and the control no longer consult it.
+    # (9) itself stays right; the judgements and the control do not consult it.
     honest = eq.preconditions_hold
     mp.setitem(
         functions.HANDLERS,

@@ -739,7 +739,8 @@ def interval_cases(name: str, domain: str, bad: list[float]) -> list[Case]:
 
 
 def api_cases() -> list[Case]:
-    """The calls of the public API that used to end in a bare exception (issue 29, point 11)."""
+    """Calls of the public API whose bad input would otherwise end in a bare exception (issue 29,
+    point 11)."""
     from subgoal_rl import api
     from subgoal_rl.benchmark.suite import Plan
     from subgoal_rl.trials.pools import local_backend
@@ -1085,7 +1086,7 @@ PARAMETERS = [
         "seed must be below 2**64 = 18446744073709551616 (one 64-bit word), got "
         "18446744073709551616",
         config(seed=2**64),
-        input="`seed=2**64` (it used to run as seed 0)",
+        input="`seed=2**64` (unchecked, it would wrap to seed 0)",
     ),
     Case(
         "param-control-array",
@@ -1657,7 +1658,7 @@ REPRODUCE_CASES += [
         "cli-reproduce-out-empty",
         ("reproduce", "table2", "--out", "", *QUICK),
         f"{ERR}--out must name a folder, got ''",
-        note="(it used to write into the current folder)",
+        note="(an empty name would be the current folder)",
     ),
     CliCase(
         "cli-reproduce-out-dev-null",
@@ -1672,7 +1673,7 @@ SWEEP_CASES = [
         "cli-sweep-seeds-huge",
         ("sweep", "--episodes", "1", "--jobs", "1", "--seeds", "100000000000"),
         f"{ERR}--seeds must be <= 1000000, got 100000000000",
-        note="(the seed list is no longer built first)",
+        note="(refused before the seed list is built)",
     ),
     CliCase(
         "cli-sweep-seeds-past-2-64",
@@ -1715,7 +1716,7 @@ SWEEP_CASES = [
         "cli-sweep-beta-twice",
         ("sweep", "--episodes", "1", "--seeds", "1", "--beta", "0.5", "0.5"),
         f"{ERR}--beta 0.5 is given twice; give each value of an axis once",
-        note="(it used to run each of those cells twice; `0.5 0.50` is the same value)",
+        note="(each of those cells would run twice; `0.5 0.50` is the same value)",
     ),
     CliCase(
         "cli-sweep-delta-twice",
@@ -1731,7 +1732,7 @@ SWEEP_CASES = [
         "cli-sweep-dask-workers-huge",
         ("sweep", "--episodes", "1", "--seeds", "1", "--dask-workers", "99999999999"),
         f"{ERR}--dask-workers must be <= 256, got 99999999999",
-        note="(it used to start the cluster: MemoryError at 5.5 GB)",
+        note="(refused before a cluster starts: unchecked, a MemoryError at 5.5 GB)",
     ),
     CliCase(
         "cli-sweep-out-dangling-link",
@@ -1766,7 +1767,7 @@ AUDIT_CASES = [
         "cli-audit-jobs-huge",
         (*AUDIT, "--seeds", "1", "--jobs", "99999"),
         f"{ERR}--jobs must be <= 256, got 99999",
-        note="(it used to say `workers must be <= 256`, naming no option)",
+        note="(the message names the option, not the API's `workers`)",
     ),
     CliCase(
         "cli-audit-out-empty",
@@ -1779,7 +1780,7 @@ BENCH_CASES = [
         "cli-bench-max-keys-huge",
         ("bench", "--max-keys", "99999", "--scaling", "--quick"),
         f"{ERR}--max-keys must be <= 12, got 99999",
-        note="(it used to run the scaling study on and on)",
+        note="(refused before the scaling study, which would run on and on)",
     ),
     CliCase(
         "cli-bench-repeats-huge",
@@ -1795,7 +1796,7 @@ BENCH_CASES = [
         "cli-bench-json-no-folder",
         ("bench", "--quick", "--json", "nosuch/figures.json"),
         f"{ERR}--json nosuch/figures.json: no such folder",
-        note="(it used to run the whole benchmark first, then end in a traceback)",
+        note="(checked before the benchmark runs, not after it in a traceback)",
     ),
 ]
 VECTORS_CASES = [
@@ -1803,7 +1804,7 @@ VECTORS_CASES = [
         "cli-vectors-out-is-a-file",
         ("vectors", "generate", "--out", "bad.txt"),
         f"{ERR}--out bad.txt: a file, not a folder; --out names a folder (made if missing)",
-        note="(it used to be a FileExistsError traceback)",
+        note="(one line, not a FileExistsError traceback)",
     ),
 ]
 CLI_CASES = LEARN_CASES + REPRODUCE_CASES + SWEEP_CASES + AUDIT_CASES + BENCH_CASES + VECTORS_CASES

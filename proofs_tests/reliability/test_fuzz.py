@@ -162,7 +162,7 @@ def test_graph_parse_loads_or_raises_graph_error(text: str) -> None:
 
 
 def test_graph_text_round_trip_keeps_indices() -> None:
-    """``parse(g.to_text()) == g``, subgoal indices included (a fuzzer's find, now fixed)."""
+    """``parse(g.to_text()) == g``, subgoal indices included (a case the fuzzer found)."""
     graph = SubgoalGraph.parse("key1 -> key2; key3 -> key2 -> key4 -> F")
     assert SubgoalGraph.parse(graph.to_text()) == graph
 

@@ -309,7 +309,7 @@ def test_an_interrupted_sweep_resumes(tmp_path: Path, monkeypatch: pytest.Monkey
 
 
 def test_out_is_checked_before_any_trial(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """--out a file: exit 2 at once, no trial run (they used to run and be lost)."""
+    """--out a file: exit 2 at once, before any trial (whose results would be lost)."""
 
     def no_trial(job: Job) -> Any:
         raise AssertionError("a trial ran")
@@ -404,7 +404,7 @@ def reproduce_with_workers(tmp_path: Path) -> Iterator[tuple[subprocess.Popen[st
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_workers_die_when_the_parent_is_killed(tmp_path: Path) -> None:
-    """kill -9 of reproduce: none of its workers outlives it (they used to block for ever)."""
+    """kill -9 of reproduce: none of its workers outlives it (an orphan would block for ever)."""
     with reproduce_with_workers(tmp_path) as (proc, workers):
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=60)
@@ -447,7 +447,7 @@ def test_a_worker_exits_when_its_parent_is_gone(monkeypatch: pytest.MonkeyPatch)
 
 
 def test_result_files_take_the_umask(tmp_path: Path) -> None:
-    """Under umask 022 a result file is 0644 like any other file (it used to be 0600)."""
+    """Under umask 022 a result file is 0644 like any other file, not mkstemp's 0600."""
     old = os.umask(0o022)
     try:
         store.write_json(tmp_path / "a.json", {"x": 1})

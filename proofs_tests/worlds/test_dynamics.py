@@ -267,8 +267,8 @@ def test_gw2two_has_two_correct_keys_near_and_far() -> None:
 
 def test_tabulating_a_world_takes_the_documented_memory() -> None:
     """build_dynamics allocates about its tables, 100 bytes per state (docs/errors.md), at most
-    1.5 times that at its peak: the shortest path search no longer builds a graph object per
-    state (which took over 1 100 bytes per state, 4.5 GB at the default budget)."""
+    1.5 times that at its peak: the shortest path search runs on the tables, with no graph object
+    per state (which would take over 1 100 bytes per state, 4.5 GB at the default budget)."""
     side = 256
     first = ("S" + "G").ljust(side, ".")
     grid = parse_map("\n".join([first] + ["." * side] * (side - 1)) + "\n")

@@ -76,8 +76,8 @@ class Sweep:
 
     def __post_init__(self) -> None:
         """Refuse a value given twice on an axis: its cells would run twice and count twice in
-        the table (``sweep --beta 0.5 0.5`` used to). Seeds given twice are refused by
-        :meth:`tasks`, as before.
+        the table (as ``sweep --beta 0.5 0.5`` would). Seeds given twice are refused by
+        :meth:`tasks`.
 
         Raises:
             ParameterError: ``--beta 0.5 is given twice; give each value of an axis once``.
