@@ -5,8 +5,9 @@ Fails when an equation (3)-(16), or an equation (E-n.m) of an extension, has no 
 function that does not exist; when a function's docstring does not cite its equation
 ("Eq. (N)"); when an equation has no property test (a test whose docstring starts with
 "Eq. (N)" or "Eqs. (N)(M)"); when a public function or class of ``subgoal_rl`` has no
-docstring; when the map in ``docs/equations.md`` is stale; when an interpretation id (I-n),
-numeric rule (N-n) or open question (OQ-n) is cited but not defined.
+docstring; when the map in ``docs/equations.md`` or the scores of ``docs/mutation.md`` are
+stale; when an interpretation id (I-n), numeric rule (N-n) or open question (OQ-n) is cited
+but not defined.
 
 Regenerate the map after adding or renaming a property test (:mod:`proofs_tests.tools`)::
 
@@ -20,7 +21,7 @@ import re
 from pathlib import Path
 
 from ..conftest import REPO
-from ..tools import COMMAND
+from ..tools import COMMAND, mutation_scores
 from ..tools.equation_map import (
     EQUATIONS,
     SPEC,
@@ -151,3 +152,9 @@ def test_the_spec_version_line_is_present() -> None:
     for path in sorted(SPEC.glob("*.md")):
         versions = re.findall(r"^spec (\d+\.\d+\.\d+)$", path.read_text(), re.MULTILINE)
         assert versions == [SPEC_VERSION], f"spec/{path.name}: version lines {versions}"
+
+
+def test_docs_mutation_scores_are_the_recorded_ones() -> None:
+    """docs/mutation.md's table of scores is what the runner's results.json says, per module."""
+    text = mutation_scores.DOC.read_text(encoding="utf-8")
+    assert mutation_scores.render(text) == text, f"docs/mutation.md is stale: run `{COMMAND}`"

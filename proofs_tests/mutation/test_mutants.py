@@ -19,10 +19,10 @@ from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import Decision, Verdict, control_step
 from subgoal_rl.errors import ArrayError, GraphError, MapError, ParameterError
 from subgoal_rl.graph import MAX_SUBGOALS, SubgoalGraph, _shown
-from subgoal_rl.learner import greedy_path, greedy_rollout, run_trial
+from subgoal_rl.learner import greedy_path, greedy_rollout, run_trial, subgoal_walks
 from subgoal_rl.rng import softmax_draw
 from subgoal_rl.validate import FloatArray
-from subgoal_rl.worlds import Dynamics, build_dynamics, parse_map
+from subgoal_rl.worlds import Dynamics, build_dynamics, load_world, parse_map
 
 from ..conftest import REPO
 
@@ -43,6 +43,18 @@ def test_check_false_skips_every_check_down_to_the_helpers() -> None:
     assert eq.is_redundant(q_i, qt, check=False) is False
     assert eq.is_harmful(q_i, qt, check=False) is True
     assert eq.d_circ(q_i, qt, 1.0, check=False) == 0.0
+
+
+def test_flush_to_zero_takes_every_real_number_type() -> None:
+    """equations: flush_to_zero takes an int and numpy scalars as it takes a float (N-4); only
+    what is not one real number (None, a string, a container, an array, a bool) is refused."""
+    # equations.py:43 (flush_to_zero): `type(x) is not float and (...)` -> `or`.
+    assert eq.flush_to_zero(1) == 1
+    assert eq.flush_to_zero(np.int64(0)) == 0
+    assert eq.flush_to_zero(np.float64(0.5)) == 0.5
+    assert eq.flush_to_zero(np.float64(1e-310)) == 0.0
+    with pytest.raises(ParameterError, match=r"got bool$"):
+        eq.flush_to_zero(True)  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------- control
@@ -223,6 +235,18 @@ def test_max_states_one_is_a_valid_bound() -> None:
         build_dynamics(grid, 0)
 
 
+def test_a_step_cost_comes_off_every_reward() -> None:
+    """dynamics: a map's ``!cost C`` makes every reward of the tables r - C, in binary64, and
+    changes no other table (``spec/worlds.md``, step cost)."""
+    # dynamics.py:270: `rew -= np.float64(grid.step_cost)` -> pass.
+    plain = build_dynamics(parse_map("#S.1.G#\n"))
+    costly = build_dynamics(parse_map("!cost 0.25\n#S.1.G#\n"))
+    assert costly.reward.tobytes() == (plain.reward - 0.25).tobytes()
+    assert costly.next_state.tobytes() == plain.next_state.tobytes()
+    assert costly.terminal.tobytes() == plain.terminal.tobytes()
+    assert set(costly.reward.ravel()) == {-1.0 - 0.25, 0.0 - 0.25, 1.0 - 0.25}  # wall, step, goal
+
+
 # --------------------------------------------------------------------------- learner
 
 
@@ -318,7 +342,7 @@ def test_d_circ_keeps_the_first_of_two_tied_zero_ratios() -> None:
     assert math.copysign(1.0, d_circ) == 1.0
 
 
-# Survivors of the mutation rerun on 66521f8 (the redesign and spec 0.3.0).
+# ------------------------------------------------------------- graph, rng and dynamics again
 
 
 def test_a_graph_may_have_exactly_max_subgoals() -> None:
@@ -371,3 +395,21 @@ def test_an_unreachable_goal_is_a_map_error() -> None:
         build_dynamics(parse_map("S#G\n"))
     with pytest.raises(MapError, match=r"the goal is unreachable from the start"):
         build_dynamics(parse_map("S..\n###\n..G\n"))
+
+
+def test_the_reference_walks_are_the_adapters() -> None:
+    """learner: after a trial, subgoal_walks gives per subgoal the walk the adapter takes
+    through it on the Gymnasium environment, with the same final tables, c and d."""
+    # learner.py:176 (subgoal_walks): `world = GridWorld(...)` -> pass.
+    pytest.importorskip("gymnasium")
+    from subgoal_rl.gym import GridWorldEnv
+    from subgoal_rl.gym.adapter import learn
+    from subgoal_rl.gym.envs import key_detectors
+
+    dyn, graph = load_world("gw2"), SubgoalGraph.parse("key1 -> key2 -> F")
+    cfg = LearnConfig(episodes=200, seed=7)
+    ref = run_trial(dyn, graph, cfg)
+    got = learn(GridWorldEnv(dyn), graph, key_detectors(graph, dyn), cfg)
+    walks = subgoal_walks(dyn, graph, ref.q, ref.q_sub, ref.c[-1], ref.d[-1], cfg.max_steps)
+    assert walks == got.walks
+    assert len(walks) == 2 and any(w is not None for w in walks)

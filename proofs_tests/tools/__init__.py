@@ -3,8 +3,9 @@
 Each module renders blocks of a docs page from the code and the suite: ``equation_map`` the
 equation -> function -> test map of ``docs/equations.md``, ``error_tables`` the tables of
 ``docs/errors.md`` from the error catalogue, ``vector_docs`` the counts of ``docs/porting.md``
-and the vectors' error table of ``docs/errors.md``. A test of the suite fails when a block is
-stale; :data:`COMMAND` rewrites them all (``__main__``).
+and the vectors' error table of ``docs/errors.md``, ``mutation_scores`` the table of scores of
+``docs/mutation.md`` from the mutation runner's ``results.json``. A test of the suite fails
+when a block is stale; :data:`COMMAND` rewrites them all (``__main__``).
 """
 
 from __future__ import annotations

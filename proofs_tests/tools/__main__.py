@@ -11,7 +11,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from . import COMMAND, equation_map, error_tables, vector_docs
+from . import COMMAND, equation_map, error_tables, mutation_scores, vector_docs
 
 
 def generated() -> list[tuple[Path, Callable[[str], str]]]:
@@ -25,6 +25,7 @@ def generated() -> list[tuple[Path, Callable[[str], str]]]:
         (error_tables.DOC, error_tables.render),
         (vector_docs.PORTING, vector_docs.porting_text),
         (vector_docs.ERRORS, vector_docs.errors_text),
+        (mutation_scores.DOC, mutation_scores.render),
     ]
 
 
