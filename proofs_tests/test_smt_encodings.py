@@ -286,6 +286,8 @@ EXEMPT = {
     "_per_delta": "the query", "_d_circ_cases": "the query", "_reductions": "runs eq.reduce_c",
     "_closure": "the enumeration's reference", "_lowest_index_order": "as _closure",
     "_graph_problems": "the enumeration", "labelled_dags": "the enumeration's cases",
+    "_zero_term": "a lemma over fp.term", "_adds_zero": "a lemma over fp.add",
+    "_interval_piece": "the query, over fp.update_d", "_gap_pieces": "the pieces' domains",
 }
 """Helpers of checks.py that encode nothing of the code (domains, queries, the reals)."""
 

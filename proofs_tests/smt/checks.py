@@ -16,7 +16,7 @@ from collections.abc import Callable
 import z3
 
 from proofs_tests.smt import fp
-from proofs_tests.smt.solve import Outcome, all_of, enumerate_cases, prove
+from proofs_tests.smt.solve import Outcome, all_of, enumerate_cases, pieces, prove
 from subgoal_rl import equations as eq
 from subgoal_rl import rng
 from subgoal_rl.graph import SubgoalGraph
@@ -150,7 +150,9 @@ def zero_coefficients_give_q_bitwise(timeout: float) -> Outcome:
 
 
 def zero_coefficients_give_q(timeout: float) -> Outcome:
-    """Eq. (5): every c_i = 0, or every d_i = 0, gives Q_A == Q, for n <= MAX_TERMS."""
+    """Eq. (5): every c_i = 0, or every d_i = 0, gives Q_A == Q, for n <= MAX_TERMS; and the
+    lemmas of the induction over the fold for every n (a zeroed term is +-0.0, adding a zero
+    keeps the number: so every partial sum is the same number as the finite Q(s, a))."""
     outcomes = []
     for n in range(MAX_TERMS + 1):
         q = fp.var("q")
@@ -161,7 +163,23 @@ def zero_coefficients_give_q(timeout: float) -> Outcome:
             domain = [fp.finite(q), *_coefficients(terms, None)]
             claim = z3.fpEQ(fp.weighted_sum(q, terms), q)
             outcomes.append(prove(claim, domain, {"q": q}, timeout))
-    return all_of(outcomes)
+    return all_of([*outcomes, _zero_term(0, timeout), _zero_term(1, timeout),
+                   _adds_zero(timeout)])
+
+
+def _zero_term(zero_at: int, timeout: float) -> Outcome:
+    """Lemma: a term fl(fl(c_j d_j) Q_j(s, a)) with c_j = 0 (``zero_at`` 0) or d_j = 0
+    (``zero_at`` 1), the other factors finite, is +-0.0."""
+    x, q_j = fp.var("x"), fp.var("q_j")
+    c, d = (ZERO, x) if zero_at == 0 else (x, ZERO)
+    return prove(z3.fpIsZero(fp.term(c, d, q_j)), [fp.finite(x), fp.finite(q_j)],
+                 {"x": x, "q_j": q_j}, timeout)
+
+
+def _adds_zero(timeout: float) -> Outcome:
+    """Lemma: adding +-0.0 leaves every value the same number (or NaN)."""
+    x, z = fp.var("x"), fp.var("z")
+    return prove(_same_number(fp.add(x, z), x), [z3.fpIsZero(z)], {"x": x, "z": z}, timeout)
 
 
 def _same_number(x: z3.FPRef, y: z3.FPRef) -> z3.BoolRef:
@@ -179,14 +197,10 @@ def q_tilde_is_the_restricted_composite(timeout: float) -> Outcome:
     that are the same number gives the same number. So after each term the partial sums of the
     two sides are the same number, and so are the results.
     """
-    d, q_j, x, y, t, z = (fp.var(v) for v in ("d", "q_j", "x", "y", "t", "z"))
-    zero_term = prove(z3.fpIsZero(fp.term(ZERO, d, q_j)), [fp.finite(d), fp.finite(q_j)],
-                      {"d": d, "q_j": q_j}, timeout)
-    adds_zero = prove(_same_number(fp.add(x, z), x), [z3.fpIsZero(z)], {"x": x, "z": z},
-                      timeout)
+    x, y, t = fp.var("x"), fp.var("y"), fp.var("t")
     congruent = prove(_same_number(fp.add(x, t), fp.add(y, t)), [_same_number(x, y)],
                       {"x": x, "y": y, "t": t}, timeout)
-    return all_of([zero_term, adds_zero, congruent])
+    return all_of([_zero_term(0, timeout), _adds_zero(timeout), congruent])
 
 
 def composite_never_nan(timeout: float) -> Outcome:
@@ -673,6 +687,63 @@ def update_d_makes_strict_progress(timeout: float) -> Outcome:
         if o.status != "proven":
             break
     return all_of(outcomes)
+
+
+SPLIT_GAP_BITS = 8
+"""The split proof of (16)'s interval covers d - d° >= fl(2^-8 d); the piece
+[fl(2^-10 d), fl(2^-9 d)) was not decided in 90 s (bitwuzla 0.10, delta = 0.01)."""
+
+
+def _interval_piece(d: z3.FPRef, dc: z3.FPRef, delta: float, piece: list[z3.BoolRef],
+                    progress: bool, timeout: float) -> Outcome:
+    """One piece of the split, for d > d° > 0 with both products normal, over ``fp.update_d``
+    itself: the sum stays in [d°, d] and the clamp and flush leave it as it is; or, with
+    ``progress``, d_new < d."""
+    w = fp.const(delta)
+    raw = fp.update_d_raw(d, dc, w)
+    domain = [*_d_domain(d, dc), fp.finite(dc), z3.fpGT(dc, ZERO), z3.fpGT(d, dc),
+              *_normal_products(d, dc, w), *piece]
+    new = fp.update_d(d, dc, w)
+    claim = (z3.fpLT(new, d) if progress else
+             z3.And(z3.fpLEQ(raw, d), z3.fpGEQ(raw, dc), new == raw))
+    return prove(claim, domain, {"d": d, "d_circ": dc, "raw": raw}, timeout)
+
+
+def _gap_pieces(d: z3.FPRef, dc: z3.FPRef, gap_bits: int) -> list[tuple[str, list[z3.BoolRef]]]:
+    """The pieces of the split, by where d° lies below d: d° < fl(d / 2); else (then
+    d - d° is exact, Sterbenz) the first k = 2 .. gap_bits with d - d° >= fl(2^-k d).
+
+    Each point of the domain d - d° >= fl(2^-gap_bits d) is in a piece: the pieces test the
+    same computed thresholds, so they cover it whatever the thresholds' roundings are.
+    """
+    def below(k: int) -> z3.FPRef:
+        return fp.mul(d, fp.const(2.0**-k))
+
+    gap, near = fp.sub(d, dc), z3.fpGEQ(dc, below(1))
+    out = [("d_circ < d/2", [z3.fpLT(dc, below(1))]),
+           ("gap >= d/4", [near, z3.fpGEQ(gap, below(2))])]
+    out += [(f"gap in [d/2^{k}, d/2^{k - 1})",
+             [near, z3.fpGEQ(gap, below(k)), z3.fpLT(gap, below(k - 1))])
+            for k in range(3, gap_bits + 1)]
+    return out
+
+
+def update_d_stays_between_split(delta: float, progress: bool = False,
+                                 gap_bits: int = SPLIT_GAP_BITS) -> Check:
+    """Eq. (16) over ``fp.update_d``: for d > d° > 0 with both products normal and
+    d - d° >= fl(2^-gap_bits d), the unclamped sum lies in [d°, d] (so the clamp and the
+    flush change nothing), or with ``progress`` d_new < d, decided in pieces
+    (:func:`_gap_pieces`)."""
+
+    def check(timeout: float) -> Outcome:
+        d, dc = fp.var("d"), fp.var("d_circ")
+        return pieces([
+            (name, lambda part=part: _interval_piece(d, dc, delta, part, progress, timeout))
+            for name, part in _gap_pieces(d, dc, gap_bits)
+        ])
+
+    check.__doc__ = update_d_stays_between_split.__doc__
+    return check
 
 
 def raw_update_stays_between(delta: float) -> Check:

@@ -83,6 +83,17 @@ class Claim:
 FINITE = "every finite binary64 value (zeros, subnormals, normals)"
 ROWS = "every pair of finite binary64 rows"
 ELEMENTWISE = "; the sum is elementwise, so this holds for every A"
+REAL_BEYOND = ("; beyond the bound, argued: the argument is per action, each action compared "
+               "with a~*_i alone (e < m bounds e (Q_i(a) - Q_i(a~*_i)) below "
+               "Q~_i(a~*_i) - Q~_i(a) for a in A_i(s) by the definition of m, and the other "
+               "actions gain at most what a~*_i gains), so the bound on A is the solver's, not "
+               "the claim's")
+D_CIRC_BEYOND = ("; not shown beyond A = 3: a reduction to one quotient at a time needs "
+                 "Q~_i(a~*_i) >= Q~_i(a) for every a, a property of the argmax fold over the "
+                 "whole row, and the minimum of (15) is a second fold; neither lemma is stated")
+DAG_BEYOND = ("; not shown beyond n = 5: the rules run networkx's graph algorithms on the "
+              "whole graph, and a statement for every n would be a proof about those "
+              "algorithms, outside the solvers; n = 6 alone has 3 781 503 DAGs")
 
 CLAIMS: tuple[Claim, ...] = (
     # learning.md: Eqs. (3)(4)
@@ -117,7 +128,10 @@ CLAIMS: tuple[Claim, ...] = (
           "finite rows, finite c, d >= 0", "QF_FP", ch.zero_coefficients_give_q_bitwise,
           tests=("test_refuted.py::test_p7_zero_coefficients_turn_minus_zero_into_zero",)),
     Claim("P-8", "composite.md", "every c_i = 0, or every d_i = 0: Q_A == Q (equal as numbers; "
-          "-0.0 may become +0.0)", "proven for k", "finite rows, finite c, d >= 0" + ELEMENTWISE,
+          "-0.0 may become +0.0)", "proven for k", "finite rows, finite c, d >= 0" + ELEMENTWISE
+          + "; beyond the bound: every n by induction over the fold v = fl(v + term) of "
+          "fp.weighted_sum, whose step lemmas the check proves (a zeroed term is +-0.0, adding "
+          "+-0.0 keeps the number); the induction itself is argued, as for P-13",
           "QF_FP", ch.zero_coefficients_give_q, bound="n <= 4",
           mutants=("weighted-sum-forgets-d",)),
     Claim("P-9", "composite.md", "Q_A and Q~_i are linear in each c_i and each d_i (exactly, "
@@ -130,11 +144,19 @@ CLAIMS: tuple[Claim, ...] = (
           tests=("test_refuted.py::test_p10_overflowing_coefficients_make_a_nan",)),
     Claim("P-11", "composite.md", "with every c_i, d_i in [0, 1], finite rows never give a NaN "
           "in Q_A or Q~_i (they may overflow to +-inf)", "proven for k",
-          "finite rows, c, d in [0, 1]" + ELEMENTWISE, "QF_FP",
+          "finite rows, c, d in [0, 1]" + ELEMENTWISE + "; beyond the bound, argued: every n "
+          "by induction over the fold v = fl(v + term) of fp.weighted_sum (a term of unit "
+          "coefficients and a finite Q_j(s, a) is finite, and a non-NaN value plus a finite "
+          "one is not NaN; these step lemmas are not in the check, which stays in the CI "
+          "set)", "QF_FP",
           ch.composite_never_nan_for_unit_coefficients, bound="n <= 4", solver="bitwuzla",
           mutants=("weighted-sum-divides",)),
     Claim("P-12", "composite.md", "|Q|, |Q_i| <= 2^1020 / (n + 1) and c_i, d_i in [0, 1] give "
-          "a finite Q_A", "proven for k", "binary64 rows within the bound" + ELEMENTWISE,
+          "a finite Q_A", "proven for k", "binary64 rows within the bound" + ELEMENTWISE
+          + "; not shown beyond n = 4: the bound 2^1020 / (n + 1) depends on n and the "
+          "partial sums gain a rounding per term, so an induction needs the invariant "
+          "|v_k| <= (k + 1) B (1 + 2^-53)^k, a mixed binary64/real statement that the solvers "
+          "here did not decide for (16) either (P-65)",
           "QF_FP", ch.composite_finite_for_bounded_rows, bound="n <= 4",
           solver="bitwuzla", mutants=("weighted-sum-divides",)),
     Claim("P-13", "composite.md", "Q~_i equals (5) with c_j = 0 for every j outside R_i (as "
@@ -144,14 +166,21 @@ CLAIMS: tuple[Claim, ...] = (
           "QF_FP", ch.q_tilde_is_the_restricted_composite, mutants=("term-forgets-c",)),
     # judgement.md: Eqs. (7)-(10), (12)
     Claim("P-14", "judgement.md", "an all-zero row, or a row with no entry > 0, fails (9)",
-          "proven for k", ROWS, "QF_FP", ch.non_positive_rows_fail_the_preconditions,
+          "proven for k", ROWS + "; beyond the bound, argued from the form of "
+          "fp.preconditions_hold (a disjunction of one comparison x > 0 per entry, each false "
+          "for x <= 0): every A",
+          "QF_FP", ch.non_positive_rows_fail_the_preconditions,
           bound="A <= 5", mutants=("preconditions-geq",)),
     Claim("P-15", "judgement.md", "under (9) exactly one of redundant (10) and harmful (12) "
           "holds; without (9) neither", "by construction", ROWS + " and every A: redundant and "
           "harmful are (9) with A_i(s) empty and non-empty, whatever A_i(s) is", "QF_FP",
           ch.verdicts_are_exclusive_and_exhaustive),
     Claim("P-16", "judgement.md", "when argmax Q_i is unique, (10) is a*_i = a~*_i and (12) is "
-          "a*_i != a~*_i (the paper's literal tests)", "proven for k", ROWS, "QF_FP",
+          "a*_i != a~*_i (the paper's literal tests)", "proven for k", ROWS + "; not shown "
+          "beyond A = 5: A_i(s) compares every action with Q_i at a~*_i, and the lowest-index "
+          "argmax is a fold whose running maximum would need its own lemma (the running best "
+          "is a maximum of the prefix, ties to the lowest index) for a reduction to two "
+          "actions; that lemma is not stated", "QF_FP",
           ch.verdicts_equal_the_literal_tests, bound="A <= 5", mutants=("conflict-geq",)),
     Claim("P-17", "judgement.md", "a Q_i tied between a~*_i and a lower-index action is "
           "redundant although a*_i != a~*_i (such rows exist)", "proven", "a witness",
@@ -171,17 +200,18 @@ CLAIMS: tuple[Claim, ...] = (
     # coefficients.md: Eqs. (13)(14)(15)
     Claim("P-21", "coefficients.md", "(13), reals: for every d' in [0, d°) the lowest-index "
           "argmax of c_i d' Q_i + Q~_i is a~*_i; at d' = d° a~*_i is still a maximiser; with "
-          "A_i(s) empty, for every d' >= 0", "proven for k", "real rows, c_i > 0", "NRA",
-          ch.argmax_condition_13_below_d_circ, bound="A <= 4", ci=False,
+          "A_i(s) empty, for every d' >= 0", "proven for k",
+          "real rows, c_i > 0" + REAL_BEYOND, "NRA", ch.argmax_condition_13_below_d_circ,
+          bound="A <= 4", ci=False,
           unplanted="a statement in the reals about its own real encoding of (13); no code "
           "computes it, so there is no wrong reading of the code to plant"),
     Claim("P-22", "coefficients.md", "(14), reals: it holds for every action and every d' in "
           "[0, d°]; every d' > d° violates it strictly for some action, so d° is the supremum",
-          "proven for k", "real rows, c_i > 0", "NRA", ch.inequality_14_supremum,
+          "proven for k", "real rows, c_i > 0" + REAL_BEYOND, "NRA", ch.inequality_14_supremum,
           bound="A <= 4", unplanted="a statement in the reals about its own real encoding of "
           "(14); no code computes it, so there is no wrong reading of the code to plant"),
     Claim("P-23", "coefficients.md", "d° >= 0, never NaN", "proven for k",
-          ROWS + ", every finite c_i >= 0", "QF_FP", ch.d_circ_is_non_negative,
+          ROWS + ", every finite c_i >= 0" + D_CIRC_BEYOND, "QF_FP", ch.d_circ_is_non_negative,
           bound="A <= 3", ci=False, mutants=("d-circ-divides-by-zero",)),
     Claim("P-24", "coefficients.md", "d° = +inf exactly when A_i(s) is empty, c_i == 0, every "
           "quotient over A_i(s) is +inf, or m / c_i overflows", "by construction",
@@ -193,7 +223,7 @@ CLAIMS: tuple[Claim, ...] = (
           tests=("test_refuted.py::test_p25_a_tie_with_c_zero_gives_infinity",)),
     Claim("P-26", "coefficients.md", "with c_i > 0, a conflicting action tied with a~*_i on "
           "Q~_i gives d° == 0 (-0.0 when a~*_i has Q~_i = -0.0 and the tied action +0.0)",
-          "proven for k", ROWS + ", every finite c_i > 0",
+          "proven for k", ROWS + ", every finite c_i > 0" + D_CIRC_BEYOND,
           "QF_FP", ch.d_circ_is_zero_on_a_tie_with_positive_c, bound="A <= 3",
           solver="bitwuzla", ci=False, mutants=("ratio-inverted",)),
     Claim("P-27", "coefficients.md", "m / c_i and m * (1 / c_i) differ (m = 5, c_i = 3)",
@@ -241,8 +271,18 @@ CLAIMS: tuple[Claim, ...] = (
         Claim(f"P-{36 + k}", "coefficients.md", "the unclamped (16) stays in [d°, d] when both "
               f"products are normal, for delta = {delta} (where fl(1 - delta) + delta <= 1)",
               "checked", "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) "
-              "normal; no proof: bitwuzla 0.10 did not decide the query in 22 minutes (nor in "
-              "12 minutes reduced to d° = pred(d)), z3 5.5 not in 10", "hypothesis",
+              "normal. Split by the gap d - d°, the solver proves every piece with "
+              f"d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d) (P-66, P-67); smaller gaps were not "
+              "decided: bitwuzla 0.10 did not decide d - d° in [fl(2^-10 d), fl(2^-9 d)) in 90 s "
+              "(delta = 0.01), [fl(2^-20 d), fl(2^-19 d)) in 60 s, nor d° = d - 2^-52 for d in "
+              "[1, 2) (one variable) in 120 s; the whole query not in 22 minutes, z3 5.5 not in "
+              "10. Argued, not checked, for the small gaps (d° > d / 2): with w = fl(1 - delta) "
+              "and w + delta <= 1, the exact sum S of the two products is at most "
+              "d - delta (d - d°) + e1 + e2, where e1 <= ulp(d) / 2 and e2 <= 2^-7 ulp(d°) "
+              "(delta d° < 2^-6 d°) are the products' roundings; d - d° >= ulp(d°) gives "
+              "delta (d - d°) > e2, so S < d + ulp(d) / 2 and rounds to at most d; and "
+              "S >= d° + w (d - d°) - e1 - e2 - (1 - w - delta) d° > d°, since "
+              "w (d - d°) >= 0.99 ulp(d°) while e1 <= ulp(d°) / 2 for such gaps", "hypothesis",
               tests=("test_equations.py::test_unclamped_update_stays_in_the_interval_for_"
                      "exact_weights", "test_control_stateful.py::TestControl"))
         for k, delta in enumerate(ch.PAPER_DELTAS)
@@ -263,18 +303,19 @@ CLAIMS: tuple[Claim, ...] = (
     # order.md
     Claim("P-41", "order.md", "R_i is every subgoal reachable from I_i by one or more edges; "
           "i is never in R_i", "proven for k", "every DAG on the subgoals, enumerated "
-          "(1 + 1 + 3 + 25 + 543 + 29 281 graphs; n = 6 has 3 781 503)", "enumeration",
+          "(1 + 1 + 3 + 25 + 543 + 29 281 graphs; n = 6 has 3 781 503)" + DAG_BEYOND,
+          "enumeration",
           ch.graph_rules_for_every_dag(5, "downstream"), bound="n <= 5",
           mutants=("downstream-direct-only",)),
     Claim("P-42", "order.md", "the update order is a permutation in which every j in R_i comes "
           "before i, it is the lowest-index rule of I-6, and it is the same for the edges "
           "listed in reverse (two listings per DAG, not every listing)", "proven for k",
-          "every DAG on the subgoals, enumerated", "enumeration",
+          "every DAG on the subgoals, enumerated" + DAG_BEYOND, "enumeration",
           ch.graph_rules_for_every_dag(5, "order"), bound="n <= 5",
           mutants=("order-upstream-first",)),
     Claim("P-43", "order.md", "to_text keeps the edges, and a graph parsed from text reads back "
           "from its to_text with the same indices", "proven for k",
-          "every DAG on the subgoals, enumerated", "enumeration",
+          "every DAG on the subgoals, enumerated" + DAG_BEYOND, "enumeration",
           ch.graph_rules_for_every_dag(5, "text"), bound="n <= 5",
           mutants=("to-text-last-index-first",)),
     Claim("P-44", "order.md", "each decision of a control step equals the equations evaluated "
@@ -297,11 +338,17 @@ CLAIMS: tuple[Claim, ...] = (
           ch.uniform_is_in_unit_interval, mutants=("uniform-shift-10",)),
     Claim("P-48", "randomness.md", "the softmax draw is non-decreasing in the threshold "
           "fl(U tot)", "proven for k", "every binary64 threshold and weights in [0, 1] (any "
-          "exp with results in [0, 1])", "QF_FPBV",
+          "exp with results in [0, 1]); beyond the bound, argued from the form of the search: "
+          "action a is hit when t < w_0 + .. + w_a (the running sum), and t1 <= t2 < r gives "
+          "t1 < r for every r, so the hits of t2 are hits of t1 and the lowest hit (or the "
+          "fallback A - 1) does not decrease, for every A", "QF_FPBV",
           ch.softmax_draw_is_monotone_in_the_threshold, bound="A <= 4",
           mutants=("pick-comparison-reversed",)),
     Claim("P-49", "randomness.md", "an action of weight 0 is drawn only by the last-action "
-          "fallback", "proven for k", "every binary64 U in [0, 1) and weights in [0, 1]",
+          "fallback", "proven for k", "every binary64 U in [0, 1) and weights in [0, 1]; beyond "
+          "the bound, argued: a weight-0 action a > 0 has the running sum of a - 1 (adding "
+          "+0.0 keeps a non-NaN sum), so the search stops before it, and action 0 of weight 0 "
+          "is never hit by a threshold >= 0 (t < 0 fails); this holds for every A",
           "QF_FP", ch.softmax_never_draws_a_zero_weight, bound="A <= 4",
           mutants=("pick-inclusive",)),
     Claim("P-50", "randomness.md", "over a grid of U values each action is drawn with "
@@ -315,7 +362,12 @@ CLAIMS: tuple[Claim, ...] = (
           tests=("test_rng.py::test_softmax_draw_never_overflows",)),
     Claim("P-52", "randomness.md", "the cap min(A - 1, .) of epsilon-greedy never binds: "
           "for every U < epsilon, floor(U / epsilon * A) <= A - 1", "proven for k",
-          "every U of the generator, every binary64 epsilon in (0, 1]", "QF_FPBV",
+          "every U of the generator, every binary64 epsilon in (0, 1]; beyond the bound, argued "
+          "(A enters the rounding, so each A is its own query): U < epsilon gives "
+          "fl(U / epsilon) <= 1 - 2^-53, and for an integer A <= 2^53 the product "
+          "(1 - 2^-53) A is exact when A is a power of two and otherwise lies A 2^-53, more "
+          "than half an ulp of A, below A, so by monotone rounding fl(fl(U / epsilon) A) < A",
+          "QF_FPBV",
           ch.epsilon_cap_never_binds, bound="A <= 8", ci=False, mutants=("explore-one-more",)),
     # numerics.md
     Claim("P-53", "numerics.md", "no function emits a floating-point warning on inputs in its "
@@ -334,7 +386,10 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("P-56", "randomness.md", "the softmax draw and epsilon-greedy's explore branch always "
           "return an action in 0 .. A-1", "proven for k", "every binary64 U in [0, 1) and "
           "weights in [0, 1] (softmax, A <= 4); every U of the generator and binary64 epsilon "
-          "in (0, 1] with U < epsilon (epsilon-greedy, A <= 8); the greedy branch is an argmax",
+          "in (0, 1] with U < epsilon (epsilon-greedy, A <= 8); the greedy branch is an argmax; "
+          "beyond the bounds: the softmax search returns one of its branch indices 0 .. A - 1 "
+          "by its form (argued, every A); the explore index's upper end is P-52's (argued for "
+          "every A <= 2^53 there)",
           "QF_FPBV", ch.draws_return_valid_actions, bound="softmax A <= 4, explore A <= 8",
           mutants=("pick-past-the-end",)),
     Claim("P-57", "randomness.md", "the softmax draw is non-decreasing in U", "checked",
@@ -390,6 +445,22 @@ CLAIMS: tuple[Claim, ...] = (
           "no proof: z3 5.5.0 did not decide the mixed binary64/real query (QF_FPLRA) for "
           "delta_i = 0.01 in 600 s, and bitwuzla has no reals", "hypothesis",
           tests=("test_equations.py::test_update_d_contracts_towards_d_circ",)),
+    # coefficients.md: Eq. (16)'s interval on normal values, split by the gap d - d°
+    *(
+        Claim(f"P-{66 + k}", "coefficients.md", "the unclamped (16) stays in [d°, d], so the "
+              "clamp and the flush change nothing, when both products are normal and "
+              f"d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d), for delta = {delta}", "proven",
+              "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) normal and "
+              f"d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d), stated over fp.update_d; in "
+              f"{ch.SPLIT_GAP_BITS} pieces, each a solver proof: d° < fl(d / 2), and for "
+              "d° >= fl(d / 2) (where d - d° is exact, Sterbenz) d - d° >= fl(d / 4) and "
+              f"d - d° in [fl(2^-k d), fl(2^-(k-1) d)) for k = 3 .. {ch.SPLIT_GAP_BITS}; they "
+              "cover the domain because they compare the gap with the same computed "
+              "thresholds. The rest of P-36/P-37 (a smaller gap) is not decided",
+              "QF_FP", ch.update_d_stays_between_split(delta), ci=False,
+              mutants=("update-d-moves-away",))
+        for k, delta in enumerate(ch.PAPER_DELTAS)
+    ),
 )
 
 BY_ID = {claim.id: claim for claim in CLAIMS}

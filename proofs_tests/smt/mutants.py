@@ -110,6 +110,13 @@ def _raw_never_moves(_: Any) -> Any:
     return lambda d_i, d_circ_i, delta_i: d_i
 
 
+def _raw_moves_away(_: Any) -> Any:
+    def wrong(d_i: z3.FPRef, d_circ_i: z3.FPRef, delta_i: z3.FPRef) -> z3.FPRef:
+        return fp.sub(fp.mul(fp.add(fp.const(1.0), delta_i), d_i), fp.mul(delta_i, d_circ_i))
+
+    return wrong
+
+
 def _half_is_a_third(_: Any) -> Any:
     return lambda x: fp.div(x, fp.const(3.0))
 
@@ -255,6 +262,9 @@ MUTANTS: dict[str, Mutant] = {
                                _settle_unclamped),
     "update-d-never-moves": Mutant("(16)'s sum returns d_i: d never moves", fp,
                                    "update_d_raw", _raw_never_moves),
+    "update-d-moves-away": Mutant("(16)'s sum with the sign of the step flipped, "
+                                  "d + delta (d - d°): d moves away from d°", fp,
+                                  "update_d_raw", _raw_moves_away),
     "half-is-a-third": Mutant("N-6 scales the operands by 1/3, not 1/2", fp, "half",
                               _half_is_a_third),
     "ratio-without-halving": Mutant("(15)'s quotient without the halving of N-6 (the compiled "

@@ -26,6 +26,11 @@ def _evidence(claim: claims.Claim, run: dict[str, Any] | None) -> str:
     if run is None:
         return "not run yet"
     parts = [f"{run['solver']} {run['solver_version']}, {run['seconds']} s ({run['date']})"]
+    if run.get("pieces"):
+        times = run["pieces"]
+        slowest = max(times, key=times.get)
+        parts.append(f"{len(times)} pieces (each in results.json), the slowest {slowest} in "
+                     f"{times[slowest]} s")
     if run["outcome"] != claim.expected:
         parts.append(f"**last run: {run['outcome']}**")
     if run["witness"]:

@@ -45,6 +45,7 @@ def entry(claim: Claim, outcome: Outcome, override: str | None = None) -> dict[s
         "solver_version": versions.get(solver, platform.python_version()),
         "date": datetime.date.today().isoformat(),
         "witness": outcome.witness,
+        **({"pieces": outcome.pieces} if outcome.pieces else {}),
     }
 
 

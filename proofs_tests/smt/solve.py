@@ -17,13 +17,15 @@ class Outcome:
 
     ``status`` is ``"proven"`` (z3 says the negation is unsat, or an enumeration covered
     every case), ``"refuted"`` (a counterexample, in ``witness`` as hex floats or values) or
-    ``"unknown"`` (timeout or the solver gave up, ``reason`` says which).
+    ``"unknown"`` (timeout or the solver gave up, ``reason`` says which). A claim decided in
+    pieces (:func:`pieces`) has each piece's seconds in ``pieces``, in the order run.
     """
 
     status: str
     seconds: float
     witness: dict[str, str] = field(default_factory=dict)
     reason: str = ""
+    pieces: dict[str, float] = field(default_factory=dict)
 
 
 def hexf(x: float) -> str:
@@ -162,6 +164,28 @@ def all_of(outcomes: Sequence[Outcome]) -> Outcome:
         if o.status != "proven":
             return Outcome(o.status, seconds, o.witness, o.reason)
     return Outcome("proven", seconds)
+
+
+def pieces(named: Sequence[tuple[str, Callable[[], Outcome]]]) -> Outcome:
+    """A claim split into pieces that cover its domain: proven iff every piece is.
+
+    The pieces run in order and the first one not proven stops the run (its witness or reason
+    is the outcome's, with ``piece`` naming it).
+
+    Args:
+        named: (name, the query of the piece) pairs.
+
+    Returns:
+        The combined outcome, with every piece's seconds in ``pieces``.
+    """
+    times: dict[str, float] = {}
+    for name, run in named:
+        o = run()
+        times[name] = round(o.seconds, 2)
+        if o.status != "proven":
+            return Outcome(o.status, sum(times.values()), {"piece": name, **o.witness},
+                           o.reason, times)
+    return Outcome("proven", sum(times.values()), pieces=times)
 
 
 def enumerate_cases(
