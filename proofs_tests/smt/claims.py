@@ -272,7 +272,7 @@ CLAIMS: tuple[Claim, ...] = (
               f"products are normal, for delta = {delta} (where fl(1 - delta) + delta <= 1)",
               "checked", "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) "
               "normal. Split by the gap d - d°, the solver proves every piece with "
-              f"d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d) (P-66, P-67); smaller gaps were not "
+              f"d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d) (P-{66 + k}); smaller gaps were not "
               "decided: bitwuzla 0.10 did not decide d - d° in [fl(2^-10 d), fl(2^-9 d)) in 90 s "
               "(delta = 0.01), [fl(2^-20 d), fl(2^-19 d)) in 60 s, nor d° = d - 2^-52 for d in "
               "[1, 2) (one variable) in 120 s; the whole query not in 22 minutes, z3 5.5 not in "
@@ -459,6 +459,18 @@ CLAIMS: tuple[Claim, ...] = (
               "thresholds. The rest of P-36/P-37 (a smaller gap) is not decided",
               "QF_FP", ch.update_d_stays_between_split(delta), ci=False,
               mutants=("update-d-moves-away",))
+        for k, delta in enumerate(ch.PAPER_DELTAS)
+    ),
+    *(
+        Claim(f"P-{68 + k}", "coefficients.md", "(16) makes strict progress, d_new < d, when "
+              f"both products are normal and d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d), for "
+              f"delta = {delta}", "proven",
+              "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) normal and "
+              f"d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d), stated over fp.update_d; in the "
+              f"pieces of P-{66 + k}, each a solver proof. Without the bound on the gap it is "
+              "refuted (P-64: a gap of a few ulps)", "QF_FP",
+              ch.update_d_stays_between_split(delta, progress=True), ci=False,
+              mutants=("update-d-never-moves", "update-d-moves-away"))
         for k, delta in enumerate(ch.PAPER_DELTAS)
     ),
 )
