@@ -17,11 +17,14 @@ with Q~_i from the coefficients as already updated, I-3 verdicts, d° per I-4 an
 zero below the smallest normal double (I-5). numba compiles without ``fastmath``, so no
 reassociation and no fused multiply-add.
 
-Speed: the helpers are inlined (numba ``inline="always"``) and the softmax draw is written out
-in the step loop, because a compiled call that takes arrays, or an inlined one numba cannot
-prune, costs an atomic reference count increment and decrement per array per step (about a
-third of the step time, measured with ``perf``); ``error_model="numpy"`` removes the
-division-by-zero exception paths for the same reason (see :func:`_jit`).
+Speed: the helpers are inlined (numba ``inline="always"``), because a compiled call that takes
+arrays costs an atomic reference count increment and decrement per array per call (about a
+third of the step time, measured with ``perf``); for the same reason the kernel takes its arrays
+out of its named tuples (:class:`GridWorld`, :class:`Control`, :class:`Learnt`,
+:class:`History`) once per call, not per step, and ``error_model="numpy"`` removes the
+division-by-zero exception paths (see :func:`_jit`). The helpers, the tuples and the chunked
+driver (:func:`run_chunks`) serve this kernel and the tabulated path's
+(:mod:`subgoal_rl.gym.compiled`).
 
 Cost per learning step (``docs/performance.md``): O(nA) for Q_A, O(A) for the draw (A calls of
 ``exp``, one fewer when an action value equals the maximum: exp(0.0) == 1.0), O(nA) for the Q
@@ -35,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, TypeVar, cast
+from typing import Any, NamedTuple, TypeVar, cast
 
 import numba
 import numpy as np
@@ -52,6 +55,7 @@ from subgoal_rl.validate import FloatArray, IntArray
 from subgoal_rl.worlds.dynamics import Dynamics
 
 _F = TypeVar("_F", bound=Callable[..., Any])
+BoolArray = npt.NDArray[np.bool_]
 
 
 CHUNK_EPISODES = 1 << 14
@@ -105,19 +109,31 @@ def _splitmix64(state: np.uint64) -> tuple[np.uint64, float]:
 
 
 @_jit_inline
-def _composite(v: FloatArray, q: FloatArray, q_sub: FloatArray, w: FloatArray, s: int) -> None:
-    """Write Q_A(s, .) into ``v``, Eq. (5): v = q[s, a]; v += w_i * q_sub[i, s, a], i ascending.
+def _composite_rows(
+    v: FloatArray, q: FloatArray, r: int, q_sub: FloatArray, w: FloatArray, base: int, m: int
+) -> None:
+    """Write Q_A into ``v``, Eq. (5), from the rows of one state, read in place.
 
-    ``w_i`` is c_i * d_i. Every term is added, w_i == 0.0 included: skipping it would keep a
-    -0.0 of Q where :func:`subgoal_rl.equations.composite_q` gives +0.0.
+    v = q[r, a]; v += w_i * q_sub[i, base + (m >> i & 1), a], i ascending. The grid engine's
+    rows are the state's own (:func:`_composite`); the tabulated path's are Q's row of the
+    state and Q_i's row of (x, bit i of the mask). ``w_i`` is c_i * d_i. Every term is added,
+    w_i == 0.0 included: skipping it would keep a -0.0 of Q where
+    :func:`subgoal_rl.equations.composite_q` gives +0.0.
     """
     n_actions = v.shape[0]
     for a in range(n_actions):
-        v[a] = q[s, a]
+        v[a] = q[r, a]
     for i in range(w.shape[0]):
         wi = w[i]
+        ri = base + (m >> i & 1)
         for a in range(n_actions):
-            v[a] += wi * q_sub[i, s, a]
+            v[a] += wi * q_sub[i, ri, a]
+
+
+@_jit_inline
+def _composite(v: FloatArray, q: FloatArray, q_sub: FloatArray, w: FloatArray, s: int) -> None:
+    """Write Q_A(s, .) into ``v``, Eq. (5), on tables indexed by the state (the grid engine)."""
+    _composite_rows(v, q, s, q_sub, w, s, 0)
 
 
 @_jit_inline
@@ -182,6 +198,30 @@ def _epsilon_greedy_draw(v: FloatArray, epsilon: float, u: float) -> int:
     if u < epsilon:
         return min(n_actions - 1, int(u / epsilon * n_actions))
     return _argmax(v)
+
+
+@_jit_inline
+def _softmax(v: FloatArray, weights: FloatArray, temperature: float, u: float) -> int:
+    """The draw of :func:`subgoal_rl.rng.softmax_draw` (I-11): max subtracted, ``math.exp``.
+
+    ``weights`` receives exp((v[b] - max) / T); exp(0.0) == 1.0, so the maximum takes no call.
+    """
+    n_actions: int = v.shape[0]
+    m = v[0]
+    for b in range(1, n_actions):
+        if v[b] > m:
+            m = v[b]
+    total = 0.0
+    for b in range(n_actions):
+        weights[b] = 1.0 if v[b] == m else math.exp((v[b] - m) / temperature)
+        total += weights[b]
+    threshold = u * total
+    acc = 0.0
+    for b in range(n_actions):
+        acc += weights[b]
+        if threshold < acc:
+            return b
+    return n_actions - 1
 
 
 @_jit_inline
@@ -307,140 +347,142 @@ def _greedy_length(
     return -1
 
 
-@_jit
-def _run_episodes(
-    nxt: IntArray,
-    rew: FloatArray,
-    term: npt.NDArray[np.bool_],
-    picked: IntArray,
-    keys: IntArray,
-    order: IntArray,
-    ds_ptr: IntArray,
-    ds_idx: IntArray,
-    delta: FloatArray,
-    fparams: FloatArray,
-    iparams: IntArray,
-    q: FloatArray,
-    q_sub: FloatArray,
-    q_f: FloatArray,
-    c: FloatArray,
-    d: FloatArray,
-    rng: npt.NDArray[np.uint64],
-    counters: IntArray,
-    seen: IntArray,
-    c_hist: FloatArray,
-    d_hist: FloatArray,
-    lengths: IntArray,
-    v: FloatArray,
-    scratch: FloatArray,
-    w: FloatArray,
-    tally: IntArray,
-) -> int:
-    """Run episodes of the trial until it ends or ``c_hist`` is full; return how many ran.
+class GridWorld(NamedTuple):
+    """The grid world as :func:`_run_episodes` reads it.
 
-    The loop of :func:`subgoal_rl.learner.run_trial`. ``fparams`` = (alpha, gamma, temperature,
-    beta, epsilon, slip); ``iparams`` = (start, optimal_length, max_steps, episodes, max_episodes,
-    softmax, update_c, update_d, controlled, goal). With ``goal`` (extension E-1) ``q_f`` is
-    Q_F, learnt after the Q_i and judged against; otherwise it is not read. The state carried
-    from call to call: the tables, c, d, ``rng`` (the splitmix64 state) and ``counters`` =
-    (episodes done, steps, first arrival, first optimal; -1 for None) and ``tally`` (the
-    verdicts per subgoal, E-3). Row k of ``c_hist``,
-    ``d_hist`` and ``lengths`` receives the k-th episode of this call (length -1: the rollout
-    failed).
+    The tables of :class:`~subgoal_rl.worlds.dynamics.Dynamics`, each (S, A), and the key of
+    each subgoal.
     """
-    alpha, gamma, temperature, beta, epsilon, slip = (
-        fparams[0],
-        fparams[1],
-        fparams[2],
-        fparams[3],
-        fparams[4],
-        fparams[5],
-    )
-    start, optimal_length, max_steps, episodes, max_episodes = (
-        iparams[0],
-        iparams[1],
-        iparams[2],
-        iparams[3],
-        iparams[4],
-    )
-    softmax, update_c, update_d, controlled, goal = (
-        iparams[5] != 0,
-        iparams[6] != 0,
-        iparams[7] != 0,
-        iparams[8] != 0,
-        iparams[9] != 0,
-    )
-    basis = q_f if goal else q
-    n = c.shape[0]
-    n_actions = q.shape[1]
-    for i in range(n):
-        w[i] = c[i] * d[i]
+
+    next_state: IntArray
+    reward: FloatArray
+    terminal: BoolArray
+    picked: IntArray
+    keys: IntArray
+    """Subgoal i is "key ``keys[i]`` picked up", shape (n,)."""
+
+
+class Control(NamedTuple):
+    """The subgoal graph as the control step reads it (both kernels).
+
+    ``order`` is :meth:`~subgoal_rl.graph.SubgoalGraph.update_order`; R_i is
+    ``ds_idx[ds_ptr[i]:ds_ptr[i + 1]]`` (:func:`downstream_arrays`); ``delta`` is delta_i.
+    """
+
+    order: IntArray
+    ds_ptr: IntArray
+    ds_idx: IntArray
+    delta: FloatArray
+
+
+class Params(NamedTuple):
+    """A trial's scalar parameters as both kernels read them (:func:`kernel_params`).
+
+    ``optimal_length`` -1 is unknown (no episode counts as optimal); ``max_steps`` is the
+    horizon of an episode and of the greedy rollout; ``slip`` is read by the grid kernel
+    only (extension E-2), ``shaping`` by the tabulated one only.
+    """
+
+    alpha: float
+    gamma: float
+    temperature: float
+    beta: float
+    epsilon: float
+    slip: float
+    start: int
+    optimal_length: int
+    max_steps: int
+    episodes: int
+    max_episodes: int
+    softmax: bool
+    update_c: bool
+    update_d: bool
+    controlled: bool
+    goal: bool
+    shaping: bool
+
+
+class Learnt(NamedTuple):
+    """What a trial carries from one kernel call to the next (both kernels).
+
+    Q, the Q_i, Q_F of extension E-1 (one unread row without it), c, d, ``rng`` the
+    splitmix64 state (shape (1,)), ``counters`` (episodes done, steps, first arrival, first
+    optimal; -1 for None) and ``tally``, the redundant / harmful verdicts per subgoal (E-3).
+    """
+
+    q: FloatArray
+    q_sub: FloatArray
+    q_f: FloatArray
+    c: FloatArray
+    d: FloatArray
+    rng: npt.NDArray[np.uint64]
+    counters: IntArray
+    tally: IntArray
+
+
+class History(NamedTuple):
+    """One kernel call's record: row k is the k-th episode of the call.
+
+    c and d after the episode, shape (episodes, n), and the greedy length after it (-1: the
+    rollout failed).
+    """
+
+    c: FloatArray
+    d: FloatArray
+    lengths: IntArray
+
+
+@_jit
+def _run_episodes(world: GridWorld, ctrl: Control, p: Params, learnt: Learnt, out: History) -> int:
+    """Run episodes of the trial until it ends or ``out`` is full; return how many ran.
+
+    The loop of :func:`subgoal_rl.learner.run_trial` on a grid world, ``learnt`` updated in
+    place. With ``p.goal`` (extension E-1) Q_F is learnt after the Q_i and judged against.
+    The arrays are taken out of the tuples once, here: taken out per step, each would cost
+    a reference count increment and decrement (see the module doc).
+    """
+    nxt, rew, term, picked, keys = world
+    q, q_sub, q_f, c, d, rng, counters, tally = learnt
+    order, ds_ptr, ds_idx, delta = ctrl
+    c_hist, d_hist, lengths = out
+    basis = q_f if p.goal else q
+    n, n_actions = c.shape[0], q.shape[1]
+    v, weights, w = np.empty(n_actions), np.empty(n_actions), c * d
+    seen = np.zeros(nxt.shape[0], dtype=np.int64)
     state = rng[0]
     episode, steps = counters[0], counters[1]
     first_arrival, first_optimal = counters[2], counters[3]
     ran = 0
     while ran < c_hist.shape[0] and (
-        episode < episodes or (first_optimal < 0 and episode < max_episodes)
+        episode < p.episodes or (first_optimal < 0 and episode < p.max_episodes)
     ):
-        s = start
-        for _ in range(max_steps):
+        s = p.start
+        for _ in range(p.max_steps):
             _composite(v, q, q_sub, w, s)  # Q_A(s_t, .), Eq. (5)
             state, u = _splitmix64(state)
-            if softmax:  # the draw of rng.softmax_draw, written out (see the module doc)
-                m = v[0]
-                for b in range(1, n_actions):
-                    if v[b] > m:
-                        m = v[b]
-                total = 0.0
-                for b in range(n_actions):  # exp(0.0) == 1.0: no call for the maximum
-                    scratch[b] = 1.0 if v[b] == m else math.exp((v[b] - m) / temperature)
-                    total += scratch[b]
-                threshold = u * total
-                acc = 0.0
-                a = n_actions - 1
-                for b in range(n_actions):
-                    acc += scratch[b]
-                    if threshold < acc:
-                        a = b
-                        break
+            if p.softmax:
+                a = _softmax(v, weights, p.temperature, u)
             else:
-                a = _epsilon_greedy_draw(v, epsilon, u)
+                a = _epsilon_greedy_draw(v, p.epsilon, u)
             x = a  # the executed action: a, or its slip (extension E-2)
-            if slip > 0.0:
+            if p.slip > 0.0:
                 state, us = _splitmix64(state)
-                if not us < 1.0 - slip:
-                    x = (a + 1) % 4 if us < 1.0 - 0.5 * slip else (a + 3) % 4
-            s2 = nxt[s, x]
-            done = term[s, x]
-            key = picked[s, x]
-            target = rew[s, x] if done else rew[s, x] + gamma * _row_max(q, s2)  # (3)
-            q[s, a] = q[s, a] + alpha * (target - q[s, a])
+                if not us < 1.0 - p.slip:
+                    x = (a + 1) % 4 if us < 1.0 - 0.5 * p.slip else (a + 3) % 4
+            s2, done, key = nxt[s, x], term[s, x], picked[s, x]
+            target = rew[s, x] if done else rew[s, x] + p.gamma * _row_max(q, s2)  # (3)
+            q[s, a] = q[s, a] + p.alpha * (target - q[s, a])
             for i in range(n):  # (4), i ascending, virtual reward I-2
                 r = 1.0 if key == keys[i] else 0.0
-                target = r if done else r + gamma * _sub_row_max(q_sub, i, s2)
-                q_sub[i, s, a] = q_sub[i, s, a] + alpha * (target - q_sub[i, s, a])
-            if goal:  # Q_F by (4) with r_F of (E-1.1)
+                target = r if done else r + p.gamma * _sub_row_max(q_sub, i, s2)
+                q_sub[i, s, a] = q_sub[i, s, a] + p.alpha * (target - q_sub[i, s, a])
+            if p.goal:  # Q_F by (4) with r_F of (E-1.1)
                 r = 1.0 if done else 0.0
-                target = r if done else r + gamma * _row_max(q_f, s2)
-                q_f[s, a] = q_f[s, a] + alpha * (target - q_f[s, a])
-            if controlled:  # I-7
-                _control(
-                    s,
-                    basis,
-                    q_sub,
-                    c,
-                    d,
-                    w,
-                    order,
-                    ds_ptr,
-                    ds_idx,
-                    beta,
-                    delta,
-                    update_c,
-                    update_d,
-                    scratch,
-                    tally,
-                )
+                target = r if done else r + p.gamma * _row_max(q_f, s2)
+                q_f[s, a] = q_f[s, a] + p.alpha * (target - q_f[s, a])
+            if p.controlled:  # I-7
+                _control(s, basis, q_sub, c, d, w, order, ds_ptr, ds_idx, p.beta, delta,
+                         p.update_c, p.update_d, weights, tally)  # fmt: skip
             steps += 1
             s = s2
             if done:
@@ -449,11 +491,11 @@ def _run_episodes(
         for i in range(n):
             c_hist[ran, i] = c[i]
             d_hist[ran, i] = d[i]
-        length = _greedy_length(nxt, term, start, q, q_sub, w, max_steps, seen, episode, v)
+        length = _greedy_length(nxt, term, p.start, q, q_sub, w, p.max_steps, seen, episode, v)
         lengths[ran] = length
         if length >= 0 and first_arrival < 0:
             first_arrival = episode
-        if length == optimal_length and first_optimal < 0:
+        if length == p.optimal_length and first_optimal < 0:
             first_optimal = episode
         ran += 1
     rng[0] = state
@@ -532,6 +574,128 @@ def run_with_keys(
     return _run(dynamics, graph, cfg, keys, progress)
 
 
+def kernel_params(
+    cfg: TrialConfig, n: int, *, start: int, optimal_length: int, max_steps: int,
+    shaping: bool = False,
+) -> Params:  # fmt: skip
+    """The kernels' :class:`Params` of a checked config.
+
+    Args:
+        cfg: the checked config.
+        n: the number of subgoals the kernel learns (0: the control never runs).
+        start: the start state.
+        optimal_length: the optimal episode length, -1 if unknown.
+        max_steps: the horizon of an episode (``cfg.max_steps`` or the environment's limit).
+        shaping: the shaping baseline (the tabulated kernel only).
+
+    Returns:
+        The parameters as numba types them: float64, int64 and booleans.
+    """
+    return Params(
+        alpha=float(cfg.alpha),
+        gamma=float(cfg.gamma),
+        temperature=float(cfg.temperature),
+        beta=float(cfg.beta),
+        epsilon=float(cfg.epsilon),
+        slip=float(cfg.slip),
+        start=int(start),
+        optimal_length=int(optimal_length),
+        max_steps=int(max_steps),
+        episodes=int(cfg.episodes),
+        max_episodes=int(cfg.max_episodes),
+        softmax=cfg.selector == "softmax",
+        update_c=bool(cfg.update_c),
+        update_d=bool(cfg.update_d),
+        controlled=bool(n > 0 and cfg.controlled),
+        goal=bool(cfg.learns_goal),
+        shaping=bool(shaping),
+    )
+
+
+def control_arrays(graph: SubgoalGraph | None, delta: Sequence[float]) -> Control:
+    """The kernels' :class:`Control` of a graph.
+
+    Args:
+        graph: the subgoal graph; None: no subgoals (the shaping baseline).
+        delta: delta_i of each subgoal (:meth:`~subgoal_rl.config.LearnConfig.checked`).
+
+    Returns:
+        The update order, R_i as CSR arrays (:func:`downstream_arrays`) and delta.
+    """
+    if graph is None:
+        return Control(np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros(0, np.int64),
+                       np.zeros(0, np.float64))  # fmt: skip
+    ds_ptr, ds_idx = downstream_arrays(graph)
+    order = np.array(graph.update_order(), dtype=np.int64)
+    return Control(order, ds_ptr, ds_idx, np.array(delta, dtype=np.float64))
+
+
+def fresh_learnt(q_rows: int, sub_rows: int, n_actions: int, n: int, cfg: TrialConfig) -> Learnt:
+    """A trial's :class:`Learnt` before its first episode.
+
+    Args:
+        q_rows: the rows of Q (and of Q_F, when the config learns it).
+        sub_rows: the rows of each Q_i.
+        n_actions: the columns of every table.
+        n: the number of subgoals.
+        cfg: the checked config (its seed and whether it learns Q_F).
+
+    Returns:
+        Zero tables, c = d = 1, the seed's splitmix64 state, no episode done, no verdict.
+    """
+    return Learnt(
+        q=np.zeros((q_rows, n_actions)),
+        q_sub=np.zeros((n, sub_rows, n_actions)),
+        q_f=np.zeros((q_rows if cfg.learns_goal else 1, n_actions)),
+        c=np.ones(n),
+        d=np.ones(n),
+        rng=np.array([cfg.seed & MASK64], dtype=np.uint64),
+        counters=np.array([0, 0, -1, -1], dtype=np.int64),
+        tally=np.zeros((n, 2), dtype=np.int64),
+    )
+
+
+def run_chunks(
+    kernel: Callable[[History], int],
+    counters: IntArray,
+    max_episodes: int,
+    n: int,
+    progress: Callable[[int], None] | None,
+) -> History:
+    """Call a kernel on fresh histories until the trial ends; return the whole history.
+
+    Args:
+        kernel: runs episodes into the history it is given and returns how many ran.
+        counters: the trial's :attr:`Learnt.counters` (``counters[0]``: episodes done).
+        max_episodes: the most episodes of the trial.
+        n: the number of subgoals (the width of c and d).
+        progress: called with the 1-based episode number after each episode, in order, a
+            chunk of :data:`PROGRESS_CHUNK_EPISODES` at a time (None: chunks of
+            :data:`CHUNK_EPISODES`, no calls).
+
+    Returns:
+        c, d and the greedy lengths of every episode of the trial.
+    """
+    chunk = CHUNK_EPISODES if progress is None else PROGRESS_CHUNK_EPISODES
+    parts: list[History] = []
+    while (size := min(chunk, max_episodes - int(counters[0]))) > 0:
+        out = History(np.empty((size, n)), np.empty((size, n)), np.empty(size, dtype=np.int64))
+        done_before = int(counters[0])
+        ran = kernel(out)
+        parts.append(History(out.c[:ran], out.d[:ran], out.lengths[:ran]))
+        if progress is not None:
+            for episode in range(done_before + 1, done_before + ran + 1):
+                progress(episode)
+        if ran < size:
+            break
+    episodes = int(counters[0])
+    return History(
+        np.concatenate([part.c for part in parts]).reshape(episodes, n),
+        np.concatenate([part.d for part in parts]).reshape(episodes, n),
+        np.concatenate([part.lengths for part in parts]),
+    )
+
+
 def _run(
     dynamics: Dynamics,
     graph: SubgoalGraph,
@@ -548,100 +712,37 @@ def _run(
         raise ParameterError(
             f"the extension {', '.join(cfg.extensions)} runs on the reference engine only"
         )
-    key_ids = np.array(keys, dtype=np.int64)
-    n, n_states, n_actions = graph.n, dynamics.n_states, dynamics.n_actions
-    ds_ptr, ds_idx = downstream_arrays(graph)
-    fparams = np.array([cfg.alpha, cfg.gamma, cfg.temperature, cfg.beta, cfg.epsilon, cfg.slip])
-    iparams = np.array(
-        [
-            dynamics.start,
-            dynamics.optimal_length,
-            cfg.max_steps,
-            cfg.episodes,
-            cfg.max_episodes,
-            cfg.selector == "softmax",
-            cfg.update_c,
-            cfg.update_d,
-            n > 0 and cfg.controlled,
-            cfg.learns_goal,
-        ],
-        dtype=np.int64,
-    )
-    q = np.zeros((n_states, n_actions))
-    q_sub = np.zeros((n, n_states, n_actions))
-    q_f = np.zeros((n_states if cfg.learns_goal else 1, n_actions))
-    c = np.ones(n)
-    d = np.ones(n)
-    rng = np.array([cfg.seed & MASK64], dtype=np.uint64)
-    counters = np.array([0, 0, -1, -1], dtype=np.int64)
-    seen = np.zeros(n_states, dtype=np.int64)
-    v, scratch, w = np.empty(n_actions), np.empty(n_actions), np.empty(n)
-    tally = np.zeros((n, 2), dtype=np.int64)
-    chunk = CHUNK_EPISODES if progress is None else PROGRESS_CHUNK_EPISODES
-    c_parts: list[FloatArray] = []
-    d_parts: list[FloatArray] = []
-    length_parts: list[IntArray] = []
-    tables = (
+    world = GridWorld(
         np.ascontiguousarray(dynamics.next_state, dtype=np.int64),
         np.ascontiguousarray(dynamics.reward, dtype=np.float64),
         np.ascontiguousarray(dynamics.terminal, dtype=np.bool_),
         np.ascontiguousarray(dynamics.picked, dtype=np.int64),
+        np.array(keys, dtype=np.int64),
     )
-    order = np.array(graph.update_order(), dtype=np.int64)
-    delta = np.array(cfg.delta, dtype=np.float64)
-    while True:
-        size = min(chunk, cfg.max_episodes - int(counters[0]))
-        if size <= 0:
-            break
-        c_hist = np.empty((size, n))
-        d_hist = np.empty((size, n))
-        lengths = np.empty(size, dtype=np.int64)
-        done_before = int(counters[0])
-        ran = _run_episodes(
-            *tables,
-            key_ids,
-            order,
-            ds_ptr,
-            ds_idx,
-            delta,
-            fparams,
-            iparams,
-            q,
-            q_sub,
-            q_f,
-            c,
-            d,
-            rng,
-            counters,
-            seen,
-            c_hist,
-            d_hist,
-            lengths,
-            v,
-            scratch,
-            w,
-            tally,
-        )
-        c_parts.append(c_hist[:ran])
-        d_parts.append(d_hist[:ran])
-        length_parts.append(lengths[:ran])
-        if progress is not None:
-            for episode in range(done_before + 1, done_before + ran + 1):
-                progress(episode)
-        if ran < size:
-            break
-    all_lengths = np.concatenate(length_parts).tolist()
-    episodes = int(counters[0])
+    ctrl = control_arrays(graph, cfg.delta)
+    params = kernel_params(
+        cfg, graph.n, start=dynamics.start, optimal_length=dynamics.optimal_length,
+        max_steps=cfg.max_steps,
+    )  # fmt: skip
+    learnt = fresh_learnt(dynamics.n_states, dynamics.n_states, dynamics.n_actions, graph.n, cfg)
+    history = run_chunks(
+        lambda out: int(_run_episodes(world, ctrl, params, learnt, out)),
+        learnt.counters,
+        cfg.max_episodes,
+        graph.n,
+        progress,
+    )
+    counters = learnt.counters
     return TrialResult(
         first_arrival=None if counters[2] < 0 else int(counters[2]),
         first_optimal=None if counters[3] < 0 else int(counters[3]),
         optimal_length=dynamics.optimal_length,
-        greedy_lengths=[None if k < 0 else int(k) for k in all_lengths],
-        c=np.concatenate(c_parts).reshape(episodes, n),
-        d=np.concatenate(d_parts).reshape(episodes, n),
-        q_f=q_f if cfg.learns_goal else None,
+        greedy_lengths=[None if k < 0 else int(k) for k in history.lengths.tolist()],
+        c=history.c,
+        d=history.d,
+        q_f=learnt.q_f if cfg.learns_goal else None,
         steps=int(counters[1]),
-        verdicts=tally,
-        q=q,
-        q_sub=q_sub,
+        verdicts=learnt.tally,
+        q=learnt.q,
+        q_sub=learnt.q_sub,
     )

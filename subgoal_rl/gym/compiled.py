@@ -7,12 +7,14 @@
 adapter adds them (the order first reached by learning), so the result is the adapter's
 :class:`~subgoal_rl.gym.adapter.AdapterResult`, bit for bit (``proofs_tests/test_tabulate.py``).
 
-The arithmetic is the compiled engine's (:mod:`subgoal_rl.fast`): its helpers for the draws
-and the row maxima; its control step ``_control``, run on the current state's rows copied
-into one-row buffers (copies change no bit); the Q updates in its order; Q_A by
-:func:`_composite_at`, ``_composite`` read through the row maps (copying the rows for it
-ran gw2 at 0.48 of the fast engine's speed instead of 0.64); the softmax draw of its step
-loop (:func:`_softmax`).
+The arithmetic is the compiled engine's (:mod:`subgoal_rl.fast`), written there once for both
+kernels: the draws, the row maxima, Q_A (``_composite_rows``, read in place through the row
+maps: copying the rows first ran gw2 at 0.48 of the fast engine's speed instead of 0.64), the
+control step ``_control``, run on the current state's rows copied into one-row buffers (copies
+change no bit), and the Q updates in its order. The kernel takes the engine's named tuples
+(:class:`~subgoal_rl.fast.Control`, :class:`~subgoal_rl.fast.Params`,
+:class:`~subgoal_rl.fast.Learnt`, :class:`~subgoal_rl.fast.History`) and its own (:class:`World`,
+:class:`Rows`).
 What the adapter adds is here too: a reward that depends on the step number (Minigrid's),
 truncation, several subgoals achieved on one transition, the real return of each episode and
 the shaping bonus.
@@ -21,12 +23,11 @@ the shaping bonus.
 from __future__ import annotations
 
 import hashlib
-import math
 import sys
 from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -34,17 +35,24 @@ import numpy.typing as npt
 from subgoal_rl.config import LearnConfig, TrialConfig
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.fast import (
-    CHUNK_EPISODES,
-    PROGRESS_CHUNK_EPISODES,
+    Control,
+    History,
+    Learnt,
+    Params,
     _argmax,
+    _composite_rows,
     _control,
     _epsilon_greedy_draw,
     _jit,
     _jit_inline,
     _row_max,
+    _softmax,
     _splitmix64,
     _sub_row_max,
-    downstream_arrays,
+    control_arrays,
+    fresh_learnt,
+    kernel_params,
+    run_chunks,
 )
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.gym.adapter import (
@@ -67,10 +75,58 @@ from subgoal_rl.gym.tabulate import (
     tabulate,
 )
 from subgoal_rl.loop import Progress, Transition, subgoal_walk
-from subgoal_rl.rng import MASK64
 from subgoal_rl.validate import FloatArray, IntArray
 
 BoolArray = npt.NDArray[np.bool_]
+
+
+class World(NamedTuple):
+    """The tabulated kernel's tables, as :func:`_world` builds them.
+
+    Each is (S, A) but the step reward (by step number) and the three row maps (by state).
+    """
+
+    next_state: IntArray
+    reward: FloatArray
+    timed: BoolArray
+    step_reward: FloatArray
+    bonus: FloatArray
+    """The shaping bonus F of each transition ((1, 1) zeros without shaping)."""
+    terminated: BoolArray
+    truncated: BoolArray
+    hits: IntArray
+    q_row: IntArray
+    """Q's row of each state: x's row, or the state itself for shaping."""
+    x_row: IntArray
+    mask: IntArray
+
+
+class Rows(NamedTuple):
+    """The adapter's row order, carried from one kernel call to the next.
+
+    ``q`` and ``sub``: the place of each row of Q and of the Q_i in the order first reached
+    (-1: not reached yet); ``added``: the rows placed so far (``added[0]`` Q's, ``added[1 + i]``
+    Q_i's).
+    """
+
+    q: IntArray
+    sub: IntArray
+    added: IntArray
+
+
+class Buffers(NamedTuple):
+    """One kernel call's scratch arrays.
+
+    Q_A, the softmax weights or Q~_i, c_i d_i, and the gathered rows of Q, Q_F and the Q_i
+    (shapes (1, A), (1, A) and (n, 1, A)).
+    """
+
+    v: FloatArray
+    weights: FloatArray
+    w: FloatArray
+    gq: FloatArray
+    gf: FloatArray
+    gsub: FloatArray
 
 
 @_jit_inline
@@ -97,36 +153,6 @@ def _gather(
 
 
 @_jit_inline
-def _composite_at(
-    v: FloatArray,
-    q: FloatArray,
-    q_sub: FloatArray,
-    w: FloatArray,
-    s: int,
-    q_row: IntArray,
-    x_row: IntArray,
-    mask: IntArray,
-) -> None:
-    """:func:`subgoal_rl.fast._composite` on state s's rows: Q's ``q_row[s]``, Q_i's (x, bit i).
-
-    Eq. (5) in the same order (v = Q(s, a), then += c_i d_i Q_i(s, a), i ascending, zero
-    weights skipped), read in place: copying the rows first costs more than the sum.
-    """
-    n_actions = v.shape[0]
-    r = q_row[s]
-    for a in range(n_actions):
-        v[a] = q[r, a]
-    base = 2 * x_row[s]
-    m = mask[s]
-    for i in range(w.shape[0]):
-        wi = w[i]
-        if wi != 0.0:
-            ri = base + (m >> i & 1)
-            for a in range(n_actions):
-                v[a] += wi * q_sub[i, ri, a]
-
-
-@_jit_inline
 def _visit(
     s: int,
     q_row: IntArray,
@@ -136,10 +162,7 @@ def _visit(
     sub_order: IntArray,
     added: IntArray,
 ) -> None:
-    """Give state s's rows their places in the adapter's row order, if they have none yet.
-
-    ``added[0]`` counts Q's rows, ``added[1 + i]`` Q_i's.
-    """
+    """Give state s's rows their places in the adapter's row order, if they have none yet."""
     r = q_row[s]
     if q_order[r] < 0:
         q_order[r] = added[0]
@@ -161,26 +184,19 @@ def _greedy_length(
     buffers: Buffers,
     seen: IntArray,
     mark: int,
-    start: int,
-    horizon: int,
+    p: Params,
 ) -> int:
     """The greedy walk of :func:`subgoal_rl.loop.greedy_walk`; -1 when it fails (I-12).
 
     ``seen[s] == mark`` marks the states of this walk (a new ``mark`` for every walk).
     """
-    nxt, term, trunc, q_row, x_row, mask = (
-        world[0],
-        world[5],
-        world[6],
-        world[8],
-        world[9],
-        world[10],
-    )
-    v, w = buffers[0], buffers[2]
-    s = start
+    nxt, term, trunc = world.next_state, world.terminated, world.truncated
+    q_row, x_row, mask = world.q_row, world.x_row, world.mask
+    v, w = buffers.v, buffers.w
+    s = p.start
     seen[s] = mark
-    for t in range(1, horizon + 1):
-        _composite_at(v, q, q_sub, w, s, q_row, x_row, mask)
+    for t in range(1, p.max_steps + 1):
+        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s])
         a = _argmax(v)
         if term[s, a]:
             return t
@@ -191,45 +207,6 @@ def _greedy_length(
             return -1
         seen[s] = mark
     return -1
-
-
-@_jit_inline
-def _softmax(v: FloatArray, scratch: FloatArray, temperature: float, u: float) -> int:
-    """The draw of :func:`subgoal_rl.rng.softmax_draw`, as written out in :mod:`subgoal_rl.fast`."""
-    n_actions: int = v.shape[0]
-    m = v[0]
-    for b in range(1, n_actions):
-        if v[b] > m:
-            m = v[b]
-    total = 0.0
-    for b in range(n_actions):  # exp(0.0) == 1.0: no call for the maximum
-        scratch[b] = 1.0 if v[b] == m else math.exp((v[b] - m) / temperature)
-        total += scratch[b]
-    threshold = u * total
-    acc = 0.0
-    for b in range(n_actions):
-        acc += scratch[b]
-        if threshold < acc:
-            return b
-    return n_actions - 1
-
-
-World = tuple[
-    IntArray, FloatArray, BoolArray, FloatArray, FloatArray, BoolArray, BoolArray, IntArray,
-    IntArray, IntArray, IntArray,
-]  # fmt: skip
-"""The kernel's tables: next state, reward, timed, step reward, shaping bonus, terminated,
-truncated, hits (each (S, A) but the step reward), then Q's row, x's row and the mask of each
-state."""
-Learnt = tuple[
-    FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, npt.NDArray[np.uint64],
-    IntArray, IntArray, IntArray, IntArray, IntArray, IntArray,
-]  # fmt: skip
-"""What a trial carries from chunk to chunk: Q, the Q_i, Q_F, c, d, the splitmix64 state,
-the counters (episodes, steps, first arrival, first optimal; -1 for None), the greedy walk's
-marks, the row order of Q and of the Q_i, the rows added and the verdict tally."""
-Buffers = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
-"""Scratch: Q_A, the softmax weights or Q~_i, c_i d_i, and the gathered rows of Q, Q_F, Q_i."""
 
 
 @_jit_inline
@@ -246,15 +223,14 @@ def _learn_step(
     q: FloatArray,
     q_sub: FloatArray,
     q_f: FloatArray,
-    fparams: FloatArray,
-    goal: bool,
+    p: Params,
 ) -> None:
     """Steps 3-4 of :func:`subgoal_rl.loop.run_episodes` at (s, a), learnt reward ``r``.
 
     Arrays are passed one by one, not in tuples: per step, taking an array out of a tuple
     costs numba a reference count increment and decrement.
     """
-    alpha, gamma = fparams[0], fparams[1]
+    alpha, gamma = p.alpha, p.gamma
     s2 = nxt[s, a]
     done = term[s, a]
     qr, qr2 = q_row[s], q_row[s2]
@@ -266,7 +242,7 @@ def _learn_step(
         ri_reward = 1.0 if h >> i & 1 else 0.0
         target = ri_reward if done else ri_reward + gamma * _sub_row_max(q_sub, i, ri2)
         q_sub[i, ri, a] = q_sub[i, ri, a] + alpha * (target - q_sub[i, ri, a])
-    if goal:  # Q_F by (4) with r_F of (E-1.1)
+    if p.goal:  # Q_F by (4) with r_F of (E-1.1)
         r_f = 1.0 if done else 0.0
         target = r_f if done else r_f + gamma * _row_max(q_f, qr2)
         q_f[qr, a] = q_f[qr, a] + alpha * (target - q_f[qr, a])
@@ -275,100 +251,50 @@ def _learn_step(
 @_jit_inline
 def _episode(
     world: World,
-    ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
-    fparams: FloatArray,
-    iparams: IntArray,
+    ctrl: Control,
+    p: Params,
     learnt: Learnt,
+    rows: Rows,
     buffers: Buffers,
     state: np.uint64,
 ) -> tuple[np.uint64, int, float]:
     """One learning episode (steps 1-5 until it ends); returns (rng state, steps, return)."""
     nxt, real, timed, step_reward, bonus, term, trunc, hits, q_row, x_row, mask = world
-    q, q_sub, q_f, c, d = learnt[0], learnt[1], learnt[2], learnt[3], learnt[4]
-    q_order, sub_order, added, tally = learnt[8], learnt[9], learnt[10], learnt[11]
-    v, scratch, w, gq, gf, gsub = buffers
+    q, q_sub, q_f, c, d = learnt.q, learnt.q_sub, learnt.q_f, learnt.c, learnt.d
+    tally = learnt.tally
+    q_order, sub_order, added = rows
+    v, weights, w, gq, gf, gsub = buffers
     order, ds_ptr, ds_idx, delta = ctrl
-    temperature, beta, epsilon = fparams[2], fparams[3], fparams[4]
-    softmax, update_c, update_d = iparams[5] != 0, iparams[6] != 0, iparams[7] != 0
-    controlled, goal, shaping = iparams[8] != 0, iparams[9] != 0, iparams[10] != 0
-    s = iparams[0]
+    s = p.start
     _visit(s, q_row, x_row, mask, q_order, sub_order, added)
     total = 0.0
     steps = 0
-    for t in range(1, iparams[2] + 1):
-        _composite_at(v, q, q_sub, w, s, q_row, x_row, mask)  # Q_A(s_t, .), Eq. (5)
+    for t in range(1, p.max_steps + 1):
+        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s])  # Q_A(s_t, .), (5)
         state, u = _splitmix64(state)
-        a = _softmax(v, scratch, temperature, u) if softmax else _epsilon_greedy_draw(v, epsilon, u)
+        if p.softmax:
+            a = _softmax(v, weights, p.temperature, u)
+        else:
+            a = _epsilon_greedy_draw(v, p.epsilon, u)
         s2 = nxt[s, a]
         _visit(s2, q_row, x_row, mask, q_order, sub_order, added)
         r_real = step_reward[t] if timed[s, a] else real[s, a]
         total += r_real
-        r = r_real + bonus[s, a] if shaping else r_real  # shaping: r + F
-        _learn_step(s, a, r, nxt, term, hits, q_row, x_row, mask, q, q_sub, q_f, fparams, goal)
-        if controlled:  # the control at s_t (I-7), on copies of the updated rows
+        r = r_real + bonus[s, a] if p.shaping else r_real  # shaping: r + F
+        _learn_step(s, a, r, nxt, term, hits, q_row, x_row, mask, q, q_sub, q_f, p)
+        if p.controlled:  # the control at s_t (I-7), on copies of the updated rows
             _gather(s, q, q_sub, q_row, x_row, mask, gq, gsub)
-            if goal:
+            if p.goal:
                 for b in range(gf.shape[1]):
                     gf[0, b] = q_f[q_row[s], b]
-            _control(0, gf if goal else gq, gsub, c, d, w, order, ds_ptr, ds_idx, beta, delta,
-                     update_c, update_d, scratch, tally)  # fmt: skip
+            _control(0, gf if p.goal else gq, gsub, c, d, w, order, ds_ptr, ds_idx, p.beta,
+                     delta, p.update_c, p.update_d, weights, tally)  # fmt: skip
         steps += 1
         ended = term[s, a] or trunc[s, a]
         s = s2
         if ended:
             break
     return state, steps, total
-
-
-@_jit_inline
-def _chunk(
-    world: World,
-    ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
-    fparams: FloatArray,
-    iparams: IntArray,
-    learnt: Learnt,
-    out: tuple[FloatArray, FloatArray, IntArray, FloatArray],
-) -> int:
-    """Run episodes until the trial ends or the history ``out`` is full; return how many ran.
-
-    The loop of :func:`subgoal_rl.loop.run_episodes` on tables. ``fparams`` = (alpha, gamma,
-    temperature, beta, epsilon); ``iparams`` = (start, optimal_length (-1: unknown), horizon,
-    episodes, max_episodes, softmax, update_c, update_d, controlled, goal, shaping); ``out`` =
-    c and d after each episode, its greedy length (-1: failed) and its real return.
-    """
-    q, q_sub, c, d, rng, counters, seen = (
-        learnt[0], learnt[1], learnt[3], learnt[4], learnt[5], learnt[6], learnt[7]
-    )  # fmt: skip
-    c_hist, d_hist, lengths, returns = out
-    n, n_actions = c.shape[0], q.shape[1]
-    buffers = (
-        np.empty(n_actions), np.empty(n_actions), c * d, np.empty((1, n_actions)),
-        np.empty((1, n_actions)), np.empty((n, 1, n_actions)),
-    )  # fmt: skip
-    start, optimal_length, horizon = iparams[0], iparams[1], iparams[2]
-    state = rng[0]
-    episode, first_arrival, first_optimal = counters[0], counters[2], counters[3]
-    ran = 0
-    while ran < c_hist.shape[0] and (
-        episode < iparams[3] or (first_optimal < 0 and episode < iparams[4])
-    ):
-        state, steps, total = _episode(world, ctrl, fparams, iparams, learnt, buffers, state)
-        counters[1] += steps
-        episode += 1
-        for i in range(n):
-            c_hist[ran, i] = c[i]
-            d_hist[ran, i] = d[i]
-        returns[ran] = total
-        length = _greedy_length(world, q, q_sub, buffers, seen, episode, start, horizon)
-        lengths[ran] = length
-        if length >= 0 and first_arrival < 0:
-            first_arrival = episode
-        if optimal_length >= 0 and length == optimal_length and first_optimal < 0:
-            first_optimal = episode
-        ran += 1
-    rng[0] = state
-    counters[0], counters[2], counters[3] = episode, first_arrival, first_optimal
-    return ran
 
 
 HELPERS_DIGEST = hashlib.sha256(
@@ -381,7 +307,7 @@ HELPERS_DIGEST = hashlib.sha256(
 
 
 def _entry(helpers: str) -> Callable[..., int]:
-    """The kernel's compiled entry point (:func:`_chunk`), cached on disk per ``helpers``.
+    """The kernel's compiled entry point, cached on disk per ``helpers``.
 
     numba keys a cached function by its own file and bytecode only, not by the files of the
     functions it inlines: without ``helpers`` (a closure variable, which numba's cache key
@@ -392,25 +318,58 @@ def _entry(helpers: str) -> Callable[..., int]:
     @_jit
     def run_table_episodes(
         world: World,
-        ctrl: tuple[IntArray, IntArray, IntArray, FloatArray],
-        fparams: FloatArray,
-        iparams: IntArray,
+        ctrl: Control,
+        p: Params,
         learnt: Learnt,
-        out: tuple[FloatArray, FloatArray, IntArray, FloatArray],
+        rows: Rows,
+        out: History,
+        returns: FloatArray,
     ) -> int:
+        """Run episodes until the trial ends or ``out`` is full; return how many ran.
+
+        The loop of :func:`subgoal_rl.loop.run_episodes` on tables, ``learnt`` and ``rows``
+        updated in place; ``returns[k]`` is the real return of the k-th episode of the call.
+        """
         if helpers == "":  # never true; it makes ``helpers`` part of the cache key
             return 0
-        return _chunk(world, ctrl, fparams, iparams, learnt, out)
+        q, q_sub, c, d, rng, counters = (
+            learnt.q, learnt.q_sub, learnt.c, learnt.d, learnt.rng, learnt.counters
+        )  # fmt: skip
+        c_hist, d_hist, lengths = out
+        n, n_actions = c.shape[0], q.shape[1]
+        buffers = Buffers(
+            np.empty(n_actions), np.empty(n_actions), c * d, np.empty((1, n_actions)),
+            np.empty((1, n_actions)), np.empty((n, 1, n_actions)),
+        )  # fmt: skip
+        seen = np.zeros(world.next_state.shape[0], dtype=np.int64)
+        state = rng[0]
+        episode, first_arrival, first_optimal = counters[0], counters[2], counters[3]
+        ran = 0
+        while ran < c_hist.shape[0] and (
+            episode < p.episodes or (first_optimal < 0 and episode < p.max_episodes)
+        ):
+            state, steps, total = _episode(world, ctrl, p, learnt, rows, buffers, state)
+            counters[1] += steps
+            episode += 1
+            for i in range(n):
+                c_hist[ran, i] = c[i]
+                d_hist[ran, i] = d[i]
+            returns[ran] = total
+            length = _greedy_length(world, q, q_sub, buffers, seen, episode, p)
+            lengths[ran] = length
+            if length >= 0 and first_arrival < 0:
+                first_arrival = episode
+            if p.optimal_length >= 0 and length == p.optimal_length and first_optimal < 0:
+                first_optimal = episode
+            ran += 1
+        rng[0] = state
+        counters[0], counters[2], counters[3] = episode, first_arrival, first_optimal
+        return ran
 
     return run_table_episodes
 
 
 _run_table_episodes = _entry(HELPERS_DIGEST)
-
-
-def _history(parts: list[FloatArray], episodes: int, width: int) -> FloatArray:
-    """The per-episode rows of the kernel's chunks as one array, shape (episodes, width)."""
-    return np.concatenate(parts).reshape(episodes, width)
 
 
 def run_tables(
@@ -445,54 +404,37 @@ def run_tables(
     horizon = _check(tables, graph, cfg, optimal_length)
     n = 0 if shaping else graph.n
     world = _world(tables, cfg.gamma, shaping)
-    ds_ptr, ds_idx = (
-        downstream_arrays(graph) if n else (np.zeros(1, np.int64), np.zeros(0, np.int64))
+    ctrl = control_arrays(graph if n else None, cfg.delta if n else ())
+    params = kernel_params(
+        cfg, n, start=tables.start, max_steps=horizon, shaping=shaping,
+        optimal_length=-1 if optimal_length is None else optimal_length,
+    )  # fmt: skip
+    n_x = len(tables.observations)
+    n_q = tables.n_states if shaping else n_x
+    learnt = fresh_learnt(n_q, 2 * n_x, len(tables.actions), n, cfg)
+    rows = Rows(
+        np.full(n_q, -1, dtype=np.int64),
+        np.full((n, 2 * n_x), -1, dtype=np.int64),
+        np.zeros(n + 1, dtype=np.int64),
     )
-    ctrl = (
-        np.array(graph.update_order() if n else [], dtype=np.int64),
-        ds_ptr,
-        ds_idx,
-        np.array(cfg.delta if n else [], dtype=np.float64),
-    )
-    fparams = np.array([cfg.alpha, cfg.gamma, cfg.temperature, cfg.beta, cfg.epsilon])
-    iparams = np.array(
-        [
-            tables.start,
-            -1 if optimal_length is None else optimal_length,
-            horizon,
-            cfg.episodes,
-            cfg.max_episodes,
-            cfg.selector == "softmax",
-            cfg.update_c,
-            cfg.update_d,
-            n > 0 and cfg.controlled,
-            cfg.learns_goal,
-            shaping,
-        ],
-        dtype=np.int64,
-    )
-    learnt = _fresh(tables, n, cfg, shaping)
-    chunk = CHUNK_EPISODES if progress is None else PROGRESS_CHUNK_EPISODES
-    parts: list[list[npt.NDArray[Any]]] = [[], [], [], []]
-    counters = learnt[6]
-    while (size := min(chunk, cfg.max_episodes - int(counters[0]))) > 0:
-        out = (np.empty((size, n)), np.empty((size, n)), np.empty(size, np.int64), np.empty(size))
-        done_before = int(counters[0])
-        ran = _run_table_episodes(world, ctrl, fparams, iparams, learnt, out)
-        for part, array in zip(parts, out, strict=True):
-            part.append(array[:ran])
-        if progress is not None:
-            for episode in range(done_before + 1, done_before + ran + 1):
-                progress(episode)
-        if ran < size:
-            break
-    return _result(tables, learnt, parts, optimal_length, shaping)
+    returns: list[FloatArray] = []
+
+    def kernel(out: History) -> int:
+        """One kernel call, its episodes' returns kept."""
+        chunk_returns = np.empty(out.lengths.shape[0])
+        ran = int(_run_table_episodes(world, ctrl, params, learnt, rows, out, chunk_returns))
+        returns.append(chunk_returns[:ran])
+        return ran
+
+    history = run_chunks(kernel, learnt.counters, cfg.max_episodes, n, progress)
+    return _result(tables, learnt, rows, history, np.concatenate(returns), optimal_length,
+                   shaping)  # fmt: skip
 
 
 def _world(tables: EnvTables, gamma: float, shaping: bool) -> World:
     """The kernel's tables of ``tables`` (Q's rows by state for shaping, else by x)."""
     q_row = np.arange(tables.n_states, dtype=np.int64) if shaping else tables.x_row
-    return (
+    return World(
         np.ascontiguousarray(tables.next_state),
         np.ascontiguousarray(tables.reward),
         np.ascontiguousarray(tables.timed),
@@ -507,55 +449,34 @@ def _world(tables: EnvTables, gamma: float, shaping: bool) -> World:
     )
 
 
-def _fresh(tables: EnvTables, n: int, cfg: TrialConfig, shaping: bool) -> Learnt:
-    """Zero tables, c = d = 1, the seed's splitmix64 state and empty counters."""
-    n_actions, n_x = len(tables.actions), len(tables.observations)
-    n_q = tables.n_states if shaping else n_x
-    return (
-        np.zeros((n_q, n_actions)),
-        np.zeros((n, 2 * n_x, n_actions)),
-        np.zeros((n_q if cfg.learns_goal else 1, n_actions)),
-        np.ones(n),
-        np.ones(n),
-        np.array([cfg.seed & MASK64], dtype=np.uint64),
-        np.array([0, 0, -1, -1], dtype=np.int64),
-        np.zeros(tables.n_states, dtype=np.int64),
-        np.full(n_q, -1, dtype=np.int64),
-        np.full((n, 2 * n_x), -1, dtype=np.int64),
-        np.zeros(n + 1, dtype=np.int64),
-        np.zeros((n, 2), dtype=np.int64),
-    )
-
-
 def _result(
     tables: EnvTables,
     learnt: Learnt,
-    parts: list[list[npt.NDArray[Any]]],
+    rows: Rows,
+    history: History,
+    returns: FloatArray,
     optimal_length: int | None,
     shaping: bool,
 ) -> AdapterResult:
     """The adapter's result of a finished trial, rows in the order first reached."""
-    q, q_sub, counters, q_order, sub_order, tally = (
-        learnt[0], learnt[1], learnt[6], learnt[8], learnt[9], learnt[11]
-    )  # fmt: skip
-    n, episodes = q_sub.shape[0], int(counters[0])
+    counters, n = learnt.counters, learnt.q_sub.shape[0]
     q_keys: list[Hashable] = list(tables.states) if shaping else list(tables.observations)
-    q_rows = _in_order(q_order)
-    sub_rows = [_in_order(sub_order[i]) for i in range(n)]
+    q_rows = _in_order(rows.q)
+    sub_rows = [_in_order(rows.sub[i]) for i in range(n)]
     return AdapterResult(
         first_arrival=None if counters[2] < 0 else int(counters[2]),
         first_optimal=None if counters[3] < 0 else int(counters[3]),
         optimal_length=optimal_length,
-        greedy_lengths=[None if k < 0 else int(k) for k in np.concatenate(parts[2]).tolist()],
-        c=_history(parts[0], episodes, n),
-        d=_history(parts[1], episodes, n),
+        greedy_lengths=[None if k < 0 else int(k) for k in history.lengths.tolist()],
+        c=history.c,
+        d=history.d,
         steps=int(counters[1]),
-        verdicts=tally,
-        returns=np.concatenate(parts[3]).tolist(),
+        verdicts=learnt.tally,
+        returns=returns.tolist(),
         q_states=[q_keys[r] for r in q_rows],
-        q=q[q_rows],
+        q=learnt.q[q_rows],
         q_sub_states=[[(tables.observations[r // 2], r % 2) for r in rows] for rows in sub_rows],
-        q_sub=[q_sub[i][rows] for i, rows in enumerate(sub_rows)],
+        q_sub=[learnt.q_sub[i][rows] for i, rows in enumerate(sub_rows)],
     )
 
 
