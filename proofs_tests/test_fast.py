@@ -38,7 +38,7 @@ from subgoal_rl.engine import (
 from subgoal_rl.errors import GraphError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.learner import TrialResult, run_trial
-from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw
+from subgoal_rl.rng import SplitMix64, epsilon_greedy_draw, softmax_draw
 from subgoal_rl.worlds import load_world
 
 from .conftest import budget
@@ -316,6 +316,48 @@ def test_kernel_sums_are_equations_sums(case: tuple) -> None:  # type: ignore[ty
     fast._q_tilde(got_tilde, tables[0], tables[1], w, ptr, idx, 0, 0)
     assert all(_same(x, y) for x, y in zip(got.tolist(), want.tolist(), strict=True))
     assert all(_same(x, y) for x, y in zip(got_tilde.tolist(), want_tilde.tolist(), strict=True))
+
+
+@st.composite
+def _row_maps(draw: st.DrawFn) -> tuple[np.ndarray, ...]:
+    """Tables indexed as the tabulated path's: q (R, A) and its row r; q_sub (n, 2X, A), the
+    state's x row and its mask; finite c, d >= 0."""
+    n, n_actions = draw(st.integers(0, 3)), draw(st.integers(1, 5))
+    n_q, n_x = draw(st.integers(1, 3)), draw(st.integers(1, 3))
+    q = draw(_rows(n_q, n_actions))
+    q_sub = draw(_rows(n * 2 * n_x, n_actions)).reshape(n, 2 * n_x, n_actions)
+    c = np.array(draw(st.lists(NON_NEGATIVE, min_size=n, max_size=n)), dtype=np.float64)
+    d = np.array(draw(st.lists(NON_NEGATIVE, min_size=n, max_size=n)), dtype=np.float64)
+    r, x = draw(st.integers(0, n_q - 1)), draw(st.integers(0, n_x - 1))
+    return q, np.int64(r), q_sub, c, d, np.int64(x), np.int64(draw(st.integers(0, 7)))
+
+
+@given(_row_maps())
+def test_kernel_composite_rows_reads_the_tabulated_paths_rows(case: tuple[np.ndarray, ...]) -> None:
+    # Eq. (5) on Q's row r and, for each i, Q_i's row of (x, bit i of the mask): 2 x + bit.
+    q, r, q_sub, c, d, x, mask = case
+    rows = np.array([q_sub[i, 2 * x + (mask >> i & 1)] for i in range(len(c))])
+    with np.errstate(all="ignore"):  # c_i d_i may overflow: equations.py warns, the kernel not
+        w = c * d
+        want = eq.composite_q(q[r], rows.reshape(len(c), q.shape[1]), c, d)
+    got = np.empty(q.shape[1])
+    fast._composite_rows(got, q, r, q_sub, w, 2 * x, mask)
+    assert all(_same(a, b) for a, b in zip(got.tolist(), want.tolist(), strict=True))
+
+
+@given(
+    st.integers(1, 6).flatmap(lambda k: _rows(1, k)),
+    st.floats(min_value=5e-324, max_value=MAX),
+    UNIT,
+)
+def test_kernel_softmax_is_rng_softmax_draw(
+    values: np.ndarray, temperature: float, u: float
+) -> None:
+    # I-11: max subtracted, the C library's exp, ascending sums, the strict < search.
+    row = values[0]
+    assert fast._softmax(row, np.empty(len(row)), temperature, u) == softmax_draw(
+        row.tolist(), temperature, u
+    )
 
 
 @given(st.integers(1, 6).flatmap(lambda k: _rows(1, k)), UNIT | st.just(1.0), UNIT)
