@@ -421,10 +421,10 @@ class Learnt(NamedTuple):
 
 
 class History(NamedTuple):
-    """One kernel call's record: row k is the k-th episode of the call.
+    """Per-episode records: row k is the k-th episode of a kernel call (or of the trial).
 
     c and d after the episode, shape (episodes, n), and the greedy length after it (-1: the
-    rollout failed).
+    rollout failed). :func:`run_chunks` joins the calls' records into the trial's.
     """
 
     c: FloatArray
