@@ -92,7 +92,7 @@ def test_the_outcome_draws_edges_and_errors() -> None:
     assert outcome_draw([0.0, 0.25, 0.0, 0.75, 0.0], ONE_ULP_BELOW_1) == 3
     assert outcome_draw([1.0], ONE_ULP_BELOW_1) == 0
     for bad in ([], [[0.5]], [0.0, 0.0], [-0.1, 1.0], [1.5], [math.nan, 1.0], [math.inf]):
-        with pytest.raises(ArrayError):
+        with pytest.raises(ArrayError, match=r"^probabilities "):
             outcome_draw(bad, 0.5)
     for u in (1.0, -0.5, math.nan):
         with pytest.raises(ParameterError):

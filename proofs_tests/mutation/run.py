@@ -151,6 +151,10 @@ SELECTION: dict[str, list[str]] = {
     "rng": [
         "proofs_tests/equations/test_rng.py",
         "proofs_tests/engines/test_golden.py::test_golden_splitmix64_seed0",
+        # The outcome draw (E-2.3): its properties and edges, not the trials of that file.
+        "proofs_tests/environments/test_stochastic_tables.py"
+        "::test_the_outcome_draw_is_the_first_running_sum_above_u",
+        "proofs_tests/environments/test_stochastic_tables.py::test_the_outcome_draws_edges_and_errors",
         _MUTANTS,
     ],
     "dynamics": [
