@@ -9,12 +9,13 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from typing import Any, ClassVar
 
 import numpy as np
 import pytest
 
 from subgoal_rl import equations as eq
-from subgoal_rl import rng
+from subgoal_rl import loop, rng
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.control import Decision, Verdict, control_step
 from subgoal_rl.errors import ArrayError, GraphError, MapError, ParameterError
@@ -413,3 +414,46 @@ def test_the_reference_walks_are_the_adapters() -> None:
     walks = subgoal_walks(dyn, graph, ref.q, ref.q_sub, ref.c[-1], ref.d[-1], cfg.max_steps)
     assert walks == got.walks
     assert len(walks) == 2 and any(w is not None for w in walks)
+
+
+# --------------------------------------------------------------------------- loop
+
+
+class _Fork:
+    """A world of four states: from 0, action 0 reaches subgoal 0 in one step (state 1) and
+    action 1 goes round by state 2 to state 3, which achieves it too; states 1 and 3 end the
+    episode on any action."""
+
+    moves: ClassVar[dict[tuple[int, int], tuple[int, int]]] = {
+        (0, 0): (1, 1), (0, 1): (2, 0), (2, 0): (3, 1), (2, 1): (3, 1)
+    }
+    state = 0
+
+    def reset(self) -> int:
+        self.state = 0
+        return 0
+
+    def step(self, action: int) -> loop.Transition[int]:
+        if self.state in (1, 3):
+            return loop.Transition(9, 1.0, 1.0, True, False, 0)
+        self.state, hits = self.moves[(self.state, action)]
+        return loop.Transition(self.state, 0.0, 0.0, False, False, hits)
+
+
+class _ForkTables:
+    """Q prefers action 0 everywhere; Q_0 prefers action 1 at the start, so that a walk led by
+    Q_0 goes round by state 2."""
+
+    def peek(self, state: int) -> tuple[FloatArray, FloatArray]:
+        q_sub = [[0.0, 1.0]] if state == 0 else [[1.0, 0.0]]
+        return np.array([1.0, 0.0]), np.array(q_sub)
+
+
+def test_the_subgoal_walk_is_the_greedy_walk_when_that_achieves_the_subgoal() -> None:
+    """loop: a greedy walk on Q_A that achieves I_i is the walk through I_i (2 steps here),
+    not the longer walk led by Q_i (3 steps), which is taken only when the greedy one fails."""
+    # loop.py:268 (subgoal_walk): the first walk's `lead=False` -> `lead=True`.
+    c, d = np.zeros(1), np.zeros(1)
+    tables: Any = _ForkTables()
+    assert loop.subgoal_walk(_Fork(), tables, c, d, 0, 10) == 2
+    assert loop._walk(_Fork(), tables, c, d, 0, 10, lead=True) == 3
