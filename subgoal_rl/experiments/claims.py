@@ -70,12 +70,8 @@ class Side(Protocol):
     """One side of a claim: our runs, or the paper's published means.
 
     A two-sided claim is one function of a side, applied to both; where the paper prints only
-    means, a side without seeds (``seeded`` False) answers with those and shows less.
+    means, the paper's side (:class:`_Paper`) answers with those and shows less.
     """
-
-    @property
-    def seeded(self) -> bool:
-        """Whether the side has per-seed numbers (ours) or only means (the paper's)."""
 
     def has(self, table: str) -> bool:
         """Whether the side has ``table`` (the paper's side has the tables that were run)."""
@@ -107,7 +103,6 @@ class _Ours:
     """Our side: the tables as run."""
 
     results: Results
-    seeded: bool = True
 
     def has(self, table: str) -> bool:
         return table in self.results
@@ -147,7 +142,6 @@ class _Paper:
     """The paper's side: its means, of the tables that were run (``PaperTable`` rows)."""
 
     tables: Mapping[str, PaperTable]
-    seeded: bool = False
 
     def has(self, table: str) -> bool:
         return table in self.tables
@@ -431,7 +425,7 @@ def _d_large_or_zero(side: Side) -> tuple[str, bool | None]:
             if role not in dict(row.roles):
                 continue
             d = side.d_end(name, row.subgoals, role)
-            if d is None and not side.seeded:
+            if d is None and not isinstance(side, _Ours):
                 continue
             passes = d is not None and (d >= D_LARGE if large else d <= D_ZERO)
             total += 1
@@ -439,7 +433,7 @@ def _d_large_or_zero(side: Side) -> tuple[str, bool | None]:
             if not passes:
                 failures.append(f"{name} '{row.label}' {role} {_sci(d)}")
     failing = "; ".join(failures) or "none"
-    if side.seeded:
+    if isinstance(side, _Ours):
         return f"{ok} of {total} pass; failing (mean d after the last episode): {failing}", (
             ok == total
         )
