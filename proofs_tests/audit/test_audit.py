@@ -27,6 +27,12 @@ from subgoal_rl.audit import (
     leave_one_out,
     plan_audit,
 )
+from subgoal_rl.audit.paper_validation import (
+    EXPECTATIONS,
+    TABLES,
+    validate,
+    validation_row,
+)
 from subgoal_rl.audit.rule import (
     AuditVerdict,
     SeedEvidence,
@@ -40,12 +46,6 @@ from subgoal_rl.audit.rule import (
     seed_verdict,
 )
 from subgoal_rl.audit.trials import execute
-from subgoal_rl.audit.validation import (
-    EXPECTATIONS,
-    TABLES,
-    validate,
-    validation_row,
-)
 from subgoal_rl.cli import main
 from subgoal_rl.config import LearnConfig, default_delta
 from subgoal_rl.errors import GraphError, ParameterError

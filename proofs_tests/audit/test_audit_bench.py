@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from subgoal_rl.audit import audit, truth
-from subgoal_rl.audit.validation import seed_span
+from subgoal_rl.audit.paper_validation import seed_span
 from subgoal_rl.commands.options import seed_range
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.worlds.dynamics import build_dynamics
@@ -33,7 +33,7 @@ def test_seed_ranges() -> None:
 def test_the_reports_name_the_seeds_they_ran() -> None:
     assert seed_span((20, 21, 22)) == "20..22"
     assert seed_span((3, 5)) == "3, 5"
-    from subgoal_rl.audit.validation import TABLE2, markdown, render, validate
+    from subgoal_rl.audit.paper_validation import TABLE2, markdown, render, validate
 
     report = validate([20, 21], horizon=20, tables=(TABLE2,), workers=1)
     assert report.seeds == (20, 21)

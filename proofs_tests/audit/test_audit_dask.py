@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 
 from subgoal_rl.audit import audit, bench, plan_audit
-from subgoal_rl.audit.validation import TABLE2, validate
+from subgoal_rl.audit.paper_validation import TABLE2, validate
 from subgoal_rl.cli import main
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.trials.jobs import Job, Summary

@@ -2,7 +2,7 @@
 
 :func:`audit` runs a graph over seeds, with each subgoal left out and without subgoals, and
 applies the verdict rule of :mod:`subgoal_rl.audit.rule` (``docs/audit.md``);
-:func:`subgoal_rl.audit.validation.validate` checks the rule against Tables 2-5 of the paper.
+:func:`subgoal_rl.audit.paper_validation.validate` checks the rule against Tables 2-5 of the paper.
 :func:`subgoal_rl.audit_subgoals` is :func:`audit` with a world and subgoals in any form that
 :func:`subgoal_rl.learn` takes, and the evidence as a keyword.
 """

@@ -18,13 +18,13 @@ from typing import Any
 
 from subgoal_rl import records
 from subgoal_rl.audit.evidence import assemble
+from subgoal_rl.audit.paper_validation import seed_span
 from subgoal_rl.audit.plan import AuditPlan, plan_audit
 from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import EVIDENCE, Thresholds
 from subgoal_rl.audit.tasks import FAMILIES, Task, generate_split
 from subgoal_rl.audit.trials import Distinct, TrialOutcome, TrialRequest
 from subgoal_rl.audit.truth import KeyTruth, graph_truth
-from subgoal_rl.audit.validation import seed_span
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from subgoal_rl import validate
 from subgoal_rl.api import ENGINE_PATHS
-from subgoal_rl.audit import bench, core, plan, render, rule, validation
+from subgoal_rl.audit import bench, core, paper_validation, plan, render, rule
 from subgoal_rl.commands.options import (
     MAX_WORKERS,
     SubParsers,
@@ -218,7 +218,7 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
     def progress(table: str, done: int, total: int) -> None:
         bars.setdefault(table, ProgressLine(f"audit validate {table}"))(done, total)
 
-    report = validation.validate(
+    report = paper_validation.validate(
         args.seed_list,
         horizon=args.episodes,
         engine=args.engine,
@@ -242,8 +242,10 @@ def _validate(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> 
         command += f" --episodes {args.episodes}"
     if args.evidence != "combined":
         command += f" --evidence {args.evidence}"
-    store.atomic_write_text(out / "validation.md", validation.markdown(report, command) + "\n")
-    text = validation.render(report)
+    store.atomic_write_text(
+        out / "validation.md", paper_validation.markdown(report, command) + "\n"
+    )
+    text = paper_validation.render(report)
     store.atomic_write_text(out / "validation.txt", text + "\n")
     print(text)
 
