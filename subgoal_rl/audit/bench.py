@@ -53,7 +53,7 @@ class Split:
     """A part of the benchmark: which generated tasks, and which trial seeds.
 
     Attributes:
-        name: ``calibration``, ``test-1``, ``test`` or ``test-2``.
+        name: ``calibration``, ``test-1``, ``test``, ``test-2`` or ``test-3``.
         task_seeds: the generator seeds (one task per family and seed).
         trial_seeds: the seeds of the learning trials of every audit.
     """
@@ -68,10 +68,12 @@ SPLITS: dict[str, Split] = {
     "test-1": Split("test-1", tuple(range(1000, 1005)), tuple(range(100, 110))),
     "test": Split("test", tuple(range(2000, 2005)), tuple(range(200, 210))),
     "test-2": Split("test-2", tuple(range(3200, 3205)), tuple(range(300, 310))),
+    "test-3": Split("test-3", tuple(range(4303, 4308)), tuple(range(400, 410))),
 }
 """The splits (``docs/audit.md``, "The audit benchmark"): the rule is chosen on ``calibration``;
 ``test-1`` was first run with the rule's first version and ``test`` with its second, and both
-have been seen since; ``test-2`` was fixed before the current rule was run on it."""
+have been seen since; ``test-2`` was fixed before the blame was run on it and has been seen since;
+``test-3`` was fixed before the current rule was run on it."""
 
 
 @dataclass(frozen=True)

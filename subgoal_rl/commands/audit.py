@@ -74,8 +74,8 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--split",
         choices=tuple(bench.SPLITS),
-        default="test-2",
-        help="mode bench: the tasks and trial seeds (default test-2, the unseen split; "
+        default="test-3",
+        help="mode bench: the tasks and trial seeds (default test-3, the unseen split; "
         "docs/audit.md)",
     )
     p.add_argument(
