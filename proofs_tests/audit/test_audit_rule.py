@@ -37,6 +37,7 @@ def seed_evidence(draw: st.DrawFn) -> SeedEvidence:
         harm_share=draw(st.none() | st.floats(0.0, 1.0)),
         detour=draw(st.none() | st.integers(-6, 6)),
         excess=draw(st.none() | st.integers(-2, 6)),
+        walked=draw(st.none() | st.booleans()),
     )
 
 
@@ -57,7 +58,7 @@ def test_a_subgoal_whose_removal_speeds_learning_in_every_seed_is_harmful(
 @given(
     evidence_lists,
     st.integers(0, 11),
-    st.sampled_from(["d", "share", "detour", "effect", "excess"]),
+    st.sampled_from(["d", "share", "detour", "effect", "excess", "walked"]),
     rival_counts,
 )
 def test_more_harm_evidence_never_makes_the_verdict_milder(
@@ -73,6 +74,8 @@ def test_more_harm_evidence_never_makes_the_verdict_milder(
         worse = replace(e, detour=None if e.detour is None else max(e.detour, 0) + 2)
     elif kind == "excess":
         worse = replace(e, excess=max(e.excess or 0, 0) + 2)
+    elif kind == "walked":
+        worse = replace(e, walked=False)
     else:
         worse = replace(e, without_optimal=1, with_optimal=e.with_optimal or HORIZON)
     after = rule.combined_verdict(
@@ -247,6 +250,7 @@ def _seed(
     share: float | None = None,
     detour: int | None = None,
     excess: int | None = None,
+    walked: bool | None = None,
 ) -> SeedEvidence:
     """A seed whose optimal path comes ``effect`` episodes later without the subgoal."""
     return SeedEvidence(
@@ -258,6 +262,7 @@ def _seed(
         harm_share=share,
         detour=detour,
         excess=excess,
+        walked=walked,
     )
 
 
@@ -388,6 +393,9 @@ SHARE_UNWITNESSED = [_seed(0, share=0.5)] * 3
 # Walks 2 steps longer than a shortest path and on the learnt path (detour 0, a witness); 2 of
 # 3 seeds faster without the subgoal, 1 slower: too few for the sign test, enough for blame.
 OFF_SHORTEST = [_seed(-1, detour=0, excess=2), _seed(-1, detour=0, excess=2), _seed(1, excess=2)]
+# The walk through the subgoal fails, the optimal path is found, and removing the subgoal does
+# not delay it, in 2 of 3 seeds: the agent found the optimal path without using the subgoal.
+UNUSED = [_seed(0, walked=False), _seed(-1, walked=False), _seed(0, walked=True)]
 
 
 @pytest.mark.parametrize(
@@ -407,16 +415,19 @@ OFF_SHORTEST = [_seed(-1, detour=0, excess=2), _seed(-1, detour=0, excess=2), _s
         ([*OFF_SHORTEST[:2], _seed(1, excess=0)], True, "harmful"),  # excess in 2 of 3 seeds
         ([OFF_SHORTEST[0], _seed(-1, excess=0), _seed(1)], True, "redundant-but-harmless"),
         ([_seed(-1, excess=1), _seed(1, excess=1)], True, "redundant-but-harmless"),  # 1 vs 1
+        (UNUSED, True, "harmful"),  # 4. optimal without using it, in 2 of 3 seeds
+        ([*UNUSED[:1], _seed(0, walked=True), _seed(0)], True, "redundant-but-harmless"),
+        ([_seed(1, walked=False)] * 3, True, "helpful"),  # its removal delays: it is used
     ],
 )
 def test_the_combined_verdict_takes_the_documented_steps(
     seeds: list[SeedEvidence], counted: bool, verdict: str
 ) -> None:
     """docs/audit.md, "The combined rule": 1. harmful if the effect votes harm; 2. harmful if
-    the walk votes harm; 3. harmful if blamed; 4. harmful if no seed witnesses the subgoal and
-    the share or d votes harm; 5. else helpful if removing it delays learning in more than half
-    of the seeds, else redundant-but-harmless. The trials keep their verdict counts by
-    default."""
+    the walk votes harm; 3. harmful if blamed; 4. harmful if unused in most seeds; 5. harmful
+    if no seed witnesses the subgoal and the share or d votes harm; 6. else helpful if removing
+    it delays learning in more than half of the seeds, else redundant-but-harmless. The trials
+    keep their verdict counts by default."""
     assert rule.combined_verdict(seeds, COMBINED, counted=counted) == verdict
     if counted:
         assert rule.combined_verdict(seeds, COMBINED) == verdict
@@ -552,3 +563,39 @@ def test_each_seeds_evidence_carries_its_walks_excess_and_detour() -> None:
     first, second = (evidence._seed_evidence(i, without, full)[0] for i in (0, 1))
     assert (first.detour, first.excess, first.with_optimal, first.without_optimal) == (1, 3, 7, 5)
     assert (second.detour, second.excess) == (None, None)
+
+
+# --- the unused vote: an optimal path found without the subgoal -------------------------------
+
+
+@given(st.lists(seed_evidence(), min_size=1, max_size=12))
+def test_the_unused_vote_counts_the_seeds_optimal_without_using_the_subgoal(
+    seeds: list[SeedEvidence],
+) -> None:
+    """``Votes.unused`` is harm exactly when more than half of the seeds have a failed walk
+    through the subgoal, an optimal path with it, and no delay without it (docs/audit.md)."""
+    unused = [
+        e.walked is False and e.with_optimal is not None and rule.effect(e) <= 0 for e in seeds
+    ]
+    expected = "harm" if 2 * sum(unused) > len(seeds) else None
+    assert rule.votes(seeds, COMBINED).unused == expected
+    if expected:
+        assert rule.combined_verdict(seeds, COMBINED) == "harmful"
+
+
+@pytest.mark.parametrize(
+    "seed, unused",
+    [
+        (SeedEvidence(1.0, (), 20, 20, HORIZON, walked=False), True),  # effect 0
+        (SeedEvidence(1.0, (), 20, 19, HORIZON, walked=False), True),  # faster without
+        (SeedEvidence(1.0, (), 20, 21, HORIZON, walked=False), False),  # delayed without it
+        (SeedEvidence(1.0, (), None, None, HORIZON, walked=False), False),  # never optimal
+        (SeedEvidence(1.0, (), 20, 20, HORIZON, walked=True), False),  # the walk succeeded
+        (SeedEvidence(1.0, (), 20, 20, HORIZON, walked=None), False),  # no walks measured
+    ],
+)
+def test_a_seed_is_unused_only_when_all_three_conditions_hold(
+    seed: SeedEvidence, unused: bool
+) -> None:
+    assert rule.unused(seed) is unused
+    assert (rule.seed_verdict(seed, COMBINED) == "harmful") is unused

@@ -69,6 +69,21 @@ def _verdict_counts(outcome: TrialOutcome, n: int) -> IntArray | None:
     return counts.astype(np.int64)
 
 
+def _walks(outcome: TrialOutcome, n: int) -> Sequence[int | None] | None:
+    """The steps of the walk through each subgoal in a full trial (None where it failed), or
+    None if the trial measured no walks.
+
+    Raises:
+        ParameterError: walks of another length.
+    """
+    walks: Sequence[int | None] | None = getattr(outcome, "walks", None)
+    if walks is None or (not walks and n):
+        return None
+    if len(walks) != n:
+        raise ParameterError(f"a full trial's walks must be {n} lengths, got {len(walks)}")
+    return walks
+
+
 def _detours(outcome: TrialOutcome, n: int) -> tuple[int | None, ...] | None:
     """The learnt detour of each subgoal in a full trial: the walk through it minus the greedy
     walk on Q_A (None where either failed); None if the trial measured no walks.
@@ -76,11 +91,9 @@ def _detours(outcome: TrialOutcome, n: int) -> tuple[int | None, ...] | None:
     Raises:
         ParameterError: walks of another length.
     """
-    walks = getattr(outcome, "walks", None)
-    if walks is None or (not walks and n):
+    walks = _walks(outcome, n)
+    if walks is None:
         return None
-    if len(walks) != n:
-        raise ParameterError(f"a full trial's walks must be {n} lengths, got {len(walks)}")
     final = getattr(outcome, "final_length", None)
     lengths = getattr(outcome, "greedy_lengths", None)
     if final is None and lengths is not None:
@@ -95,13 +108,22 @@ def _excesses(outcome: TrialOutcome, n: int) -> tuple[int | None, ...] | None:
     Raises:
         ParameterError: walks of another length.
     """
-    walks = getattr(outcome, "walks", None)
+    walks = _walks(outcome, n)
     shortest = getattr(outcome, "optimal_length", None)
-    if walks is None or shortest is None or (not walks and n):
+    if walks is None or shortest is None:
         return None
-    if len(walks) != n:
-        raise ParameterError(f"a full trial's walks must be {n} lengths, got {len(walks)}")
     return tuple(None if w is None else int(w) - int(shortest) for w in walks)
+
+
+def _walked(outcome: TrialOutcome, n: int) -> tuple[bool, ...] | None:
+    """Whether the walk through each subgoal in a full trial reached the end; None if the
+    trial measured no walks.
+
+    Raises:
+        ParameterError: walks of another length.
+    """
+    walks = _walks(outcome, n)
+    return None if walks is None else tuple(w is not None for w in walks)
 
 
 @dataclass(frozen=True)
@@ -119,6 +141,8 @@ class FullTrials:
             trial measured no walks.
         excess: the walk through each subgoal minus a shortest path, per seed
             (:func:`_excesses`), or None if some trial measured no walks or shortest length.
+        walked: whether the walk through each subgoal reached the end, per seed
+            (:func:`_walked`), or None if some trial measured no walks.
     """
 
     horizon: int
@@ -128,6 +152,7 @@ class FullTrials:
     counts: tuple[IntArray, ...] | None
     walks: tuple[tuple[int | None, ...], ...] | None
     excess: tuple[tuple[int | None, ...], ...] | None = None
+    walked: tuple[tuple[bool, ...], ...] | None = None
 
     @classmethod
     def of(cls, outcomes: Sequence[TrialOutcome], horizon: int, n: int) -> FullTrials:
@@ -147,6 +172,7 @@ class FullTrials:
             counts=_all_or_none(tallies),
             walks=_all_or_none(measured),
             excess=_all_or_none([_excesses(o, n) for o in outcomes]),
+            walked=_all_or_none([_walked(o, n) for o in outcomes]),
         )
 
 
@@ -172,6 +198,7 @@ def _seed_evidence(i: int, without: Sequence[TrialOutcome], full: FullTrials) ->
             shares[s] if shares else None,
             None if walks is None else walks[s][i],
             None if excess is None else excess[s][i],
+            None if full.walked is None else full.walked[s][i],
         )
         for s, w in enumerate(without)
     ]

@@ -117,6 +117,7 @@ def _doubt(audit: SubgoalAudit) -> str:
                 ("share", audit.votes.share),
                 ("d", audit.votes.d),
                 ("blame", audit.votes.blame),
+                ("unused", audit.votes.unused),
             )
             if vote is not None
         )

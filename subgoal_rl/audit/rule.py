@@ -177,6 +177,8 @@ class SeedEvidence:
             the greedy walk on Q_A (None: a walk failed, or no walks were measured).
         excess: the walk through the subgoal in the full-graph trial minus a shortest path
             (None: the walk failed, or no walk or shortest length was measured).
+        walked: whether the walk through the subgoal in the full-graph trial reached the end
+            (None: no walks were measured).
     """
 
     d: float
@@ -187,6 +189,7 @@ class SeedEvidence:
     harm_share: float | None = None
     detour: int | None = None
     excess: int | None = None
+    walked: bool | None = None
 
 
 def judged_harmful(evidence: SeedEvidence, thresholds: Thresholds) -> bool:
@@ -206,6 +209,14 @@ def effect(evidence: SeedEvidence) -> int:
 def faster_without(evidence: Sequence[SeedEvidence]) -> int:
     """The number of seeds whose optimal path comes sooner without the subgoal (effect < 0)."""
     return sum(effect(e) < 0 for e in evidence)
+
+
+def unused(evidence: SeedEvidence) -> bool:
+    """Whether a seed found an optimal path without using the subgoal: the full-graph trial's
+    greedy path became optimal, the walk through the subgoal failed (``walked`` is False: the
+    agent did not learn to follow it to the end), and removing the subgoal did not delay the
+    first optimal episode (effect <= 0)."""
+    return evidence.walked is False and evidence.with_optimal is not None and effect(evidence) <= 0
 
 
 def off_shortest(evidence: Sequence[SeedEvidence]) -> bool:
@@ -305,6 +316,8 @@ class Votes:
             than half of the seeds (:func:`off_shortest`) and removing it brings the optimal
             path sooner in more seeds than later, and in more seeds than removing any other
             subgoal whose walk is longer than a shortest path (the rivals); else None.
+        unused: ``harm`` if in more than half of the seeds the agent found an optimal path
+            without using the subgoal (:func:`unused`); else None.
     """
 
     effect: Vote
@@ -313,11 +326,12 @@ class Votes:
     d: Vote
     witnessed: bool
     blame: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
+    unused: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def disagree(self) -> bool:
         """Whether one piece of evidence says harmful and another not harmful."""
-        said = {self.effect, self.detour, self.share, self.d, self.blame} - {None}
+        said = {self.effect, self.detour, self.share, self.d, self.blame, self.unused} - {None}
         return len(said) > 1
 
 
@@ -371,6 +385,7 @@ def votes(
         d=_majority([decayed(e.d, e.d_others, thresholds) for e in evidence]),
         witnessed=longer < len(known),
         blame="harm" if blamed else None,
+        unused="harm" if 2 * sum(unused(e) for e in evidence) > len(evidence) else None,
     )
 
 
@@ -389,9 +404,11 @@ def combined_verdict(
     3. harmful if following it is longer than a shortest path in most seeds and, of the
        subgoals for which that holds, it is the one whose removal brings the optimal path
        sooner in the most seeds, more than it delays it (``Votes.blame == "harm"``);
-    4. harmful if no seed witnessed it on a path no longer than the learnt one and the share
+    4. harmful if in most seeds the agent found an optimal path without using it: its walk
+       failed and removing it changed nothing (``Votes.unused == "harm"``);
+    5. harmful if no seed witnessed it on a path no longer than the learnt one and the share
        or d says harmful in most seeds;
-    5. else helpful if it helps in more seeds than not, else redundant-but-harmless.
+    6. else helpful if it helps in more seeds than not, else redundant-but-harmless.
 
     Args:
         evidence: one per seed.
@@ -406,7 +423,7 @@ def combined_verdict(
         ParameterError: no seeds.
     """
     v = votes(evidence, thresholds, counted=counted, rivals=rivals)
-    if "harm" in (v.effect, v.detour, v.blame):
+    if "harm" in (v.effect, v.detour, v.blame, v.unused):
         return "harmful"
     if not v.witnessed and "harm" in (v.share, v.d):
         return "harmful"
