@@ -71,6 +71,7 @@ MODULES: dict[str, str] = {
     "slip": "subgoal_rl/worlds/slip.py",
     "audit_rule": "subgoal_rl/audit/rule.py",
     "audit_truth": "subgoal_rl/audit/truth.py",
+    "audit_evidence": "subgoal_rl/audit/evidence.py",
 }
 
 _GOLDEN = "proofs_tests/engines/test_golden.py::test_golden_trial_bit_for_bit"
@@ -126,6 +127,41 @@ _AUDIT_SHARE_RULE = [
     )
 ]
 """The share rule's tests of ``test_harm_share.py`` (no trial runs)."""
+_AUDIT_EVIDENCE = [
+    "proofs_tests/audit/test_audit_evidence.py",
+    *(
+        f"proofs_tests/audit/test_audit_rule.py::{name}"
+        for name in (
+            "test_the_blame_goes_to_at_most_one_subgoal_of_a_graph",
+            "test_the_excess_is_the_walk_minus_a_shortest_path_and_needs_both",
+            "test_the_rivals_are_the_other_subgoals_off_the_shortest_path",
+            "test_each_seeds_evidence_carries_its_walks_excess_and_detour",
+        )
+    ),
+    *(
+        f"proofs_tests/audit/test_audit.py::{name}"
+        for name in (
+            "test_audit_gives_each_branch_of_the_rule_on_constructed_outcomes",
+            "test_audit_json_round_trip_is_exact",
+            "test_audit_rejects_a_trial_with_a_short_d_history",
+        )
+    ),
+    *(
+        f"{_HARM_SHARE}::{name}"
+        for name in (
+            "test_audit_with_the_share_evidence_on_constructed_counts",
+            "test_audit_without_counts_keeps_no_shares_and_refuses_the_share_evidence",
+            "test_audit_refuses_counts_of_the_wrong_shape_or_sign",
+        )
+    ),
+    *(
+        f"proofs_tests/reliability/test_errors.py::test_catalogue_entry[api-audit-{case}]"
+        for case in ("bootstrap-negative", "bootstrap-text", "resamples-zero", "thresholds-text")
+    ),
+]
+"""The selection of the evidence (``audit/evidence.py``): its own file, then the tests of the
+other files that assemble a report from constructed outcomes or check its arguments (no
+trial runs)."""
 
 SELECTION: dict[str, list[str]] = {
     # The module's own proof file first (fast, most direct), then the argument checks, then the
@@ -171,6 +207,7 @@ SELECTION: dict[str, list[str]] = {
     # tests of those files (each runs dozens of learning trials per mutant).
     "audit_rule": [_AUDIT_BENCH_RULE, *_AUDIT_RULE, *_AUDIT_SHARE_RULE],
     "audit_truth": [_AUDIT_BENCH_TRUTH],
+    "audit_evidence": _AUDIT_EVIDENCE,
 }
 
 PROFILE = {"max_examples": 100, "derandomize": True, "database": None, "deadline": None,
