@@ -228,7 +228,10 @@ def test_without_counts_or_walks_the_report_keeps_none() -> None:
 
 
 def test_a_single_seed_and_a_single_subgoal() -> None:
-    """One seed: the quartiles are its d; one subgoal: no relative log10."""
+    """One seed: the quartiles are its d; two seeds: the inclusive quartiles of two values;
+    one subgoal: no relative log10."""
+    (_, two, _) = _report(seeds=2).subgoal_audits
+    assert (two.d_q25, two.d_median, two.d_q75) == (0.3125, 0.375, 0.4375)
     report = _report(seeds=1)
     for k, sub in enumerate(report.subgoal_audits):
         d = float(FINALS[0, k])
@@ -451,7 +454,7 @@ def _summary(walks: tuple[int | None, ...], lengths: Sequence[int | None]) -> Su
 def test_a_summarys_detours_are_against_its_last_greedy_length() -> None:
     """A runner Summary has no final_length: the greedy walk is its last greedy rollout; its
     empty walks and verdicts (not measured) leave out the walks, excesses and counts."""
-    lengths = [None, 20, 14, 13] + [FINAL_LENGTH] * (H - 4)
+    lengths = [None, 20, 14] + [13] * (H - 4) + [FINAL_LENGTH]  # the last one counts
     full = FullTrials.of([_summary((15, None), lengths)], H, 2)
     assert full.walks == ((3, None),)
     assert full.excess == ((4, None),)
@@ -481,12 +484,16 @@ def test_walks_of_another_length_are_refused() -> None:
     """One walk per subgoal, for the detours and for the excesses."""
     d = np.ones((H, 2))
     for walks in ((13,), (13, 12, 11)):
-        bad = Outcome(1, 1, d, walks=walks, final_length=12, optimal_length=SHORTEST)
         message = f"walks must be 2 lengths, got {len(walks)}"
+        for shortest in (SHORTEST, None):  # None: no excess (the adapter's outcomes)
+            bad = Outcome(1, 1, d, walks=walks, final_length=12, optimal_length=shortest)
+            with pytest.raises(ParameterError, match=message):
+                FullTrials.of([bad], H, 2)
+            with pytest.raises(ParameterError, match=message):
+                evidence._detours(bad, 2)
+        measured = Outcome(1, 1, d, walks=walks, optimal_length=SHORTEST)
         with pytest.raises(ParameterError, match=message):
-            FullTrials.of([bad], H, 2)
-        with pytest.raises(ParameterError, match=message):
-            evidence._excesses(bad, 2)
+            evidence._excesses(measured, 2)
     empty = Outcome(1, 1, d, walks=(), final_length=12, optimal_length=SHORTEST)
     assert FullTrials.of([empty], H, 2).walks is None  # no walks: not measured
     assert evidence._excesses(empty, 2) is None
