@@ -250,14 +250,15 @@ def test_a_single_seed_and_a_single_subgoal() -> None:
 # --- the report against the rule applied to the tables' evidence ------------------------------
 
 
-@pytest.mark.parametrize("kind", rule.EVIDENCE)
-@pytest.mark.parametrize("counts", [True, False])
+@pytest.mark.parametrize(
+    "kind, counts",
+    # share without counts is refused: test_the_share_evidence_needs_the_counts_of_every_...
+    [("combined", True), ("combined", False), ("d", True), ("d", False), ("share", True)],
+)
 def test_each_subgoal_is_judged_by_the_rule_on_its_seed_evidence(kind: str, counts: bool) -> None:
     """labels, votes (with the rivals), agreement, d_verdict and the bootstrap intervals are
     the rule's functions on the seed evidence of the tables, with the bootstrap seed and
     resamples given; the combined rule's own verdict (over the seeds) is the agreement's."""
-    if kind == "share" and not counts:
-        return  # refused: test_the_share_evidence_needs_the_counts_of_every_full_trial
     thresholds = Thresholds(evidence=kind)  # type: ignore[arg-type]
     report = _report(thresholds=thresholds, bootstrap_seed=3, resamples=40, counts=counts)
     graph = [_evidence(i, counts=counts) for i in range(3)]
