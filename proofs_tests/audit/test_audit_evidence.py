@@ -145,6 +145,7 @@ def _evidence(i: int, seeds: int = SEEDS, counts: bool = True) -> list[SeedEvide
                 harm_share=(h / (r + h) if r + h else None) if counts else None,
                 detour=None if walk is None else walk - FINAL_LENGTH,
                 excess=None if walk is None else walk - SHORTEST,
+                walked=walk is not None,
             )
         )
     return out
@@ -502,7 +503,8 @@ def test_walks_of_another_length_are_refused() -> None:
 
 def test_each_seeds_evidence_on_a_subgoal() -> None:
     """_seed_evidence: d_i and the other subgoals' d (in order, without d_i), the optimal
-    episodes with and without, the horizon, the harm share, the detour and the excess."""
+    episodes with and without, the horizon, the harm share, the detour, the excess and whether
+    the walk reached the end."""
     full = FullTrials.of([_full(s) for s in range(SEEDS)], H, 3)
     for i, name in enumerate(NAMES):
         without = [_trials()(r) for r in _plan().without[i]]
@@ -511,7 +513,7 @@ def test_each_seeds_evidence_on_a_subgoal() -> None:
     nothing = FullTrials.of([_full(s, counts=False, walks=False) for s in range(SEEDS)], H, 3)
     without = [_trials()(r) for r in _plan().without[0]]
     for e in evidence._seed_evidence(0, without, nothing):
-        assert (e.harm_share, e.detour, e.excess) == (None, None, None)
+        assert (e.harm_share, e.detour, e.excess, e.walked) == (None, None, None, None)
 
 
 def test_full_trials_is_frozen() -> None:
