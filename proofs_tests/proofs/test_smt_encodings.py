@@ -12,16 +12,17 @@ from __future__ import annotations
 
 import math
 import struct
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 z3 = pytest.importorskip("z3")
 
-from proofs_tests.smt import checks, fp  # noqa: E402
+from proofs_tests.smt import checks, fp, ulps  # noqa: E402
 from subgoal_rl import equations as eq  # noqa: E402
 from subgoal_rl import rng  # noqa: E402
 
@@ -236,6 +237,106 @@ def test_q_target_and_step_encodings(
     assert same(fp.q_step(fp.const(q), fp.const(t), fp.const(alpha)), step)
 
 
+# --- the exact model of (16) in units of ulp(d) (ulps.py) -------------------------------------
+
+
+def _model_cases(d: float, dc: float, delta: float) -> list[str]:
+    """Compare the model with binary64 at one input (d > d° > 0, both products normal): the
+    model's exact round-to-nearest-even gives numpy's roundings, the binary64 values satisfy
+    the z3 relation of their placement (one case per rounding), and ``update_d`` returns the
+    sum. Returns the cases that hold."""
+    p1 = float(np.multiply(np.subtract(1.0, delta), d))
+    p2 = float(np.multiply(delta, dc))
+    raw = float(np.add(p1, p2))
+    assert raw == (1.0 - delta) * d + delta * dc
+    assert eq.update_d(d, dc, delta) == raw
+    unit = ulps.ulp_of(d)
+    actual = tuple(Fraction(x) / unit for x in (p1, p2, raw))
+    exact = (ulps.weight(delta) * Fraction(d), Fraction(delta) * Fraction(dc))
+    if min(exact) >= eq.SMALLEST_NORMAL:  # below it, binary64 rounds on the subnormal grid
+        assert ulps.evaluate(d, dc, delta) == actual
+    mod = ulps.model(delta, ulps.placement_of(d, dc))
+    held = ulps.holds(mod, ulps.assignment(mod, d, dc, actual))
+    for name in ("p1", "p2", "raw"):
+        assert any(h.startswith(f"{name} ") for h in held), (name, held, d.hex(), dc.hex())
+    return [f"{mod.placement}: {h}" for h in held]
+
+
+def _in_domain(d: float, dc: float, delta: float) -> bool:
+    products = ((1.0 - delta) * d, delta * dc)
+    return d > dc > 0.0 and all(p >= eq.SMALLEST_NORMAL for p in products)
+
+
+_significands = st.one_of(st.integers(2**52, 2**53 - 1), st.integers(2**52, 2**52 + 64),
+                          st.integers(2**53 - 64, 2**53 - 1),
+                          st.sampled_from([math.ceil(2**52 / (1.0 - x)) for x in (0.01, 0.005)])
+                          .flatmap(lambda m: st.integers(m - 64, m + 64)))
+"""M of d = M 2^(e-52): anywhere, at either end of the binade, and where fl(w d) changes
+binade."""
+
+
+@EXAMPLES
+@given(_significands, st.integers(-1022, 1023),
+       st.one_of(st.integers(1, 2**12), st.floats(0.0, 1.0, exclude_min=True,
+                                                  exclude_max=True)),
+       st.sampled_from(checks.PAPER_DELTAS))
+def test_ulps_model_is_binary64_update_d(m: int, e: int, below: int | float, delta: float
+                                         ) -> None:
+    """The exact model of ulps.py against numpy and equations.update_d: d from every binade,
+    d° a few half-ulps of d below it (across the binade boundary too) or a fraction of it."""
+    d = math.ldexp(m, e - 52)
+    dc = d - math.ldexp(below, e - 53) if isinstance(below, int) else d * below
+    assume(_in_domain(d, dc, delta))
+    _model_cases(d, dc, delta)
+
+
+def _steps(x: float, k: int) -> float:
+    """x moved k ulps (k < 0: down)."""
+    for _ in range(abs(k)):
+        x = math.nextafter(x, -math.inf if k < 0 else math.inf)
+    return x
+
+
+def _edges(delta: float) -> list[tuple[float, float]]:
+    """Inputs at the model's case boundaries: gaps of one ulp, d° across d's binade, fl(w d) and
+    fl(delta d°) at their binade changes, the sum rounding up to a binade's lower end, the top
+    binade and the smallest d° with fl(delta d°) normal."""
+    top, tiny = 1.7976931348623157e308, fp.SMALLEST_NORMAL / delta
+    pairs = [(1.5, _steps(1.5, -1)), (_steps(1.0, 1), 1.0), (1.0, _steps(1.0, -1)),
+             (1.0, 0.25), (1.75, 0.25), (top, _steps(top, -1)), (top, top / 3),
+             (_steps(tiny, 9), tiny)]
+    pairs += [(_steps(1.0 / (1.0 - delta), k), _steps(1.0 / (1.0 - delta), k - 1))
+              for k in range(-3, 4)]
+    for j in (-9, -8, -7, -6):
+        pairs += [(_steps(2.0**j / delta, k + 2), _steps(2.0**j / delta, k)) for k in range(-3, 4)]
+        pairs += [(_steps(1.0, k), _steps(2.0**j / delta, k)) for k in range(-3, 4)]
+    return pairs
+
+
+def test_ulps_model_covers_every_case_at_the_boundaries() -> None:
+    """Every case of the model that binary64 can reach is reached at the boundary inputs (all
+    but the outer ones, which cover results outside the windows, and a sum below d's binade
+    when d° is in it, which P-36 excludes), and the model agrees with binary64 there."""
+    for delta in checks.PAPER_DELTAS:
+        seen = {c for d, dc in _edges(delta) if _in_domain(d, dc, delta)
+                for c in _model_cases(d, dc, delta)}
+        reachable = {f"{p}: {case.name}" for p in ulps.PLACEMENTS
+                     for cases in ulps.model(delta, p).roundings for case in cases
+                     if case.significand is not None or case.name.endswith("relative")}
+        reachable.remove(f"{ulps.PLACEMENTS[0]}: raw in binade -1")
+        assert seen == reachable, reachable ^ seen
+
+
+def test_ulps_model_finds_the_rise_of_p38() -> None:
+    """The model's query can fail on binary64's own behaviour: for delta = 0.0025 (P-38) it
+    returns a counterexample, and binary64 confirms that the sum rises above d there."""
+    outcome = checks.update_d_in_units_of_ulp(0.0025)(60.0)
+    assert outcome.status == "refuted", outcome
+    d = math.ldexp(int(outcome.witness["M"]), -52)
+    dc = float(Fraction(outcome.witness["d_circ"]) * Fraction(2) ** -52)
+    assert not d > (1.0 - 0.0025) * d + 0.0025 * dc >= dc
+
+
 # --- every encoding a claim's query uses is compared above ------------------------------------
 
 GUARDED = {
@@ -264,6 +365,12 @@ GUARDED = {
         "_pick_at": "test_softmax_pick_encoding", "_total": "test_softmax_pick_encoding",
         "_explore_index": "test_epsilon_explore_encoding",
     },
+    "ulps": {
+        "model": "test_ulps_model_is_binary64_update_d",
+        "weight": "test_ulps_model_is_binary64_update_d",
+        "round_sum": "test_ulps_model_covers_every_case_at_the_boundaries",
+        "rounds_to": "test_ulps_model_covers_every_case_at_the_boundaries",
+    },
 }
 """Each encoding a query may use, and the test above that compares it with the code."""
 
@@ -288,6 +395,8 @@ EXEMPT = {
     "_graph_problems": "the enumeration", "labelled_dags": "the enumeration's cases",
     "_zero_term": "a lemma over fp.term", "_adds_zero": "a lemma over fp.add",
     "_interval_piece": "the query, over fp.update_d", "_gap_pieces": "the pieces' domains",
+    "_model_goal": "the claim, in the model's units", "_model_piece": "the query, over ulps.model",
+    "_settle_keeps_the_sum": "a lemma over fp.settle_d",
 }
 """Helpers of checks.py that encode nothing of the code (domains, queries, the reals)."""
 
@@ -299,11 +408,11 @@ def _used_names() -> dict[str, set[str]]:
 
     tree = ast.parse(inspect.getsource(checks))
     helpers = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
-    used: dict[str, set[str]] = {"fp": set(), "checks": set()}
+    used: dict[str, set[str]] = {"fp": set(), "checks": set(), "ulps": set()}
     for node in ast.walk(tree):
         if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
-            if node.value.id == "fp" and not node.attr.isupper() and node.attr[0].islower():
-                used["fp"].add(node.attr)
+            if node.value.id in ("fp", "ulps") and node.attr[0].islower():
+                used[node.value.id].add(node.attr)
         elif isinstance(node, ast.Name) and node.id in helpers and node.id.startswith("_"):
             used["checks"].add(node.id)
     return used
@@ -318,6 +427,8 @@ def test_every_encoding_a_query_uses_is_compared_with_the_code() -> None:
         assert name in GUARDED["fp"], f"fp.{name} is used by a check but compared by no test"
     for name in sorted(used["checks"] - set(EXEMPT)):
         assert name in GUARDED["checks"], f"checks.{name} encodes code but no test compares it"
+    for name in sorted(used["ulps"]):
+        assert name in GUARDED["ulps"], f"ulps.{name} is used by a check but compared by no test"
     tests = {n for n in globals() if n.startswith("test_")}
     for part in GUARDED.values():
         assert set(part.values()) <= tests

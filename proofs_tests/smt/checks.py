@@ -12,10 +12,11 @@ import itertools
 import math
 import time
 from collections.abc import Callable
+from fractions import Fraction
 
 import z3
 
-from proofs_tests.smt import fp
+from proofs_tests.smt import fp, ulps
 from proofs_tests.smt.solve import Outcome, all_of, enumerate_cases, pieces, prove
 from subgoal_rl import equations as eq
 from subgoal_rl import rng
@@ -754,6 +755,73 @@ def raw_update_stays_between(delta: float) -> Check:
 def raw_update_stays_between_for_normal_products(delta: float) -> Check:
     """The unclamped (16) stays in [d°, d] for this delta when both products are normal."""
     return _per_delta((delta,), products_normal=True)
+
+
+# Eq. (16) in the exact model of ulps.py, in units of ulp(d) -------------------------------
+
+CONTRACTION_ULPS = 4
+"""P-65's rounding allowance: d_new - d° <= (1 - delta)(d - d°) + 4 * 2^-53 d."""
+
+
+def _model_goal(mod: ulps.Model, delta: float, contraction: bool) -> z3.BoolRef:
+    """raw in [d°, d]; with ``contraction`` also raw - d° <= (1 - delta)(d - d°) + 4 2^-53 d
+    (delta its binary64 value), all in units of ulp(d)."""
+    m = z3.ToReal(mod.m)
+    goal = [mod.raw >= mod.d_circ, mod.raw <= m]
+    if contraction:
+        rate = z3.RealVal(1 - Fraction(delta))
+        allowance = z3.RealVal(Fraction(CONTRACTION_ULPS, 2**53)) * m
+        goal.append(mod.raw - mod.d_circ <= rate * (m - mod.d_circ) + allowance)
+    return z3.And(*goal)
+
+
+def _model_piece(delta: float, placement: str, contraction: bool, timeout: float) -> Outcome:
+    """One placement of d° (``ulps.PLACEMENTS``): the goal for every combination of the three
+    roundings' cases, each combination a z3 query in linear integer/real arithmetic (one
+    query with the cases as disjunctions was not decided in 60 s)."""
+    mod = ulps.model(delta, placement)
+    goal = _model_goal(mod, delta, contraction)
+    shown = {"M": mod.m, "d_circ": mod.d_circ, "p1": mod.p1, "p2": mod.p2, "raw": mod.raw}
+    outcomes = []
+    for name, case in mod.combinations():
+        o = prove(z3.Implies(z3.And(*case), goal), mod.domain, shown, timeout, logic=None)
+        outcomes.append(o)
+        if o.status != "proven":
+            return Outcome(o.status, sum(x.seconds for x in outcomes),
+                           {"cases": name, **o.witness}, o.reason)
+    return all_of(outcomes)
+
+
+def _settle_keeps_the_sum(delta: float, timeout: float) -> Outcome:
+    """For d > d° with fl(delta d°) normal, ``fp.settle_d`` (the clamp and the flush of (16))
+    returns every r in [d°, d] unchanged (d° >= fl(delta d°) is normal, so nothing flushes);
+    bitwuzla (z3 took 19 s for delta = 0.005)."""
+    d, dc, r = fp.var("d"), fp.var("d_circ"), fp.var("r")
+    domain = [*_d_domain(d, dc), fp.finite(dc), z3.fpGT(d, dc), z3.fpGEQ(r, dc), z3.fpLEQ(r, d),
+              z3.fpIsNormal(fp.mul(fp.const(delta), dc))]
+    return prove(fp.settle_d(d, dc, r) == r, domain, {"d": d, "d_circ": dc, "r": r}, timeout,
+                 solver="bitwuzla")
+
+
+def update_d_in_units_of_ulp(delta: float, contraction: bool = False) -> Check:
+    """Eq. (16) for d > d° > 0 with both products normal, in the exact model of ``ulps.py``:
+    the unclamped sum lies in [d°, d]; with ``contraction`` also
+    d_new - d° <= (1 - delta)(d - d°) + 4 2^-53 d, where d_new is the sum because
+    ``fp.settle_d`` leaves a sum in [d°, d] unchanged (a binary64 piece). One piece per
+    placement of d°, each every combination of the roundings' cases."""
+
+    def check(timeout: float) -> Outcome:
+        named: list[tuple[str, Callable[[], Outcome]]] = [
+            (p, lambda p=p: _model_piece(delta, p, contraction, timeout))
+            for p in ulps.PLACEMENTS
+        ]
+        if contraction:
+            named.append(("settle_d keeps a sum in [d°, d]",
+                          lambda: _settle_keeps_the_sum(delta, timeout)))
+        return pieces(named)
+
+    check.__doc__ = update_d_in_units_of_ulp.__doc__
+    return check
 
 
 # Randomness (I-11, I-15) -------------------------------------------------------------------

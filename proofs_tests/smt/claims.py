@@ -40,7 +40,8 @@ class Claim:
         status: one of STATUSES.
         domain: the inputs it is claimed for (and, for ``checked``, why there is no proof).
         method: how it is decided: an SMT theory (``QF_FP`` binary64, ``QF_FPBV`` binary64 with
-            64-bit integers, ``QF_BV``, ``NRA`` the reals), ``enumeration`` or ``hypothesis``.
+            64-bit integers, ``QF_BV``, ``NRA`` the reals, ``QF_LIRA`` linear integer/real
+            arithmetic over the exact model of ``ulps.py``), ``enumeration`` or ``hypothesis``.
         check: the decision procedure (None for ``checked``).
         bound: for ``proven for k``, the bound (``A <= 5``, ``n <= 4``, ...).
         tests: the regression test of a refuted claim, or the sampling tests of a checked one
@@ -270,21 +271,16 @@ CLAIMS: tuple[Claim, ...] = (
     *(
         Claim(f"P-{36 + k}", "coefficients.md", "the unclamped (16) stays in [d°, d] when both "
               f"products are normal, for delta = {delta} (where fl(1 - delta) + delta <= 1)",
-              "checked", "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) "
-              "normal. Split by the gap d - d°, the solver proves every piece with "
-              f"d - d° >= fl(2^-{ch.SPLIT_GAP_BITS} d) (P-{66 + k}); smaller gaps were not "
-              "decided: bitwuzla 0.10 did not decide the piece d - d° in [fl(2^-10 d), "
-              "fl(2^-9 d)) for delta = 0.01 in 90 s (command in docs/proofs.md); the whole query "
-              "not in 22 minutes, z3 5.5 not in "
-              "10. Argued, not checked, for the small gaps (d° > d / 2): with w = fl(1 - delta) "
-              "and w + delta <= 1, the exact sum S of the two products is at most "
-              "d - delta (d - d°) + e1 + e2, where e1 <= ulp(d) / 2 and e2 <= 2^-7 ulp(d°) "
-              "(delta d° < 2^-6 d°) are the products' roundings; d - d° >= ulp(d°) gives "
-              "delta (d - d°) > e2, so S < d + ulp(d) / 2 and rounds to at most d; and "
-              "S >= d° + w (d - d°) - e1 - e2 - (1 - w - delta) d° > d°, since "
-              "w (d - d°) >= 0.99 ulp(d°) while e1 <= ulp(d°) / 2 for such gaps", "hypothesis",
-              tests=("test_equations.py::test_unclamped_update_stays_in_the_interval_for_"
-                     "exact_weights", "test_control_stateful.py::TestControl"))
+              "proven", "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) "
+              "normal, every gap d - d° from one ulp up; in the exact model of ulps.py (units "
+              "of ulp(d), so one model covers every exponent of d; each rounding related to "
+              "its result's binade by |x - r| <= ulp / 2, a superset of round-to-nearest-even, "
+              "compared with equations.update_d in test_smt_encodings.py): three pieces by "
+              "where d° lies (d's binade, the one below, lower), each every combination of "
+              "the roundings' cases, a z3 query in linear integer/real arithmetic. P-"
+              f"{66 + k} is a second proof, over fp.update_d, for d - d° >= "
+              f"fl(2^-{ch.SPLIT_GAP_BITS} d)", "QF_LIRA", ch.update_d_in_units_of_ulp(delta),
+              mutants=("model-weight-off", "model-sum-rounded-up"))
         for k, delta in enumerate(ch.PAPER_DELTAS)
     ),
     *(
@@ -442,9 +438,10 @@ CLAIMS: tuple[Claim, ...] = (
           "reals (delta_i its binary64 value); so d_new < d_i whenever d_i - d°_i > "
           "4 * 2^-53 d_i / delta_i", "checked", "random binary64 d_i from every binade, d°_i "
           "a few ulps below d_i or a fraction of it, and deltas, compared in exact rationals; "
-          "no proof: z3 5.5.0 did not decide the mixed binary64/real query (QF_FPLRA) for "
-          "delta_i = 0.01 in 600 s, and bitwuzla has no reals", "hypothesis",
-          tests=("test_equations.py::test_update_d_contracts_towards_d_circ",)),
+          "proven for the paper's delta_i = 0.01 and 0.005 (P-70, P-71); for a symbolic "
+          "delta_i the exact model's products delta_i d°_i are not linear, and z3 5.5.0 did not "
+          "decide the mixed binary64/real query (QF_FPLRA) for delta_i = 0.01 in 600 s",
+          "hypothesis", tests=("test_equations.py::test_update_d_contracts_towards_d_circ",)),
     # coefficients.md: Eq. (16)'s interval on normal values, split by the gap d - d°
     *(
         Claim(f"P-{66 + k}", "coefficients.md", "the unclamped (16) stays in [d°, d], so the "
@@ -456,7 +453,7 @@ CLAIMS: tuple[Claim, ...] = (
               "d° >= fl(d / 2) (where d - d° is exact, Sterbenz) d - d° >= fl(d / 4) and "
               f"d - d° in [fl(2^-k d), fl(2^-(k-1) d)) for k = 3 .. {ch.SPLIT_GAP_BITS}; they "
               "cover the domain because they compare the gap with the same computed "
-              "thresholds. The rest of P-36/P-37 (a smaller gap) is not decided",
+              f"thresholds. P-{36 + k} proves every gap, in the exact model of ulps.py",
               "QF_FP", ch.update_d_stays_between_split(delta), ci=False,
               mutants=("update-d-moves-away",))
         for k, delta in enumerate(ch.PAPER_DELTAS)
@@ -471,6 +468,18 @@ CLAIMS: tuple[Claim, ...] = (
               "refuted (P-64: a gap of a few ulps)", "QF_FP",
               ch.update_d_stays_between_split(delta, progress=True), ci=False,
               mutants=("update-d-never-moves", "update-d-moves-away"))
+        for k, delta in enumerate(ch.PAPER_DELTAS)
+    ),
+    *(
+        Claim(f"P-{70 + k}", "coefficients.md", "(16) contracts towards d° (P-65) for "
+              f"delta = {delta}: d_new - d° <= (1 - delta)(d - d°) + 4 * 2^-53 d in the reals, "
+              "so d_new < d whenever d - d° > 4 * 2^-53 d / delta", "proven",
+              "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) normal, "
+              f"delta its binary64 value; in the pieces of P-{36 + k} (the exact model of "
+              "ulps.py, z3), which also prove the sum in [d°, d], and a binary64 piece "
+              "(bitwuzla): fp.settle_d returns such a sum unchanged, so d_new is the sum",
+              "QF_LIRA", ch.update_d_in_units_of_ulp(delta, contraction=True),
+              mutants=("model-weight-off", "model-sum-rounded-up"))
         for k, delta in enumerate(ch.PAPER_DELTAS)
     ),
 )

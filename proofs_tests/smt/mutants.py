@@ -13,11 +13,12 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import z3
 
-from proofs_tests.smt import checks, fp
+from proofs_tests.smt import checks, fp, ulps
 from subgoal_rl import equations
 from subgoal_rl.graph import SubgoalGraph
 
@@ -115,6 +116,14 @@ def _raw_moves_away(_: Any) -> Any:
         return fp.sub(fp.mul(fp.add(fp.const(1.0), delta_i), d_i), fp.mul(delta_i, d_circ_i))
 
     return wrong
+
+
+def _model_weight_off(_: Any) -> Any:
+    return lambda delta: 1 - Fraction(delta) + Fraction(1, 2**40)
+
+
+def _model_sum_rounded_up(_: Any) -> Any:
+    return lambda s, raw: ulps.rounds_to(s, raw, "raw", ulps.SUM_WINDOW, offset=1)
 
 
 def _half_is_a_third(_: Any) -> Any:
@@ -265,6 +274,10 @@ MUTANTS: dict[str, Mutant] = {
     "update-d-moves-away": Mutant("(16)'s sum with the sign of the step flipped, "
                                   "d + delta (d - d°): d moves away from d°", fp,
                                   "update_d_raw", _raw_moves_away),
+    "model-weight-off": Mutant("the exact model's fl(1 - delta) as 1 - delta + 2^-40", ulps,
+                               "weight", _model_weight_off),
+    "model-sum-rounded-up": Mutant("the exact model's sum rounded one ulp above the nearest",
+                                   ulps, "round_sum", _model_sum_rounded_up),
     "half-is-a-third": Mutant("N-6 scales the operands by 1/3, not 1/2", fp, "half",
                               _half_is_a_third),
     "ratio-without-halving": Mutant("(15)'s quotient without the halving of N-6 (the compiled "
