@@ -243,20 +243,22 @@ def test_q_target_and_step_encodings(
 def _model_cases(d: float, dc: float, delta: float) -> list[str]:
     """Compare the model with binary64 at one input (d > d° > 0, both products normal): the
     model's exact round-to-nearest-even gives numpy's roundings, the binary64 values satisfy
-    the z3 relation of their placement (one case per rounding), and ``update_d`` returns the
-    sum. Returns the cases that hold."""
+    the z3 relation of their placement (one case per rounding), and the model's clamp of the
+    sum is what ``update_d`` returns. Returns the cases that hold."""
     p1 = float(np.multiply(np.subtract(1.0, delta), d))
     p2 = float(np.multiply(delta, dc))
     raw = float(np.add(p1, p2))
     assert raw == (1.0 - delta) * d + delta * dc
-    assert eq.update_d(d, dc, delta) == raw
     unit = ulps.ulp_of(d)
     actual = tuple(Fraction(x) / unit for x in (p1, p2, raw))
     exact = (ulps.weight(delta) * Fraction(d), Fraction(delta) * Fraction(dc))
     if min(exact) >= eq.SMALLEST_NORMAL:  # below it, binary64 rounds on the subnormal grid
         assert ulps.evaluate(d, dc, delta) == actual
     mod = ulps.model(delta, ulps.placement_of(d, dc))
-    held = ulps.holds(mod, ulps.assignment(mod, d, dc, actual))
+    pairs = ulps.assignment(mod, d, dc, actual)
+    held = ulps.holds(mod, pairs)
+    new = z3.simplify(z3.substitute(ulps.clamped(mod), *pairs))
+    assert new == z3.RealVal(Fraction(eq.update_d(d, dc, delta)) / unit)
     for name in ("p1", "p2", "raw"):
         assert any(h.startswith(f"{name} ") for h in held), (name, held, d.hex(), dc.hex())
     return [f"{mod.placement}: {h}" for h in held]
@@ -279,11 +281,12 @@ binade."""
 @given(_significands, st.integers(-1022, 1023),
        st.one_of(st.integers(1, 2**12), st.floats(0.0, 1.0, exclude_min=True,
                                                   exclude_max=True)),
-       st.sampled_from(checks.PAPER_DELTAS))
+       st.sampled_from(checks.I9_DELTAS))
 def test_ulps_model_is_binary64_update_d(m: int, e: int, below: int | float, delta: float
                                          ) -> None:
-    """The exact model of ulps.py against numpy and equations.update_d: d from every binade,
-    d° a few half-ulps of d below it (across the binade boundary too) or a fraction of it."""
+    """The exact model of ulps.py against numpy and equations.update_d for the I-9 defaults: d
+    from every binade, d° a few half-ulps of d below it (across the binade boundary too) or a
+    fraction of it."""
     d = math.ldexp(m, e - 52)
     dc = d - math.ldexp(below, e - 53) if isinstance(below, int) else d * below
     assume(_in_domain(d, dc, delta))
@@ -303,7 +306,7 @@ def _edges(delta: float) -> list[tuple[float, float]]:
     binade and the smallest d° with fl(delta d°) normal."""
     top, tiny = 1.7976931348623157e308, fp.SMALLEST_NORMAL / delta
     pairs = [(1.5, _steps(1.5, -1)), (_steps(1.0, 1), 1.0), (1.0, _steps(1.0, -1)),
-             (1.0, 0.25), (1.75, 0.25), (top, _steps(top, -1)), (top, top / 3),
+             (1.0, 0.75), (1.0, 0.25), (1.75, 0.25), (top, _steps(top, -1)), (top, top / 3),
              (_steps(tiny, 9), tiny)]
     pairs += [(_steps(1.0 / (1.0 - delta), k), _steps(1.0 / (1.0 - delta), k - 1))
               for k in range(-3, 4)]
@@ -316,8 +319,9 @@ def _edges(delta: float) -> list[tuple[float, float]]:
 def test_ulps_model_covers_every_case_at_the_boundaries() -> None:
     """Every case of the model that binary64 can reach is reached at the boundary inputs (all
     but the outer ones, which cover results outside the windows, and a sum below d's binade
-    when d° is in it, which P-36 excludes), and the model agrees with binary64 there."""
-    for delta in checks.PAPER_DELTAS:
+    when d° is in it: the model's query shows the sum >= d° there, P-36 and P-37 for the
+    paper's deltas), and the model agrees with binary64 there."""
+    for delta in checks.I9_DELTAS:
         seen = {c for d, dc in _edges(delta) if _in_domain(d, dc, delta)
                 for c in _model_cases(d, dc, delta)}
         reachable = {f"{p}: {case.name}" for p in ulps.PLACEMENTS
@@ -369,6 +373,8 @@ GUARDED = {
         "model": "test_ulps_model_is_binary64_update_d",
         "weight": "test_ulps_model_is_binary64_update_d",
         "round_sum": "test_ulps_model_covers_every_case_at_the_boundaries",
+        "clamped": "test_ulps_model_is_binary64_update_d",
+        "pull": "test_ulps_model_is_binary64_update_d",
         "rounds_to": "test_ulps_model_covers_every_case_at_the_boundaries",
     },
 }
@@ -396,7 +402,7 @@ EXEMPT = {
     "_zero_term": "a lemma over fp.term", "_adds_zero": "a lemma over fp.add",
     "_interval_piece": "the query, over fp.update_d", "_gap_pieces": "the pieces' domains",
     "_model_goal": "the claim, in the model's units", "_model_piece": "the query, over ulps.model",
-    "_settle_keeps_the_sum": "a lemma over fp.settle_d",
+    "_settle_is_the_clamp": "a lemma over fp.settle_d",
 }
 """Helpers of checks.py that encode nothing of the code (domains, queries, the reals)."""
 

@@ -763,24 +763,28 @@ CONTRACTION_ULPS = 4
 """P-65's rounding allowance: d_new - d° <= (1 - delta)(d - d°) + 4 * 2^-53 d."""
 
 
-def _model_goal(mod: ulps.Model, delta: float, contraction: bool) -> z3.BoolRef:
-    """raw in [d°, d]; with ``contraction`` also raw - d° <= (1 - delta)(d - d°) + 4 2^-53 d
-    (delta its binary64 value), all in units of ulp(d)."""
+def _model_goal(mod: ulps.Model, delta: float, goals: tuple[str, ...]) -> z3.BoolRef:
+    """In units of ulp(d): ``"interval"``, the unclamped sum lies in [d°, d];
+    ``"contraction"``, the clamped result d_new = ``ulps.clamped`` satisfies
+    d_new - d° <= (1 - delta)(d - d°) + 4 2^-53 d (delta its binary64 value)."""
     m = z3.ToReal(mod.m)
-    goal = [mod.raw >= mod.d_circ, mod.raw <= m]
-    if contraction:
+    goal = []
+    if "interval" in goals:
+        goal += [mod.raw >= mod.d_circ, mod.raw <= m]
+    if "contraction" in goals:
         rate = z3.RealVal(1 - Fraction(delta))
         allowance = z3.RealVal(Fraction(CONTRACTION_ULPS, 2**53)) * m
-        goal.append(mod.raw - mod.d_circ <= rate * (m - mod.d_circ) + allowance)
+        goal.append(ulps.clamped(mod) - mod.d_circ <= rate * (m - mod.d_circ) + allowance)
     return z3.And(*goal)
 
 
-def _model_piece(delta: float, placement: str, contraction: bool, timeout: float) -> Outcome:
+def _model_piece(delta: float, placement: str, goals: tuple[str, ...], timeout: float
+                 ) -> Outcome:
     """One placement of d° (``ulps.PLACEMENTS``): the goal for every combination of the three
     roundings' cases, each combination a z3 query in linear integer/real arithmetic (one
     query with the cases as disjunctions was not decided in 60 s)."""
     mod = ulps.model(delta, placement)
-    goal = _model_goal(mod, delta, contraction)
+    goal = _model_goal(mod, delta, goals)
     shown = {"M": mod.m, "d_circ": mod.d_circ, "p1": mod.p1, "p2": mod.p2, "raw": mod.raw}
     outcomes = []
     for name, case in mod.combinations():
@@ -792,32 +796,32 @@ def _model_piece(delta: float, placement: str, contraction: bool, timeout: float
     return all_of(outcomes)
 
 
-def _settle_keeps_the_sum(delta: float, timeout: float) -> Outcome:
-    """For d > d° with fl(delta d°) normal, ``fp.settle_d`` (the clamp and the flush of (16))
-    returns every r in [d°, d] unchanged (d° >= fl(delta d°) is normal, so nothing flushes);
-    bitwuzla (z3 took 19 s for delta = 0.005)."""
+def _settle_is_the_clamp(delta: float, timeout: float) -> Outcome:
+    """For d > d° with fl(delta d°) normal and every non-NaN r (the sum of two normal products
+    is never NaN; +inf included), ``fp.settle_d`` (the clamp and the flush of (16)) returns d
+    if r > d, d° if r < d°, else r, as ``ulps.clamped`` does: d° >= fl(delta d°) is normal, so
+    nothing flushes. bitwuzla (z3 took 19 s for delta = 0.005)."""
     d, dc, r = fp.var("d"), fp.var("d_circ"), fp.var("r")
-    domain = [*_d_domain(d, dc), fp.finite(dc), z3.fpGT(d, dc), z3.fpGEQ(r, dc), z3.fpLEQ(r, d),
+    domain = [*_d_domain(d, dc), fp.finite(dc), z3.fpGT(d, dc), z3.Not(z3.fpIsNaN(r)),
               z3.fpIsNormal(fp.mul(fp.const(delta), dc))]
-    return prove(fp.settle_d(d, dc, r) == r, domain, {"d": d, "d_circ": dc, "r": r}, timeout,
-                 solver="bitwuzla")
+    clamped = z3.If(z3.fpGT(r, d), d, z3.If(z3.fpLT(r, dc), dc, r))
+    return prove(fp.settle_d(d, dc, r) == clamped, domain, {"d": d, "d_circ": dc, "r": r},
+                 timeout, solver="bitwuzla")
 
 
-def update_d_in_units_of_ulp(delta: float, contraction: bool = False) -> Check:
-    """Eq. (16) for d > d° > 0 with both products normal, in the exact model of ``ulps.py``:
-    the unclamped sum lies in [d°, d]; with ``contraction`` also
-    d_new - d° <= (1 - delta)(d - d°) + 4 2^-53 d, where d_new is the sum because
-    ``fp.settle_d`` leaves a sum in [d°, d] unchanged (a binary64 piece). One piece per
-    placement of d°, each every combination of the roundings' cases."""
+def update_d_in_units_of_ulp(delta: float, goals: tuple[str, ...] = ("interval",)) -> Check:
+    """Eq. (16) for d > d° > 0 with both products normal, in the exact model of ``ulps.py``
+    (:func:`_model_goal`): ``"interval"``, the unclamped sum lies in [d°, d];
+    ``"contraction"``, d_new - d° <= (1 - delta)(d - d°) + 4 2^-53 d, where d_new is the
+    model's clamp of the sum because ``fp.settle_d`` is that clamp here (a binary64 piece). One
+    piece per placement of d°, each every combination of the roundings' cases."""
 
     def check(timeout: float) -> Outcome:
         named: list[tuple[str, Callable[[], Outcome]]] = [
-            (p, lambda p=p: _model_piece(delta, p, contraction, timeout))
-            for p in ulps.PLACEMENTS
+            (p, lambda p=p: _model_piece(delta, p, goals, timeout)) for p in ulps.PLACEMENTS
         ]
-        if contraction:
-            named.append(("settle_d keeps a sum in [d°, d]",
-                          lambda: _settle_keeps_the_sum(delta, timeout)))
+        if "contraction" in goals:
+            named.append(("settle_d is the clamp", lambda: _settle_is_the_clamp(delta, timeout)))
         return pieces(named)
 
     check.__doc__ = update_d_in_units_of_ulp.__doc__

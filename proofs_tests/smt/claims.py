@@ -438,7 +438,8 @@ CLAIMS: tuple[Claim, ...] = (
           "reals (delta_i its binary64 value); so d_new < d_i whenever d_i - d°_i > "
           "4 * 2^-53 d_i / delta_i", "checked", "random binary64 d_i from every binade, d°_i "
           "a few ulps below d_i or a fraction of it, and deltas, compared in exact rationals; "
-          "proven for the paper's delta_i = 0.01 and 0.005 (P-70, P-71); for a symbolic "
+          "proven for the I-9 defaults 0.01, 0.005, 0.0025 and 0.00125 (P-70 .. P-73); for a "
+          "symbolic "
           "delta_i the exact model's products delta_i d°_i are not linear, and z3 5.5.0 did not "
           "decide the mixed binary64/real query (QF_FPLRA) for delta_i = 0.01 in 600 s",
           "hypothesis", tests=("test_equations.py::test_update_d_contracts_towards_d_circ",)),
@@ -475,12 +476,16 @@ CLAIMS: tuple[Claim, ...] = (
               f"delta = {delta}: d_new - d° <= (1 - delta)(d - d°) + 4 * 2^-53 d in the reals, "
               "so d_new < d whenever d - d° > 4 * 2^-53 d / delta", "proven",
               "every binary64 d > d° > 0 with fl(fl(1 - delta) d) and fl(delta d°) normal, "
-              f"delta its binary64 value; in the pieces of P-{36 + k} (the exact model of "
-              "ulps.py, z3), which also prove the sum in [d°, d], and a binary64 piece "
-              "(bitwuzla): fp.settle_d returns such a sum unchanged, so d_new is the sum",
-              "QF_LIRA", ch.update_d_in_units_of_ulp(delta, contraction=True),
-              mutants=("model-weight-off", "model-sum-rounded-up"))
-        for k, delta in enumerate(ch.PAPER_DELTAS)
+              "delta its binary64 value; in the exact model of ulps.py (z3), in the pieces "
+              + (f"of P-{36 + k}, which also prove the sum in [d°, d]" if k < 2 else
+                 "by the placements of P-36, with the clamp of N-9 in the model's goal (for "
+                 f"this delta the sum can leave [d°, d]: P-{36 + k})")
+              + ", and a binary64 piece (bitwuzla): fp.settle_d is the model's clamp there",
+              "QF_LIRA", ch.update_d_in_units_of_ulp(
+                  delta, ("interval", "contraction") if k < 2 else ("contraction",)),
+              mutants=("model-weight-off",
+                       "model-sum-rounded-up" if k < 2 else "model-pulls-towards-d"))
+        for k, delta in enumerate(ch.I9_DELTAS)
     ),
 )
 

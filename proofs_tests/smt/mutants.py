@@ -126,6 +126,10 @@ def _model_sum_rounded_up(_: Any) -> Any:
     return lambda s, raw: ulps.rounds_to(s, raw, "raw", ulps.SUM_WINDOW, offset=1)
 
 
+def _model_pulls_towards_d(_: Any) -> Any:
+    return lambda delta, d, d_circ: delta * d
+
+
 def _half_is_a_third(_: Any) -> Any:
     return lambda x: fp.div(x, fp.const(3.0))
 
@@ -278,6 +282,8 @@ MUTANTS: dict[str, Mutant] = {
                                "weight", _model_weight_off),
     "model-sum-rounded-up": Mutant("the exact model's sum rounded one ulp above the nearest",
                                    ulps, "round_sum", _model_sum_rounded_up),
+    "model-pulls-towards-d": Mutant("the exact model's second product delta d, not delta d°",
+                                    ulps, "pull", _model_pulls_towards_d),
     "half-is-a-third": Mutant("N-6 scales the operands by 1/3, not 1/2", fp, "half",
                               _half_is_a_third),
     "ratio-without-halving": Mutant("(15)'s quotient without the halving of N-6 (the compiled "

@@ -41,6 +41,7 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import TypeVar
 
 import z3
 
@@ -50,6 +51,7 @@ P1_WINDOW = (-1, 0)
 """fl(w d) lies in d's binade or the one below (w is in [1/2, 1))."""
 SUM_WINDOW = (-1, 0)
 """The sum lies near d: in d's binade or the one below."""
+Exact = TypeVar("Exact", Fraction, z3.ArithRef)
 
 
 def weight(delta: float) -> Fraction:
@@ -84,12 +86,18 @@ def rne(x: Fraction) -> Fraction:
     return round(x / u) * u  # Fraction.__round__ rounds half to even
 
 
+def pull(delta: Exact, d: Exact, d_circ: Exact) -> Exact:
+    """The exact second product of (16), delta d° (on numbers or z3 terms; ``d`` is unused by
+    (16), a planted wrong encoding uses it)."""
+    return delta * d_circ
+
+
 def evaluate(d: float, d_circ: float, delta: float) -> tuple[Fraction, Fraction, Fraction]:
     """(fl(w d), fl(delta d°), raw) by the model's rounding :func:`rne`, in units of ulp(d)."""
     unit = ulp_of(d)
     m, dc = Fraction(d) / unit, Fraction(d_circ) / unit
     p1 = rne(weight(delta) * m)
-    p2 = rne(Fraction(delta) * dc)
+    p2 = rne(pull(Fraction(delta), m, dc))
     return p1, p2, rne(p1 + p2)
 
 
@@ -215,7 +223,7 @@ def model(delta: float, placement: str) -> Model:
     else:
         raise ValueError(f"no placement {placement!r}")
     p1, p2, raw = z3.Real("p1"), z3.Real("p2"), z3.Real("raw")
-    x2 = _value(Fraction(delta)) * d_circ
+    x2 = pull(_value(Fraction(delta)), z3.ToReal(m), d_circ)
     if placement == PLACEMENTS[2]:
         products = rounds_relative(x2, p2, "p2")
     else:
@@ -227,6 +235,13 @@ def model(delta: float, placement: str) -> Model:
         round_sum(p1 + p2, raw),
     )
     return Model(placement, m, var, d_circ, p1, p2, raw, tuple(domain), roundings)
+
+
+def clamped(mod: Model) -> z3.ArithRef:
+    """d_new of (16) in the model: the clamp of N-9, d if raw > d, d° if raw < d°, else raw (the
+    flush of N-4 never applies: d° is normal when fl(delta d°) is)."""
+    m = z3.ToReal(mod.m)
+    return z3.If(mod.raw > m, m, z3.If(mod.raw < mod.d_circ, mod.d_circ, mod.raw))
 
 
 def placement_of(d: float, d_circ: float) -> str:
