@@ -319,8 +319,8 @@ def _edges(delta: float) -> list[tuple[float, float]]:
 def test_ulps_model_covers_every_case_at_the_boundaries() -> None:
     """Every case of the model that binary64 can reach is reached at the boundary inputs (all
     but the outer ones, which cover results outside the windows, and a sum below d's binade
-    when d° is in it: the model's query shows the sum >= d° there, P-36 and P-37 for the
-    paper's deltas), and the model agrees with binary64 there."""
+    when d° is in it, below d° then, which P-36 and P-37 exclude for the paper's deltas), and
+    the model agrees with binary64 there."""
     for delta in checks.I9_DELTAS:
         seen = {c for d, dc in _edges(delta) if _in_domain(d, dc, delta)
                 for c in _model_cases(d, dc, delta)}
