@@ -148,7 +148,9 @@ def _rule_line(report: AuditReport) -> str:
             f"(sign test on the effects, level {t.level:g}), or its walk (greedy on Q_i to it, "
             "then on Q_A) is longer than the learnt path in most seeds, or its walk is longer "
             "than a shortest path in most seeds and removing it speeds learning in more seeds "
-            "than it slows it and than removing any other such subgoal, or no walk is as short "
+            "than it slows it and than removing any other such subgoal, or in most seeds the "
+            "path became optimal while its walk failed and removing it did not delay that "
+            "(unused), or no walk is as short "
             f"and most seeds have share >= {t.share:.4g} or d decayed; else helpful if it helps "
             "in most seeds, else redundant-but-harmless."
         )
