@@ -110,21 +110,36 @@ def _splitmix64(state: np.uint64) -> tuple[np.uint64, float]:
 
 @_jit_inline
 def _composite_rows(
-    v: FloatArray, q: FloatArray, r: int, q_sub: FloatArray, w: FloatArray, base: int, m: int
+    v: FloatArray,
+    q: FloatArray,
+    r: int,
+    q_sub: FloatArray,
+    w: FloatArray,
+    base: int,
+    m: int,
+    skip_zero: bool,
 ) -> None:
     """Write Q_A into ``v``, Eq. (5), from the rows of one state, read in place.
 
     v = q[r, a]; v += w_i * q_sub[i, base + (m >> i & 1), a], i ascending. The grid engine's
     rows are the state's own (:func:`_composite`); the tabulated path's are Q's row of the
-    state and Q_i's row of (x, bit i of the mask). ``w_i`` is c_i * d_i. Every term is added,
-    w_i == 0.0 included: skipping it would keep a -0.0 of Q where
-    :func:`subgoal_rl.equations.composite_q` gives +0.0.
+    state and Q_i's row of (x, bit i of the mask). ``w_i`` is c_i * d_i.
+
+    With ``skip_zero`` False every term is added, w_i == 0.0 included, as
+    :func:`subgoal_rl.equations.composite_q` adds it (skipping it would keep a -0.0 of Q where
+    the equations give +0.0). With ``skip_zero`` True (the tabulated path) a term with
+    w_i == 0.0 is left out: with Q_i finite and >= 0, as a trial's are, v then differs from the
+    equations' at most in the sign of a zero, which no draw reads (:func:`_softmax`,
+    :func:`_argmax` and :func:`_epsilon_greedy_draw` compare and subtract, where -0.0 and +0.0
+    give the same results).
     """
     n_actions = v.shape[0]
     for a in range(n_actions):
         v[a] = q[r, a]
     for i in range(w.shape[0]):
         wi = w[i]
+        if skip_zero and wi == 0.0:
+            continue
         ri = base + (m >> i & 1)
         for a in range(n_actions):
             v[a] += wi * q_sub[i, ri, a]
@@ -133,7 +148,7 @@ def _composite_rows(
 @_jit_inline
 def _composite(v: FloatArray, q: FloatArray, q_sub: FloatArray, w: FloatArray, s: int) -> None:
     """Write Q_A(s, .) into ``v``, Eq. (5), on tables indexed by the state (the grid engine)."""
-    _composite_rows(v, q, s, q_sub, w, s, 0)
+    _composite_rows(v, q, s, q_sub, w, s, 0, False)
 
 
 @_jit_inline

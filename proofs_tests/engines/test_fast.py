@@ -341,8 +341,41 @@ def test_kernel_composite_rows_reads_the_tabulated_paths_rows(case: tuple[np.nda
         w = c * d
         want = eq.composite_q(q[r], rows.reshape(len(c), q.shape[1]), c, d)
     got = np.empty(q.shape[1])
-    fast._composite_rows(got, q, r, q_sub, w, 2 * x, mask)
+    fast._composite_rows(got, q, r, q_sub, w, 2 * x, mask, False)
     assert all(_same(a, b) for a, b in zip(got.tolist(), want.tolist(), strict=True))
+
+
+@given(_row_maps(), st.lists(st.booleans(), min_size=3, max_size=3), UNIT, UNIT)
+def test_kernel_composite_rows_skips_zero_weights_without_changing_a_draw(
+    case: tuple[np.ndarray, ...], zeroed: list[bool], u: float, epsilon: float
+) -> None:
+    # The tabulated path's Q_A (skip_zero): on a trial's domain (Q finite; Q_i, c_i and d_i
+    # in [0, 1]) it is Eq. (5) over the terms with c_i d_i != 0, equal to Eq. (5) up to the
+    # sign of a zero, and every draw on it is the draw on Eq. (5)'s.
+    q, r, q_sub, c, d, x, mask = case
+    q_sub = np.minimum(np.abs(q_sub), 1.0)
+    c = np.where(np.array(zeroed[: len(c)], dtype=bool), 0.0, np.minimum(c, 1.0))
+    d = np.minimum(d, 1.0)
+    with np.errstate(under="ignore"):
+        w = c * d
+        rows = np.array([q_sub[i, 2 * x + (mask >> i & 1)] for i in range(len(c))])
+        rows = rows.reshape(len(c), q.shape[1])
+        kept = w != 0.0
+        want = eq.composite_q(q[r], rows[kept], c[kept], d[kept])
+        full = eq.composite_q(q[r], rows, c, d)
+    event("a zero weight skipped" if not kept.all() else "no zero weight")
+    got = np.empty(q.shape[1])
+    fast._composite_rows(got, q, r, q_sub, w, 2 * x, mask, True)
+    assert all(_same(a, b) for a, b in zip(got.tolist(), want.tolist(), strict=True))
+    assert np.array_equal(got, full, equal_nan=True)
+    for temperature in (1.0, 0.01):
+        assert fast._softmax(got, np.empty(len(got)), temperature, u) == softmax_draw(
+            full.tolist(), temperature, u, check=False
+        )
+    assert fast._epsilon_greedy_draw(got, epsilon, u) == epsilon_greedy_draw(
+        full.tolist(), epsilon, u, check=False
+    )
+    assert fast._argmax(got) == fast._argmax(full)
 
 
 @given(

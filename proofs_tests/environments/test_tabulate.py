@@ -225,6 +225,21 @@ def test_shaping_baseline_is_identical() -> None:
     both(problem, "wrong-correct", LearnConfig(seed=9, episodes=30), shaping=True)
 
 
+@pytest.mark.slow
+def test_identical_after_the_weights_flush_to_zero() -> None:
+    # The tabulated kernel leaves the terms of c_i d_i == 0.0 out of Q_A (5): the same bits
+    # as the adapter's, which adds them, for hundreds of episodes after both weights flush.
+    problem = PROBLEMS["gw2"]()
+    graph = SubgoalGraph.parse("key1 -> F; key2 -> F")
+    detectors = {name: problem.detectors[name] for name in graph.subgoals}
+    cfg = LearnConfig(seed=0, episodes=400, beta=0.5)
+    a = adapter.learn(GridWorldEnv("gw2"), graph, detectors, cfg)
+    b = compiled.learn(GridWorldEnv("gw2"), graph, detectors, cfg)
+    assert_same(a, b)
+    zero = np.flatnonzero((b.c * b.d == 0.0).all(axis=1))
+    assert zero.size > 100 and zero[0] < 300
+
+
 def test_several_subgoals_on_one_transition() -> None:
     problem = PROBLEMS["gw2"]()
     graph = SubgoalGraph.parse("a -> b -> F")

@@ -231,7 +231,7 @@ def _greedy_length(
     s = p.start
     seen[s] = mark
     for t in range(1, p.max_steps + 1):
-        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s])
+        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s], True)
         a = _argmax(v)
         if stochastic:
             state, u = _splitmix64(state)
@@ -335,7 +335,7 @@ def _episode(
     total = 0.0
     steps = 0
     for t in range(1, p.max_steps + 1):
-        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s])  # Q_A(s_t, .), (5)
+        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s], True)  # Q_A(s_t, .), (5)
         state, u = _splitmix64(state)
         if p.softmax:
             a = _softmax(v, weights, p.temperature, u)
