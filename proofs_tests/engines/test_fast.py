@@ -428,7 +428,8 @@ def test_kernel_control_is_control_step(case: ControlCase, update_c: bool, updat
     for decision in want.decisions:
         verdict = decision.verdict
         assert tally[decision.subgoal].tolist() == [
-            int(verdict is Verdict.REDUNDANT), int(verdict is Verdict.HARMFUL)
+            int(verdict is Verdict.REDUNDANT),
+            int(verdict is Verdict.HARMFUL),
         ]
 
 

@@ -10,9 +10,10 @@ adapter adds them (the order first reached by learning), so the result is the ad
 
 The arithmetic is the compiled engine's (:mod:`subgoal_rl.fast`), written there once for both
 kernels: the draws, the row maxima, Q_A (``_composite_rows``, read in place through the row
-maps: copying the rows first ran gw2 at 0.48 of the fast engine's speed instead of 0.64), the
-control step ``_control``, run on the current state's rows copied into one-row buffers (copies
-change no bit), and the Q updates in its order. The kernel takes the engine's named tuples
+maps, as copying the rows first ran gw2 at 0.48 of the fast engine's speed; with ``skip_zero``,
+the terms of zero weight left out, which no draw can tell), the control step ``_control``,
+run on the current state's rows copied into one-row buffers (copies change no bit), and the Q
+updates in its order. The kernel takes the engine's named tuples
 (:class:`~subgoal_rl.fast.Control`, :class:`~subgoal_rl.fast.Params`,
 :class:`~subgoal_rl.fast.Learnt`, :class:`~subgoal_rl.fast.History`) and its own (:class:`World`,
 :class:`Rows`).
