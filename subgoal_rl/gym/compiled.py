@@ -10,9 +10,10 @@ adapter adds them (the order first reached by learning), so the result is the ad
 
 The arithmetic is the compiled engine's (:mod:`subgoal_rl.fast`), written there once for both
 kernels: the draws, the row maxima, Q_A (``_composite_rows``, read in place through the row
-maps: copying the rows first ran gw2 at 0.48 of the fast engine's speed instead of 0.64), the
-control step ``_control``, run on the current state's rows copied into one-row buffers (copies
-change no bit), and the Q updates in its order. The kernel takes the engine's named tuples
+maps, as copying the rows first ran gw2 at 0.48 of the fast engine's speed; with ``skip_zero``,
+the terms of zero weight left out, which no draw can tell), the control step ``_control``,
+run on the current state's rows copied into one-row buffers (copies change no bit), and the Q
+updates in its order. The kernel takes the engine's named tuples
 (:class:`~subgoal_rl.fast.Control`, :class:`~subgoal_rl.fast.Params`,
 :class:`~subgoal_rl.fast.Learnt`, :class:`~subgoal_rl.fast.History`) and its own (:class:`World`,
 :class:`Rows`).
@@ -231,7 +232,7 @@ def _greedy_length(
     s = p.start
     seen[s] = mark
     for t in range(1, p.max_steps + 1):
-        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s])
+        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s], True)
         a = _argmax(v)
         if stochastic:
             state, u = _splitmix64(state)
@@ -335,7 +336,7 @@ def _episode(
     total = 0.0
     steps = 0
     for t in range(1, p.max_steps + 1):
-        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s])  # Q_A(s_t, .), (5)
+        _composite_rows(v, q, q_row[s], q_sub, w, 2 * x_row[s], mask[s], True)  # Q_A(s_t, .), (5)
         state, u = _splitmix64(state)
         if p.softmax:
             a = _softmax(v, weights, p.temperature, u)
