@@ -405,7 +405,7 @@ def combined_verdict(
        subgoals for which that holds, it is the one whose removal brings the optimal path
        sooner in the most seeds, more than it delays it (``Votes.blame == "harm"``);
     4. harmful if in most seeds the agent found an optimal path without using it: its walk
-       failed and removing it changed nothing (``Votes.unused == "harm"``);
+       failed and removing it did not delay the optimal path (``Votes.unused == "harm"``);
     5. harmful if no seed witnessed it on a path no longer than the learnt one and the share
        or d says harmful in most seeds;
     6. else helpful if it helps in more seeds than not, else redundant-but-harmless.
