@@ -394,7 +394,10 @@ def d_circ(q_i: FloatArray, q_tilde_i: FloatArray, c_i: float, *, check: bool = 
             # operands first, which is exact for such values and keeps the ratio (no inf/inf NaN).
             num = 0.5 * qt[star] - 0.5 * qt[a]
             den = 0.5 * qi[a] - 0.5 * qi[star]
-        ratio = num / den
+        # den is 0 only when the Q~_i difference overflowed and halving rounded two subnormal
+        # Q_i values together: the exact ratio then exceeds the largest double, and r_a is
+        # +inf, as binary64's num / 0 gives for num > 0 (Python's / would raise).
+        ratio = num / den if den != 0.0 else math.inf
         if ratio < m:
             m = ratio
     if c_i == 0.0 or math.isinf(m):

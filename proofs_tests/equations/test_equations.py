@@ -18,6 +18,7 @@ from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from subgoal_rl import equations as eq
+from subgoal_rl import fast
 from subgoal_rl.errors import ArrayError, ParameterError
 from subgoal_rl.validate import FloatArray
 
@@ -429,6 +430,19 @@ def test_d_circ_survives_differences_that_overflow() -> None:
     assert eq.d_circ(np.array([-1e308, 1e308]), np.array([1e308, -1e308]), 1.0) == 1.0
     assert eq.d_circ(np.array([0.0, 4.0]), np.array([1e308, -1e308]), 1.0) == 5e307
     assert eq.d_circ(np.array([-1e308, 1e308]), np.array([1.0, 0.0]), 1.0) == 5e-309
+
+
+def test_d_circ_is_inf_when_halving_rounds_the_q_i_difference_to_zero() -> None:
+    """Eq. (15), N-6: Q~_i's difference overflows, so both are halved; Q_i's subnormal values
+    4 and 3 times 2^-1074 halve to 2 and 2 (1.5 rounds to even), so e_a = 0 and r_a = +inf, the
+    rounding of the exact ratio (> MAX / 2^-1072), as binary64 division gives it and as the
+    compiled engine computes it."""
+    q_i = np.array([4 * 5e-324, 0.0, 0.0, 3 * 5e-324, 0.0])
+    q_tilde_i = np.array([-9.97920155e291, 0.0, 0.0, 1.7976931348623157e308, 0.0])
+    assert eq.d_circ(q_i, q_tilde_i, 1.0) == math.inf
+    star = int(np.argmax(q_tilde_i))
+    harmful, m = fast._conflict(q_i.reshape(1, 1, -1), 0, 0, q_tilde_i, star)
+    assert harmful and m == math.inf
 
 
 def test_d_circ_divides_the_minimum_by_c() -> None:
