@@ -330,6 +330,18 @@ def _d_circ() -> list[Table]:
             "Q~_i(a~*) - Q~_i(a) overflows: both operands are halved first, ratio 1",
         ),
         Row(
+            "halving_rounds_to_zero",
+            {
+                "q_i": [
+                    float.fromhex("0x0.0000000000004p-1022"),
+                    float.fromhex("0x0.0000000000003p-1022"),
+                ],
+                "q_tilde_i": [-1e308, 1e308],
+            },
+            "Q~_i's difference overflows; halving rounds Q_i's 4 and 3 times 2^-1074 both to 2 "
+            "times 2^-1074, so the halved difference is 0 and the ratio +inf",
+        ),
+        Row(
             "zero_gap",
             {"q_i": [0.1, 0.3, 0.0, 0.0], "q_tilde_i": [1.0, 1.0, 0.0, 0.0]},
             "Q~_i ties with a conflict action: d° = 0",
