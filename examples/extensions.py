@@ -74,7 +74,7 @@ def run(
                         thresholds=Thresholds(evidence=evidence),
                         provenance=basic_provenance(),
                     )
-                    for name, verdict in report.verdicts().items():
+                    for name, finding in report.findings().items():
                         sub = report.subgoal(name)
                         rows.append(
                             {
@@ -85,7 +85,7 @@ def run(
                                 "subgoals": graph,
                                 "subgoal": name,
                                 "wrong": name in spec.wrong,
-                                "verdict": verdict,
+                                "finding": finding,
                                 "labels": list(sub.labels),
                                 "decayed": list(sub.decayed),
                                 "d": list(sub.d_final),
@@ -96,7 +96,7 @@ def run(
                             }
                         )
                     print(
-                        f"{problem} {judgement} {evidence} {graph}: {report.verdicts()}",
+                        f"{problem} {judgement} {evidence} {graph}: {report.findings()}",
                         file=sys.stderr,
                     )
     return rows
@@ -110,10 +110,10 @@ def _median_share(shares: list[float | None]) -> str:
 
 def markdown(rows: list[dict[str, Any]]) -> str:
     """One line per audited subgoal and evidence: seeds harmful, seeds with d decayed, median d,
-    median harm share, median effect, verdict."""
+    median harm share, median effect, finding."""
     lines = [
         "| problem | judgement | evidence | subgoals | subgoal | seeds harmful | d decayed "
-        "| median d | median share | median effect | verdict |",
+        "| median d | median share | median effect | finding |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -124,7 +124,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             f"| {r['problem']} | {r['judgement']} | {r.get('evidence', 'd')} | `{r['subgoals']}` "
             f"| {name} | {harmful}/{n} | {sum(r['decayed'])}/{n} "
             f"| {statistics.median(r['d']):.2g} | {_median_share(r.get('share', []))} "
-            f"| {statistics.median(r['effect']):+g} | {r['verdict']} |"
+            f"| {statistics.median(r['effect']):+g} | {r['finding']} |"
         )
     return "\n".join(lines)
 

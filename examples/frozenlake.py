@@ -7,7 +7,7 @@ controlled method; E-1 is the paper's method here bit for bit, since the only re
 goal's) and subgoal structure, seeds 0..N-1, it runs the adapter for 1000 and for 3000
 episodes and reports the exact expected discounted return of the greedy policy
 (:mod:`subgoal_rl.gym.evaluation`) as a fraction of the optimal one, d after the horizon, the
-verdict counts with the harm share of E-3 and the share rule's verdict per seed:
+verdict counts with the harm share of E-3 and the share rule's finding per seed:
 
     python examples/frozenlake.py --seeds 20 --jobs 2 --out docs/extensions/frozenlake.json.gz
     python examples/frozenlake.py --report docs/extensions/frozenlake.json.gz
@@ -83,7 +83,7 @@ def jobs(seeds: int) -> list[tuple[str, str, int]]:
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    """One line per (method, structure): returns, d, harm shares and share verdicts."""
+    """One line per (method, structure): returns, d, harm shares and share findings."""
     spec = PROBLEMS[PROBLEM]()
     rule = Thresholds(evidence="share").checked()
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}

@@ -1,4 +1,4 @@
-"""The subgoal audit: the verdict rule branch by branch, leave-one-out graphs, the trial plan,
+"""The subgoal audit: the audit rule branch by branch, leave-one-out graphs, the trial plan,
 the report's JSON round trip, the validation rows, and the command line."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from subgoal_rl.audit import (
-    VERDICTS,
+    FINDINGS,
     ArrayOutcome,
     AuditReport,
     Thresholds,
@@ -34,7 +34,7 @@ from subgoal_rl.audit.paper_validation import (
     validation_row,
 )
 from subgoal_rl.audit.rule import (
-    AuditVerdict,
+    Finding,
     SeedEvidence,
     agreement,
     bootstrap_median,
@@ -43,7 +43,7 @@ from subgoal_rl.audit.rule import (
     decayed,
     helps,
     log10_d,
-    seed_verdict,
+    seed_finding,
 )
 from subgoal_rl.audit.trials import execute
 from subgoal_rl.cli import main
@@ -58,7 +58,7 @@ from ..strategies import Dag, dags
 RULE = Thresholds(evidence="d")
 """The paper's rule (d), whose properties the tests below check; the combined rule has its
 own in test_audit_rule.py."""
-verdicts = st.sampled_from(VERDICTS)
+findings = st.sampled_from(FINDINGS)
 
 
 # --- the decay test -------------------------------------------------------------------------
@@ -113,7 +113,7 @@ def test_log10_d_reads_a_flushed_zero_as_the_smallest_normal() -> None:
     assert np.isfinite(log10_d(0.0))
 
 
-# --- leave-one-out effect and the per-seed verdict ------------------------------------------
+# --- leave-one-out effect and the per-seed finding ------------------------------------------
 
 
 @given(st.integers(1, 500), st.integers(1, 500))
@@ -132,7 +132,7 @@ coefficients_at_horizon = st.one_of(
 )
 """d at the horizon: in [0, 1], the flushed 0.0 and the thresholds often."""
 HARM_RANK = {"helpful": 0, "redundant-but-harmless": 1, "harmful": 2}
-"""How strongly a seed's verdict says harmful: helpful < redundant-but-harmless < harmful."""
+"""How strongly a seed's finding says harmful: helpful < redundant-but-harmless < harmful."""
 
 
 @st.composite
@@ -172,65 +172,65 @@ def test_a_subgoal_whose_removal_delays_learning_is_helpful_whatever_its_d(
     Removing the subgoal makes the greedy path optimal strictly later (or never): helpful,
     for every d and every other d_j, a decayed d included.
     """
-    assert seed_verdict(evidence, RULE) == "helpful"
-    assert seed_verdict(replace(evidence, d=0.0), RULE) == "helpful"
+    assert seed_finding(evidence, RULE) == "helpful"
+    assert seed_finding(replace(evidence, d=0.0), RULE) == "helpful"
 
 
 @given(seed_evidence(delays=False))
 def test_a_subgoal_whose_removal_costs_nothing_is_never_helpful(evidence: SeedEvidence) -> None:
-    """docs/audit.md, rules 2-3: without a delay the verdict rests on d alone.
+    """docs/audit.md, rules 2-3: without a delay the finding rests on d alone.
 
     Paper, Section 3.2: "d_i remains large if its corresponding subgoal is not harmful while
     d_i associated with a harmful subgoal decreases to zero": d at or below the absolute
     threshold (1e-3) is harmful whatever the other subgoals, d above the soft one (1e-2) never,
     and d = 1 (never reduced) is redundant-but-harmless.
     """
-    verdict = seed_verdict(evidence, RULE)
-    assert verdict != "helpful"
+    finding = seed_finding(evidence, RULE)
+    assert finding != "helpful"
     if evidence.d <= RULE.decayed:
-        assert verdict == "harmful"
+        assert finding == "harmful"
     if evidence.d > RULE.soft:
-        assert verdict == "redundant-but-harmless"
-    assert seed_verdict(replace(evidence, d=1.0), RULE) == "redundant-but-harmless"
+        assert finding == "redundant-but-harmless"
+    assert seed_finding(replace(evidence, d=1.0), RULE) == "redundant-but-harmless"
 
 
 @given(seed_evidence(), st.floats(0.0, 1.0), coefficients_at_horizon)
-def test_the_seed_verdict_is_monotone_in_d_and_in_the_other_subgoals(
+def test_the_seed_finding_is_monotone_in_d_and_in_the_other_subgoals(
     evidence: SeedEvidence, shrink: float, other: float
 ) -> None:
     """docs/audit.md, rule 1: a smaller d_i, or one more other subgoal, never says less harm.
 
     Paper, Section 3.2: the harmful subgoal is the one whose d_i decreases (to zero) while the
     others' remain large. Lowering d_i, or adding a subgoal (which can only raise the largest
-    other d_j), moves the verdict from redundant-but-harmless to harmful or keeps it, never
+    other d_j), moves the finding from redundant-but-harmless to harmful or keeps it, never
     back; helpful stays helpful.
     """
-    before = HARM_RANK[seed_verdict(evidence, RULE)]
+    before = HARM_RANK[seed_finding(evidence, RULE)]
     lower = replace(evidence, d=evidence.d * shrink)
-    assert HARM_RANK[seed_verdict(lower, RULE)] >= before
+    assert HARM_RANK[seed_finding(lower, RULE)] >= before
     more = replace(evidence, d_others=(*evidence.d_others, other))
-    assert HARM_RANK[seed_verdict(more, RULE)] >= before
+    assert HARM_RANK[seed_finding(more, RULE)] >= before
 
 
-# --- the verdict over seeds -----------------------------------------------------------------
+# --- the finding over seeds -----------------------------------------------------------------
 
 
-seed_labels = st.lists(verdicts, min_size=1, max_size=15)
-"""One verdict per seed."""
-NOT_HARMFUL: tuple[AuditVerdict, ...] = ("helpful", "redundant-but-harmless")
+seed_labels = st.lists(findings, min_size=1, max_size=15)
+"""One finding per seed."""
+NOT_HARMFUL: tuple[Finding, ...] = ("helpful", "redundant-but-harmless")
 
 
 @st.composite
-def majorities(draw: st.DrawFn) -> tuple[AuditVerdict, list[AuditVerdict]]:
-    """A verdict and seeds' labels, in random order, more than half of which are that verdict."""
-    winner = draw(verdicts)
-    rest = draw(st.lists(verdicts, max_size=7))
+def majorities(draw: st.DrawFn) -> tuple[Finding, list[Finding]]:
+    """A finding and seeds' labels, in random order, more than half of which are that finding."""
+    winner = draw(findings)
+    rest = draw(st.lists(findings, max_size=7))
     extra = draw(st.integers(1, 4))
     return winner, draw(st.permutations([winner] * (len(rest) + extra) + rest))
 
 
 @st.composite
-def harmful_minorities(draw: st.DrawFn) -> list[AuditVerdict]:
+def harmful_minorities(draw: st.DrawFn) -> list[Finding]:
     """Seeds' labels, in random order, at most half of which are harmful (exactly half too)."""
     others = draw(st.lists(st.sampled_from(NOT_HARMFUL), min_size=1, max_size=8))
     harmful = draw(st.integers(0, len(others)))
@@ -238,51 +238,47 @@ def harmful_minorities(draw: st.DrawFn) -> list[AuditVerdict]:
 
 
 @given(seed_labels, st.data())
-def test_combine_ignores_the_order_of_the_seeds(
-    labels: list[AuditVerdict], data: st.DataObject
-) -> None:
-    """docs/audit.md, the verdict over seeds: seeds are exchangeable (any run can be repeated
-    alone), so any permutation of their labels gives the same verdict."""
+def test_combine_ignores_the_order_of_the_seeds(labels: list[Finding], data: st.DataObject) -> None:
+    """docs/audit.md, the finding over seeds: seeds are exchangeable (any run can be repeated
+    alone), so any permutation of their labels gives the same finding."""
     assert combine(data.draw(st.permutations(labels))) == combine(labels)
 
 
-@given(verdicts, st.integers(1, 15))
-def test_unanimous_seeds_give_their_verdict(verdict: AuditVerdict, n: int) -> None:
+@given(findings, st.integers(1, 15))
+def test_unanimous_seeds_give_their_finding(finding: Finding, n: int) -> None:
     """docs/audit.md: when every seed says the same, so does the audit."""
-    assert combine([verdict] * n) == verdict
+    assert combine([finding] * n) == finding
 
 
 @given(majorities())
-def test_a_strict_majority_of_seeds_decides(case: tuple[AuditVerdict, list[AuditVerdict]]) -> None:
+def test_a_strict_majority_of_seeds_decides(case: tuple[Finding, list[Finding]]) -> None:
     """docs/audit.md: more than half of the seeds saying harmful makes it harmful; a strict
     majority of helpful (or of redundant-but-harmless) seeds wins too, since it outnumbers
-    the other two verdicts together."""
+    the other two findings together."""
     winner, labels = case
     assert combine(labels) == winner
 
 
 @given(harmful_minorities())
 def test_harmful_needs_a_strict_majority_and_otherwise_does_not_sway(
-    labels: list[AuditVerdict],
+    labels: list[Finding],
 ) -> None:
     """docs/audit.md: at most half harmful (a tie included) is not harmful, and the harmful
     seeds then do not decide between helpful and redundant-but-harmless: dropping them changes
     nothing."""
-    verdict = combine(labels)
-    assert verdict != "harmful"
-    assert verdict == combine([v for v in labels if v != "harmful"])
+    finding = combine(labels)
+    assert finding != "harmful"
+    assert finding == combine([v for v in labels if v != "harmful"])
 
 
 @given(seed_labels, st.data())
-def test_a_seed_that_joins_the_verdict_keeps_it(
-    labels: list[AuditVerdict], data: st.DataObject
-) -> None:
-    """docs/audit.md: the combination is monotone: changing one seed's label to the verdict
-    over seeds, or repeating every seed k times, leaves that verdict unchanged."""
-    verdict = combine(labels)
+def test_a_seed_that_joins_the_finding_keeps_it(labels: list[Finding], data: st.DataObject) -> None:
+    """docs/audit.md: the combination is monotone: changing one seed's label to the finding
+    over seeds, or repeating every seed k times, leaves that finding unchanged."""
+    finding = combine(labels)
     k = data.draw(st.integers(0, len(labels) - 1))
-    assert combine([*labels[:k], verdict, *labels[k + 1 :]]) == verdict
-    assert combine(labels * data.draw(st.integers(2, 4))) == verdict
+    assert combine([*labels[:k], finding, *labels[k + 1 :]]) == finding
+    assert combine(labels * data.draw(st.integers(2, 4))) == finding
 
 
 def test_combine_ties() -> None:
@@ -295,46 +291,46 @@ def test_combine_ties() -> None:
 
 
 @budget(0.5)
-@given(st.lists(verdicts, min_size=1, max_size=12), st.integers(0, 2**32), st.data())
+@given(st.lists(findings, min_size=1, max_size=12), st.integers(0, 2**32), st.data())
 def test_agreement_counts_and_intervals(
-    labels: list[AuditVerdict], seed: int, data: st.DataObject
+    labels: list[Finding], seed: int, data: st.DataObject
 ) -> None:
     """docs/audit.md, Confidence: the counts of the agreement and their bootstrap intervals.
 
-    The verdict is combine's; ``agree`` seeds share it and at least as many give the same
+    The finding is combine's; ``agree`` seeds share it and at least as many give the same
     answer to "harmful or not", which is at least half of them (the harmful answer needs a
     strict majority); the counts do not depend on the order of the seeds; each interval holds
     its fraction; the same bootstrap seed gives the same agreement.
     """
     a = agreement(labels, seed=seed, resamples=300)
-    assert a.verdict == combine(labels)
-    assert a.agree == labels.count(a.verdict)
+    assert a.finding == combine(labels)
+    assert a.agree == labels.count(a.finding)
     assert a.seeds == len(labels)
     assert a.agree <= a.harm_agree <= a.seeds
     assert 2 * a.harm_agree >= a.seeds
-    if a.verdict == "harmful":
+    if a.finding == "harmful":
         assert a.harm_agree == a.agree
     shuffled = agreement(data.draw(st.permutations(labels)), seed=seed, resamples=300)
-    counts = (a.verdict, a.agree, a.seeds, a.harm_agree)
-    assert (shuffled.verdict, shuffled.agree, shuffled.seeds, shuffled.harm_agree) == counts
+    counts = (a.finding, a.agree, a.seeds, a.harm_agree)
+    assert (shuffled.finding, shuffled.agree, shuffled.seeds, shuffled.harm_agree) == counts
     assert 0.0 <= a.low <= a.fraction <= a.high <= 1.0
     assert 0.0 <= a.harm_low <= a.harm_agree / a.seeds <= a.harm_high <= 1.0
     assert 0.0 <= a.stability <= 1.0
     assert agreement(labels, seed=seed, resamples=300) == a
 
 
-@given(verdicts, st.integers(1, 12))
+@given(findings, st.integers(1, 12))
 def test_unanimous_seeds_give_a_degenerate_interval_and_full_stability(
-    verdict: AuditVerdict, n: int
+    finding: Finding, n: int
 ) -> None:
-    a = agreement([verdict] * n, resamples=200)
-    assert (a.verdict, a.agree, a.low, a.high, a.stability) == (verdict, n, 1.0, 1.0, 1.0)
+    a = agreement([finding] * n, resamples=200)
+    assert (a.finding, a.agree, a.low, a.high, a.stability) == (finding, n, 1.0, 1.0, 1.0)
     assert a.confident and a.harm_confident
 
 
-def test_a_split_verdict_is_not_confident() -> None:
+def test_a_split_finding_is_not_confident() -> None:
     a = agreement(["helpful"] * 5 + ["redundant-but-harmless"] * 5)
-    assert a.verdict == "redundant-but-harmless"
+    assert a.finding == "redundant-but-harmless"
     assert not a.confident
     assert a.harm_agree == 10 and a.harm_confident
 
@@ -510,7 +506,7 @@ def _constructed_report() -> AuditReport:
 
 def test_audit_gives_each_branch_of_the_rule_on_constructed_outcomes() -> None:
     report = _constructed_report()
-    assert report.verdicts() == {"h": "harmful", "g": "helpful", "r": "redundant-but-harmless"}
+    assert report.findings() == {"h": "harmful", "g": "helpful", "r": "redundant-but-harmless"}
     for s in report.subgoal_audits:
         assert s.agreement.agree == SEEDS and s.agreement.confident
     h, g, r = report.subgoal_audits
@@ -531,7 +527,7 @@ def test_audit_json_round_trip_is_exact() -> None:
     back = AuditReport.from_json(json.loads(text))
     assert back == report
     assert back.to_json() == report.to_json()
-    assert json.loads(text)["subgoal_audits"][0]["verdict"] == "harmful"
+    assert json.loads(text)["subgoal_audits"][0]["finding"] == "harmful"
 
 
 def test_audit_rejects_a_trial_with_a_short_d_history() -> None:
@@ -556,8 +552,8 @@ def test_array_outcome_keeps_only_d() -> None:
 
 def test_audit_on_gw2_calls_the_wrong_key_harmful_and_the_correct_one_not() -> None:
     report = audit("gw2", "key1 -> key2 -> F", 3, 300, workers=1)
-    assert report.subgoal("key2").verdict == "harmful"
-    assert report.subgoal("key1").verdict != "harmful"
+    assert report.subgoal("key2").finding == "harmful"
+    assert report.subgoal("key1").finding != "harmful"
 
 
 # --- validation against the paper -----------------------------------------------------------
@@ -596,7 +592,7 @@ def test_validation_row_matches_and_explains_a_mismatch() -> None:
     assert row.subgoals == "key1 -> key2 -> F"
     good = _fake_report(row.subgoals, {"key1": 0.3, "key2": 1e-5}, {"key1"})
     rows = [validation_row(TABLE2, row, good, role, name) for role, name in row.roles]
-    assert [(r.verdict, r.match, r.d_only_match) for r in rows] == [
+    assert [(r.finding, r.match, r.d_only_match) for r in rows] == [
         ("helpful", True, True),
         ("harmful", True, True),
     ]
@@ -622,7 +618,7 @@ def test_validate_runs_table_2_on_a_tiny_budget() -> None:
     assert len(report.rows) == 8
     assert {r.table for r in report.rows} == {"table2"}
     for r in report.rows:
-        assert r.match == (r.verdict in EXPECTATIONS[(r.table, r.role)].allowed)
+        assert r.match == (r.finding in EXPECTATIONS[(r.table, r.role)].allowed)
     assert len(report.audits["table2"]) == 5
     json.dumps(report.to_json(), allow_nan=False)
 
@@ -641,7 +637,7 @@ def test_cli_audit_writes_json_table_and_plots(
     )
     assert code == 0
     text = capsys.readouterr().out
-    assert "key1" in text and "key2" in text and "verdict" in text
+    assert "key1" in text and "key2" in text and "finding" in text
     report = AuditReport.from_json(json.loads((out / "audit.json").read_text()))
     assert [s.name for s in report.subgoal_audits] == ["key1", "key2"]
     assert report.seeds == (0, 1) and report.horizon == 40
@@ -656,7 +652,7 @@ def test_cli_audit_validate_no_plots(tmp_path: Path, capsys: pytest.CaptureFixtu
     out = tmp_path / "val"
     argv = ["audit", "validate", "--seeds", "1", "--episodes", "20", "--out", str(out)]
     assert main([*argv, "--jobs", "1", "--engine", "reference", "--no-plots"]) == 0
-    assert "verdicts agree with the paper" in capsys.readouterr().out
+    assert "findings agree with the paper" in capsys.readouterr().out
     data = json.loads((out / "validation.json").read_text())
     assert len(data["rows"]) == 32
     assert "| table |" in (out / "validation.md").read_text()

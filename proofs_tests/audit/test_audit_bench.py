@@ -66,8 +66,8 @@ def test_the_default_audit_calls_a_useless_key_upstream_of_the_needed_one_harmfu
     assert truth.key_truth(dynamics, 2).detour == 4
     report = audit(str(path), "key2 -> key1 -> F", seeds=10, episodes=1000, workers=1)
     assert report.thresholds.evidence == "combined"
-    assert report.verdicts()["key2"] == "harmful"
-    assert report.verdicts()["key1"] != "harmful"
+    assert report.findings()["key2"] == "harmful"
+    assert report.findings()["key1"] != "harmful"
 
 
 # --- the step-cost rows ------------------------------------------------------------------------

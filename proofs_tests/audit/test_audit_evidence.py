@@ -257,26 +257,26 @@ def test_a_single_seed_and_a_single_subgoal() -> None:
     [("combined", True), ("combined", False), ("d", True), ("d", False), ("share", True)],
 )
 def test_each_subgoal_is_judged_by_the_rule_on_its_seed_evidence(kind: str, counts: bool) -> None:
-    """labels, votes (with the rivals), agreement, d_verdict and the bootstrap intervals are
+    """labels, votes (with the rivals), agreement, d_finding and the bootstrap intervals are
     the rule's functions on the seed evidence of the tables, with the bootstrap seed and
-    resamples given; the combined rule's own verdict (over the seeds) is the agreement's."""
+    resamples given; the combined rule's own finding (over the seeds) is the agreement's."""
     thresholds = Thresholds(evidence=kind)  # type: ignore[arg-type]
     report = _report(thresholds=thresholds, bootstrap_seed=3, resamples=40, counts=counts)
     graph = [_evidence(i, counts=counts) for i in range(3)]
     for i, sub in enumerate(report.subgoal_audits):
         seeds = graph[i]
         rivals = evidence.rivals(graph, i)
-        labels = tuple(rule.seed_verdict(e, thresholds) for e in seeds)
+        labels = tuple(rule.seed_finding(e, thresholds) for e in seeds)
         assert sub.labels == labels
         assert sub.votes == rule.votes(seeds, thresholds, counted=counts, rivals=rivals)
-        verdict = (
-            rule.combined_verdict(seeds, thresholds, counted=counts, rivals=rivals)
+        finding = (
+            rule.combined_finding(seeds, thresholds, counted=counts, rivals=rivals)
             if kind == "combined"
             else None
         )
-        assert sub.agreement == rule.agreement(labels, seed=3, resamples=40, verdict=verdict)
+        assert sub.agreement == rule.agreement(labels, seed=3, resamples=40, finding=finding)
         paper = Thresholds(evidence="d")
-        assert sub.d_verdict == rule.combine([rule.seed_verdict(e, paper) for e in seeds])
+        assert sub.d_finding == rule.combine([rule.seed_finding(e, paper) for e in seeds])
         logs = [rule.log10_d(e.d) for e in seeds]
         assert (sub.log10_median_low, sub.log10_median_high) == rule.bootstrap_median(
             logs, seed=3, resamples=40
@@ -301,21 +301,21 @@ def _faster_without(request: TrialRequest) -> ArrayOutcome:
 
 
 @pytest.mark.parametrize(
-    "kind, verdict", [("combined", "harmful"), ("d", "redundant-but-harmless")]
+    "kind, finding", [("combined", "harmful"), ("d", "redundant-but-harmless")]
 )
 def test_the_combined_rule_judges_over_the_seeds_and_the_others_by_seed(
-    kind: str, verdict: str
+    kind: str, finding: str
 ) -> None:
-    """The combined rule's verdict is its rule over all the seeds (here the sign test on the
-    effects, rule 1), not the majority of the seeds' own verdicts; the paper's rule combines
-    the seeds' verdicts (docs/audit.md)."""
+    """The combined rule's finding is its rule over all the seeds (here the sign test on the
+    effects, rule 1), not the majority of the seeds' own findings; the paper's rule combines
+    the seeds' findings (docs/audit.md)."""
     plan = plan_audit("constructed", "s -> F", FASTER, H)
     thresholds = Thresholds(evidence=kind)  # type: ignore[arg-type]
     (sub,) = assemble(plan, _faster_without, thresholds=thresholds).subgoal_audits
     assert sub.labels == ("redundant-but-harmless",) * FASTER
-    assert sub.verdict == verdict
+    assert sub.finding == finding
     assert sub.votes.effect == "harm"
-    assert sub.d_verdict == "redundant-but-harmless"
+    assert sub.d_finding == "redundant-but-harmless"
 
 
 def test_the_defaults_of_assemble() -> None:
@@ -379,7 +379,7 @@ def test_the_share_evidence_needs_the_counts_of_every_full_trial() -> None:
     share = Thresholds(evidence="share")
     with pytest.raises(ParameterError, match="verdict counts"):
         _report(thresholds=share, counts=False)
-    assert _report(thresholds=share).subgoal_audits[0].verdict == "harmful"
+    assert _report(thresholds=share).subgoal_audits[0].finding == "harmful"
     for kind in ("combined", "d"):
         _report(thresholds=Thresholds(evidence=kind), counts=False)  # type: ignore[arg-type]
 

@@ -1,7 +1,7 @@
-"""The combined verdict rule of the audit (``docs/audit.md``, "The combined rule").
+"""The combined audit rule of the audit (``docs/audit.md``, "The combined rule").
 
 A subgoal whose removal clearly speeds learning is harmful; more harm evidence never makes a
-verdict milder; the sign test; contradicting evidence disagrees; the documented defaults.
+finding milder; the sign test; contradicting evidence disagrees; the documented defaults.
 """
 
 from __future__ import annotations
@@ -50,9 +50,9 @@ def test_a_subgoal_whose_removal_speeds_learning_in_every_seed_is_harmful(
     seeds: list[SeedEvidence],
 ) -> None:
     """With 5 or more seeds all faster without the subgoal, the sign test's p is at most
-    1/32 < 0.05: the verdict is harmful whatever d, the share and the detours say."""
+    1/32 < 0.05: the finding is harmful whatever d, the share and the detours say."""
     faster = [replace(e, with_optimal=HORIZON, without_optimal=HORIZON - 1) for e in seeds]
-    assert rule.combined_verdict(faster, COMBINED) == "harmful"
+    assert rule.combined_finding(faster, COMBINED) == "harmful"
 
 
 @given(
@@ -61,10 +61,10 @@ def test_a_subgoal_whose_removal_speeds_learning_in_every_seed_is_harmful(
     st.sampled_from(["d", "share", "detour", "effect", "excess", "walked"]),
     rival_counts,
 )
-def test_more_harm_evidence_never_makes_the_verdict_milder(
+def test_more_harm_evidence_never_makes_the_finding_milder(
     seeds: list[SeedEvidence], k: int, kind: str, rivals: list[int]
 ) -> None:
-    before = rule.combined_verdict(seeds, COMBINED, rivals=rivals)
+    before = rule.combined_finding(seeds, COMBINED, rivals=rivals)
     e = seeds[k % len(seeds)]
     if kind == "d":
         worse = replace(e, d=e.d / 1e6)
@@ -78,21 +78,21 @@ def test_more_harm_evidence_never_makes_the_verdict_milder(
         worse = replace(e, walked=False)
     else:
         worse = replace(e, without_optimal=1, with_optimal=e.with_optimal or HORIZON)
-    after = rule.combined_verdict(
+    after = rule.combined_finding(
         [*seeds[: k % len(seeds)], worse, *seeds[k % len(seeds) + 1 :]], COMBINED, rivals=rivals
     )
     assert SEVERITY[after] >= SEVERITY[before]
 
 
 @given(evidence_lists, rival_counts, st.integers(0, 12))
-def test_a_stronger_rival_never_makes_the_verdict_harsher(
+def test_a_stronger_rival_never_makes_the_finding_harsher(
     seeds: list[SeedEvidence], rivals: list[int], extra: int
 ) -> None:
     """The rivals only take the blame away: another rival, or a rival faster without it in
-    more seeds, never turns a verdict harsher."""
-    before = rule.combined_verdict(seeds, COMBINED, rivals=rivals)
+    more seeds, never turns a finding harsher."""
+    before = rule.combined_finding(seeds, COMBINED, rivals=rivals)
     for stronger in ([*rivals, extra], [r + extra for r in rivals]):
-        after = rule.combined_verdict(seeds, COMBINED, rivals=stronger)
+        after = rule.combined_finding(seeds, COMBINED, rivals=stronger)
         assert SEVERITY[after] <= SEVERITY[before]
 
 
@@ -122,8 +122,8 @@ def test_the_blame_goes_to_at_most_one_subgoal_of_a_graph(
 
 
 @given(evidence_lists)
-def test_the_combined_verdict_ignores_the_order_of_the_seeds(seeds: list[SeedEvidence]) -> None:
-    assert rule.combined_verdict(seeds, COMBINED) == rule.combined_verdict(seeds[::-1], COMBINED)
+def test_the_combined_finding_ignores_the_order_of_the_seeds(seeds: list[SeedEvidence]) -> None:
+    assert rule.combined_finding(seeds, COMBINED) == rule.combined_finding(seeds[::-1], COMBINED)
 
 
 def test_sign_test_values_and_errors() -> None:
@@ -142,11 +142,11 @@ def test_the_blame_needs_strictly_more_faster_seeds_than_every_rival(
     rivals: tuple[int, ...], blame: str | None
 ) -> None:
     """OFF_SHORTEST is faster without the subgoal in 2 seeds: a rival with 2 or more keeps
-    the blame from it, and with it the harmful verdict (its other votes say nothing)."""
+    the blame from it, and with it the harmful finding (its other votes say nothing)."""
     v = rule.votes(OFF_SHORTEST, COMBINED, rivals=rivals)
     assert v.blame == blame
-    verdict = rule.combined_verdict(OFF_SHORTEST, COMBINED, rivals=rivals)
-    assert verdict == ("harmful" if blame else "redundant-but-harmless")
+    finding = rule.combined_finding(OFF_SHORTEST, COMBINED, rivals=rivals)
+    assert finding == ("harmful" if blame else "redundant-but-harmless")
 
 
 def test_off_shortest_is_a_strict_majority_of_positive_excesses() -> None:
@@ -208,7 +208,7 @@ def test_the_intervals_are_the_2_5_and_97_5_percentiles_of_the_resamples() -> No
 
     labels = ["harmful"] * 6 + ["helpful"] * 4
     a = rule.agreement(labels, seed=3, resamples=500)
-    codes = np.array([rule.VERDICTS.index(v) for v in labels])
+    codes = np.array([rule.FINDINGS.index(v) for v in labels])
     draws = codes[np.random.default_rng(3).integers(0, 10, size=(500, 10))]
     fractions = (draws == 0).sum(axis=1) / 10
     assert (a.low, a.high) == tuple(np.percentile(fractions, [2.5, 97.5]))
@@ -307,14 +307,14 @@ def test_the_rules_records_round_trip_through_the_audits_json() -> None:
 
 @given(seed_evidence())
 @example(_seed(0, detour=3))
-def test_the_combined_seed_verdict_is_the_combined_rule_on_that_seed_alone(
+def test_the_combined_seed_finding_is_the_combined_rule_on_that_seed_alone(
     evidence: SeedEvidence,
 ) -> None:
-    """seed_verdict with the default evidence: what combined_verdict says of this seed alone
+    """seed_finding with the default evidence: what combined_finding says of this seed alone
     (a seed whose walk is longer than the learnt path is harmful, rule 2, whatever its d)."""
-    assert rule.seed_verdict(evidence, COMBINED) == rule.combined_verdict([evidence], COMBINED)
+    assert rule.seed_finding(evidence, COMBINED) == rule.combined_finding([evidence], COMBINED)
     if evidence.detour is not None and evidence.detour > 0:
-        assert rule.seed_verdict(evidence, COMBINED) == "harmful"
+        assert rule.seed_finding(evidence, COMBINED) == "harmful"
 
 
 @pytest.mark.parametrize("n", range(1, 11))
@@ -399,7 +399,7 @@ UNUSED = [_seed(0, walked=False), _seed(-1, walked=False), _seed(0, walked=True)
 
 
 @pytest.mark.parametrize(
-    "seeds, counted, verdict",
+    "seeds, counted, finding",
     [
         (WALK_LONGER, True, "harmful"),  # 2. the walk votes harm (a seed witnesses: no matter)
         (DECAYED_UNWITNESSED, True, "harmful"),  # 3. no witness, d votes harm
@@ -420,50 +420,50 @@ UNUSED = [_seed(0, walked=False), _seed(-1, walked=False), _seed(0, walked=True)
         ([_seed(1, walked=False)] * 3, True, "helpful"),  # its removal delays: it is used
     ],
 )
-def test_the_combined_verdict_takes_the_documented_steps(
-    seeds: list[SeedEvidence], counted: bool, verdict: str
+def test_the_combined_finding_takes_the_documented_steps(
+    seeds: list[SeedEvidence], counted: bool, finding: str
 ) -> None:
     """docs/audit.md, "The combined rule": 1. harmful if the effect votes harm; 2. harmful if
     the walk votes harm; 3. harmful if blamed; 4. harmful if unused in most seeds; 5. harmful
     if no seed witnesses the subgoal and the share or d votes harm; 6. else helpful if removing
     it delays learning in more than half of the seeds, else redundant-but-harmless. The trials
     keep their verdict counts by default."""
-    assert rule.combined_verdict(seeds, COMBINED, counted=counted) == verdict
+    assert rule.combined_finding(seeds, COMBINED, counted=counted) == finding
     if counted:
-        assert rule.combined_verdict(seeds, COMBINED) == verdict
+        assert rule.combined_finding(seeds, COMBINED) == finding
 
 
 @given(
-    st.lists(st.sampled_from(rule.VERDICTS), min_size=1, max_size=9),
+    st.lists(st.sampled_from(rule.FINDINGS), min_size=1, max_size=9),
     st.integers(0, 2**32 - 1),
-    st.none() | st.sampled_from(rule.VERDICTS),
+    st.none() | st.sampled_from(rule.FINDINGS),
 )
 @example(["harmful", "harmful", "helpful", "redundant-but-harmless"], 0, None)
 def test_agreement_is_that_of_combine_on_each_resample(
-    labels: list[rule.AuditVerdict], seed: int, given_verdict: rule.AuditVerdict | None
+    labels: list[rule.Finding], seed: int, given_finding: rule.Finding | None
 ) -> None:
     """rule.agreement against an independent computation: the seeds are resampled by
     ``default_rng(seed).integers(0, n, (resamples, n))``; the stability is the fraction of
-    resamples whose :func:`combine` is the verdict; the intervals are the 2.5 and 97.5
-    percentiles of the fractions agreeing (with the verdict, and with "harmful or not")."""
+    resamples whose :func:`combine` is the finding; the intervals are the 2.5 and 97.5
+    percentiles of the fractions agreeing (with the finding, and with "harmful or not")."""
     import numpy as np
 
     resamples, n = 60, len(labels)
-    verdict = rule.combine(labels) if given_verdict is None else given_verdict
-    a = rule.agreement(labels, seed=seed, resamples=resamples, verdict=given_verdict)
+    finding = rule.combine(labels) if given_finding is None else given_finding
+    a = rule.agreement(labels, seed=seed, resamples=resamples, finding=given_finding)
     picks = np.random.default_rng(seed).integers(0, n, size=(resamples, n))
     resampled = [[labels[k] for k in row] for row in picks]
-    same = [rule.combine(r) == verdict for r in resampled]
-    agree = [r.count(verdict) / n for r in resampled]
+    same = [rule.combine(r) == finding for r in resampled]
+    agree = [r.count(finding) / n for r in resampled]
     harm = [
-        (r.count("harmful") if verdict == "harmful" else n - r.count("harmful")) / n
+        (r.count("harmful") if finding == "harmful" else n - r.count("harmful")) / n
         for r in resampled
     ]
-    assert a.verdict == verdict and a.seeds == n and a.agree == labels.count(verdict)
+    assert a.finding == finding and a.seeds == n and a.agree == labels.count(finding)
     assert a.stability == sum(same) / resamples
     assert (a.low, a.high) == pytest.approx(np.percentile(agree, [2.5, 97.5]), abs=1e-12)
     harmful = labels.count("harmful")
-    assert a.harm_agree == (harmful if verdict == "harmful" else n - harmful)
+    assert a.harm_agree == (harmful if finding == "harmful" else n - harmful)
     assert (a.harm_low, a.harm_high) == pytest.approx(np.percentile(harm, [2.5, 97.5]), abs=1e-12)
 
 
@@ -580,7 +580,7 @@ def test_the_unused_vote_counts_the_seeds_optimal_without_using_the_subgoal(
     expected = "harm" if 2 * sum(unused) > len(seeds) else None
     assert rule.votes(seeds, COMBINED).unused == expected
     if expected:
-        assert rule.combined_verdict(seeds, COMBINED) == "harmful"
+        assert rule.combined_finding(seeds, COMBINED) == "harmful"
 
 
 @pytest.mark.parametrize(
@@ -598,4 +598,4 @@ def test_a_seed_is_unused_only_when_all_three_conditions_hold(
     seed: SeedEvidence, unused: bool
 ) -> None:
     assert rule.unused(seed) is unused
-    assert (rule.seed_verdict(seed, COMBINED) == "harmful") is unused
+    assert (rule.seed_finding(seed, COMBINED) == "harmful") is unused

@@ -32,7 +32,7 @@ from subgoal_rl.audit.rule import (
     SeedEvidence,
     helps,
     judged_harmful,
-    seed_verdict,
+    seed_finding,
     shared_harm,
 )
 from subgoal_rl.config import LearnConfig
@@ -143,14 +143,14 @@ def share_evidence(draw: st.DrawFn) -> SeedEvidence:
 def test_the_share_rule_reads_the_share_and_never_d(evidence: SeedEvidence, d: float) -> None:
     """docs/audit.md, the harm share: harmful iff share >= 1/3 (the default), whatever d, the
     other d_j and the leave-one-out test; otherwise the leave-one-out test decides."""
-    verdict = seed_verdict(evidence, SHARE)
-    assert verdict == seed_verdict(replace(evidence, d=d, d_others=()), SHARE)
+    finding = seed_finding(evidence, SHARE)
+    assert finding == seed_finding(replace(evidence, d=d, d_others=()), SHARE)
     share = evidence.harm_share
     harmful = share is not None and share >= 1 / 3
-    assert (verdict == "harmful") == harmful == judged_harmful(evidence, SHARE)
+    assert (finding == "harmful") == harmful == judged_harmful(evidence, SHARE)
     if not harmful:
         delays = helps(evidence.with_optimal, evidence.without_optimal, evidence.horizon)
-        assert verdict == ("helpful" if delays else "redundant-but-harmless")
+        assert finding == ("helpful" if delays else "redundant-but-harmless")
 
 
 @given(st.floats(0.0, 1.0, exclude_min=True), st.floats(0.0, 1.0))
@@ -162,9 +162,9 @@ def test_the_share_threshold_is_inclusive(threshold: float, share: float) -> Non
 
 @given(share_evidence())
 def test_the_d_rule_ignores_the_share(evidence: SeedEvidence) -> None:
-    """With the evidence d (the paper's rule) the share changes no verdict."""
+    """With the evidence d (the paper's rule) the share changes no finding."""
     rule = Thresholds(evidence="d")
-    assert seed_verdict(evidence, rule) == seed_verdict(replace(evidence, harm_share=None), rule)
+    assert seed_finding(evidence, rule) == seed_finding(replace(evidence, harm_share=None), rule)
 
 
 @pytest.mark.parametrize(
@@ -220,7 +220,7 @@ def test_audit_with_the_share_evidence_on_constructed_counts() -> None:
         trials=_constructed(True),
         thresholds=SHARE,
     )
-    assert report.verdicts() == {"h": "harmful", "g": "helpful", "r": "redundant-but-harmless"}
+    assert report.findings() == {"h": "harmful", "g": "helpful", "r": "redundant-but-harmless"}
     h, g, r = report.subgoal_audits
     assert h.harm_share == (0.4,) * SEEDS and r.harm_share == (0.0,) * SEEDS
     assert g.harm_share == (0.1,) * SEEDS and g.labels == ("helpful",) * SEEDS
@@ -235,11 +235,11 @@ def test_audit_with_the_share_evidence_on_constructed_counts() -> None:
         trials=_constructed(True),
         thresholds=Thresholds(evidence="d"),
     )
-    assert paper.verdicts()["h"] == "redundant-but-harmless"  # d = 0.5 has not decayed
+    assert paper.findings()["h"] == "redundant-but-harmless"  # d = 0.5 has not decayed
     combined = run_audit(
         "constructed", "h -> F; g -> F; r -> F", SEEDS, HORIZON, trials=_constructed(True)
     )
-    assert combined.verdicts()["h"] == "harmful"  # no walks to tell: the share decides
+    assert combined.findings()["h"] == "harmful"  # no walks to tell: the share decides
 
 
 def test_audit_without_counts_keeps_no_shares_and_refuses_the_share_evidence() -> None:
@@ -264,8 +264,8 @@ def test_audit_refuses_counts_of_the_wrong_shape_or_sign(tally: np.ndarray) -> N
 def test_audit_on_gw2_with_the_share_evidence() -> None:
     """Table 2, `key2 -> key1 -> F`, 3 seeds of 300 episodes: key2 harmful, key1 not."""
     report = run_audit("gw2", "key2 -> key1 -> F", 3, 300, workers=1, thresholds=SHARE)
-    assert report.verdicts()["key2"] == "harmful"
-    assert report.verdicts()["key1"] != "harmful"
+    assert report.findings()["key2"] == "harmful"
+    assert report.findings()["key1"] != "harmful"
 
 
 # --- the cache --------------------------------------------------------------------------------

@@ -84,7 +84,7 @@ def test_audit_subgoals_is_the_audit_of_any_form_of_world_and_subgoals() -> None
         report = subgoal_rl.audit_subgoals(path, subgoals, 2, **quick)
         assert report == direct, subgoals
     by_name = subgoal_rl.audit_subgoals("gw2", "key1 -> F", seeds=2, **quick)
-    assert by_name.verdicts() == direct.verdicts()
+    assert by_name.findings() == direct.findings()
 
 
 @pytest.mark.slow
@@ -254,7 +254,7 @@ def test_to_frame_is_one_row_per_episode() -> None:
 
 
 def test_an_audit_to_frame_is_one_row_per_subgoal_and_seed() -> None:
-    """AuditReport.to_frame (issue 28): tidy rows of the per-seed evidence and verdicts."""
+    """AuditReport.to_frame (issue 28): tidy rows of the per-seed evidence and findings."""
     pytest.importorskip("pandas")
     report = subgoal_rl.audit_subgoals("gw2", "key1 -> key2 -> F", seeds=3, episodes=60)
     frame = report.to_frame()
@@ -264,7 +264,7 @@ def test_an_audit_to_frame_is_one_row_per_subgoal_and_seed() -> None:
         assert rows["d"].tolist() == list(sub.d_final)
         assert rows["label"].tolist() == list(sub.labels)
         assert rows["effect"].tolist() == list(sub.effect)
-        assert set(rows["verdict"]) == {sub.verdict}
+        assert set(rows["finding"]) == {sub.finding}
     assert report.seed_rows()[0]["subgoal"] == "key1"
 
 

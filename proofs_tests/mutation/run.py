@@ -26,7 +26,7 @@ Method (``docs/mutation.md``):
   timeout = killed by time-out, any other code or signal = error (counted as killed).
 
 Outputs: ``outcomes.jsonl`` (one line per mutant run) and ``results.json`` (per module
-counts and every survivor, with the verdicts of :data:`EQUIVALENT`) beside this script.
+counts and every survivor, with the reasons of :data:`EQUIVALENT`) beside this script.
 Mutants are identified by a key that does not depend on line numbers:
 ``module::function::operator::original -> mutated#occurrence``.
 """
@@ -103,16 +103,16 @@ _AUDIT_RULE = [
         "test_helps_iff_the_optimal_path_comes_strictly_later_without",
         "test_a_subgoal_whose_removal_delays_learning_is_helpful_whatever_its_d",
         "test_a_subgoal_whose_removal_costs_nothing_is_never_helpful",
-        "test_the_seed_verdict_is_monotone_in_d_and_in_the_other_subgoals",
+        "test_the_seed_finding_is_monotone_in_d_and_in_the_other_subgoals",
         "test_combine_ignores_the_order_of_the_seeds",
-        "test_unanimous_seeds_give_their_verdict",
+        "test_unanimous_seeds_give_their_finding",
         "test_a_strict_majority_of_seeds_decides",
         "test_harmful_needs_a_strict_majority_and_otherwise_does_not_sway",
-        "test_a_seed_that_joins_the_verdict_keeps_it",
+        "test_a_seed_that_joins_the_finding_keeps_it",
         "test_combine_ties",
         "test_agreement_counts_and_intervals",
         "test_unanimous_seeds_give_a_degenerate_interval_and_full_stability",
-        "test_a_split_verdict_is_not_confident",
+        "test_a_split_finding_is_not_confident",
         "test_bootstrap_median_interval_brackets_the_sample_range",
     )
 ]
@@ -488,7 +488,7 @@ def _preload() -> None:
 class _Prioritize:
     """A pytest plugin: run the tests in ``first`` (in that order) before the others.
 
-    The order changes only how soon ``-x`` stops on a killed mutant, never the verdict: the
+    The order changes only how soon ``-x`` stops on a killed mutant, never the outcome: the
     tests are independent and the hypothesis profile is derandomized.
     """
 

@@ -3,7 +3,7 @@
 Checks: every claim has its quote, section and one-sentence operationalisation; the thresholds
 and operationalisations are the pinned ones below (changing a test means changing this file
 too); the paper's side of each claim is computed from ``paper.py``'s numbers, and the same test
-on the paper's own means gives the pinned verdicts (several of the paper's sentences are
+on the paper's own means gives the pinned outcomes (several of the paper's sentences are
 contradicted by its own tables: C11, C15, C16, C17).
 """
 
@@ -70,7 +70,7 @@ PINNED_OPERATIONALISATIONS = {
     "C17": "the parallel row has the largest mean first optimal episode of Table 5's six rows",
 }
 
-PAPER_VERDICTS: dict[str, bool | None] = {
+PAPER_OUTCOMES: dict[str, bool | None] = {
     "C1": True,
     "C2": True,
     "C3": True,
@@ -177,9 +177,9 @@ def test_every_claim_is_checked_and_carries_its_texts() -> None:
 
 
 def test_the_paper_side_is_the_same_test_on_paper_py() -> None:
-    """The paper's verdicts under our tests are the pinned ones, from paper.py's numbers."""
+    """The outcomes of our tests on paper.py's numbers are the pinned ones."""
     found = {c.id: c for c in _all_claims()}
-    assert {k: c.paper_holds for k, c in found.items()} == PAPER_VERDICTS
+    assert {k: c.paper_holds for k, c in found.items()} == PAPER_OUTCOMES
     t1 = TABLES["table1"].rows
     arrival = t1[0].paper_first_arrival, t1[1].paper_first_arrival
     assert arrival[0] is not None and arrival[1] is not None

@@ -1,7 +1,7 @@
 """From the outcomes of a plan's trials to the report: the rule applied to each subgoal.
 
 :class:`FullTrials` is what the full-graph trials measured over the seeds; :func:`assemble`
-reads it and the leave-one-out trials and applies the verdict rule
+reads it and the leave-one-out trials and applies the audit rule
 (:mod:`subgoal_rl.audit.rule`) to each subgoal.
 """
 
@@ -24,12 +24,12 @@ from subgoal_rl.audit.rule import (
     bootstrap_median,
     censored,
     combine,
-    combined_verdict,
+    combined_finding,
     decayed,
     faster_without,
     log10_d,
     off_shortest,
-    seed_verdict,
+    seed_finding,
     votes,
 )
 from subgoal_rl.audit.trials import TrialOutcome, TrialRequest
@@ -236,13 +236,13 @@ def _subgoal_audit(
     n = finals.shape[1]
     others = [e.d_others for e in evidence]
     shares = tuple(e.harm_share for e in evidence) if counts is not None else ()
-    labels = tuple(seed_verdict(e, rule) for e in evidence)
+    labels = tuple(seed_finding(e, rule) for e in evidence)
     paper = replace(rule, evidence="d")
-    d_verdict = combine([seed_verdict(e, paper) for e in evidence])
+    d_finding = combine([seed_finding(e, paper) for e in evidence])
     counted = counts is not None
     tally = votes(evidence, rule, counted=counted, rivals=rival)
-    verdict = (
-        combined_verdict(evidence, rule, counted=counted, rivals=rival)
+    finding = (
+        combined_finding(evidence, rule, counted=counted, rivals=rival)
         if rule.evidence == "combined"
         else None
     )
@@ -283,12 +283,12 @@ def _subgoal_audit(
         effect_low=eff_low,
         effect_high=eff_high,
         labels=labels,
-        agreement=agreement(labels, seed=seed, resamples=resamples, verdict=verdict),
+        agreement=agreement(labels, seed=seed, resamples=resamples, finding=finding),
         votes=tally,
         judged=() if counts is None else tuple(int(c[i].sum()) for c in counts),
         harm_share=shares,
         detour=() if walks is None else tuple(w[i] for w in walks),
-        d_verdict=d_verdict,
+        d_finding=d_finding,
     )
 
 
@@ -331,7 +331,7 @@ def assemble(
     resamples: int = BOOTSTRAP_RESAMPLES,
     provenance: Mapping[str, Any] | None = None,
 ) -> AuditReport:
-    """Apply the verdict rule to the outcomes of a plan's trials.
+    """Apply the audit rule to the outcomes of a plan's trials.
 
     Args:
         plan: the audit's trials.

@@ -1,7 +1,7 @@
-"""The validation of the verdict rule against the paper's Tables 2-5.
+"""The validation of the audit rule against the paper's Tables 2-5.
 
 Every subgoal row of Tables 2-5 is audited on its world with the same seeds; each subgoal's
-verdict is compared with what the paper says of it (:data:`EXPECTATIONS`): on grid world 2 and
+finding is compared with what the paper says of it (:data:`EXPECTATIONS`): on grid world 2 and
 grid world 3 key 2 is wrong and harmful and key 1 correct; on grid world 2 with the keys
 exchanged (Table 3) key 2 is "wrong but not harmful"; with two correct keys (Table 5) the far
 key is "less preferable" than the near one.
@@ -17,8 +17,8 @@ from subgoal_rl.audit.evidence import assemble
 from subgoal_rl.audit.plan import plan_audit, plan_jobs
 from subgoal_rl.audit.report import AuditReport
 from subgoal_rl.audit.rule import (
-    VERDICTS,
-    AuditVerdict,
+    FINDINGS,
+    Finding,
     Thresholds,
     decayed,
     helps,
@@ -32,8 +32,8 @@ from subgoal_rl.trials.pools import Backend, Cache
 
 TABLES: tuple[PaperTable, ...] = (TABLE2, TABLE3, TABLE4, TABLE5)
 
-NOT_HARMFUL: frozenset[AuditVerdict] = frozenset({"redundant-but-harmless", "helpful"})
-HARMFUL: frozenset[AuditVerdict] = frozenset({"harmful"})
+NOT_HARMFUL: frozenset[Finding] = frozenset({"redundant-but-harmless", "helpful"})
+HARMFUL: frozenset[Finding] = frozenset({"harmful"})
 
 
 @dataclass(frozen=True)
@@ -41,14 +41,14 @@ class Expectation:
     """What the paper says of the subgoal playing a role in a table.
 
     Attributes:
-        allowed: the verdicts that agree with the paper.
+        allowed: the findings that agree with the paper.
         text: the expectation in words.
         source: where the paper says it.
         below: a role whose median d this role's median d must be below, in the rows that
             have both (None: no such check).
     """
 
-    allowed: frozenset[AuditVerdict]
+    allowed: frozenset[Finding]
     text: str
     source: str
     below: str | None = None
@@ -68,7 +68,7 @@ EXPECTATIONS: dict[tuple[str, str], Expectation] = {
     ("table3", "correct"): Expectation(
         NOT_HARMFUL,
         "not harmful",
-        "Sec. 3.3: key 1 is still the only correct key (the paper gives no verdict on it)",
+        "Sec. 3.3: key 1 is still the only correct key (the paper gives no finding on it)",
     ),
     ("table3", "wrong"): Expectation(
         NOT_HARMFUL,
@@ -87,7 +87,7 @@ EXPECTATIONS: dict[tuple[str, str], Expectation] = {
         NOT_HARMFUL, "not harmful", "Sec. 3.3: both keys correct, the near one preferable"
     ),
     ("table5", "far"): Expectation(
-        frozenset(VERDICTS),
+        frozenset(FINDINGS),
         "less preferable: d below the near key's",
         "Sec. 3.3: no wrong subgoal; the far key is less preferable and survives longer",
         below="near",
@@ -98,7 +98,7 @@ EXPECTATIONS: dict[tuple[str, str], Expectation] = {
 
 @dataclass(frozen=True)
 class ValidationRow:
-    """One subgoal of one row of a table: the paper's statement against the audit's verdict.
+    """One subgoal of one row of a table: the paper's statement against the audit's finding.
 
     Attributes:
         table, world, structure, subgoals: the paper's table and row.
@@ -106,11 +106,11 @@ class ValidationRow:
         expected: the expectation in words.
         paper_d: the paper's mean d after learning (None where not given).
         paper_decayed: the rule's decay test applied to the paper's mean d values.
-        verdict, agree, seeds, low, high, stability: the audit's verdict and confidence.
+        finding, agree, seeds, low, high, stability: the audit's finding and confidence.
         d_median: our median d at the horizon.
         decayed: the seeds where d decayed.
         helps: the seeds where the optimal path came later without the subgoal.
-        match: whether the verdict (and the ranking check) agrees with the paper.
+        match: whether the finding (and the ranking check) agrees with the paper.
         d_only_match: whether the decay test alone (harmful iff d decayed in more than half
             of the seeds, no leave-one-out) would agree with the paper.
         note: why not, when it does not.
@@ -125,7 +125,7 @@ class ValidationRow:
     expected: str
     paper_d: float | None
     paper_decayed: bool | None
-    verdict: AuditVerdict
+    finding: Finding
     agree: int
     seeds: int
     low: float
@@ -204,8 +204,8 @@ def validation_row(
         else decayed(paper_d, [v for r, v in paper.items() if r != role], report.thresholds)
     )
     notes = []
-    ok = sub.verdict in expectation.allowed
-    d_only: set[AuditVerdict] = (
+    ok = sub.finding in expectation.allowed
+    d_only: set[Finding] = (
         {"harmful"} if 2 * sum(sub.decayed) > len(sub.decayed) else set(NOT_HARMFUL)
     )
     ranked = True
@@ -233,7 +233,7 @@ def validation_row(
         expected=expectation.text,
         paper_d=paper_d,
         paper_decayed=paper_decayed,
-        verdict=sub.verdict,
+        finding=sub.finding,
         agree=a.agree,
         seeds=a.seeds,
         low=a.low,
@@ -271,7 +271,7 @@ def validate(
     bootstrap_seed: int = 0,
     resamples: int = BOOTSTRAP_RESAMPLES,
 ) -> ValidationReport:
-    """Audit every subgoal row of Tables 2-5 and compare each verdict with the paper.
+    """Audit every subgoal row of Tables 2-5 and compare each finding with the paper.
 
     Args:
         seeds: N (seeds 0..N-1) or the seeds, for every audit.
@@ -353,7 +353,7 @@ def markdown(report: ValidationReport, command: str | None = None) -> str:
         + (f"; command: `{command}`" if command else "")
         + ".",
         "",
-        "| table | world | structure | subgoal (role) | paper d | expected | verdict "
+        "| table | world | structure | subgoal (role) | paper d | expected | finding "
         "(agree, 95% CI) | our median d | decayed | helped | match | d alone |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -363,7 +363,7 @@ def markdown(report: ValidationReport, command: str | None = None) -> str:
             paper += " (decayed)" if r.paper_decayed else ""
         lines.append(
             f"| {r.table} | {r.world} | {r.structure} | {r.subgoal} ({r.role}) | "
-            f"{paper} | {r.expected} | {r.verdict} ({r.agree}/{r.seeds}, "
+            f"{paper} | {r.expected} | {r.finding} ({r.agree}/{r.seeds}, "
             f"[{r.low:.2f}, {r.high:.2f}]) | {r.d_median:.1e} | {r.decayed}/{r.seeds} | "
             f"{r.helps}/{r.seeds} | {'yes' if r.match else 'NO: ' + r.note} | "
             f"{'yes' if r.d_only_match else 'no'} |"
@@ -371,7 +371,7 @@ def markdown(report: ValidationReport, command: str | None = None) -> str:
     d_only = sum(r.d_only_match for r in report.rows)
     lines += [
         "",
-        f"{report.matched} of {len(report.rows)} verdicts agree with the paper "
+        f"{report.matched} of {len(report.rows)} findings agree with the paper "
         f"(the decay test alone: {d_only} of {len(report.rows)}).",
     ]
     return "\n".join(lines)
@@ -385,7 +385,7 @@ def render(report: ValidationReport) -> str:
         f"validation of the audit rule on Tables 2-5, seeds {seed_span(report.seeds)} "
         f"({len(report.seeds)} per row)"
     ]
-    table = [["table", "structure", "subgoal", "expected", "verdict", "agree", "d median", "match"]]
+    table = [["table", "structure", "subgoal", "expected", "finding", "agree", "d median", "match"]]
     for r in report.rows:
         table.append(
             [
@@ -393,7 +393,7 @@ def render(report: ValidationReport) -> str:
                 r.structure,
                 f"{r.subgoal} ({r.role})",
                 r.expected,
-                r.verdict,
+                r.finding,
                 f"{r.agree}/{r.seeds}",
                 f"{r.d_median:.1e}",
                 "yes" if r.match else f"NO ({r.note})",
@@ -402,7 +402,7 @@ def render(report: ValidationReport) -> str:
     lines += align(table, right=(False, False, False, False, False, True, True))
     d_only = sum(r.d_only_match for r in report.rows)
     lines.append(
-        f"{report.matched} of {len(report.rows)} verdicts agree with the paper "
+        f"{report.matched} of {len(report.rows)} findings agree with the paper "
         f"(the decay test alone, without leave-one-out: {d_only})"
     )
     return "\n".join(lines)

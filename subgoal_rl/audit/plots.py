@@ -44,7 +44,7 @@ def plot_d_history(report: AuditReport, sub: SubgoalAudit, path: Path) -> None:
     ax.set_ylabel(f"d of {sub.name}")
     a = sub.agreement
     ax.set_title(
-        f"{report.world}: {report.subgoals} | {sub.name}: {sub.verdict} ({a.agree}/{a.seeds} seeds)"
+        f"{report.world}: {report.subgoals} | {sub.name}: {sub.finding} ({a.agree}/{a.seeds} seeds)"
     )
     ax.legend(fontsize=7, ncol=2, loc="lower left")
     save_png(fig, path)

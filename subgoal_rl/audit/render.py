@@ -65,14 +65,14 @@ def render(report: AuditReport) -> str:
             "without it",
             "effect [95% CI]",
             "harmful? agree [95% CI]",
-            "verdict",
+            "finding",
             "agree [95% CI]",
             "stable",
         ]
     ]
     for s in report.subgoal_audits:
         a = s.agreement
-        harm = "harmful" if a.verdict == "harmful" else "not harmful"
+        harm = "harmful" if a.finding == "harmful" else "not harmful"
         table.append(
             [
                 s.name,
@@ -81,7 +81,7 @@ def render(report: AuditReport) -> str:
                 median_episodes(s.optimal_without, h),
                 f"{s.effect_median:+.1f} [{s.effect_low:+.1f}, {s.effect_high:+.1f}]",
                 f"{harm} {a.harm_agree}/{a.seeds} [{a.harm_low:.2f}, {a.harm_high:.2f}]",
-                s.verdict,
+                s.finding,
                 f"{a.agree}/{a.seeds} [{a.low:.2f}, {a.high:.2f}]",
                 f"{a.stability:.2f}" + _doubt(s),
             ]
@@ -95,19 +95,19 @@ def render(report: AuditReport) -> str:
         table[0].insert(-2, "paper's d rule")
         for row, s in zip(table[1:], report.subgoal_audits, strict=True):
             row.insert(3, _walks(s.detour, n))
-            row.insert(-2, s.d_verdict or "-")
+            row.insert(-2, s.d_finding or "-")
     lines += align(table, right=(False, False, True, True))
     lines += ["", _rule_line(report)]
     lines += [
         "effect = episodes to the optimal path without the subgoal minus with it (median, "
         f"never = {h + 1}); agree = seeds giving the same answer, with a 95% bootstrap "
-        "interval; stable = fraction of bootstrap resamples giving the same verdict.",
+        "interval; stable = fraction of bootstrap resamples giving the same finding.",
     ]
     return "\n".join(lines)
 
 
 def _doubt(audit: SubgoalAudit) -> str:
-    """Why a verdict is not confident: its evidence disagrees, or its seeds split."""
+    """Why a finding is not confident: its evidence disagrees, or its seeds split."""
     if audit.votes.disagree:
         said = ", ".join(
             f"{name} {vote}"

@@ -12,7 +12,7 @@ import numpy as np
 from subgoal_rl import records
 from subgoal_rl.audit.rule import (
     Agreement,
-    AuditVerdict,
+    Finding,
     Thresholds,
     Votes,
 )
@@ -41,8 +41,8 @@ class SubgoalAudit:
         effect: per seed, episodes to the optimal path without it minus with it (None counts
             as horizon + 1); positive: the subgoal speeds learning up.
         effect_median, effect_low, effect_high: its median and 95% bootstrap interval.
-        labels: the verdict of each seed.
-        agreement: the verdict over seeds and its confidence.
+        labels: the finding of each seed.
+        agreement: the finding over seeds and its confidence.
         votes: what each piece of evidence says over the seeds (:class:`Votes`).
         judged: per seed, the control's verdicts on this subgoal in the full-graph trial
             (redundant + harmful; empty when the trials keep no counts).
@@ -51,7 +51,7 @@ class SubgoalAudit:
         detour: per seed, the learnt detour: the steps of the walk through the subgoal minus
             those of the greedy walk on Q_A after the full trial (None: a walk failed; empty
             when the trials measure no walks).
-        d_verdict: the verdict of the paper's signal alone (the rule with ``evidence="d"``),
+        d_finding: the finding of the paper's signal alone (the rule with ``evidence="d"``),
             printed beside the report's own.
     """
 
@@ -74,22 +74,22 @@ class SubgoalAudit:
     effect_median: float
     effect_low: float
     effect_high: float
-    labels: tuple[AuditVerdict, ...]
+    labels: tuple[Finding, ...]
     agreement: Agreement
     votes: Votes
     judged: tuple[int, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
     harm_share: tuple[float | None, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
     detour: tuple[int | None, ...] = field(default=(), metadata=OMIT_WHEN_DEFAULT)
-    d_verdict: AuditVerdict | None = field(default=None, metadata=OMIT_WHEN_DEFAULT)
+    d_finding: Finding | None = field(default=None, metadata=OMIT_WHEN_DEFAULT)
 
     @property
-    def verdict(self) -> AuditVerdict:
-        """The verdict over seeds."""
-        return self.agreement.verdict
+    def finding(self) -> Finding:
+        """The finding over seeds."""
+        return self.agreement.finding
 
     @property
     def confident(self) -> bool:
-        """Whether the verdict is confident: most bootstrap resamples of the seeds agree
+        """Whether the finding is confident: most bootstrap resamples of the seeds agree
         (:attr:`Agreement.confident`) and no piece of evidence contradicts another."""
         return self.agreement.confident and not self.votes.disagree
 
@@ -106,7 +106,7 @@ class SubgoalAudit:
             "evidence_agrees": not self.votes.disagree,
             "harm_confident": self.agreement.harm_confident,
         }
-        data["verdict"] = self.verdict
+        data["finding"] = self.finding
         return data
 
     @classmethod
@@ -154,9 +154,9 @@ class AuditReport:
 
         return render(self)
 
-    def verdicts(self) -> dict[str, AuditVerdict]:
-        """The verdict of each subgoal by name."""
-        return {s.name: s.verdict for s in self.subgoal_audits}
+    def findings(self) -> dict[str, Finding]:
+        """The finding of each subgoal by name."""
+        return {s.name: s.finding for s in self.subgoal_audits}
 
     def subgoal(self, name: str) -> SubgoalAudit:
         """The audit of subgoal ``name``.
@@ -179,8 +179,8 @@ class AuditReport:
         """One dict per (subgoal, seed), in graph and seed order: the rows of :meth:`to_frame`.
 
         Keys: ``subgoal``, ``seed``, ``d`` (d_i at the horizon), ``decayed``,
-        ``optimal_without``, ``effect``, ``label`` (the seed's verdict), ``harm_share`` and
-        ``detour`` (None where not measured), and ``verdict``, the verdict over the seeds.
+        ``optimal_without``, ``effect``, ``label`` (the seed's finding), ``harm_share`` and
+        ``detour`` (None where not measured), and ``finding``, the finding over the seeds.
         """
         rows = []
         for sub in self.subgoal_audits:
@@ -196,7 +196,7 @@ class AuditReport:
                         "label": sub.labels[k],
                         "harm_share": sub.harm_share[k] if sub.harm_share else None,
                         "detour": sub.detour[k] if sub.detour else None,
-                        "verdict": sub.verdict,
+                        "finding": sub.finding,
                     }
                 )
         return rows

@@ -1,4 +1,4 @@
-"""The verdict rule of the subgoal audit: per seed, then over seeds with a confidence.
+"""The audit rule of the subgoal audit: per seed, then over seeds with a confidence.
 
 Per seed, a subgoal I_i is judged from two measurements (``docs/audit.md``):
 
@@ -9,14 +9,14 @@ Per seed, a subgoal I_i is judged from two measurements (``docs/audit.md``):
 - whether it *helps*: without it (leave-one-out) the greedy path becomes optimal later than
   with it (episodes to the optimal path, a path never found counting as horizon + 1).
 
-The seed's verdict: ``helpful`` if it helps; else ``harmful`` if d_i decayed; else
+The seed's finding: ``helpful`` if it helps; else ``harmful`` if d_i decayed; else
 ``redundant-but-harmless``. With ``evidence="share"`` the harm test reads the harm share of
 (E-3.1) instead of d_i, and comes first: ``harmful`` if the share reaches the threshold; else
 ``helpful`` if it helps; else ``redundant-but-harmless``.
 
 Over seeds (:func:`combine`): ``harmful`` if more than half of the seeds say so; else
 ``helpful`` if more seeds say helpful than redundant-but-harmless; else
-``redundant-but-harmless``. The confidence: the fraction of seeds that agree (with the verdict,
+``redundant-but-harmless``. The confidence: the fraction of seeds that agree (with the finding,
 and with the answer to "harmful or not"), each with a bootstrap interval over the seeds.
 """
 
@@ -41,13 +41,13 @@ from subgoal_rl.trials.bootstrap import (
 )
 from subgoal_rl.validate import FloatArray
 
-AuditVerdict = Literal["harmful", "redundant-but-harmless", "helpful"]
-VERDICTS: tuple[AuditVerdict, ...] = ("harmful", "redundant-but-harmless", "helpful")
-"""The verdicts."""
+Finding = Literal["harmful", "redundant-but-harmless", "helpful"]
+FINDINGS: tuple[Finding, ...] = ("harmful", "redundant-but-harmless", "helpful")
+"""The findings."""
 
 Evidence = Literal["combined", "d", "share"]
 EVIDENCE: tuple[Evidence, ...] = ("combined", "d", "share")
-"""What the rule reads: every measurement together (the default, :func:`combined_verdict`),
+"""What the rule reads: every measurement together (the default, :func:`combined_finding`),
 d_i at the horizon (the paper's signal) or the harm share (E-3)."""
 
 CONFIDENCE_LEVEL = 0.95
@@ -63,7 +63,7 @@ class Thresholds:
         decayed: d_i at or below this has decayed, whatever the other subgoals.
         soft: d_i at or below this has decayed if it is also ``gap`` times below every other.
         gap: the factor between d_i and the largest d_j of the other subgoals (soft case).
-        evidence: ``"combined"`` (default: :func:`combined_verdict`), ``"d"`` (the tests
+        evidence: ``"combined"`` (default: :func:`combined_finding`), ``"d"`` (the tests
             above) or ``"share"``: the harm share of (E-3.1) against ``share``
             (``docs/audit.md``, "The harm share").
         share: a harm share at or above this is harmful.
@@ -194,7 +194,7 @@ class SeedEvidence:
 
 def judged_harmful(evidence: SeedEvidence, thresholds: Thresholds) -> bool:
     """The harm test of one seed: :func:`shared_harm` with ``evidence="share"``, else
-    :func:`decayed` (the combined rule judges a seed with :func:`combined_verdict`)."""
+    :func:`decayed` (the combined rule judges a seed with :func:`combined_finding`)."""
     if thresholds.evidence == "share":
         return shared_harm(evidence.harm_share, thresholds)
     return decayed(evidence.d, evidence.d_others, thresholds)
@@ -226,24 +226,24 @@ def off_shortest(evidence: Sequence[SeedEvidence]) -> bool:
     return 2 * longer > len(evidence)
 
 
-def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict:
-    """The verdict of one seed.
+def seed_finding(evidence: SeedEvidence, thresholds: Thresholds) -> Finding:
+    """The finding of one seed.
 
     With ``evidence="d"``: helpful if it helps, else harmful if d decayed, else redundant.
     With ``evidence="share"``: harmful if the harm share reaches ``share``, else helpful if it
     helps, else redundant (the leave-one-out test does not override the share:
     ``docs/audit.md``, "The harm share"). With ``"combined"``: what
-    :func:`combined_verdict` says of this seed alone (one seed never makes the sign test).
+    :func:`combined_finding` says of this seed alone (one seed never makes the sign test).
 
     Args:
         evidence: the seed's measurements for the subgoal.
         thresholds: the thresholds of the rule.
 
     Returns:
-        One of :data:`VERDICTS`.
+        One of :data:`FINDINGS`.
     """
     if thresholds.evidence == "combined":
-        return combined_verdict([evidence], thresholds)
+        return combined_finding([evidence], thresholds)
     harmful = judged_harmful(evidence, thresholds)
     if harmful and thresholds.evidence == "share":
         return "harmful"
@@ -252,11 +252,11 @@ def seed_verdict(evidence: SeedEvidence, thresholds: Thresholds) -> AuditVerdict
     return "harmful" if harmful else "redundant-but-harmless"
 
 
-def combine(labels: Sequence[AuditVerdict]) -> AuditVerdict:
-    """The verdict over seeds: harmful by strict majority, else helpful or redundant by count.
+def combine(labels: Sequence[Finding]) -> Finding:
+    """The finding over seeds: harmful by strict majority, else helpful or redundant by count.
 
     Args:
-        labels: one verdict per seed.
+        labels: one finding per seed.
 
     Returns:
         ``harmful`` if more than half of the labels are; else ``helpful`` if there are more
@@ -266,7 +266,7 @@ def combine(labels: Sequence[AuditVerdict]) -> AuditVerdict:
         ParameterError: no labels.
     """
     if not labels:
-        raise ParameterError("a verdict needs at least one seed")
+        raise ParameterError("a finding needs at least one seed")
     if 2 * labels.count("harmful") > len(labels):
         return "harmful"
     if labels.count("helpful") > labels.count("redundant-but-harmless"):
@@ -362,7 +362,7 @@ def votes(
         ParameterError: no seeds.
     """
     if not evidence:
-        raise ParameterError("a verdict needs at least one seed")
+        raise ParameterError("a finding needs at least one seed")
     effects = [effect(e) for e in evidence]
     neg, pos = sum(x < 0 for x in effects), sum(x > 0 for x in effects)
     effect_vote: Vote = None
@@ -389,13 +389,13 @@ def votes(
     )
 
 
-def combined_verdict(
+def combined_finding(
     evidence: Sequence[SeedEvidence],
     thresholds: Thresholds,
     *,
     counted: bool = True,
     rivals: Sequence[int] = (),
-) -> AuditVerdict:
+) -> Finding:
     """The combined rule over seeds: every measurement of the audit, the strongest first.
 
     1. harmful if removing the subgoal clearly speeds learning (``Votes.effect == "harm"``);
@@ -417,7 +417,7 @@ def combined_verdict(
         rivals: as for :func:`votes` (none: no other subgoal competes for the blame).
 
     Returns:
-        One of :data:`VERDICTS`.
+        One of :data:`FINDINGS`.
 
     Raises:
         ParameterError: no seeds.
@@ -433,19 +433,19 @@ def combined_verdict(
 
 @dataclass(frozen=True)
 class Agreement:
-    """A verdict over seeds and how sure it is.
+    """A finding over seeds and how sure it is.
 
     Attributes:
-        verdict: the verdict over seeds (:func:`combine`).
-        agree: the number of seeds whose own verdict it is.
+        finding: the finding over seeds (:func:`combine`).
+        agree: the number of seeds whose own finding it is.
         seeds: the number of seeds.
         low, high: the 95% percentile bootstrap interval of the fraction agreeing.
-        stability: the fraction of bootstrap resamples whose combined verdict is the same.
+        stability: the fraction of bootstrap resamples whose combined finding is the same.
         harm_agree: the number of seeds that give the same answer to "harmful or not".
         harm_low, harm_high: the 95% bootstrap interval of that fraction.
     """
 
-    verdict: AuditVerdict
+    finding: Finding
     agree: int
     seeds: int
     low: float
@@ -457,12 +457,12 @@ class Agreement:
 
     @property
     def fraction(self) -> float:
-        """The fraction of seeds that agree with the verdict."""
+        """The fraction of seeds that agree with the finding."""
         return self.agree / self.seeds
 
     @property
     def confident(self) -> bool:
-        """Whether the lower end of the verdict's interval is above one half."""
+        """Whether the lower end of the finding's interval is above one half."""
         return self.low > 0.5
 
     @property
@@ -476,22 +476,22 @@ def _interval(statistics: FloatArray) -> tuple[float, float]:
 
 
 def agreement(
-    labels: Sequence[AuditVerdict],
+    labels: Sequence[Finding],
     *,
     seed: int = 0,
     resamples: int = BOOTSTRAP_RESAMPLES,
-    verdict: AuditVerdict | None = None,
+    finding: Finding | None = None,
 ) -> Agreement:
-    """The verdict over seeds, with the fractions agreeing and their bootstrap intervals.
+    """The finding over seeds, with the fractions agreeing and their bootstrap intervals.
 
     The seeds are resampled with replacement ``resamples`` times by
     ``numpy.random.default_rng(seed)``; each interval is the 2.5 and 97.5 percentiles.
 
     Args:
-        labels: one verdict per seed.
+        labels: one finding per seed.
         seed: the seed of the numpy Generator that draws the resamples.
         resamples: the number of bootstrap resamples of the seeds.
-        verdict: the verdict over seeds when a rule other than :func:`combine` gave it (the
+        finding: the finding over seeds when a rule other than :func:`combine` gave it (the
             combined rule); the fractions then count the seeds agreeing with it.
 
     Returns:
@@ -500,26 +500,26 @@ def agreement(
     Raises:
         ParameterError: no labels, or resamples < 1.
     """
-    verdict = combine(labels) if verdict is None else verdict
+    finding = combine(labels) if finding is None else finding
     n = len(labels)
-    codes = np.array([VERDICTS.index(v) for v in labels])
+    codes = np.array([FINDINGS.index(v) for v in labels])
     draws = resample(codes, seed=seed, resamples=resamples)
-    harmful, redundant, helpful = ((draws == k).sum(axis=1) for k in range(len(VERDICTS)))
+    harmful, redundant, helpful = ((draws == k).sum(axis=1) for k in range(len(FINDINGS)))
     winners = np.where(2 * harmful > n, 0, np.where(helpful > redundant, 2, 1))
-    target = VERDICTS.index(verdict)
+    target = FINDINGS.index(finding)
     counts = (harmful, redundant, helpful)[target]
     low, high = _interval(counts / n)
-    harm_counts = harmful if verdict == "harmful" else n - harmful
+    harm_counts = harmful if finding == "harmful" else n - harmful
     harm_low, harm_high = _interval(harm_counts / n)
     harm_agree = labels.count("harmful")
     return Agreement(
-        verdict=verdict,
-        agree=labels.count(verdict),
+        finding=finding,
+        agree=labels.count(finding),
         seeds=n,
         low=low,
         high=high,
         stability=float(np.mean(winners == target)),
-        harm_agree=harm_agree if verdict == "harmful" else n - harm_agree,
+        harm_agree=harm_agree if finding == "harmful" else n - harm_agree,
         harm_low=harm_low,
         harm_high=harm_high,
     )

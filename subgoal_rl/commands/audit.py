@@ -1,7 +1,7 @@
 """``subgoal-rl audit``: which subgoals are harmful, redundant or helpful, with a confidence.
 
 ``subgoal-rl audit --world W --subgoals "..."`` audits one graph; ``subgoal-rl audit validate``
-audits every subgoal row of the paper's Tables 2-5 and compares the verdicts with the paper.
+audits every subgoal row of the paper's Tables 2-5 and compares the findings with the paper.
 Both print a short table and write JSON and PNG plots into ``--out``.
 """
 
@@ -49,7 +49,7 @@ def register(sub: SubParsers) -> None:
         "audit",
         help="audit the subgoals of a graph: harmful, redundant or helpful, with a confidence",
         description=(
-            "Audit a subgoal graph over seeds (mode run, the default), validate the verdict "
+            "Audit a subgoal graph over seeds (mode run, the default), validate the finding "
             "rule on the paper's Tables 2-5 (mode validate), or score every rule on the audit "
             "benchmark of generated tasks with a known answer (mode bench). The rule is in "
             "docs/audit.md. The trials of a grid world or map file (every mode) run in local "

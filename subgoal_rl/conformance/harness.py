@@ -331,7 +331,7 @@ def run(
         records: the stored cases.
         transport: sends one request line and returns the response line.
         rel_tol: the relative tolerance for floats.
-        timeout: seconds each case may take, from sending its request to its verdict (the
+        timeout: seconds each case may take, from sending its request to its judged answer (the
             transport bounds its own wait for the answer).
 
     Returns:

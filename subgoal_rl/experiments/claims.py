@@ -174,7 +174,7 @@ class _Paper:
 
 
 Measure = Callable[[Side], tuple[str, bool | None]]
-"""A two-sided claim's test: the numbers it shows and its verdict, on one side."""
+"""A two-sided claim's test: the numbers it shows and whether it holds, on one side."""
 
 
 @dataclass(frozen=True)
@@ -695,8 +695,8 @@ def check_claims(results: Results) -> list[Claim]:
     return [c for c in (check(results) for check in CHECKS) if c is not None]
 
 
-def _verdict(holds: bool | None) -> str:
-    """The paper-side verdict as a bracketed note ('' where the paper gives no numbers)."""
+def _paper_outcome(holds: bool | None) -> str:
+    """Whether the claim holds on the paper's numbers, as a note ('': the paper gives none)."""
     if holds is None:
         return ""
     return f" [{'holds' if holds else 'does not hold'} on the paper's numbers]"
@@ -729,7 +729,7 @@ def _seed_notes(counts: Mapping[str, int]) -> list[str]:
     lines = []
     if fewest < FULL_SEEDS:
         lines.append(
-            f"({'as few as ' if differ else ''}{fewest} seeds a row: a smoke run, whose verdicts "
+            f"({'as few as ' if differ else ''}{fewest} seeds a row: a smoke run, whose outcomes "
             f"can change with more seeds; the full run is `subgoal-rl reproduce all --seeds "
             f"{FULL_SEEDS}`, discussed in docs/reproduction.md)"
         )
@@ -758,8 +758,8 @@ def render_claims(
             table whose counts differ, each claim gets a line with its tables' seeds.
 
     Returns:
-        The text: per claim, the verdict, the quote with its section, the test, and the
-        paper's and our numbers (with the same test's verdict on the paper's numbers).
+        The text: per claim, whether it holds, the quote with its section, the test, and the
+        paper's and our numbers (with the same test's outcome on the paper's numbers).
     """
     counts = {"": seeds} if isinstance(seeds, int) else dict(seeds or {})
     lines = ["Claims of the paper (Sections 2-3)", *_seed_notes(counts)]
@@ -768,7 +768,7 @@ def render_claims(
         lines.append(f"[{'holds' if c.holds else 'DOES NOT HOLD'}] {c.id} (Section {c.section})")
         lines.append(f'    paper says: "{c.quote}"')
         lines.append(f"    tested as:  {c.operationalisation}")
-        lines.append(f"    paper:      {c.paper}{_verdict(c.paper_holds)}")
+        lines.append(f"    paper:      {c.paper}{_paper_outcome(c.paper_holds)}")
         lines.append(f"    ours:       {c.ours}")
         if differ and tables is not None:
             seeds_of = ", ".join(f"{t} {counts[t]}" for t in tables.get(c.id, ()))

@@ -45,7 +45,7 @@ def resample(
     (the same draws as ``default_rng(seed).choice(values, (resamples, n))``).
 
     Args:
-        values: a 1-D array of n >= 1 values (any dtype: floats, or the codes of verdicts).
+        values: a 1-D array of n >= 1 values (any dtype: floats, or the codes of findings).
         seed: the seed of the numpy Generator.
         resamples: the number of resamples, >= 1.
 
