@@ -2,7 +2,7 @@
 
 Each split holds generated tasks (:mod:`subgoal_rl.audit.tasks`, one per family and generator
 seed) and the subgoal rows of the paper's Tables 2-5 on the built-in worlds; every subgoal of
-every graph is audited with the split's trial seeds at each horizon, and its verdict under each
+every graph is audited with the split's trial seeds at each horizon, and its finding under each
 rule compared with the ground truth of :mod:`subgoal_rl.audit.truth` (wrong: on no shortest
 path, so "harmful" is right; otherwise "harmful" is a false alarm). The calibration split and
 the test split differ in both the generator seeds and the trial seeds (:data:`SPLITS`).
@@ -53,7 +53,7 @@ class Split:
     """A part of the benchmark: which generated tasks, and which trial seeds.
 
     Attributes:
-        name: ``calibration``, ``test-1``, ``test``, ``test-2`` or ``test-3``.
+        name: ``calibration``, ``test-1``, ``test``, ``test-2``, ``test-3`` or ``test-4``.
         task_seeds: the generator seeds (one task per family and seed).
         trial_seeds: the seeds of the learning trials of every audit.
     """
@@ -69,6 +69,7 @@ SPLITS: dict[str, Split] = {
     "test": Split("test", tuple(range(2000, 2005)), tuple(range(200, 210))),
     "test-2": Split("test-2", tuple(range(3200, 3205)), tuple(range(300, 310))),
     "test-3": Split("test-3", tuple(range(4303, 4308)), tuple(range(400, 410))),
+    "test-4": Split("test-4", tuple(range(5400, 5405)), tuple(range(500, 510))),
 }
 """The splits (``docs/audit.md``, "The audit benchmark"): the rule is chosen on ``calibration``;
 ``test-1`` was first run with the rule's first version and ``test`` with its second, and both
@@ -248,8 +249,8 @@ class Scored:
         wrong: the ground truth: on no shortest path (``harmful`` is the right answer).
         detour: its detour in steps (inf: the key cannot be picked up on the way).
         harmful: per rule of :data:`RULES`, whether the rule called it harmful.
-        verdict: the combined rule's verdict.
-        confidence: the combined verdict's confidence bin (:func:`confidence_bin`).
+        finding: the combined rule's finding.
+        confidence: the combined finding's confidence bin (:func:`confidence_bin`).
     """
 
     task: str
@@ -260,7 +261,7 @@ class Scored:
     wrong: bool
     detour: float
     harmful: Mapping[str, bool]
-    verdict: str
+    finding: str
     confidence: str
 
     @property
@@ -270,7 +271,7 @@ class Scored:
 
 
 CONFIDENCE_BINS: tuple[str, ...] = ("confident", "evidence disagrees", "seeds split")
-"""The confidence bins of a verdict, from the surest."""
+"""The confidence bins of a finding, from the surest."""
 
 
 def confidence_bin(audit: SubgoalAudit) -> str:
@@ -288,7 +289,7 @@ def score(audited: Sequence[Audited]) -> list[Scored]:
         combined = a.reports["combined"]
         for k, audit in enumerate(combined.subgoal_audits):
             harmful = {
-                rule: rule != "never" and a.reports[rule].subgoal_audits[k].verdict == "harmful"
+                rule: rule != "never" and a.reports[rule].subgoal_audits[k].finding == "harmful"
                 for rule in RULES
             }
             truth = a.truth[audit.name]
@@ -302,7 +303,7 @@ def score(audited: Sequence[Audited]) -> list[Scored]:
                     truth.wrong,
                     truth.detour,
                     harmful,
-                    audit.verdict,
+                    audit.finding,
                     confidence_bin(audit),
                 )
             )
@@ -353,7 +354,7 @@ def rate_table(items: Sequence[Scored], horizon: int) -> list[str]:
 
 
 def reliability_table(items: Sequence[Scored]) -> list[str]:
-    """The Markdown table of the combined rule's verdicts right, per horizon and confidence."""
+    """The Markdown table of the combined rule's findings right, per horizon and confidence."""
     horizons = sorted({s.horizon for s in items})
     lines = ["| horizon | " + " | ".join(CONFIDENCE_BINS) + " |", "|---" * 4 + "|"]
     for h in horizons:
@@ -370,7 +371,7 @@ def misses(items: Sequence[Scored], horizon: int) -> list[str]:
     return [
         f"- {s.task} `{s.graph}` {s.subgoal}: "
         + (
-            f"wrong (detour {s.detour:g}), called {s.verdict}"
+            f"wrong (detour {s.detour:g}), called {s.finding}"
             if s.wrong
             else "correct, called harmful"
         )
@@ -392,7 +393,7 @@ def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
     ]
     for h in sorted({s.horizon for s in items}):
         lines += ["", f"### Horizon {h}", "", *rate_table(items, h)]
-    lines += ["", "### Reliability of the combined verdict", "", *reliability_table(items)]
+    lines += ["", "### Reliability of the combined finding", "", *reliability_table(items)]
     for h in sorted({s.horizon for s in items}):
         wrong = misses(items, h)
         lines += ["", f"Wrong answers of the combined rule at horizon {h}: {len(wrong)}", ""]
