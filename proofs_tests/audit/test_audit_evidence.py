@@ -257,20 +257,25 @@ def test_a_single_seed_and_a_single_subgoal() -> None:
     [("combined", True), ("combined", False), ("d", True), ("d", False), ("share", True)],
 )
 def test_each_subgoal_is_judged_by_the_rule_on_its_seed_evidence(kind: str, counts: bool) -> None:
-    """labels, votes (with the rivals), agreement, d_finding and the bootstrap intervals are
-    the rule's functions on the seed evidence of the tables, with the bootstrap seed and
-    resamples given; the combined rule's own finding (over the seeds) is the agreement's."""
+    """labels, votes (with the rivals and the others' walks), agreement, d_finding and the
+    bootstrap intervals are the rule's functions on the seed evidence of the tables, with the
+    bootstrap seed and resamples given; the combined rule's own finding (over the seeds) is the
+    agreement's."""
     thresholds = Thresholds(evidence=kind)  # type: ignore[arg-type]
     report = _report(thresholds=thresholds, bootstrap_seed=3, resamples=40, counts=counts)
     graph = [_evidence(i, counts=counts) for i in range(3)]
     for i, sub in enumerate(report.subgoal_audits):
         seeds = graph[i]
-        rivals = evidence.rivals(graph, i)
+        siblings = {
+            "counted": counts,
+            "rivals": evidence.rivals(graph, i),
+            "others_on_shortest": evidence.others_on_shortest(graph, i),
+        }
         labels = tuple(rule.seed_finding(e, thresholds) for e in seeds)
         assert sub.labels == labels
-        assert sub.votes == rule.votes(seeds, thresholds, counted=counts, rivals=rivals)
+        assert sub.votes == rule.votes(seeds, thresholds, **siblings)  # type: ignore[arg-type]
         finding = (
-            rule.combined_finding(seeds, thresholds, counted=counts, rivals=rivals)
+            rule.combined_finding(seeds, thresholds, **siblings)  # type: ignore[arg-type]
             if kind == "combined"
             else None
         )
@@ -520,3 +525,27 @@ def test_full_trials_is_frozen() -> None:
     full = FullTrials.of([_full(0)], H, 3)
     with pytest.raises(dataclasses.FrozenInstanceError):
         full.horizon = 1  # type: ignore[misc]
+
+
+def test_the_excess_vote_reads_the_other_subgoals_walks() -> None:
+    """assemble passes each subgoal the others' walks (evidence.others_on_shortest): with a
+    shortest path of 12 steps, a's and b's walks (12) are on one and c's (15 to 17) is not;
+    c's removal changes no seed's optimal episode, so its excess vote says harm and c is
+    harmful. With the table's own walks (a's the long one, b's and c's 12 against 11) no
+    other subgoal is on a shortest path and c is not harmful."""
+    base = _trials()
+
+    def outcome(request: TrialRequest) -> Any:
+        o = base(request)
+        if request.until_optimal:
+            return o
+        seed = request.config.seed
+        walks = (FINAL_LENGTH, None if seed == 1 else FINAL_LENGTH, 15 + seed)
+        return dataclasses.replace(o, walks=walks, optimal_length=FINAL_LENGTH)
+
+    moved = assemble(_plan(), outcome)
+    assert [s.votes.excess for s in moved.subgoal_audits] == [None, None, "harm"]
+    assert moved.subgoal("c").finding == "harmful"
+    plain = _report()
+    assert [s.votes.excess for s in plain.subgoal_audits] == [None, None, None]
+    assert plain.subgoal("c").finding != "harmful"

@@ -43,6 +43,13 @@ def seed_evidence(draw: st.DrawFn) -> SeedEvidence:
 
 evidence_lists = st.lists(seed_evidence(), min_size=1, max_size=12)
 rival_counts = st.lists(st.integers(0, 12), max_size=2)
+contexts = st.one_of(
+    st.tuples(rival_counts, st.sampled_from([None, False])),
+    st.just(([], True)),
+)
+"""What the other subgoals of a graph say, as :func:`evidence.rivals` and
+:func:`evidence.others_on_shortest` can give it: rivals are off a shortest path, so when every
+other subgoal is on one there is no rival."""
 
 
 @given(st.lists(seed_evidence(), min_size=5, max_size=12))
@@ -59,12 +66,13 @@ def test_a_subgoal_whose_removal_speeds_learning_in_every_seed_is_harmful(
     evidence_lists,
     st.integers(0, 11),
     st.sampled_from(["d", "share", "detour", "effect", "excess", "walked"]),
-    rival_counts,
+    contexts,
 )
 def test_more_harm_evidence_never_makes_the_finding_milder(
-    seeds: list[SeedEvidence], k: int, kind: str, rivals: list[int]
+    seeds: list[SeedEvidence], k: int, kind: str, context: tuple[list[int], bool | None]
 ) -> None:
-    before = rule.combined_finding(seeds, COMBINED, rivals=rivals)
+    rivals, on_paths = context
+    before = rule.combined_finding(seeds, COMBINED, rivals=rivals, others_on_shortest=on_paths)
     e = seeds[k % len(seeds)]
     if kind == "d":
         worse = replace(e, d=e.d / 1e6)
@@ -79,7 +87,10 @@ def test_more_harm_evidence_never_makes_the_finding_milder(
     else:
         worse = replace(e, without_optimal=1, with_optimal=e.with_optimal or HORIZON)
     after = rule.combined_finding(
-        [*seeds[: k % len(seeds)], worse, *seeds[k % len(seeds) + 1 :]], COMBINED, rivals=rivals
+        [*seeds[: k % len(seeds)], worse, *seeds[k % len(seeds) + 1 :]],
+        COMBINED,
+        rivals=rivals,
+        others_on_shortest=on_paths,
     )
     assert SEVERITY[after] >= SEVERITY[before]
 
@@ -165,6 +176,8 @@ def test_votes_that_contradict_each_other_disagree() -> None:
     assert not rule.Votes("harm", "harm", None, "harm", False).disagree
     assert not rule.Votes(None, None, None, "clear", False).disagree
     assert rule.Votes(None, None, None, "clear", False, blame="harm").disagree
+    assert rule.Votes(None, "clear", None, None, True, excess="harm").disagree
+    assert not rule.Votes(None, None, None, None, True, excess="harm").disagree
     assert not rule.Votes(None, None, None, None, False, blame="harm").disagree
 
 
@@ -424,10 +437,11 @@ def test_the_combined_finding_takes_the_documented_steps(
     seeds: list[SeedEvidence], counted: bool, finding: str
 ) -> None:
     """docs/audit.md, "The combined rule": 1. harmful if the effect votes harm; 2. harmful if
-    the walk votes harm; 3. harmful if blamed; 4. harmful if unused in most seeds; 5. harmful
-    if no seed witnesses the subgoal and the share or d votes harm; 6. else helpful if removing
-    it delays learning in more than half of the seeds, else redundant-but-harmless. The trials
-    keep their verdict counts by default."""
+    the walk votes harm; 3. harmful if blamed; 4. harmful if unused in most seeds; 5. the
+    excess vote (its own tests below; without ``others_on_shortest`` it says nothing); 6.
+    harmful if no seed witnesses the subgoal and the share or d votes harm; 7. else helpful if
+    removing it delays learning in more than half of the seeds, else redundant-but-harmless.
+    The trials keep their verdict counts by default."""
     assert rule.combined_finding(seeds, COMBINED, counted=counted) == finding
     if counted:
         assert rule.combined_finding(seeds, COMBINED) == finding
@@ -599,3 +613,70 @@ def test_a_seed_is_unused_only_when_all_three_conditions_hold(
 ) -> None:
     assert rule.unused(seed) is unused
     assert (rule.seed_finding(seed, COMBINED) == "harmful") is unused
+
+
+# --- the excess vote: off a shortest path, and removing it changes nothing ----------------------
+
+
+@given(evidence_lists, st.sampled_from([None, False, True]))
+def test_the_excess_vote_is_harm_exactly_when_its_three_conditions_hold(
+    seeds: list[SeedEvidence], on_paths: bool | None
+) -> None:
+    """``Votes.excess`` (docs/audit.md, step 5): harm iff the walk through the subgoal is longer
+    than a shortest path in more than half of the seeds, every seed's effect is 0, and every
+    other subgoal is on a shortest path (``others_on_shortest`` True); None when that is not
+    known. When it votes harm the finding is harmful."""
+    longer = sum(e.excess is not None and e.excess > 0 for e in seeds)
+    silent = all(rule.effect(e) == 0 for e in seeds)
+    expected = "harm" if on_paths is True and 2 * longer > len(seeds) and silent else None
+    assert rule.votes(seeds, COMBINED, others_on_shortest=on_paths).excess == expected
+    assert rule.silent(seeds) is silent
+    if expected:
+        assert rule.combined_finding(seeds, COMBINED, others_on_shortest=on_paths) == "harmful"
+
+
+@given(st.lists(st.integers(-3, 3).flatmap(lambda x: st.just(_seed(x, excess=2))), min_size=1))
+def test_the_excess_vote_fires_only_on_a_silent_subgoal_of_a_lone_or_on_path_graph(
+    seeds: list[SeedEvidence],
+) -> None:
+    """The same walk, longer than a shortest path in every seed: the vote fires iff no seed's
+    effect differs from 0, and never without ``others_on_shortest`` (a seed's own finding
+    never reads it: ``seed_finding`` on a silent seed off a shortest path is not harmful)."""
+    fired = rule.votes(seeds, COMBINED, others_on_shortest=True).excess == "harm"
+    assert fired is all(rule.effect(e) == 0 for e in seeds)
+    assert rule.votes(seeds, COMBINED).excess is None
+    assert rule.votes(seeds, COMBINED, others_on_shortest=False).excess is None
+    assert rule.seed_finding(_seed(0, excess=2), COMBINED) == "redundant-but-harmless"
+
+
+def test_on_shortest_is_a_strict_majority_of_walks_no_longer_than_a_shortest_path() -> None:
+    """rule.on_shortest: excess <= 0 in more than half of the seeds; a failed or unmeasured
+    walk (excess None) is not on one, so on_shortest and off_shortest never both hold."""
+    assert rule.on_shortest([_seed(excess=0)])
+    assert rule.on_shortest([_seed(excess=-1), _seed(excess=0), _seed(excess=3)])
+    assert not rule.on_shortest([_seed(excess=None)])
+    assert not rule.on_shortest([_seed(excess=0), _seed(excess=1)])
+    assert not rule.on_shortest([_seed(excess=0), _seed(excess=None)])
+    assert not rule.on_shortest([])
+    assert rule.silent([_seed(0), _seed(0)]) and not rule.silent([_seed(0), _seed(1)])
+
+
+@given(st.lists(seed_evidence(), min_size=1, max_size=12))
+def test_on_shortest_and_off_shortest_exclude_each_other(seeds: list[SeedEvidence]) -> None:
+    assert not (rule.on_shortest(seeds) and rule.off_shortest(seeds))
+
+
+def test_others_on_shortest_reads_every_other_subgoal() -> None:
+    """evidence.others_on_shortest: on_shortest of every subgoal but i; True for one subgoal."""
+    from subgoal_rl.audit.evidence import others_on_shortest
+
+    off = [_seed(0, excess=2)] * 3
+    on = [_seed(0, excess=0)] * 3
+    failed = [_seed(0, excess=None)] * 3
+    assert others_on_shortest([off], 0)
+    assert others_on_shortest([off, on], 0) and not others_on_shortest([off, on], 1)
+    assert not others_on_shortest([off, failed], 0)
+    assert others_on_shortest([off, on, on], 0) and not others_on_shortest([on, off, on], 0)
+    assert rule.votes(off, COMBINED, others_on_shortest=others_on_shortest([off, on], 0)).excess
+    assert rule.combined_finding(off, COMBINED, others_on_shortest=True) == "harmful"
+    assert rule.combined_finding(off, COMBINED, others_on_shortest=False) != "harmful"

@@ -29,6 +29,7 @@ from subgoal_rl.audit.rule import (
     faster_without,
     log10_d,
     off_shortest,
+    on_shortest,
     seed_finding,
     votes,
 )
@@ -219,19 +220,33 @@ def rivals(evidence: Sequence[Sequence[SeedEvidence]], i: int) -> tuple[int, ...
     return tuple(faster_without(e) for k, e in enumerate(evidence) if k != i and off_shortest(e))
 
 
+def others_on_shortest(evidence: Sequence[Sequence[SeedEvidence]], i: int) -> bool:
+    """Whether :func:`~subgoal_rl.audit.rule.on_shortest` holds for every subgoal but i (True
+    for a graph of one subgoal): what the excess vote of subgoal i needs
+    (:class:`~subgoal_rl.audit.rule.Votes`).
+
+    Args:
+        evidence: each subgoal's seed evidence, in subgoal order.
+        i: the subgoal's index.
+    """
+    return all(on_shortest(e) for k, e in enumerate(evidence) if k != i)
+
+
 def _subgoal_audit(
     name: str,
     i: int,
     requests: Sequence[TrialRequest],
     without: Sequence[TrialOutcome],
-    evidence: Sequence[SeedEvidence],
-    rival: Sequence[int],
+    graph_evidence: Sequence[Sequence[SeedEvidence]],
     full: FullTrials,
     rule: Thresholds,
     bootstrap: Mapping[str, int],
 ) -> SubgoalAudit:
-    """The rule applied to subgoal i: its seed evidence, its rivals for the blame, the full
-    trials and the trials without it."""
+    """The rule applied to subgoal i: the seed evidence of every subgoal of the graph (its
+    own, and the others' for the blame and the excess vote), the full trials and the trials
+    without it."""
+    evidence = graph_evidence[i]
+    rival, on_paths = rivals(graph_evidence, i), others_on_shortest(graph_evidence, i)
     finals, horizon, counts, walks = full.finals, full.horizon, full.counts, full.walks
     n = finals.shape[1]
     others = [e.d_others for e in evidence]
@@ -240,9 +255,9 @@ def _subgoal_audit(
     paper = replace(rule, evidence="d")
     d_finding = combine([seed_finding(e, paper) for e in evidence])
     counted = counts is not None
-    tally = votes(evidence, rule, counted=counted, rivals=rival)
+    tally = votes(evidence, rule, counted=counted, rivals=rival, others_on_shortest=on_paths)
     finding = (
-        combined_finding(evidence, rule, counted=counted, rivals=rival)
+        combined_finding(evidence, rule, counted=counted, rivals=rival, others_on_shortest=on_paths)
         if rule.evidence == "combined"
         else None
     )
@@ -366,8 +381,7 @@ def assemble(
             i,
             plan.without[i],
             without[i],
-            evidence[i],
-            rivals(evidence, i),
+            evidence,
             full,
             rule,
             bootstrap,

@@ -118,6 +118,7 @@ def _doubt(audit: SubgoalAudit) -> str:
                 ("d", audit.votes.d),
                 ("blame", audit.votes.blame),
                 ("unused", audit.votes.unused),
+                ("excess", audit.votes.excess),
             )
             if vote is not None
         )
@@ -150,7 +151,9 @@ def _rule_line(report: AuditReport) -> str:
             "than a shortest path in most seeds and removing it speeds learning in more seeds "
             "than it slows it and than removing any other such subgoal, or in most seeds the "
             "path became optimal while its walk failed and removing it did not delay that "
-            "(unused), or no walk is as short "
+            "(unused), or its walk is longer than a shortest path in most seeds, removing it "
+            "changed no seed's first optimal episode and every other subgoal's walk is on a "
+            "shortest path in most seeds (excess), or no walk is as short "
             f"and most seeds have share >= {t.share:.4g} or d decayed; else helpful if it helps "
             "in most seeds, else redundant-but-harmless."
         )

@@ -226,6 +226,18 @@ def off_shortest(evidence: Sequence[SeedEvidence]) -> bool:
     return 2 * longer > len(evidence)
 
 
+def on_shortest(evidence: Sequence[SeedEvidence]) -> bool:
+    """Whether the walk through the subgoal is no longer than a shortest path in more than
+    half of the seeds (``excess <= 0``; a failed or unmeasured walk counts as not on one)."""
+    on = sum(e.excess is not None and e.excess <= 0 for e in evidence)
+    return 2 * on > len(evidence)
+
+
+def silent(evidence: Sequence[SeedEvidence]) -> bool:
+    """Whether removing the subgoal changed no seed's first optimal episode (every effect 0)."""
+    return all(effect(e) == 0 for e in evidence)
+
+
 def seed_finding(evidence: SeedEvidence, thresholds: Thresholds) -> Finding:
     """The finding of one seed.
 
@@ -318,6 +330,10 @@ class Votes:
             subgoal whose walk is longer than a shortest path (the rivals); else None.
         unused: ``harm`` if in more than half of the seeds the agent found an optimal path
             without using the subgoal (:func:`unused`); else None.
+        excess: ``harm`` if the walk through the subgoal is longer than a shortest path in more
+            than half of the seeds (:func:`off_shortest`), removing it changed no seed's first
+            optimal episode (:func:`silent`), and every other subgoal's walk is on a shortest
+            path in more than half of the seeds (:func:`on_shortest`); else None.
     """
 
     effect: Vote
@@ -327,12 +343,13 @@ class Votes:
     witnessed: bool
     blame: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
     unused: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
+    excess: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def disagree(self) -> bool:
         """Whether one piece of evidence says harmful and another not harmful."""
-        said = {self.effect, self.detour, self.share, self.d, self.blame, self.unused} - {None}
-        return len(said) > 1
+        said = {self.effect, self.detour, self.share, self.d, self.blame, self.unused, self.excess}
+        return len(said - {None}) > 1
 
 
 def _majority(flags: Sequence[bool]) -> Vote:
@@ -345,6 +362,7 @@ def votes(
     *,
     counted: bool = True,
     rivals: Sequence[int] = (),
+    others_on_shortest: bool | None = None,
 ) -> Votes:
     """Each piece of evidence's vote over the seeds (:class:`Votes`).
 
@@ -354,6 +372,8 @@ def votes(
         counted: whether the trials kept the control's verdict counts (else no share vote).
         rivals: :func:`faster_without` of each other subgoal of the graph for which
             :func:`off_shortest` holds, over the same seeds.
+        others_on_shortest: whether :func:`on_shortest` holds for every other subgoal of the
+            graph (True for a graph of one subgoal); None: not known, no excess vote.
 
     Returns:
         The votes.
@@ -386,6 +406,9 @@ def votes(
         witnessed=longer < len(known),
         blame="harm" if blamed else None,
         unused="harm" if 2 * sum(unused(e) for e in evidence) > len(evidence) else None,
+        excess="harm"
+        if others_on_shortest and off_shortest(evidence) and silent(evidence)
+        else None,
     )
 
 
@@ -395,6 +418,7 @@ def combined_finding(
     *,
     counted: bool = True,
     rivals: Sequence[int] = (),
+    others_on_shortest: bool | None = None,
 ) -> Finding:
     """The combined rule over seeds: every measurement of the audit, the strongest first.
 
@@ -406,15 +430,19 @@ def combined_finding(
        sooner in the most seeds, more than it delays it (``Votes.blame == "harm"``);
     4. harmful if in most seeds the agent found an optimal path without using it: its walk
        failed and removing it did not delay the optimal path (``Votes.unused == "harm"``);
-    5. harmful if no seed witnessed it on a path no longer than the learnt one and the share
+    5. harmful if following it is longer than a shortest path in most seeds, removing it
+       changed no seed's first optimal episode, and every other subgoal's walk is on a
+       shortest path in most seeds (``Votes.excess == "harm"``);
+    6. harmful if no seed witnessed it on a path no longer than the learnt one and the share
        or d says harmful in most seeds;
-    6. else helpful if it helps in more seeds than not, else redundant-but-harmless.
+    7. else helpful if it helps in more seeds than not, else redundant-but-harmless.
 
     Args:
         evidence: one per seed.
         thresholds: the thresholds (``share``, ``decayed``, ``soft``, ``gap``, ``level``).
         counted: whether the trials kept the control's verdict counts.
         rivals: as for :func:`votes` (none: no other subgoal competes for the blame).
+        others_on_shortest: as for :func:`votes` (None: not known, no excess vote).
 
     Returns:
         One of :data:`FINDINGS`.
@@ -422,8 +450,10 @@ def combined_finding(
     Raises:
         ParameterError: no seeds.
     """
-    v = votes(evidence, thresholds, counted=counted, rivals=rivals)
-    if "harm" in (v.effect, v.detour, v.blame, v.unused):
+    v = votes(
+        evidence, thresholds, counted=counted, rivals=rivals, others_on_shortest=others_on_shortest
+    )
+    if "harm" in (v.effect, v.detour, v.blame, v.unused, v.excess):
         return "harmful"
     if not v.witnessed and "harm" in (v.share, v.d):
         return "harmful"

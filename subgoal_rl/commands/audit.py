@@ -74,9 +74,9 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--split",
         choices=tuple(bench.SPLITS),
-        default="test-3",
-        help="mode bench: the tasks and trial seeds (default test-3, the unseen split; "
-        "docs/audit.md)",
+        default="test-4",
+        help="mode bench: the tasks and trial seeds (default test-4, fixed before the current "
+        "rule ran on it; docs/audit.md)",
     )
     p.add_argument(
         "--horizons",
