@@ -284,3 +284,38 @@ def test_what_cannot_be_tabulated_is_a_one_line_error() -> None:
         with pytest.raises(ParameterError, match=message) as caught:
             _learn(env, **kwargs)
         assert "\n" not in str(caught.value)
+
+
+_probabilities = st.one_of(
+    st.just(1.0),
+    st.just(1),
+    st.just(np.float64(1.0)),
+    st.just(True),
+    st.floats(allow_nan=True, allow_infinity=True),
+)
+
+
+@given(st.lists(st.tuples(_probabilities, st.just(0), st.just(0.0), st.just(False)), max_size=3))
+@example([(1.0, 0, 0.0, False)])
+def test_a_certain_row_of_p_is_checked_as_every_other_row(
+    row: list[tuple[Any, int, float, bool]],
+) -> None:
+    """The shortcut for a row of one outcome of probability 1.0 (tabulate._certain, which
+    skips the conversions) returns what the full check returns, and refuses what it refuses."""
+    from subgoal_rl.gym import tabulate as tab
+
+    env = _BadP(1.0)
+
+    def checked(shortcut: bool) -> Any:
+        saved = tab._certain
+        tab._certain = saved if shortcut else (lambda outcomes: False)  # type: ignore[assignment]
+        try:
+            return tab._p_row(env, 0, 0, row)
+        except ParameterError as err:
+            return str(err)
+        finally:
+            tab._certain = saved  # type: ignore[assignment]
+
+    assert checked(True) == checked(False)
+    if len(row) == 1 and type(row[0][0]) is float and row[0][0] == 1.0:
+        assert tab._certain(row)

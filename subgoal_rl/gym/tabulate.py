@@ -244,6 +244,8 @@ def _p_row(env: Env, s: Any, a: Any, outcomes: Any) -> list[float]:
     Raises:
         ParameterError: not a probability distribution (the message names the row).
     """
+    if _certain(outcomes):
+        return [1.0]
     try:
         probabilities = rng.outcome_probabilities([float(o[0]) for o in outcomes])
     except (ArrayError, TypeError, ValueError, IndexError) as err:
@@ -260,6 +262,18 @@ def _p_row(env: Env, s: Any, a: Any, outcomes: Any) -> list[float]:
             f"for state {s}, action {a} sum to {total!r}, not 1"
         )
     return probabilities
+
+
+def _certain(outcomes: Any) -> bool:
+    """Whether a row of ``P`` is one outcome of probability 1.0, a Python float (a
+    deterministic row, the common case: its check needs no conversion)."""
+    return (
+        isinstance(outcomes, list)
+        and len(outcomes) == 1
+        and isinstance(outcomes[0], tuple)
+        and type(outcomes[0][0]) is float
+        and outcomes[0][0] == 1.0
+    )
 
 
 def _env_name(env: Env) -> str:
