@@ -32,7 +32,8 @@ nav:
   - Reproduction of the paper: reproduction.md
   - Subgoal audit:
       - audit.md
-      - "Benchmark: test-3 split (unseen)": audit/bench-test-3.md
+      - "Benchmark: test-4 split (unseen)": audit/bench-test-4.md
+      - "Benchmark: test-3 split": audit/bench-test-3.md
       - "Benchmark: test-2 split": audit/bench-test-2.md
       - "Benchmark: test split": audit/bench-test.md
       - "Benchmark: test-1 split": audit/bench-test-1.md
