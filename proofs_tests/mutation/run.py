@@ -136,6 +136,7 @@ _AUDIT_EVIDENCE = [
             "test_the_excess_is_the_walk_minus_a_shortest_path_and_needs_both",
             "test_the_rivals_are_the_other_subgoals_off_the_shortest_path",
             "test_each_seeds_evidence_carries_its_walks_excess_and_detour",
+            "test_others_on_shortest_reads_every_other_subgoal",
         )
     ),
     *(
