@@ -1,6 +1,6 @@
-"""The audit benchmark's command side: seed ranges, the reports' seed headers, and the
-done-when of issue 24: on a two-room map whose second key opens nothing,
-``key2 -> key1 -> F``, the default audit calls key2 harmful.
+"""The audit benchmark's command side: seed ranges, the reports' seed headers, the done-when
+of issue 24 (on a two-room map whose second key opens nothing, ``key2 -> key1 -> F``, the
+default audit calls key2 harmful), and the family ``gym`` of the Gymnasium problems.
 """
 
 from __future__ import annotations
@@ -89,4 +89,105 @@ def test_the_step_cost_rows_are_the_paper_rows_on_the_cost_maps_with_their_truth
         parsed = SubgoalGraph.parse(graph)
         plain = truth.graph_truth(load_world(world), parsed)
         assert truth.graph_truth(load_world(f"{world}-cost"), parsed) == plain
-    assert bench.FAMILY_ORDER[-2:] == (bench.PAPER, bench.STEP_COST)
+    assert bench.FAMILY_ORDER[-3:] == (bench.PAPER, bench.STEP_COST, bench.GYM)
+
+
+# --- the family gym ----------------------------------------------------------------------------
+
+
+def test_a_named_truth_is_wrong_exactly_for_the_listed_names_and_its_detour_is_unknown() -> None:
+    import math
+
+    from subgoal_rl.graph import SubgoalGraph
+
+    graph = SubgoalGraph.parse("corner -> key -> door -> F")
+    named = truth.named_truth(graph, ("corner",))
+    assert list(named) == ["corner", "key", "door"]
+    assert [t.wrong for t in named.values()] == [True, False, False]
+    assert all(math.isnan(t.detour) for t in named.values())
+
+
+def test_the_gym_units_are_the_structures_of_the_deterministic_problems_with_their_truth() -> None:
+    pytest.importorskip("gymnasium")
+    pytest.importorskip("minigrid")
+    from subgoal_rl.audit import bench
+    from subgoal_rl.gym.problems import PROBLEMS
+
+    assert bench.GYM_PROBLEMS == ("taxi", "doorkey5", "doorkey6")
+    units = bench.gym_units()
+    assert len(units) == 9
+    for name in bench.GYM_PROBLEMS:
+        problem = PROBLEMS[name]()
+        assert not problem.stochastic and problem.wrong
+        mine = [(graph, wrong) for task, p, graph, wrong in units if p == name]
+        assert mine == [(graph, problem.wrong) for graph in problem.structures.values()]
+        assert all(task == name for task, p, _, _ in units if p == name)
+    assert PROBLEMS["taxi"]().wrong == ("depot",)
+    assert PROBLEMS["doorkey5"]().wrong == PROBLEMS["doorkey6"]().wrong == ("corner",)
+
+
+def test_an_unknown_detour_is_said_in_the_misses_and_is_null_in_the_json() -> None:
+    import math
+
+    from subgoal_rl.audit import bench
+    from subgoal_rl.trials import store
+
+    never = dict.fromkeys(bench.RULES, False)
+    item = bench.Scored("taxi", bench.GYM, "depot -> F", "depot", 5, True, math.nan, never,
+                        "redundant-but-harmless", "confident")  # fmt: skip
+    assert bench.misses([item], 5) == [
+        "- taxi `depot -> F` depot: wrong (detour unknown), called redundant-but-harmless "
+        "(confident)"
+    ]
+    data = bench.to_json([item], bench.SPLITS["test-4"])
+    assert data["items"][0]["detour"] is None
+    store.json_bytes(data)  # no NaN: strict JSON
+    known = bench.Scored("t", bench.PAPER, "key1 -> F", "key1", 5, True, 4.0, never, "helpful",
+                         "confident")  # fmt: skip
+    assert "wrong (detour 4), called helpful" in bench.misses([known], 5)[0]
+
+
+def test_audit_bench_gym_adds_the_gym_family_and_only_with_the_option(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from subgoal_rl.audit import bench
+
+    from ..reliability.test_reliability import run_cli
+
+    calls: list[tuple[bench.Split, tuple[int, ...], int | None]] = []
+
+    def fake_gym(split: bench.Split, **kw: object) -> list[bench.Audited]:
+        calls.append((split, tuple(kw["horizons"]), kw["workers"]))  # type: ignore[arg-type]
+        return []
+
+    monkeypatch.setattr(bench, "run_split", lambda *a, **kw: [])
+    monkeypatch.setattr(bench, "run_gym", fake_gym)
+    argv = ("audit", "bench", "--horizons", "7", "--jobs", "1")
+    assert run_cli(*argv, "--out", str(tmp_path / "plain"))[0] == 0
+    assert calls == []
+    assert run_cli(*argv, "--gym", "--out", str(tmp_path / "gym"))[0] == 0
+    assert calls == [(bench.SPLITS["test-4"], (7,), 1)]
+    head = (tmp_path / "gym" / "bench.md").read_text(encoding="utf-8").splitlines()[0]
+    assert head.endswith("command: `subgoal-rl audit bench --split test-4 --horizons 7 --gym`.")
+    plain = (tmp_path / "plain" / "bench.md").read_text(encoding="utf-8")
+    assert "--gym" not in plain
+
+
+@pytest.mark.slow
+def test_the_gym_family_audits_every_structure_against_its_named_truth() -> None:
+    pytest.importorskip("gymnasium")
+    pytest.importorskip("minigrid")
+    from dataclasses import replace
+
+    from subgoal_rl.audit import bench
+
+    split = replace(bench.SPLITS["test-4"], trial_seeds=(500,))
+    audited = bench.run_gym(split, horizons=(3,), workers=1, resamples=50)
+    assert [(a.task, a.graph) for a in audited] == [(t, g) for t, _, g, _ in bench.gym_units()]
+    items = bench.score(audited)
+    assert len(items) == 3 * (2 + 1 + 3)
+    assert {s.family for s in items} == {bench.GYM}
+    assert {s.subgoal for s in items if s.wrong} == {"depot", "corner"}
+    assert sum(s.wrong for s in items) == 6
+    text = bench.markdown(items, split, "c")
+    assert "| gym | " in text and "| paper | " not in text

@@ -1774,6 +1774,12 @@ AUDIT_CASES = [
         (*AUDIT, "--seeds", "1", "--out", ""),
         f"{ERR}--out must name a folder, got ''",
     ),
+    CliCase(
+        "cli-audit-gym-not-bench",
+        (*AUDIT, "--seeds", "1", "--gym"),
+        f"{ERR}--gym adds the Gymnasium problems to the mode bench only",
+        note="(the mode run audits one graph; `--problem` audits one of a Gymnasium problem)",
+    ),
 ]
 BENCH_CASES = [
     CliCase(

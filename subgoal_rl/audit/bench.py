@@ -6,6 +6,10 @@ every graph is audited with the split's trial seeds at each horizon, and its fin
 rule compared with the ground truth of :mod:`subgoal_rl.audit.truth` (wrong: on no shortest
 path, so "harmful" is right; otherwise "harmful" is a false alarm). The calibration split and
 the test split differ in both the generator seeds and the trial seeds (:data:`SPLITS`).
+
+The family :data:`GYM` (:func:`run_gym`, extra ``gym`` with Minigrid) adds the structures of the
+deterministic Gymnasium problems :data:`GYM_PROBLEMS`, audited with the split's trial seeds;
+their truth is the problem's list of wrong subgoals (:func:`~subgoal_rl.audit.truth.named_truth`).
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ from subgoal_rl.audit.plan import AuditPlan, plan_audit
 from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import EVIDENCE, Thresholds
 from subgoal_rl.audit.tasks import FAMILIES, Task, generate_split
-from subgoal_rl.audit.trials import Distinct, TrialOutcome, TrialRequest
-from subgoal_rl.audit.truth import KeyTruth, graph_truth
+from subgoal_rl.audit.trials import Distinct, TrialOutcome, TrialRequest, execute
+from subgoal_rl.audit.truth import Truth, graph_truth, named_truth
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5
@@ -42,6 +46,14 @@ PAPER = "paper"
 STEP_COST = "step-cost"
 """The family name of the Tables 2-5 rows on the worlds with a step cost (``gw2-cost`` ...:
 the same maps with ``!cost 0.01``, so the same shortest paths and the same truth)."""
+
+GYM = "gym"
+"""The family name of the structures of the Gymnasium problems :data:`GYM_PROBLEMS`."""
+
+GYM_PROBLEMS: tuple[str, ...] = ("taxi", "doorkey5", "doorkey6")
+"""The problems of the family :data:`GYM` (:data:`subgoal_rl.gym.problems.PROBLEMS`): the
+deterministic ones with a wrong subgoal. FrozenLake 8x8 is left out: stochastic, each of its
+trials runs the whole horizon on the adapter (``docs/audit.md``)."""
 
 RULES: tuple[str, ...] = (*EVIDENCE, "never")
 """The rules scored: the audit's evidences (:data:`subgoal_rl.audit.rule.EVIDENCE`) and the
@@ -83,8 +95,9 @@ class Audited:
 
     Attributes:
         task: the task's name (``table2``... for the paper's rows).
-        family: the task's family, :data:`PAPER` or :data:`STEP_COST`.
-        world: the world's name or map path.
+        family: the task's family (a generated one, :data:`PAPER`, :data:`STEP_COST` or
+            :data:`GYM`).
+        world: the world's name or map path, or the Gymnasium problem's name.
         graph: the graph text.
         horizon: the horizon.
         truth: the ground truth of each subgoal, by name.
@@ -96,7 +109,7 @@ class Audited:
     world: str
     graph: str
     horizon: int
-    truth: Mapping[str, KeyTruth]
+    truth: Mapping[str, Truth]
     reports: Mapping[str, AuditReport]
 
 
@@ -197,9 +210,22 @@ def run_split(
     keyed = [(u, h) for u in units for h in horizons]
     plans = [plan_audit(u.world, u.graph, split.trial_seeds, h, config) for u, h in keyed]
     lookups = _run_plans(plans, engine, workers, cache, progress, backend)
-    truths = {u.world: load_world(u.world) for u in units}
+    worlds = {u.world: load_world(u.world) for u in units}
+    truths = [graph_truth(worlds[plan.world], plan.graph) for plan in plans]
+    return _audited(keyed, plans, lookups, truths, bootstrap_seed, resamples)
+
+
+def _audited(
+    keyed: Sequence[tuple[_Unit, int]],
+    plans: Sequence[AuditPlan],
+    lookups: Sequence[Callable[[TrialRequest], TrialOutcome]],
+    truths: Sequence[Mapping[str, Truth]],
+    bootstrap_seed: int,
+    resamples: int,
+) -> list[Audited]:
+    """Apply every rule of :data:`EVIDENCE` to each plan's trials, beside its truth."""
     out = []
-    for (unit, horizon), plan, lookup in zip(keyed, plans, lookups, strict=True):
+    for (unit, horizon), plan, lookup, truth in zip(keyed, plans, lookups, truths, strict=True):
         reports: dict[str, AuditReport] = {
             rule: assemble(
                 plan,
@@ -210,9 +236,69 @@ def run_split(
             )
             for rule in EVIDENCE
         }
-        truth = graph_truth(truths[unit.world], plan.graph)
         out.append(Audited(unit.task, unit.family, unit.world, unit.graph, horizon, truth, reports))
     return out
+
+
+def gym_units() -> list[tuple[str, str, str, tuple[str, ...]]]:
+    """(task, problem, graph, wrong subgoals) of every structure of :data:`GYM_PROBLEMS`.
+
+    Raises:
+        ImportError: Gymnasium or Minigrid is not installed (extra ``gym``).
+    """
+    from subgoal_rl.gym.problems import PROBLEMS
+
+    out = []
+    for name in GYM_PROBLEMS:
+        problem = PROBLEMS[name]()
+        out += [(name, name, graph, problem.wrong) for graph in problem.structures.values()]
+    return out
+
+
+def run_gym(
+    split: Split,
+    *,
+    horizons: Sequence[int] = HORIZONS,
+    config: LearnConfig | None = None,
+    workers: int | None = None,
+    bootstrap_seed: int = 0,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+) -> list[Audited]:
+    """Audit every structure of :data:`GYM_PROBLEMS` at every horizon (family :data:`GYM`).
+
+    The trials of a problem run in one pool of
+    :func:`~subgoal_rl.audit.gym_trials.problem_trials`, each distinct trial once (they are
+    not cached: the result cache holds trials of a map).
+
+    Args:
+        split: its trial seeds are those of every audit.
+        horizons: the horizons.
+        config: the base parameters (default: the paper's).
+        workers: worker processes (default: all cores; 1 runs in this process).
+        bootstrap_seed, resamples: the bootstrap of every audit.
+
+    Returns:
+        One :class:`Audited` per (graph, horizon), in unit-major order.
+
+    Raises:
+        ImportError: Gymnasium or Minigrid is not installed (extra ``gym``).
+    """
+    from subgoal_rl.audit.gym_trials import problem_trials
+
+    units = gym_units()
+    keyed = [(_Unit(task, GYM, name, graph), h) for task, name, graph, _ in units for h in horizons]
+    plans = [plan_audit(u.world, u.graph, split.trial_seeds, h, config) for u, h in keyed]
+    by_problem = {
+        name: execute(
+            [r for p in plans if p.world == name for r in p.requests()],
+            problem_trials(name, workers),
+        )
+        for name in GYM_PROBLEMS
+    }
+    wrong = {name: w for _, name, _, w in units}
+    truths = [named_truth(plan.graph, wrong[plan.world]) for plan in plans]
+    lookups = [by_problem[plan.world] for plan in plans]
+    return _audited(keyed, plans, lookups, truths, bootstrap_seed, resamples)
 
 
 def wilson(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[float, float]:
@@ -235,9 +321,9 @@ def wilson(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[f
     return max(0.0, (centre - half) / scale), min(1.0, (centre + half) / scale)
 
 
-FAMILY_ORDER: tuple[str, ...] = (*FAMILIES, PAPER, STEP_COST)
+FAMILY_ORDER: tuple[str, ...] = (*FAMILIES, PAPER, STEP_COST, GYM)
 """The families in report order: the generated ones, then the paper's rows, then those rows
-with a step cost."""
+with a step cost, then the Gymnasium problems."""
 
 
 @dataclass(frozen=True)
@@ -247,7 +333,8 @@ class Scored:
     Attributes:
         task, family, graph, subgoal, horizon: where it comes from.
         wrong: the ground truth: on no shortest path (``harmful`` is the right answer).
-        detour: its detour in steps (inf: the key cannot be picked up on the way).
+        detour: its detour in steps (inf: the key cannot be picked up on the way; nan:
+            unknown, as for the family :data:`GYM`).
         harmful: per rule of :data:`RULES`, whether the rule called it harmful.
         finding: the combined rule's finding.
         confidence: the combined finding's confidence bin (:func:`confidence_bin`).
@@ -366,12 +453,17 @@ def reliability_table(items: Sequence[Scored]) -> list[str]:
     return lines
 
 
+def _detour_text(detour: float) -> str:
+    """A detour in steps (``inf`` for no path through it), or ``unknown`` for nan."""
+    return "unknown" if math.isnan(detour) else f"{detour:g}"
+
+
 def misses(items: Sequence[Scored], horizon: int) -> list[str]:
     """The combined rule's wrong answers at a horizon, one line each."""
     return [
         f"- {s.task} `{s.graph}` {s.subgoal}: "
         + (
-            f"wrong (detour {s.detour:g}), called {s.finding}"
+            f"wrong (detour {_detour_text(s.detour)}), called {s.finding}"
             if s.wrong
             else "correct, called harmful"
         )
@@ -402,12 +494,21 @@ def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
 
 
 def to_json(items: Sequence[Scored], split: Split) -> dict[str, Any]:
-    """The benchmark's items as JSON: the split and one record per scored subgoal."""
+    """The benchmark's items as JSON: the split and one record per scored subgoal (an unknown
+    detour is null)."""
     return {
         "split": {
             "name": split.name,
             "task_seeds": list(split.task_seeds),
             "trial_seeds": list(split.trial_seeds),
         },
-        "items": [records.to_json(s) for s in items],
+        "items": [_item_json(s) for s in items],
     }
+
+
+def _item_json(item: Scored) -> dict[str, Any]:
+    """A scored subgoal as JSON; an unknown detour (nan, which JSON lacks) is null."""
+    data: dict[str, Any] = records.to_json(item)
+    if math.isnan(item.detour):
+        data["detour"] = None
+    return data

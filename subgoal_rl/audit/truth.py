@@ -14,14 +14,18 @@ A subgoal is **wrong** (the audit should call it harmful) exactly when it lies o
 path: the agent that follows it walks at least one step more than it needs. The order of the
 subgoal graph is not read: the truth is a property of the subgoal and the world
 (``docs/audit.md``, "The audit benchmark").
+
+A subgoal of a Gymnasium problem (:mod:`subgoal_rl.gym.problems`) has no map to search: its
+truth is :class:`NamedTruth`, wrong exactly when the problem lists it as wrong, detour unknown.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Collection
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 
@@ -61,6 +65,36 @@ class KeyTruth:
     def wrong(self) -> bool:
         """Whether the subgoal lies on no shortest path (the audit should say harmful)."""
         return self.on_paths == "none"
+
+
+class Truth(Protocol):
+    """What the benchmark reads of a subgoal's ground truth."""
+
+    @property
+    def wrong(self) -> bool:
+        """Whether the subgoal lies on no shortest path."""
+
+    @property
+    def detour(self) -> float:
+        """The extra steps of following the subgoal (nan: unknown)."""
+
+
+@dataclass(frozen=True)
+class NamedTruth:
+    """The ground truth of a subgoal given by its problem, not searched on a map.
+
+    Attributes:
+        wrong: whether the problem lists the subgoal as wrong (off every shortest path).
+        detour: its detour in steps; nan, unknown.
+    """
+
+    wrong: bool
+    detour: float = math.nan
+
+
+def named_truth(graph: SubgoalGraph, wrong: Collection[str]) -> dict[str, NamedTruth]:
+    """The truth of every subgoal of a graph by name: wrong iff its name is in ``wrong``."""
+    return {name: NamedTruth(name in wrong) for name in graph.subgoals}
 
 
 def distances_from_start(dynamics: Dynamics, blocked: np.ndarray | None = None) -> np.ndarray:

@@ -83,6 +83,13 @@ def register(sub: SubParsers) -> None:
         default=",".join(str(h) for h in bench.HORIZONS),
         help="mode bench: comma-separated horizons (default 200,500,1000,2000)",
     )
+    p.add_argument(
+        "--gym",
+        action="store_true",
+        help="mode bench: also audit the structures of the Gymnasium problems taxi, doorkey5 "
+        "and doorkey6 (family gym; needs the gym extra with minigrid; their trials are not "
+        "cached; docs/audit.md)",
+    )
     p.add_argument("--out", default="audit", help="output folder (audit)")
     place = p.add_mutually_exclusive_group()
     add_jobs(place)
@@ -127,6 +134,8 @@ def _check_args(args: argparse.Namespace) -> None:
     args.seed_list = _seeds(args)
     check_counts(args, "episodes")
     check_at_least(args, 0, "bootstrap_seed")
+    if args.gym and args.mode != "bench":
+        raise ParameterError("--gym adds the Gymnasium problems to the mode bench only")
     if args.mode == "run":
         if args.world is None and args.problem is None and args.env is None:
             raise ParameterError("audit needs --world, --problem or --env (or the mode validate)")
@@ -272,12 +281,22 @@ def _bench(args: argparse.Namespace, out: Path, cache: store.ResultCache) -> Non
         bootstrap_seed=args.bootstrap_seed,
         backend=_backend(args),
     )
+    if args.gym:
+        audited += bench.run_gym(
+            split,
+            horizons=horizons,
+            config=LearnConfig(**extensions_of(args)),
+            workers=args.jobs,
+            bootstrap_seed=args.bootstrap_seed,
+        )
     items = bench.score(audited)
     command = f"subgoal-rl audit bench --split {split.name}"
     if args.seeds is not None:
         command += f" --seeds {_span(split.trial_seeds)}"
     if horizons != bench.HORIZONS:
         command += f" --horizons {args.horizons}"
+    if args.gym:
+        command += " --gym"
     text = bench.markdown(items, split, command)
     store.write_json(out / "bench.json", bench.to_json(items, split))
     store.atomic_write_text(out / "bench.md", text + "\n")
