@@ -333,8 +333,9 @@ def test_ulps_model_covers_every_case_at_the_boundaries() -> None:
 
 def test_ulps_model_finds_the_rise_of_p38() -> None:
     """The model's query can fail on binary64's own behaviour: for delta = 0.0025 (P-38) it
-    returns a counterexample, and binary64 confirms that the sum rises above d there."""
-    outcome = checks.update_d_in_units_of_ulp(0.0025)(60.0)
+    returns a counterexample, and binary64 confirms that the sum rises above d there. It
+    takes about 2 s alone; the budget is wide because a loaded machine once ran out of 60 s."""
+    outcome = checks.update_d_in_units_of_ulp(0.0025)(300.0)
     assert outcome.status == "refuted", outcome
     d = math.ldexp(int(outcome.witness["M"]), -52)
     dc = float(Fraction(outcome.witness["d_circ"]) * Fraction(2) ** -52)
