@@ -549,3 +549,29 @@ def test_the_excess_vote_reads_the_other_subgoals_walks() -> None:
     plain = _report()
     assert [s.votes.excess for s in plain.subgoal_audits] == [None, None, None]
     assert plain.subgoal("c").finding != "harmful"
+
+
+def test_a_report_without_any_optimal_trial_is_not_confident_and_says_why() -> None:
+    """docs/audit.md, "Confidence": when no trial of any seed, with the subgoal or without
+    it, found an optimal path, every finding is not confident, binned ``no optimal path`` by
+    the benchmark, and the table says so; one optimal trial anywhere clears it."""
+    from subgoal_rl.audit import bench, render
+
+    trials = _trials()
+
+    def never(request: TrialRequest) -> Outcome:
+        return dataclasses.replace(trials(request), first_optimal=None)
+
+    plain = _report().subgoal_audits
+    assert not any(s.votes.no_optimal_path for s in plain)
+    for audit in assemble(_plan(SEEDS), never).subgoal_audits:
+        assert audit.votes.no_optimal_path and not audit.confident
+        assert bench.confidence_bin(audit) == "no optimal path"
+        assert "no trial found an optimal path" in render._doubt(audit)
+    c = plain[2]  # c: unanimous seeds, the votes agree
+    assert c.confident and bench.confidence_bin(c) == "confident" and render._doubt(c) == ""
+    flagged = dataclasses.replace(c, votes=dataclasses.replace(c.votes, no_optimal_path=True))
+    assert not flagged.confident and bench.confidence_bin(flagged) == "no optimal path"
+    assert render._doubt(flagged) == (
+        "  (not confident: no trial found an optimal path, so removing it showed nothing)"
+    )

@@ -680,3 +680,32 @@ def test_others_on_shortest_reads_every_other_subgoal() -> None:
     assert rule.votes(off, COMBINED, others_on_shortest=others_on_shortest([off, on], 0)).excess
     assert rule.combined_finding(off, COMBINED, others_on_shortest=True) == "harmful"
     assert rule.combined_finding(off, COMBINED, others_on_shortest=False) != "harmful"
+
+
+# --- no optimal path: not a vote, but no confidence ---------------------------------------------
+
+
+@given(evidence_lists, st.booleans(), contexts)
+def test_no_optimal_path_holds_exactly_when_no_trial_of_any_seed_became_optimal(
+    seeds: list[SeedEvidence], never: bool, context: tuple[list[int], bool | None]
+) -> None:
+    """``Votes.no_optimal_path`` (docs/audit.md, "Confidence"): True iff in every seed neither
+    the full-graph trial nor the trial without the subgoal found an optimal path. ``never``
+    makes that so in half the examples (the strategy alone seldom does). It is not a vote: it
+    never makes two pieces of evidence disagree."""
+    if never:
+        seeds = [replace(e, with_optimal=None, without_optimal=None) for e in seeds]
+    expected = all(e.with_optimal is None and e.without_optimal is None for e in seeds)
+    assert expected or not never
+    rivals, on_paths = context
+    said = rule.votes(seeds, COMBINED, rivals=rivals, others_on_shortest=on_paths)
+    assert rule.no_optimal_path(seeds) is expected
+    assert said.no_optimal_path is expected
+    assert said.disagree is replace(said, no_optimal_path=not expected).disagree
+
+
+def test_one_optimal_trial_in_one_seed_is_enough_to_clear_no_optimal_path() -> None:
+    never = SeedEvidence(1.0, (), None, None, HORIZON)
+    assert rule.no_optimal_path([never, never])
+    assert not rule.no_optimal_path([never, replace(never, with_optimal=HORIZON)])
+    assert not rule.no_optimal_path([replace(never, without_optimal=1), never])

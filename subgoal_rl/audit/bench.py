@@ -357,15 +357,24 @@ class Scored:
         return self.harmful["combined"] == self.wrong
 
 
-CONFIDENCE_BINS: tuple[str, ...] = ("confident", "evidence disagrees", "seeds split")
-"""The confidence bins of a finding, from the surest."""
+CONFIDENCE_BINS: tuple[str, ...] = (
+    "confident",
+    "evidence disagrees",
+    "no optimal path",
+    "seeds split",
+)
+"""The confidence bins of a finding, the confident one first."""
 
 
 def confidence_bin(audit: SubgoalAudit) -> str:
-    """``evidence disagrees`` if two pieces of evidence disagree, else ``confident`` if the
-    bootstrap interval of the seeds agreeing lies above one half, else ``seeds split``."""
+    """``evidence disagrees`` if two pieces of evidence disagree, else ``no optimal path`` if
+    no trial found one (:attr:`~subgoal_rl.audit.rule.Votes.no_optimal_path`), else
+    ``confident`` if the bootstrap interval of the seeds agreeing lies above one half, else
+    ``seeds split``."""
     if audit.votes.disagree:
         return "evidence disagrees"
+    if audit.votes.no_optimal_path:
+        return "no optimal path"
     return "confident" if audit.agreement.confident else "seeds split"
 
 
@@ -443,7 +452,8 @@ def rate_table(items: Sequence[Scored], horizon: int) -> list[str]:
 def reliability_table(items: Sequence[Scored]) -> list[str]:
     """The Markdown table of the combined rule's findings right, per horizon and confidence."""
     horizons = sorted({s.horizon for s in items})
-    lines = ["| horizon | " + " | ".join(CONFIDENCE_BINS) + " |", "|---" * 4 + "|"]
+    lines = ["| horizon | " + " | ".join(CONFIDENCE_BINS) + " |"]
+    lines.append("|---" * (1 + len(CONFIDENCE_BINS)) + "|")
     for h in horizons:
         cells = []
         for b in CONFIDENCE_BINS:

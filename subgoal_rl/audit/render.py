@@ -107,7 +107,8 @@ def render(report: AuditReport) -> str:
 
 
 def _doubt(audit: SubgoalAudit) -> str:
-    """Why a finding is not confident: its evidence disagrees, or its seeds split."""
+    """Why a finding is not confident: its evidence disagrees, no trial found an optimal path,
+    or its seeds split."""
     if audit.votes.disagree:
         said = ", ".join(
             f"{name} {vote}"
@@ -123,6 +124,8 @@ def _doubt(audit: SubgoalAudit) -> str:
             if vote is not None
         )
         return f"  (not confident: the evidence disagrees: {said})"
+    if audit.votes.no_optimal_path:
+        return "  (not confident: no trial found an optimal path, so removing it showed nothing)"
     return "" if audit.agreement.confident else "  (not confident: the seeds split)"
 
 

@@ -90,8 +90,11 @@ class SubgoalAudit:
     @property
     def confident(self) -> bool:
         """Whether the finding is confident: most bootstrap resamples of the seeds agree
-        (:attr:`Agreement.confident`) and no piece of evidence contradicts another."""
-        return self.agreement.confident and not self.votes.disagree
+        (:attr:`Agreement.confident`), no piece of evidence contradicts another, and some
+        trial found an optimal path (:attr:`Votes.no_optimal_path` is False)."""
+        return (
+            self.agreement.confident and not self.votes.disagree and not self.votes.no_optimal_path
+        )
 
     def history(self) -> FloatArray:
         """d_i after each episode, shape (seeds, episodes)."""

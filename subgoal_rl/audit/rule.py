@@ -1,4 +1,4 @@
-"""The audit rule of the subgoal audit: per seed, then over seeds with a confidence.
+"""The rule of the subgoal audit: per seed, then over seeds with a confidence.
 
 Per seed, a subgoal I_i is judged from two measurements (``docs/audit.md``):
 
@@ -238,6 +238,13 @@ def silent(evidence: Sequence[SeedEvidence]) -> bool:
     return all(effect(e) == 0 for e in evidence)
 
 
+def no_optimal_path(evidence: Sequence[SeedEvidence]) -> bool:
+    """Whether no seed's trial, with the subgoal or without it, found an optimal path within
+    the horizon: the leave-one-out effect then compares nothing, and a wrong subgoal and a
+    correct one can leave the same measurements (``docs/audit.md``, "Confidence")."""
+    return all(e.with_optimal is None and e.without_optimal is None for e in evidence)
+
+
 def seed_finding(evidence: SeedEvidence, thresholds: Thresholds) -> Finding:
     """The finding of one seed.
 
@@ -334,6 +341,8 @@ class Votes:
             than half of the seeds (:func:`off_shortest`), removing it changed no seed's first
             optimal episode (:func:`silent`), and every other subgoal's walk is on a shortest
             path in more than half of the seeds (:func:`on_shortest`); else None.
+        no_optimal_path: no seed's trial, with the subgoal or without it, found an optimal path
+            (:func:`no_optimal_path`): not a vote, but the finding is then not confident.
     """
 
     effect: Vote
@@ -344,6 +353,7 @@ class Votes:
     blame: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
     unused: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
     excess: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
+    no_optimal_path: bool = field(default=False, metadata=OMIT_WHEN_DEFAULT)
 
     @property
     def disagree(self) -> bool:
@@ -409,6 +419,7 @@ def votes(
         excess="harm"
         if others_on_shortest and off_shortest(evidence) and silent(evidence)
         else None,
+        no_optimal_path=no_optimal_path(evidence),
     )
 
 
