@@ -185,7 +185,7 @@ def test_the_gym_family_audits_every_structure_against_its_named_truth() -> None
     audited = bench.run_gym(split, horizons=(3,), workers=1, resamples=50)
     assert [(a.task, a.graph) for a in audited] == [(t, g) for t, _, g, _ in bench.gym_units()]
     items = bench.score(audited)
-    assert len(items) == 3 * (2 + 1 + 3)
+    assert len(items) == (1 + 1 + 2) + 2 * (2 + 1 + 3)  # taxi, then doorkey5 and doorkey6
     assert {s.family for s in items} == {bench.GYM}
     assert {s.subgoal for s in items if s.wrong} == {"depot", "corner"}
     assert sum(s.wrong for s in items) == 6
