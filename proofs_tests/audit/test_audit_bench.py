@@ -95,18 +95,6 @@ def test_the_step_cost_rows_are_the_paper_rows_on_the_cost_maps_with_their_truth
 # --- the family gym ----------------------------------------------------------------------------
 
 
-def test_a_named_truth_is_wrong_exactly_for_the_listed_names_and_its_detour_is_unknown() -> None:
-    import math
-
-    from subgoal_rl.graph import SubgoalGraph
-
-    graph = SubgoalGraph.parse("corner -> key -> door -> F")
-    named = truth.named_truth(graph, ("corner",))
-    assert list(named) == ["corner", "key", "door"]
-    assert [t.wrong for t in named.values()] == [True, False, False]
-    assert all(math.isnan(t.detour) for t in named.values())
-
-
 def test_the_gym_units_are_the_structures_of_the_deterministic_problems_with_their_truth() -> None:
     pytest.importorskip("gymnasium")
     pytest.importorskip("minigrid")

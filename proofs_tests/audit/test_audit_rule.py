@@ -318,6 +318,19 @@ def test_the_rules_records_round_trip_through_the_audits_json() -> None:
         assert records.from_json(type(value), records.to_json(value)) == value
 
 
+def test_votes_recorded_without_the_no_optimal_path_flag_read_as_an_optimum_found() -> None:
+    """The flag is omitted from the JSON when False, so the audits recorded before it (and any
+    record without it) read back as "some trial found an optimal path"."""
+    from subgoal_rl import records
+
+    plain = rule.Votes(None, "clear", None, "clear", witnessed=True)
+    assert plain.no_optimal_path is False
+    assert "no_optimal_path" not in records.to_json(plain)
+    flagged = replace(plain, no_optimal_path=True)
+    assert records.to_json(flagged)["no_optimal_path"] is True
+    assert records.from_json(rule.Votes, records.to_json(flagged)) == flagged
+
+
 @given(seed_evidence())
 @example(_seed(0, detour=3))
 def test_the_combined_seed_finding_is_the_combined_rule_on_that_seed_alone(

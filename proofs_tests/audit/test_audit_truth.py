@@ -175,3 +175,18 @@ def test_the_truth_of_a_graph_is_that_of_each_of_its_keys_by_name() -> None:
     for bad in ("key3 -> F", "door -> F"):
         with pytest.raises(GraphError):
             truth.graph_truth(gw2, SubgoalGraph.parse(bad))
+
+
+# --- a truth given by name (the Gymnasium problems) ---------------------------------------------
+
+
+def test_a_named_truth_is_wrong_exactly_for_the_listed_names_and_its_detour_is_unknown() -> None:
+    import math
+
+    from subgoal_rl.graph import SubgoalGraph
+
+    graph = SubgoalGraph.parse("corner -> key -> door -> F")
+    named = truth.named_truth(graph, ("corner",))
+    assert list(named) == ["corner", "key", "door"]
+    assert [t.wrong for t in named.values()] == [True, False, False]
+    assert all(math.isnan(t.detour) for t in named.values())
