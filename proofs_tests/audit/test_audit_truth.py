@@ -181,6 +181,7 @@ def test_the_truth_of_a_graph_is_that_of_each_of_its_keys_by_name() -> None:
 
 
 def test_a_named_truth_is_wrong_exactly_for_the_listed_names_and_its_detour_is_unknown() -> None:
+    import dataclasses
     import math
 
     from subgoal_rl.graph import SubgoalGraph
@@ -190,3 +191,5 @@ def test_a_named_truth_is_wrong_exactly_for_the_listed_names_and_its_detour_is_u
     assert list(named) == ["corner", "key", "door"]
     assert [t.wrong for t in named.values()] == [True, False, False]
     assert all(math.isnan(t.detour) for t in named.values())
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        named["corner"].wrong = False  # type: ignore[misc]
