@@ -33,6 +33,7 @@ nav:
   - Subgoal audit:
       - audit.md
       - "Benchmark: test-4 split (unseen)": audit/bench-test-4.md
+      - "Benchmark: test-4 with the Gymnasium problems": audit/bench-test-4-gym.md
       - "Benchmark: test-3 split": audit/bench-test-3.md
       - "Benchmark: test-2 split": audit/bench-test-2.md
       - "Benchmark: test split": audit/bench-test.md
