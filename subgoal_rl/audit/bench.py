@@ -65,7 +65,8 @@ class Split:
     """A part of the benchmark: which generated tasks, and which trial seeds.
 
     Attributes:
-        name: ``calibration``, ``test-1``, ``test``, ``test-2``, ``test-3`` or ``test-4``.
+        name: ``calibration``, ``test-1``, ``test``, ``test-2``, ``test-3``, ``test-4`` or
+            ``test-5``.
         task_seeds: the generator seeds (one task per family and seed).
         trial_seeds: the seeds of the learning trials of every audit.
     """
@@ -82,6 +83,7 @@ SPLITS: dict[str, Split] = {
     "test-2": Split("test-2", tuple(range(3200, 3205)), tuple(range(300, 310))),
     "test-3": Split("test-3", tuple(range(4303, 4308)), tuple(range(400, 410))),
     "test-4": Split("test-4", tuple(range(5400, 5405)), tuple(range(500, 510))),
+    "test-5": Split("test-5", tuple(range(6504, 6509)), tuple(range(600, 610))),
 }
 """The splits (``docs/audit.md``, "The audit benchmark"): the rule is chosen on ``calibration``;
 ``test-1`` was first run with the rule's first version and ``test`` with its second, and both
