@@ -575,3 +575,28 @@ def test_a_report_without_any_optimal_trial_is_not_confident_and_says_why() -> N
     assert render._doubt(flagged) == (
         "  (not confident: no trial found an optimal path, so removing it showed nothing)"
     )
+
+
+def test_the_benchmark_scores_whether_some_trial_found_an_optimal_path() -> None:
+    """bench.score: ``optimal_found`` is the negation of ``Votes.no_optimal_path``, per
+    subgoal; found_table leaves out exactly the findings without one."""
+    from subgoal_rl.audit import bench
+    from subgoal_rl.audit.truth import NamedTruth
+
+    trials = _trials()
+
+    def never(request: TrialRequest) -> Outcome:
+        return dataclasses.replace(trials(request), first_optimal=None)
+
+    def audited(report: AuditReport) -> bench.Audited:
+        truth = {a.name: NamedTruth(a.name == "c") for a in report.subgoal_audits}
+        reports = dict.fromkeys(("combined", "d", "share"), report)
+        return bench.Audited("t", bench.PAPER, "w", report.subgoals, H, truth, reports)
+
+    items = bench.score([audited(_report()), audited(assemble(_plan(SEEDS), never))])
+    assert [s.optimal_found for s in items] == [True] * 3 + [False] * 3
+    lines = bench.found_table(items)
+    row = lines[2].split(" | ")
+    assert row[:2] == [f"| {H}", "3"]  # the three subgoals of the never-optimal report
+    kept = items[:3]
+    assert row[2:4] == [r.text() for r in bench.rates(kept, "combined")]

@@ -87,8 +87,9 @@ SPLITS: dict[str, Split] = {
 }
 """The splits (``docs/audit.md``, "The audit benchmark"): the rule is chosen on ``calibration``;
 ``test-1`` was first run with the rule's first version and ``test`` with its second, and both
-have been seen since; ``test-2`` was fixed before the blame was run on it and has been seen since;
-``test-3`` was fixed before the current rule was run on it."""
+have been seen since; ``test-2`` was fixed before the blame was run on it, ``test-3`` before the
+unused vote and ``test-4`` before the excess vote, and all three have been seen since; ``test-5``
+was fixed before the current rule (with the confidence bin "no optimal path") was run on it."""
 
 
 @dataclass(frozen=True)
@@ -340,6 +341,8 @@ class Scored:
         harmful: per rule of :data:`RULES`, whether the rule called it harmful.
         finding: the combined rule's finding.
         confidence: the combined finding's confidence bin (:func:`confidence_bin`).
+        optimal_found: whether some seed's trial, with the subgoal or without it, found an
+            optimal path (not :attr:`~subgoal_rl.audit.rule.Votes.no_optimal_path`).
     """
 
     task: str
@@ -352,6 +355,7 @@ class Scored:
     harmful: Mapping[str, bool]
     finding: str
     confidence: str
+    optimal_found: bool = True
 
     @property
     def right(self) -> bool:
@@ -403,6 +407,7 @@ def score(audited: Sequence[Audited]) -> list[Scored]:
                     harmful,
                     audit.finding,
                     confidence_bin(audit),
+                    not audit.votes.no_optimal_path,
                 )
             )
     return out
@@ -433,21 +438,41 @@ def rates(items: Sequence[Scored], rule: str) -> tuple[Rate, Rate]:
     )
 
 
+def _rule_header(*first: str) -> list[str]:
+    """The header and rule lines of a table with ``first`` columns, then each rule's detection
+    and false alarms."""
+    names = [*first, *(f"{r}: {k}" for r in RULES for k in ("detected", "false alarms"))]
+    return ["| " + " | ".join(names) + " |", "|---" * len(names) + "|"]
+
+
+def _rule_cells(rows: Sequence[Scored]) -> list[str]:
+    """Each rule's detection and false alarms over ``rows``, in the order of :data:`RULES`."""
+    return [rate.text() for rule in RULES for rate in rates(rows, rule)]
+
+
 def rate_table(items: Sequence[Scored], horizon: int) -> list[str]:
     """The Markdown table of detection and false alarms per family and rule at a horizon."""
     at = [s for s in items if s.horizon == horizon]
-    header = "| family | " + " | ".join(f"{r}: detected | {r}: false alarms" for r in RULES)
-    lines = [header + " |", "|---" * (1 + 2 * len(RULES)) + "|"]
+    lines = _rule_header("family")
     for family in (*FAMILY_ORDER, "all"):
         rows = at if family == "all" else [s for s in at if s.family == family]
         if not rows:
             continue
-        cells = []
-        for rule in RULES:
-            detected, alarms = rates(rows, rule)
-            cells += [detected.text(), alarms.text()]
         name = f"**{family}**" if family == "all" else family
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | " + " | ".join(_rule_cells(rows)) + " |")
+    return lines
+
+
+def found_table(items: Sequence[Scored]) -> list[str]:
+    """The Markdown table of detection and false alarms per horizon and rule over the findings
+    where some trial found an optimal path (:attr:`Scored.optimal_found`), with the number of
+    findings left out."""
+    lines = _rule_header("horizon", "left out")
+    for h in sorted({s.horizon for s in items}):
+        at = [s for s in items if s.horizon == h]
+        kept = [s for s in at if s.optimal_found]
+        cells = [str(h), str(len(at) - len(kept)), *_rule_cells(kept)]
+        lines.append("| " + " | ".join(cells) + " |")
     return lines
 
 
@@ -485,6 +510,14 @@ def misses(items: Sequence[Scored], horizon: int) -> list[str]:
     ]
 
 
+FOUND_NOTE = (
+    "Left out: the findings of audits where no seed's trial, with the subgoal or without it, "
+    "found an optimal path within the horizon, where every leave-one-out effect is 0 (the "
+    "reliability table bins them `no optimal path` unless their evidence disagrees)."
+)
+"""The sentence above :func:`found_table` in the report."""
+
+
 def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
     """The benchmark's report: the tables of every horizon, reliability, and the misses."""
     seeds = split.trial_seeds
@@ -497,6 +530,8 @@ def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
     ]
     for h in sorted({s.horizon for s in items}):
         lines += ["", f"### Horizon {h}", "", *rate_table(items, h)]
+    lines += ["", "### Where some trial found an optimal path", "", FOUND_NOTE, ""]
+    lines += found_table(items)
     lines += ["", "### Reliability of the combined finding", "", *reliability_table(items)]
     for h in sorted({s.horizon for s in items}):
         wrong = misses(items, h)
