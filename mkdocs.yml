@@ -32,7 +32,9 @@ nav:
   - Reproduction of the paper: reproduction.md
   - Subgoal audit:
       - audit.md
-      - "Benchmark: test-4 split (unseen)": audit/bench-test-4.md
+      - "Benchmark: test-5 split (unseen)": audit/bench-test-5.md
+      - "Benchmark: test-5 with the Gymnasium problems": audit/bench-test-5-gym.md
+      - "Benchmark: test-4 split": audit/bench-test-4.md
       - "Benchmark: test-4 with the Gymnasium problems": audit/bench-test-4-gym.md
       - "Benchmark: test-3 split": audit/bench-test-3.md
       - "Benchmark: test-2 split": audit/bench-test-2.md
