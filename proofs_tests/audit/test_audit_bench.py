@@ -122,7 +122,7 @@ def test_an_unknown_detour_is_said_in_the_misses_and_is_null_in_the_json() -> No
 
     never = dict.fromkeys(bench.RULES, False)
     item = bench.Scored("taxi", bench.GYM, "depot -> F", "depot", 5, True, math.nan, never,
-                        "redundant-but-harmless", "confident")  # fmt: skip
+                        "redundant-but-harmless", "confident", True)  # fmt: skip
     assert bench.misses([item], 5) == [
         "- taxi `depot -> F` depot: wrong (detour unknown), called redundant-but-harmless "
         "(confident)"
@@ -131,7 +131,7 @@ def test_an_unknown_detour_is_said_in_the_misses_and_is_null_in_the_json() -> No
     assert data["items"][0]["detour"] is None
     store.json_bytes(data)  # no NaN: strict JSON
     known = bench.Scored("t", bench.PAPER, "key1 -> F", "key1", 5, True, 4.0, never, "helpful",
-                         "confident")  # fmt: skip
+                         "confident", True)  # fmt: skip
     assert "wrong (detour 4), called helpful" in bench.misses([known], 5)[0]
 
 

@@ -600,3 +600,6 @@ def test_the_benchmark_scores_whether_some_trial_found_an_optimal_path() -> None
     assert row[:2] == [f"| {H}", "3"]  # the three subgoals of the never-optimal report
     kept = items[:3]
     assert row[2:4] == [r.text() for r in bench.rates(kept, "combined")]
+    text = bench.markdown(items, bench.SPLITS["test-5"], "c").splitlines()
+    at = text.index("### Where some trial found an optimal path")
+    assert text[at + 2] == bench.FOUND_NOTE and text[at + 4 : at + 4 + len(lines)] == lines

@@ -355,7 +355,7 @@ class Scored:
     harmful: Mapping[str, bool]
     finding: str
     confidence: str
-    optimal_found: bool = True
+    optimal_found: bool
 
     @property
     def right(self) -> bool:
@@ -519,7 +519,8 @@ FOUND_NOTE = (
 
 
 def markdown(items: Sequence[Scored], split: Split, command: str) -> str:
-    """The benchmark's report: the tables of every horizon, reliability, and the misses."""
+    """The benchmark's report: the tables of every horizon, the rates where some trial found an
+    optimal path, reliability, and the misses."""
     seeds = split.trial_seeds
     lines = [
         f"Split `{split.name}`: generator seeds {seed_span(split.task_seeds)}, trial seeds "
