@@ -5,11 +5,14 @@ default audit calls key2 harmful), and the family ``gym`` of the Gymnasium probl
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
-from subgoal_rl.audit import audit, truth
+from subgoal_rl.audit import audit, bench, truth
 from subgoal_rl.audit.paper_validation import seed_span
 from subgoal_rl.commands.options import seed_range
 from subgoal_rl.errors import ParameterError
@@ -179,3 +182,45 @@ def test_the_gym_family_audits_every_structure_against_its_named_truth() -> None
     assert sum(s.wrong for s in items) == 6
     text = bench.markdown(items, split, "c")
     assert "| gym | " in text and "| paper | " not in text
+
+
+# --- the table over the findings where some trial found an optimal path -----------------------
+
+SCORED = st.builds(
+    bench.Scored,
+    task=st.just("t"),
+    family=st.sampled_from(bench.FAMILY_ORDER),
+    graph=st.just("key1 -> F"),
+    subgoal=st.just("key1"),
+    horizon=st.sampled_from([200, 500]),
+    wrong=st.booleans(),
+    detour=st.just(2.0),
+    harmful=st.fixed_dictionaries({r: st.booleans() for r in bench.RULES}),
+    finding=st.just("harmful"),
+    confidence=st.sampled_from(bench.CONFIDENCE_BINS),
+    optimal_found=st.booleans(),
+)
+"""Scored findings with every field the tables read drawn."""
+
+
+def _cells(row: str) -> list[str]:
+    return row.removesuffix(" |").split(" | ")
+
+
+@given(st.lists(SCORED, min_size=1, max_size=30))
+def test_the_found_table_counts_exactly_the_findings_with_an_optimal_trial(
+    items: list[bench.Scored],
+) -> None:
+    """bench.found_table: per horizon, the findings left out are those without
+    ``optimal_found``, and each rule's rates are those of the others; with every finding
+    kept, its rates are the "all" row of rate_table."""
+    rows = bench.found_table(items)[2:]
+    horizons = sorted({s.horizon for s in items})
+    assert [_cells(r)[0] for r in rows] == [f"| {h}" for h in horizons]
+    for h, row in zip(horizons, rows, strict=True):
+        at = [s for s in items if s.horizon == h]
+        kept = [s for s in at if s.optimal_found]
+        assert _cells(row)[1] == str(len(at) - len(kept))
+        assert _cells(row)[2:] == bench._rule_cells(kept)
+        every = [replace(s, optimal_found=True) for s in at]
+        assert _cells(bench.found_table(every)[2])[2:] == _cells(bench.rate_table(every, h)[-1])[1:]
