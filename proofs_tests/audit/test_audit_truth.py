@@ -110,8 +110,8 @@ INTENT = {
 @pytest.mark.slow
 def test_every_generated_task_meets_its_familys_intent(family: str) -> None:
     """Generator seeds 0..9 and the test splits' 1000..1004, 2000..2004, 3200..3204,
-    4303..4307, 5400..5404 and 6504..6508: 40 per family."""
-    splits = ("test-1", "test", "test-2", "test-3", "test-4", "test-5")
+    4303..4307, 5400..5404, 6504..6508 and 7602..7606: 45 per family."""
+    splits = ("test-1", "test", "test-2", "test-3", "test-4", "test-5", "test-6")
     test_seeds = tuple(s for n in splits for s in bench.SPLITS[n].task_seeds)
     for seed in (*range(10), *test_seeds):
         task = tasks.generate(family, seed)

@@ -65,8 +65,7 @@ class Split:
     """A part of the benchmark: which generated tasks, and which trial seeds.
 
     Attributes:
-        name: ``calibration``, ``test-1``, ``test``, ``test-2``, ``test-3``, ``test-4`` or
-            ``test-5``.
+        name: ``calibration``, ``test-1``, ``test``, ``test-2`` .. ``test-6``.
         task_seeds: the generator seeds (one task per family and seed).
         trial_seeds: the seeds of the learning trials of every audit.
     """
@@ -84,12 +83,14 @@ SPLITS: dict[str, Split] = {
     "test-3": Split("test-3", tuple(range(4303, 4308)), tuple(range(400, 410))),
     "test-4": Split("test-4", tuple(range(5400, 5405)), tuple(range(500, 510))),
     "test-5": Split("test-5", tuple(range(6504, 6509)), tuple(range(600, 610))),
+    "test-6": Split("test-6", tuple(range(7602, 7607)), tuple(range(700, 710))),
 }
 """The splits (``docs/audit.md``, "The audit benchmark"): the rule is chosen on ``calibration``;
 ``test-1`` was first run with the rule's first version and ``test`` with its second, and both
 have been seen since; ``test-2`` was fixed before the blame was run on it, ``test-3`` before the
 unused vote and ``test-4`` before the excess vote, and all three have been seen since; ``test-5``
-was fixed before the current rule (with the confidence bin "no optimal path") was run on it."""
+was fixed before the rule with the confidence bin "no optimal path" was run on it, and seen
+since; ``test-6`` was fixed before the avoidance vote was run on it."""
 
 
 @dataclass(frozen=True)
