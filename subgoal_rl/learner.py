@@ -33,6 +33,18 @@ from subgoal_rl.worlds.maps import display_name
 _KEY_NAME = re.compile(r"key([1-9])\Z")
 
 
+def key_of(name: str) -> int:
+    """The key id K of a subgoal named ``keyK`` ("key K picked up").
+
+    Raises:
+        GraphError: a name that is not ``key1``..``key9``.
+    """
+    match = _KEY_NAME.match(name)
+    if match is None:
+        raise GraphError(f"subgoal {name!r} is not of the form keyK (K = 1..9)")
+    return int(match.group(1))
+
+
 def subgoal_keys(graph: SubgoalGraph, dynamics: Dynamics) -> tuple[int, ...]:
     """The key id of each subgoal named ``keyK`` ("key K picked up").
 
@@ -41,10 +53,7 @@ def subgoal_keys(graph: SubgoalGraph, dynamics: Dynamics) -> tuple[int, ...]:
     """
     keys = []
     for name in graph.subgoals:
-        match = _KEY_NAME.match(name)
-        if match is None:
-            raise GraphError(f"subgoal {name!r} is not of the form keyK (K = 1..9)")
-        k = int(match.group(1))
+        k = key_of(name)
         if k not in dynamics.grid.keys:
             raise GraphError(
                 f"subgoal {name!r}: there is no key {k} on map "

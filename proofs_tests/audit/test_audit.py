@@ -387,7 +387,8 @@ def test_plan_of_an_audit() -> None:
     for r in [*plan.without[0], *plan.without[1], *plan.none]:
         assert r.until_optimal
         assert (r.config.episodes, r.config.max_episodes) == (1, 50)
-    assert len(plan.requests()) == 12
+    assert len(plan.requests()) == 18  # full, 2 leave-one-out, none, 2 avoidance: 3 seeds each
+    assert len(plan_audit("gw2", "key1 -> key2 -> F", 3, 50, avoid=False).requests()) == 12
     assert default_horizon("gw1") == 10_000 and default_horizon("gw2") == 1000
 
 
@@ -436,8 +437,8 @@ class _Recorder:
 
 
 def test_execute_runs_each_distinct_trial_once_and_reuses_full_runs() -> None:
-    single = plan_audit("gw2", "key1 -> F", 2, 40)
-    series = plan_audit("gw2", "key1 -> key2 -> F", 2, 40)
+    single = plan_audit("gw2", "key1 -> F", 2, 40, avoid=False)
+    series = plan_audit("gw2", "key1 -> key2 -> F", 2, 40, avoid=False)
     recorder = _Recorder()
     lookup = execute([*single.requests(), *series.requests()], recorder)
     (ran,) = recorder.calls

@@ -38,6 +38,7 @@ def seed_evidence(draw: st.DrawFn) -> SeedEvidence:
         detour=draw(st.none() | st.integers(-6, 6)),
         excess=draw(st.none() | st.integers(-2, 6)),
         walked=draw(st.none() | st.booleans()),
+        avoided_optimal=draw(st.none() | st.booleans()),
     )
 
 
@@ -65,7 +66,7 @@ def test_a_subgoal_whose_removal_speeds_learning_in_every_seed_is_harmful(
 @given(
     evidence_lists,
     st.integers(0, 11),
-    st.sampled_from(["d", "share", "detour", "effect", "excess", "walked"]),
+    st.sampled_from(["d", "share", "detour", "effect", "excess", "walked", "avoided"]),
     contexts,
 )
 def test_more_harm_evidence_never_makes_the_finding_milder(
@@ -84,6 +85,8 @@ def test_more_harm_evidence_never_makes_the_finding_milder(
         worse = replace(e, excess=max(e.excess or 0, 0) + 2)
     elif kind == "walked":
         worse = replace(e, walked=False)
+    elif kind == "avoided":
+        worse = replace(e, avoided_optimal=True)
     else:
         worse = replace(e, without_optimal=1, with_optimal=e.with_optimal or HORIZON)
     after = rule.combined_finding(
@@ -313,6 +316,8 @@ def test_the_rules_records_round_trip_through_the_audits_json() -> None:
         rule.Votes(None, "clear", None, "clear", witnessed=True, blame="harm"),
         SeedEvidence(0.5, (0.1, 0.2), 3, None, 10, 0.25, -1),
         SeedEvidence(0.5, (), None, 4, 10, None, 0, 2),
+        SeedEvidence(0.5, (), None, None, 10, avoided_optimal=True),
+        rule.Votes(None, "clear", None, "clear", witnessed=True, avoided="harm"),
     ]
     for value in values:
         assert records.from_json(type(value), records.to_json(value)) == value
@@ -702,10 +707,11 @@ def test_others_on_shortest_reads_every_other_subgoal() -> None:
 def test_no_optimal_path_holds_exactly_when_no_trial_of_any_seed_became_optimal(
     seeds: list[SeedEvidence], never: bool, context: tuple[list[int], bool | None]
 ) -> None:
-    """``Votes.no_optimal_path`` (docs/audit.md, "Confidence"): True iff in every seed neither
-    the full-graph trial nor the trial without the subgoal found an optimal path. ``never``
-    makes that so in half the examples (the strategy alone seldom does). It is not a vote: it
-    never makes two pieces of evidence disagree."""
+    """``rule.no_optimal_path`` (docs/audit.md, "Confidence"): True iff in every seed neither
+    the full-graph trial nor the trial without the subgoal found an optimal path; the flag of
+    the votes is that unless the avoidance trials vote harm. ``never`` makes that so in half
+    the examples (the strategy alone seldom does). It is not a vote: it never makes two
+    pieces of evidence disagree."""
     if never:
         seeds = [replace(e, with_optimal=None, without_optimal=None) for e in seeds]
     expected = all(e.with_optimal is None and e.without_optimal is None for e in seeds)
@@ -713,8 +719,8 @@ def test_no_optimal_path_holds_exactly_when_no_trial_of_any_seed_became_optimal(
     rivals, on_paths = context
     said = rule.votes(seeds, COMBINED, rivals=rivals, others_on_shortest=on_paths)
     assert rule.no_optimal_path(seeds) is expected
-    assert said.no_optimal_path is expected
-    assert said.disagree is replace(said, no_optimal_path=not expected).disagree
+    assert said.no_optimal_path is (expected and said.avoided is None)
+    assert said.disagree is replace(said, no_optimal_path=not said.no_optimal_path).disagree
 
 
 def test_one_optimal_trial_in_one_seed_is_enough_to_clear_no_optimal_path() -> None:
@@ -722,3 +728,31 @@ def test_one_optimal_trial_in_one_seed_is_enough_to_clear_no_optimal_path() -> N
     assert rule.no_optimal_path([never, never])
     assert not rule.no_optimal_path([never, replace(never, with_optimal=HORIZON)])
     assert not rule.no_optimal_path([replace(never, without_optimal=1), never])
+
+
+# --- the avoidance vote -------------------------------------------------------------------------
+
+
+@given(st.lists(st.none() | st.booleans(), min_size=1, max_size=12), contexts)
+@example([True, False], ([], True))
+@example([True, True, None], ([], True))
+@example([None], ([], True))
+def test_the_avoidance_vote_is_a_strict_majority_of_seeds_optimal_only_when_avoiding(
+    flags: list[bool | None], context: tuple[list[int], bool | None]
+) -> None:
+    """``Votes.avoided`` (rule 6): harm iff in more than half of the seeds the agent learnt a
+    shortest path with the subgoal out of reach and none without it in the graph (a seed
+    without an avoidance trial counts as no);
+    the other evidence of these seeds says nothing, so the finding is harmful exactly then,
+    and "no optimal path" holds exactly when it is not. (That the vote makes a finding
+    harmful whatever else is said is the monotonicity property above.)"""
+    seeds = [replace(_seed(0), with_optimal=None, without_optimal=None, avoided_optimal=f)
+             for f in flags]  # fmt: skip
+    rivals, on_paths = context
+    said = rule.votes(seeds, COMBINED, rivals=rivals, others_on_shortest=on_paths)
+    harm = 2 * flags.count(True) > len(flags)
+    assert rule.optimal_avoiding(seeds) is harm
+    assert said.avoided == ("harm" if harm else None)
+    assert said.no_optimal_path is not harm
+    found = rule.combined_finding(seeds, COMBINED, rivals=rivals, others_on_shortest=on_paths)
+    assert (found == "harmful") is harm

@@ -27,14 +27,13 @@ from subgoal_rl.audit.plan import AuditPlan, plan_audit
 from subgoal_rl.audit.report import AuditReport, SubgoalAudit
 from subgoal_rl.audit.rule import EVIDENCE, Thresholds
 from subgoal_rl.audit.tasks import FAMILIES, Task, generate_split
-from subgoal_rl.audit.trials import Distinct, TrialOutcome, TrialRequest, execute
+from subgoal_rl.audit.trials import Distinct, TrialOutcome, TrialRequest, execute, run_grid
 from subgoal_rl.audit.truth import Truth, graph_truth, named_truth
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.paper import TABLE2, TABLE3, TABLE4, TABLE5
 from subgoal_rl.trials.bootstrap import BOOTSTRAP_RESAMPLES
-from subgoal_rl.trials.jobs import Job
-from subgoal_rl.trials.pools import Backend, Cache, run_jobs
+from subgoal_rl.trials.pools import Backend, Cache
 from subgoal_rl.worlds import load_world
 
 HORIZONS: tuple[int, ...] = (200, 500, 1000, 2000)
@@ -174,8 +173,10 @@ def _run_plans(
         world: Distinct.of([r for k in ks for r in plans[k].requests()])
         for world, ks in by_world.items()
     }
-    jobs = [Job(w, r.subgoals, r.config, engine) for w, d in distinct.items() for r in d.todo]
-    summaries = run_jobs(jobs, workers=workers, cache=cache, progress=progress, backend=backend)
+    pairs = [(w, r) for w, d in distinct.items() for r in d.todo]
+    summaries = run_grid(
+        pairs, engine=engine, workers=workers, cache=cache, progress=progress, backend=backend
+    )
     lookups, start = {}, 0
     for world, d in distinct.items():
         lookups[world] = d.lookup(summaries[start : start + len(d.todo)])
@@ -291,7 +292,9 @@ def run_gym(
 
     units = gym_units()
     keyed = [(_Unit(task, GYM, name, graph), h) for task, name, graph, _ in units for h in horizons]
-    plans = [plan_audit(u.world, u.graph, split.trial_seeds, h, config) for u, h in keyed]
+    plans = [
+        plan_audit(u.world, u.graph, split.trial_seeds, h, config, avoid=False) for u, h in keyed
+    ]
     by_problem = {
         name: execute(
             [r for p in plans if p.world == name for r in p.requests()],

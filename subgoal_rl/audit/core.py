@@ -79,7 +79,7 @@ def audit(
     """
     if trials is not None and backend is not None:
         raise ParameterError("give a backend or a trials function, not both")
-    plan = plan_audit(world, subgoals, seeds, episodes, config)
+    plan = plan_audit(world, subgoals, seeds, episodes, config, avoid=trials is None)
     if trials is None:
         subgoal_keys(SubgoalGraph.parse(subgoals), load_world(world))
         run = grid_trials(

@@ -183,9 +183,38 @@ def _all_or_none(values: Sequence[_T | None]) -> tuple[_T, ...] | None:
     return kept if len(kept) == len(values) else None
 
 
-def _seed_evidence(i: int, without: Sequence[TrialOutcome], full: FullTrials) -> list[SeedEvidence]:
-    """Each seed's evidence on subgoal i: the full trials' measurements (column i) and the
-    trials without it."""
+def best_length(outcome: TrialOutcome) -> int | None:
+    """The shortest greedy walk of a trial over its episodes (its last one when the outcome
+    keeps no history; None: no walk reached the goal)."""
+    lengths = getattr(outcome, "greedy_lengths", None)
+    if lengths is None:
+        final: int | None = getattr(outcome, "final_length", None)
+        return final
+    reached = [int(x) for x in lengths() if x is not None]
+    return min(reached) if reached else None
+
+
+def avoided_optimal(avoiding: TrialOutcome, without: TrialOutcome) -> bool:
+    """Whether the avoidance trial learnt a shortest path of the world while the trial without
+    the subgoal never did: the latter's greedy path never became optimal, and the former's
+    shortest walk is as short as the world's shortest path (the ``optimal_length`` of the
+    trial without the subgoal; False when that is not known)."""
+    shortest = getattr(without, "optimal_length", None)
+    return (
+        shortest is not None
+        and without.first_optimal is None
+        and best_length(avoiding) == shortest
+    )
+
+
+def _seed_evidence(
+    i: int,
+    without: Sequence[TrialOutcome],
+    full: FullTrials,
+    avoiding: Sequence[TrialOutcome] | None = None,
+) -> list[SeedEvidence]:
+    """Each seed's evidence on subgoal i: the full trials' measurements (column i), the
+    trials without it and, if run, the avoidance trials."""
     finals, counts, walks, excess = full.finals, full.counts, full.walks, full.excess
     others = [[float(x) for k, x in enumerate(row) if k != i] for row in finals]
     shares = () if counts is None else tuple(harm_share(int(c[i, 0]), int(c[i, 1])) for c in counts)
@@ -200,6 +229,7 @@ def _seed_evidence(i: int, without: Sequence[TrialOutcome], full: FullTrials) ->
             None if walks is None else walks[s][i],
             None if excess is None else excess[s][i],
             None if full.walked is None else full.walked[s][i],
+            None if avoiding is None else avoided_optimal(avoiding[s], w),
         )
         for s, w in enumerate(without)
     ]
@@ -374,7 +404,11 @@ def assemble(
         )
     bootstrap = {"seed": bootstrap_seed, "resamples": resamples}
     without = [[outcome(r) for r in plan.without[i]] for i in range(plan.graph.n)]
-    evidence = [_seed_evidence(i, w, full) for i, w in enumerate(without)]
+    avoiding = [[outcome(r) for r in requests] for requests in plan.avoiding] or None
+    evidence = [
+        _seed_evidence(i, w, full, None if avoiding is None else avoiding[i])
+        for i, w in enumerate(without)
+    ]
     audits = [
         _subgoal_audit(
             name,

@@ -4,7 +4,9 @@
 - for each subgoal, the graph without it (:func:`leave_one_out`), until the greedy path is
   optimal (at most the horizon: only the episodes to first arrival and to the optimal path
   are needed, and they are those of a full-length run);
-- no subgoal at all, likewise.
+- no subgoal at all, likewise;
+- on a grid world, for each subgoal, the graph without it on the map with the subgoal out of
+  reach (the avoidance trial: its key's cell a wall), likewise.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from subgoal_rl import validate
-from subgoal_rl.audit.trials import TrialRequest
+from subgoal_rl.audit.trials import TrialRequest, request_job
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import ParameterError
 from subgoal_rl.graph import SubgoalGraph
@@ -67,6 +69,9 @@ class AuditPlan:
         full: the full-graph trial of each seed.
         without: per subgoal (graph order), the leave-one-out trial of each seed.
         none: the trial without subgoals of each seed.
+        avoiding: per subgoal (graph order), the avoidance trial of each seed: the graph
+            without it, with the subgoal out of reach; empty when not planned (a trials
+            function that cannot wall a subgoal, such as an environment's).
     """
 
     world: str
@@ -78,13 +83,17 @@ class AuditPlan:
     full: tuple[TrialRequest, ...]
     without: tuple[tuple[TrialRequest, ...], ...]
     none: tuple[TrialRequest, ...]
+    avoiding: tuple[tuple[TrialRequest, ...], ...] = ()
 
     def requests(self) -> list[TrialRequest]:
-        """Every request of the plan (full, then leave-one-out per subgoal, then none)."""
+        """Every request of the plan (full, then leave-one-out per subgoal, then none, then
+        the avoidance trials per subgoal)."""
         out = list(self.full)
         for requests in self.without:
             out.extend(requests)
         out.extend(self.none)
+        for requests in self.avoiding:
+            out.extend(requests)
         return out
 
 
@@ -100,6 +109,8 @@ def plan_audit(
     seeds: int | Sequence[int] = DEFAULT_SEEDS,
     episodes: int | None = None,
     config: LearnConfig | None = None,
+    *,
+    avoid: bool = True,
 ) -> AuditPlan:
     """Plan the trials of an audit.
 
@@ -112,6 +123,8 @@ def plan_audit(
         seeds: N (seeds 0..N-1) or the seeds.
         episodes: the horizon.
         config: the base parameters (default: the paper's).
+        avoid: plan the avoidance trials (a grid world's trials can run them; an
+            environment's cannot).
 
     Returns:
         The plan.
@@ -132,16 +145,22 @@ def plan_audit(
     checked = base.checked(graph)
     by_name = None if base.delta is None else dict(zip(graph.subgoals, checked.delta, strict=True))
 
-    def trials(g: SubgoalGraph, text: str, until_optimal: bool) -> tuple[TrialRequest, ...]:
+    def trials(
+        g: SubgoalGraph, text: str, until_optimal: bool, avoided: str | None = None
+    ) -> tuple[TrialRequest, ...]:
         cfg = replace(base, delta=_delta_for(g, by_name))
         if until_optimal:
             cfg = replace(cfg, episodes=1, max_episodes=horizon)
-        return tuple(TrialRequest(text, replace(cfg, seed=s), until_optimal) for s in seed_list)
+        return tuple(
+            TrialRequest(text, replace(cfg, seed=s), until_optimal, avoided) for s in seed_list
+        )
 
-    without = []
+    without, avoiding = [], []
     for name in graph.subgoals:
         g = leave_one_out(graph, name)
         without.append(trials(g, g.to_text(), True))
+        if avoid:
+            avoiding.append(trials(g, g.to_text(), True, name))
     empty = SubgoalGraph.parse("none")
     return AuditPlan(
         world=world,
@@ -153,9 +172,10 @@ def plan_audit(
         full=trials(graph, subgoals, False),
         without=tuple(without),
         none=trials(empty, "none", True),
+        avoiding=tuple(avoiding),
     )
 
 
 def plan_jobs(plan: AuditPlan, engine: str) -> list[Job]:
     """The runner jobs of a grid-world plan (for provenance)."""
-    return [Job(plan.world, r.subgoals, r.config, engine) for r in plan.requests()]
+    return [request_job(plan.world, r, engine) for r in plan.requests()]

@@ -120,6 +120,7 @@ def _doubt(audit: SubgoalAudit) -> str:
                 ("blame", audit.votes.blame),
                 ("unused", audit.votes.unused),
                 ("excess", audit.votes.excess),
+                ("avoid", audit.votes.avoided),
             )
             if vote is not None
         )
@@ -156,7 +157,9 @@ def _rule_line(report: AuditReport) -> str:
             "path became optimal while its walk failed and removing it did not delay that "
             "(unused), or its walk is longer than a shortest path in most seeds, removing it "
             "changed no seed's first optimal episode and every other subgoal's walk is on a "
-            "shortest path in most seeds (excess), or no walk is as short "
+            "shortest path in most seeds (excess), or in most seeds the agent learnt a shortest "
+            "path with it out of reach (its key's cell a wall) but none without it in the "
+            "graph (avoid), or no walk is as short "
             f"and most seeds have share >= {t.share:.4g} or d decayed; else helpful if it helps "
             "in most seeds, else redundant-but-harmless."
         )

@@ -179,6 +179,10 @@ class SeedEvidence:
             (None: the walk failed, or no walk or shortest length was measured).
         walked: whether the walk through the subgoal in the full-graph trial reached the end
             (None: no walks were measured).
+        avoided_optimal: whether the avoidance trial (the graph without the subgoal, on the
+            world with the subgoal out of reach) learnt a shortest path of the world within the
+            horizon while the trial without the subgoal never did (None: no avoidance trial
+            was run).
     """
 
     d: float
@@ -190,6 +194,7 @@ class SeedEvidence:
     detour: int | None = None
     excess: int | None = None
     walked: bool | None = None
+    avoided_optimal: bool | None = None
 
 
 def judged_harmful(evidence: SeedEvidence, thresholds: Thresholds) -> bool:
@@ -236,6 +241,13 @@ def on_shortest(evidence: Sequence[SeedEvidence]) -> bool:
 def silent(evidence: Sequence[SeedEvidence]) -> bool:
     """Whether removing the subgoal changed no seed's first optimal episode (every effect 0)."""
     return all(effect(e) == 0 for e in evidence)
+
+
+def optimal_avoiding(evidence: Sequence[SeedEvidence]) -> bool:
+    """Whether, in more than half of the seeds, the agent learnt a shortest path with the
+    subgoal out of reach but not with it only left out of the graph (an avoidance trial not
+    run counts as no)."""
+    return 2 * sum(e.avoided_optimal is True for e in evidence) > len(evidence)
 
 
 def no_optimal_path(evidence: Sequence[SeedEvidence]) -> bool:
@@ -341,8 +353,12 @@ class Votes:
             than half of the seeds (:func:`off_shortest`), removing it changed no seed's first
             optimal episode (:func:`silent`), and every other subgoal's walk is on a shortest
             path in more than half of the seeds (:func:`on_shortest`); else None.
+        avoided: ``harm`` if in more than half of the seeds the agent learnt a shortest path
+            with the subgoal out of reach and none with it only left out of the graph
+            (:func:`optimal_avoiding`); else None.
         no_optimal_path: no seed's trial, with the subgoal or without it, found an optimal path
-            (:func:`no_optimal_path`): not a vote, but the finding is then not confident.
+            (:func:`no_optimal_path`), and the avoidance trials did not vote: not a vote, but
+            the finding is then not confident.
     """
 
     effect: Vote
@@ -354,11 +370,17 @@ class Votes:
     unused: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
     excess: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
     no_optimal_path: bool = field(default=False, metadata=OMIT_WHEN_DEFAULT)
+    avoided: Vote = field(default=None, metadata=OMIT_WHEN_DEFAULT)
+
+    @property
+    def harm_votes(self) -> tuple[Vote, ...]:
+        """The votes that alone make a subgoal harmful in the combined rule (steps 1-6)."""
+        return (self.effect, self.detour, self.blame, self.unused, self.excess, self.avoided)
 
     @property
     def disagree(self) -> bool:
         """Whether one piece of evidence says harmful and another not harmful."""
-        said = {self.effect, self.detour, self.share, self.d, self.blame, self.unused, self.excess}
+        said = {*self.harm_votes, self.share, self.d}
         return len(said - {None}) > 1
 
 
@@ -406,6 +428,7 @@ def votes(
     if 2 * longer != len(known):
         detour_vote = "harm" if 2 * longer > len(known) else "clear"
     blamed = off_shortest(evidence) and neg > max((pos, *rivals))
+    avoided: Vote = "harm" if optimal_avoiding(evidence) else None
     return Votes(
         effect=effect_vote,
         detour=detour_vote,
@@ -419,7 +442,8 @@ def votes(
         excess="harm"
         if others_on_shortest and off_shortest(evidence) and silent(evidence)
         else None,
-        no_optimal_path=no_optimal_path(evidence),
+        no_optimal_path=no_optimal_path(evidence) and avoided is None,
+        avoided=avoided,
     )
 
 
@@ -444,9 +468,11 @@ def combined_finding(
     5. harmful if following it is longer than a shortest path in most seeds, removing it
        changed no seed's first optimal episode, and every other subgoal's walk is on a
        shortest path in most seeds (``Votes.excess == "harm"``);
-    6. harmful if no seed witnessed it on a path no longer than the learnt one and the share
+    6. harmful if in most seeds the agent learnt a shortest path with it out of reach but
+       none with it only left out of the graph (``Votes.avoided == "harm"``);
+    7. harmful if no seed witnessed it on a path no longer than the learnt one and the share
        or d says harmful in most seeds;
-    7. else helpful if it helps in more seeds than not, else redundant-but-harmless.
+    8. else helpful if it helps in more seeds than not, else redundant-but-harmless.
 
     Args:
         evidence: one per seed.
@@ -464,7 +490,7 @@ def combined_finding(
     v = votes(
         evidence, thresholds, counted=counted, rivals=rivals, others_on_shortest=others_on_shortest
     )
-    if "harm" in (v.effect, v.detour, v.blame, v.unused, v.excess):
+    if "harm" in v.harm_votes:
         return "harmful"
     if not v.witnessed and "harm" in (v.share, v.d):
         return "harmful"

@@ -15,12 +15,15 @@ from typing import Protocol
 import numpy as np
 
 from subgoal_rl.config import LearnConfig
-from subgoal_rl.errors import ParameterError
+from subgoal_rl.errors import MapError, ParameterError
 from subgoal_rl.graph import SubgoalGraph
+from subgoal_rl.learner import key_of
 from subgoal_rl.loop import Episodes
 from subgoal_rl.trials.jobs import Job
 from subgoal_rl.trials.pools import Backend, Cache, run_jobs
 from subgoal_rl.validate import FloatArray, IntArray
+from subgoal_rl.worlds.dynamics import build_dynamics, split_reading
+from subgoal_rl.worlds.maps import load_map, walled
 
 
 @dataclass(frozen=True)
@@ -34,11 +37,15 @@ class TrialRequest:
             ``episodes`` is 1 and ``max_episodes`` the horizon: learning may stop at the first
             optimal greedy path.
         until_optimal: only ``first_arrival`` and ``first_optimal`` are used.
+        avoid: a subgoal to put out of reach (the avoidance trial, ``docs/audit.md``): on a
+            grid world its key's cell becomes a wall (:func:`~subgoal_rl.worlds.maps.walled`);
+            None, the default: the world as it is.
     """
 
     subgoals: str
     config: LearnConfig
     until_optimal: bool
+    avoid: str | None = None
 
 
 class TrialOutcome(Protocol):
@@ -135,23 +142,101 @@ def grid_trials(
             :func:`~subgoal_rl.trials.pools.dask_backend`; the outcomes are the same.
 
     Returns:
-        A :data:`Trials` function running the requests with :func:`run_jobs`.
+        A :data:`Trials` function running the requests with :func:`run_grid`.
     """
 
     def run(requests: Sequence[TrialRequest]) -> Sequence[TrialOutcome]:
-        jobs = [Job(world, r.subgoals, r.config, engine) for r in requests]
-        return run_jobs(jobs, workers=workers, progress=progress, cache=cache, backend=backend)
+        return run_grid(
+            [(world, r) for r in requests],
+            engine=engine,
+            workers=workers,
+            cache=cache,
+            progress=progress,
+            backend=backend,
+        )
 
     return run
 
 
-def _full_key(request: TrialRequest) -> tuple[SubgoalGraph, LearnConfig]:
+UNREACHABLE = ArrayOutcome(None, None, np.zeros((0, 0)))
+"""The outcome of an avoidance trial whose walled map has no path to the goal: nothing
+learnt, no greedy walk (not run)."""
+
+
+def request_job(world: str, request: TrialRequest, engine: str) -> Job:
+    """The runner job of a grid-world request (its avoided subgoal's key walled)."""
+    walled = 0 if request.avoid is None else key_of(request.avoid)
+    return Job(world, request.subgoals, request.config, engine, walled)
+
+
+def reachable(world: str, walled_key: int) -> bool:
+    """Whether the goal of ``world`` stays reachable with ``walled_key`` walled (0: none).
+
+    Raises:
+        MapError: an invalid map, or a key not on it.
+    """
+    if not walled_key:
+        return True
+    name, reading = split_reading(world)
+    grid = walled(load_map(name), walled_key)
+    try:
+        build_dynamics(grid, reading=reading)
+    except MapError:  # fewer states than the world's own tables: only the goal can fail
+        return False
+    return True
+
+
+def run_grid(
+    requests: Sequence[tuple[str, TrialRequest]],
+    *,
+    engine: str = "auto",
+    workers: int | None = None,
+    cache: Cache | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
+) -> list[TrialOutcome]:
+    """Run grid-world requests, each a (world, request) pair, with :func:`run_jobs`.
+
+    An avoidance request whose walled map leaves the goal unreachable is not run: its
+    outcome is :data:`UNREACHABLE`.
+
+    Args:
+        requests: the worlds and requests.
+        engine, workers, cache, progress, backend: as for :func:`grid_trials`.
+
+    Returns:
+        One outcome per request, in order.
+    """
+    jobs = [request_job(w, r, engine) for w, r in requests]
+    known: dict[tuple[str, int], bool] = {}
+    for job in jobs:
+        key = (job.world, job.walled_key)
+        if key not in known:
+            known[key] = reachable(*key)
+    runnable = [k for k, job in enumerate(jobs) if known[(job.world, job.walled_key)]]
+    summaries = run_jobs(
+        [jobs[k] for k in runnable],
+        workers=workers,
+        progress=progress,
+        cache=cache,
+        backend=backend,
+    )
+    out: list[TrialOutcome] = [UNREACHABLE] * len(jobs)
+    for k, summary in zip(runnable, summaries, strict=True):
+        out[k] = summary
+    return out
+
+
+_FullKey = tuple[SubgoalGraph, LearnConfig, str | None]
+
+
+def _full_key(request: TrialRequest) -> _FullKey:
     """The identity of the full-length trial whose measurements a request needs."""
     graph = SubgoalGraph.parse(request.subgoals)
     cfg = request.config
     if request.until_optimal:
         cfg = replace(cfg, episodes=cfg.checked(graph).max_episodes, max_episodes=None)
-    return graph, cfg
+    return graph, cfg, request.avoid
 
 
 @dataclass(frozen=True)
@@ -168,13 +253,13 @@ class Distinct:
     """
 
     todo: tuple[TrialRequest, ...]
-    full: frozenset[tuple[SubgoalGraph, LearnConfig]]
+    full: frozenset[_FullKey]
 
     @classmethod
     def of(cls, requests: Sequence[TrialRequest]) -> Distinct:
         """The distinct trials of ``requests``."""
         full = frozenset(_full_key(r) for r in requests if not r.until_optimal)
-        unique: dict[tuple[SubgoalGraph, LearnConfig, bool], TrialRequest] = {}
+        unique: dict[tuple[SubgoalGraph, LearnConfig, str | None, bool], TrialRequest] = {}
         # Full-length requests first: a trial that answers both kinds must run full length.
         for r in sorted(requests, key=lambda r: r.until_optimal):
             unique.setdefault(_identity(r, full), r)
@@ -196,8 +281,8 @@ class Distinct:
 
 
 def _identity(
-    request: TrialRequest, full: frozenset[tuple[SubgoalGraph, LearnConfig]]
-) -> tuple[SubgoalGraph, LearnConfig, bool]:
+    request: TrialRequest, full: frozenset[_FullKey]
+) -> tuple[SubgoalGraph, LearnConfig, str | None, bool]:
     """The trial that answers a request: its full-length identity, and whether it is short."""
     key = _full_key(request)
     return (*key, request.until_optimal and key not in full)

@@ -23,21 +23,30 @@ from subgoal_rl.worlds import load_world
 
 @dataclass(frozen=True)
 class Job:
-    """One learning trial: a world (built-in name or map path), a graph text and a config."""
+    """One learning trial: a world (built-in name or map path), a graph text and a config.
+
+    ``walled_key`` (0: none) is a key put out of reach on the world's map
+    (:func:`~subgoal_rl.worlds.maps.walled`), for the audit's avoidance trials.
+    """
 
     world: str
     subgoals: str
     config: LearnConfig
     engine: str = "auto"
+    walled_key: int = 0
 
     def describe(self) -> dict[str, Any]:
-        """A JSON-able description of the job (used for cache keys and provenance)."""
-        return {
+        """A JSON-able description of the job (used for cache keys and provenance); the walled
+        key is named only when there is one, so the keys of other jobs stay as they were."""
+        out = {
             "world": self.world,
             "subgoals": self.subgoals,
             "engine": engine.resolve(self.engine, self.config.extensions),
             "config": records.to_json(self.config),
         }
+        if self.walled_key:
+            out["walled_key"] = self.walled_key
+        return out
 
 
 Runs = tuple[tuple[Any, int], ...]
@@ -152,7 +161,7 @@ class Summary:
 
 def run_job(job: Job) -> Summary:
     """Run one job in this process."""
-    dynamics = load_world(job.world)
+    dynamics = load_world(job.world, walled_key=job.walled_key)
     graph = SubgoalGraph.parse(job.subgoals)
     result = engine.run(dynamics, graph, job.config, engine=job.engine)
     c, d = np.ones(graph.n), np.ones(graph.n)

@@ -616,9 +616,9 @@ def check_summary(data: Any, n: int) -> Summary:
 
 
 @cache
-def _world_facts(world: str) -> tuple[int, int, int]:
+def _world_facts(world: str, walled_key: int) -> tuple[int, int, int]:
     """The start state, the number of states and the optimal length of a job's world."""
-    dynamics = load_world(world)
+    dynamics = load_world(world, walled_key=walled_key)
     return dynamics.start, dynamics.n_states, dynamics.optimal_length
 
 
@@ -698,7 +698,7 @@ def _check_coefficients(summary: Summary, cfg: TrialConfig) -> None:
             raise ValueError(f"c[{i}] or d[{i}] changes more often than its verdicts allow")
 
 
-def _check_path(summary: Summary, cfg: TrialConfig, world: str, last: int | None) -> None:
+def _check_path(summary: Summary, cfg: TrialConfig, job: Job, last: int | None) -> None:
     """Check the world's optimal length, and the final greedy path against the world and the
     last greedy length (a walk that reached the goal has that many states; one that failed at
     the cap has the start and a state after each of max_steps steps).
@@ -707,7 +707,7 @@ def _check_path(summary: Summary, cfg: TrialConfig, world: str, last: int | None
         ValueError: an optimal length not the world's, or a path that cannot be the greedy
             walk recorded.
     """
-    start, n_states, optimal = _world_facts(world)
+    start, n_states, optimal = _world_facts(job.world, job.walled_key)
     if summary.optimal_length != optimal:
         raise ValueError(
             f"optimal_length is {summary.optimal_length}, but the world's is {optimal}"
@@ -745,7 +745,7 @@ def check_invariants(summary: Summary, job: Job) -> None:
     """
     cfg = job.config.checked(SubgoalGraph.parse(job.subgoals))
     lengths = summary.greedy_lengths()
-    _check_path(summary, cfg, job.world, lengths[-1] if lengths else None)
+    _check_path(summary, cfg, job, lengths[-1] if lengths else None)
     _check_episodes(summary, cfg, lengths)
     _check_coefficients(summary, cfg)
 

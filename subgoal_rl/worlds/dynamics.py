@@ -301,16 +301,28 @@ def _shortest_path_length(
     )
 
 
-def load_world(source: str, max_states: int = DEFAULT_MAX_STATES) -> Dynamics:
+def load_world(
+    source: str, max_states: int = DEFAULT_MAX_STATES, *, walled_key: int = 0
+) -> Dynamics:
     """Load a built-in world by name or a map file by path, and tabulate its dynamics.
 
     ``source`` may end in ``@READING`` (one of :data:`READINGS`, :func:`split_reading`); without
     it the reading is the default, "accumulate".
 
+    Args:
+        source: the world name or map path.
+        max_states: the largest state count accepted.
+        walled_key: a key id to put out of reach (:func:`~subgoal_rl.worlds.maps.walled`);
+            0, the default, keeps the map as it is.
+
     Raises:
-        MapError: see :func:`subgoal_rl.worlds.maps.load_map` and :func:`build_dynamics`.
+        MapError: see :func:`subgoal_rl.worlds.maps.load_map` and :func:`build_dynamics`
+            (with ``walled_key``, also a key not on the map, or a goal only that key reaches).
     """
-    from subgoal_rl.worlds.maps import load_map
+    from subgoal_rl.worlds.maps import load_map, walled
 
     name, reading = split_reading(source)
-    return build_dynamics(load_map(name), max_states, reading)
+    grid = load_map(name)
+    if walled_key:
+        grid = walled(grid, walled_key)
+    return build_dynamics(grid, max_states, reading)

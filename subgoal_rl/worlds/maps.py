@@ -375,6 +375,44 @@ def _assemble(
     return GridMap(name, rows, found["S"][0], found["G"][0], keys, doors, text, step_cost)
 
 
+def walled(grid: GridMap, key: int) -> GridMap:
+    """The map with key ``key`` out of reach: its cell a wall, and so every door only it opens.
+
+    The audit's avoidance trial (``docs/audit.md``) learns on it: every path of this map is a
+    path of ``grid`` that never picks up the key, and every such path of ``grid`` is one of
+    this map. A door that other keys open too keeps them.
+
+    Args:
+        grid: the parsed map.
+        key: a key id on the map.
+
+    Returns:
+        The map parsed from the derived text, named ``"<name> without key <key>"``: the
+        ``!cost`` and ``;`` lines kept, one ``!door`` line per remaining door letter.
+
+    Raises:
+        MapError: ``key`` is not on the map.
+    """
+    if key not in grid.keys:
+        raise MapError(
+            f"{display_name(grid.name)}: no key {key} on the map (keys: {list(grid.key_ids)})"
+        )
+    closed = {cell for cell, openers in grid.doors.items() if openers <= {key}}
+    walls = closed | {grid.keys[key]}
+    rows = [
+        "".join("#" if (x, y) in walls else ch for x, ch in enumerate(row))
+        for y, row in enumerate(grid.rows)
+    ]
+    letters = {
+        grid.rows[y][x]: sorted(openers - {key})
+        for (x, y), openers in grid.doors.items()
+        if (x, y) not in closed
+    }
+    kept = [line for line in split_lines(grid.text) if line.startswith((";", "!cost"))]
+    doors = [f"!door {letter} {' '.join(map(str, ks))}" for letter, ks in sorted(letters.items())]
+    return parse_map("\n".join([*kept, *doors, *rows]) + "\n", f"{grid.name} without key {key}")
+
+
 def _decode(data: bytes, shown: str) -> str:
     """Decode a map file's bytes as UTF-8.
 
