@@ -21,6 +21,7 @@ from subgoal_rl.audit.trials import (
     UNREACHABLE,
     ArrayOutcome,
     Distinct,
+    TrialOutcome,
     TrialRequest,
     reachable,
     request_job,
@@ -28,7 +29,9 @@ from subgoal_rl.audit.trials import (
 )
 from subgoal_rl.config import LearnConfig
 from subgoal_rl.errors import GraphError, MapError
+from subgoal_rl.graph import SubgoalGraph
 from subgoal_rl.trials.jobs import Job, Summary, run_job
+from subgoal_rl.validate import FloatArray
 from subgoal_rl.worlds import BUILTIN, build_dynamics, load_world, parse_map
 from subgoal_rl.worlds.dynamics import Dynamics
 from subgoal_rl.worlds.maps import GridMap, load_map, walled
@@ -193,3 +196,44 @@ def test_a_wrong_key_the_learner_takes_anyway_is_found_by_avoiding_it() -> None:
                        workers=1)  # fmt: skip
     found = {a.name: (a.agreement.finding, a.votes.avoided) for a in report.subgoal_audits}
     assert found == {"key2": ("harmful", "harm"), "key1": ("redundant-but-harmless", None)}
+
+
+class _Outcome:
+    """A constructed trial outcome: d constant 1, a greedy history, the world's shortest."""
+
+    def __init__(self, lengths: list[int | None], n: int, shortest: int = 8) -> None:
+        self.lengths, self.optimal_length, self.n = lengths, shortest, n
+        self.first_arrival = next((k + 1 for k, x in enumerate(lengths) if x is not None), None)
+        self.first_optimal = next((k + 1 for k, x in enumerate(lengths) if x == shortest), None)
+
+    def greedy_lengths(self) -> list[int | None]:
+        return self.lengths
+
+    def history(self, kind: str) -> FloatArray:
+        return np.ones((len(self.lengths), self.n))
+
+
+def test_the_report_reads_the_avoid_vote_from_the_avoidance_outcomes() -> None:
+    """Constructed outcomes of a 3-seed audit of ``key2 -> key1 -> F``: no trial with the graph
+    or without a subgoal is ever optimal (10 steps against 8); with key 2 walled the agent
+    learns 8 steps in 2 seeds of 3, with key 1 walled the goal is unreachable."""
+    from subgoal_rl.audit.evidence import assemble
+
+    p = plan.plan_audit("gw2", "key2 -> key1 -> F", seeds=3, episodes=4)
+    avoid_key2 = {r: k for k, r in enumerate(p.avoiding[0])}
+
+    def lookup(request: TrialRequest) -> TrialOutcome:
+        n = SubgoalGraph.parse(request.subgoals).n
+        if request.avoid == "key1":
+            return UNREACHABLE
+        if request.avoid == "key2":
+            return _Outcome([10, 9, 8, 8] if avoid_key2[request] < 2 else [10] * 4, n)
+        return _Outcome([None, 10, 10, 10], n)
+
+    report = assemble(p, lookup)
+    key2, key1 = report.subgoal("key2"), report.subgoal("key1")
+    assert key2.votes.avoided == "harm" and key2.agreement.finding == "harmful"
+    assert not key2.votes.no_optimal_path
+    assert key1.votes.avoided is None and key1.agreement.finding != "harmful"
+    assert key1.votes.no_optimal_path
+    assert assemble(replace(p, avoiding=()), lookup).subgoal("key2").votes.avoided is None

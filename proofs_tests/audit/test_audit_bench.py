@@ -157,9 +157,9 @@ def test_audit_bench_gym_adds_the_gym_family_and_only_with_the_option(
     assert run_cli(*argv, "--out", str(tmp_path / "plain"))[0] == 0
     assert calls == []
     assert run_cli(*argv, "--gym", "--out", str(tmp_path / "gym"))[0] == 0
-    assert calls == [(bench.SPLITS["test-5"], (7,), 1)]
+    assert calls == [(bench.SPLITS["test-6"], (7,), 1)]
     head = (tmp_path / "gym" / "bench.md").read_text(encoding="utf-8").splitlines()[0]
-    assert head.endswith("command: `subgoal-rl audit bench --split test-5 --horizons 7 --gym`.")
+    assert head.endswith("command: `subgoal-rl audit bench --split test-6 --horizons 7 --gym`.")
     plain = (tmp_path / "plain" / "bench.md").read_text(encoding="utf-8")
     assert "--gym" not in plain
 

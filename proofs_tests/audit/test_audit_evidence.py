@@ -578,8 +578,9 @@ def test_a_report_without_any_optimal_trial_is_not_confident_and_says_why() -> N
 
 
 def test_the_benchmark_scores_whether_some_trial_found_an_optimal_path() -> None:
-    """bench.score: ``optimal_found`` is the negation of ``Votes.no_optimal_path``, per
-    subgoal; found_table leaves out exactly the findings without one."""
+    """bench.score: ``optimal_found`` says whether some seed's full-graph trial or trial
+    without the subgoal found an optimal path (``rule.no_optimal_path`` negated), per subgoal,
+    whatever the avoid vote says; found_table leaves out exactly the findings without one."""
     from subgoal_rl.audit import bench
     from subgoal_rl.audit.truth import NamedTruth
 
@@ -593,8 +594,19 @@ def test_the_benchmark_scores_whether_some_trial_found_an_optimal_path() -> None
         reports = dict.fromkeys(("combined", "d", "share"), report)
         return bench.Audited("t", bench.PAPER, "w", report.subgoals, H, truth, reports)
 
-    items = bench.score([audited(_report()), audited(assemble(_plan(SEEDS), never))])
+    none_optimal = assemble(_plan(SEEDS), never)
+    items = bench.score([audited(_report()), audited(none_optimal)])
     assert [s.optimal_found for s in items] == [True] * 3 + [False] * 3
+    voted = dataclasses.replace(
+        none_optimal,
+        subgoal_audits=tuple(
+            dataclasses.replace(
+                a, votes=dataclasses.replace(a.votes, no_optimal_path=False, avoided="harm")
+            )
+            for a in none_optimal.subgoal_audits
+        ),
+    )
+    assert [s.optimal_found for s in bench.score([audited(voted)])] == [False] * 3
     lines = bench.found_table(items)
     row = lines[2].split(" | ")
     assert row[:2] == [f"| {H}", "3"]  # the three subgoals of the never-optimal report

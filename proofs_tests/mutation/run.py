@@ -127,8 +127,17 @@ _AUDIT_SHARE_RULE = [
     )
 ]
 """The share rule's tests of ``test_harm_share.py`` (no trial runs)."""
+_AVOIDANCE = "proofs_tests/audit/test_audit_avoidance.py"
 _AUDIT_EVIDENCE = [
     "proofs_tests/audit/test_audit_evidence.py",
+    *(
+        f"{_AVOIDANCE}::{name}"
+        for name in (
+            "test_the_best_length_is_the_shortest_walk_over_the_episodes",
+            "test_avoiding_counts_when_it_alone_learnt_a_shortest_path_of_the_world",
+            "test_the_report_reads_the_avoid_vote_from_the_avoidance_outcomes",
+        )
+    ),
     *(
         f"proofs_tests/audit/test_audit_rule.py::{name}"
         for name in (
@@ -197,6 +206,8 @@ SELECTION: dict[str, list[str]] = {
     "dynamics": [
         "proofs_tests/worlds/test_dynamics.py",
         "proofs_tests/reliability/test_errors.py",
+        f"{_AVOIDANCE}::test_a_walled_key_not_on_the_map_is_refused",
+        f"{_AVOIDANCE}::test_a_job_names_its_walled_key_only_when_it_has_one",
         _MUTANTS,
     ],
     "learner": _TRIAL,

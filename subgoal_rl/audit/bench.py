@@ -346,7 +346,8 @@ class Scored:
         finding: the combined rule's finding.
         confidence: the combined finding's confidence bin (:func:`confidence_bin`).
         optimal_found: whether some seed's trial, with the subgoal or without it, found an
-            optimal path (not :attr:`~subgoal_rl.audit.rule.Votes.no_optimal_path`).
+            optimal path (not :func:`~subgoal_rl.audit.rule.no_optimal_path`; the avoidance
+            trials are not read).
     """
 
     task: str
@@ -388,6 +389,14 @@ def confidence_bin(audit: SubgoalAudit) -> str:
     return "confident" if audit.agreement.confident else "seeds split"
 
 
+def _optimal_found(report: AuditReport, audit: SubgoalAudit) -> bool:
+    """Whether some seed's full-graph trial, or trial without the subgoal, found an optimal
+    path (:func:`~subgoal_rl.audit.rule.no_optimal_path` does not hold; the avoidance trials
+    are not read)."""
+    trials = (*report.optimal_with, *audit.optimal_without)
+    return any(episode is not None for episode in trials)
+
+
 def score(audited: Sequence[Audited]) -> list[Scored]:
     """Every subgoal of every audit, with each rule's answer and the truth."""
     out = []
@@ -411,7 +420,7 @@ def score(audited: Sequence[Audited]) -> list[Scored]:
                     harmful,
                     audit.finding,
                     confidence_bin(audit),
-                    not audit.votes.no_optimal_path,
+                    _optimal_found(combined, audit),
                 )
             )
     return out
@@ -517,7 +526,8 @@ def misses(items: Sequence[Scored], horizon: int) -> list[str]:
 FOUND_NOTE = (
     "Left out: the findings of audits where no seed's trial, with the subgoal or without it, "
     "found an optimal path within the horizon, where every leave-one-out effect is 0 (the "
-    "reliability table bins them `no optimal path` unless their evidence disagrees)."
+    "avoidance trials are not read; the reliability table bins these findings `no optimal "
+    "path` unless their evidence disagrees or the avoid vote says harmful)."
 )
 """The sentence above :func:`found_table` in the report."""
 

@@ -74,8 +74,8 @@ def register(sub: SubParsers) -> None:
     p.add_argument(
         "--split",
         choices=tuple(bench.SPLITS),
-        default="test-5",
-        help="mode bench: the tasks and trial seeds (default test-5, fixed before the current "
+        default="test-6",
+        help="mode bench: the tasks and trial seeds (default test-6, fixed before the current "
         "rule ran on it; docs/audit.md)",
     )
     p.add_argument(
