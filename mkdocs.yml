@@ -32,7 +32,9 @@ nav:
   - Reproduction of the paper: reproduction.md
   - Subgoal audit:
       - audit.md
-      - "Benchmark: test-5 split (unseen)": audit/bench-test-5.md
+      - "Benchmark: test-6 split (unseen)": audit/bench-test-6.md
+      - "Benchmark: test-5 split": audit/bench-test-5.md
+      - "Benchmark: test-5 before the avoid vote": audit/bench-test-5-before-avoid.md
       - "Benchmark: test-5 with the Gymnasium problems": audit/bench-test-5-gym.md
       - "Benchmark: test-4 split": audit/bench-test-4.md
       - "Benchmark: test-4 with the Gymnasium problems": audit/bench-test-4-gym.md
